@@ -1,0 +1,1 @@
+# the boregrid element (issue 3)

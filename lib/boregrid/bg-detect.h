@@ -1,0 +1,47 @@
+/* boregrid: the reference object as the largest contour (paper, 3.3).
+ * SPDX-License-Identifier: LGPL-2.1-or-later */
+#ifndef BG_DETECT_H
+#define BG_DETECT_H
+
+#include <boregrid/bg-image.h>
+
+BG_BEGIN_DECLS
+
+typedef struct
+{
+  int max_side;                 /* detect on a plane downscaled to at most this
+                                 * long side (0 = full size); edges are then
+                                 * refined on the full plane */
+  int blur_size;                /* Gaussian kernel, odd, >= 3 */
+  double canny_low;             /* Canny hysteresis thresholds */
+  double canny_high;
+  int morph_iterations;         /* dilate then erode, to close edge gaps */
+  double min_area_fraction;     /* smaller contours (of the ROI area) are noise */
+  int refine;                   /* sub-pixel refinement of the box sides */
+  BgRect roi;                   /* search only here; width 0 = whole plane */
+} BgDetectParams;
+
+/* Fills @params with defaults that suit a 1600x1200 borescope frame. */
+BG_API void bg_detect_params_init (BgDetectParams * params);
+
+typedef struct
+{
+  double long_px;               /* longer side of the rotated box, edge midpoint to
+                                 * edge midpoint */
+  double short_px;              /* shorter side */
+  double center_x;
+  double center_y;
+  double angle_deg;             /* of the long side, from the x axis */
+  double area_px;               /* contour area */
+  double corners[8];            /* rotated box corners x0,y0,...,x3,y3 */
+} BgReference;
+
+/* Finds the largest contour and measures its rotated box.
+ * @params may be NULL for defaults. Returns BG_E_NOT_FOUND on frames with
+ * no such object (flat, black, saturated, pure noise), BG_E_INVALID on a
+ * bad plane or parameters. */
+BG_API BgStatus bg_detect_reference (const BgPlane * plane,
+    const BgDetectParams * params, BgReference * ref);
+
+BG_END_DECLS
+#endif

@@ -1,0 +1,44 @@
+/* boregrid: a borrowed 8-bit plane, and loading stills.
+ * SPDX-License-Identifier: LGPL-2.1-or-later */
+#ifndef BG_IMAGE_H
+#define BG_IMAGE_H
+
+#include <stdint.h>
+#include <boregrid/bg-status.h>
+
+BG_BEGIN_DECLS
+
+/* An 8-bit luma plane owned by the caller. @stride is bytes per row and may
+ * exceed @width (padded rows); the library never copies it to measure. */
+typedef struct
+{
+  const uint8_t *data;
+  int width;
+  int height;
+  int stride;
+} BgPlane;
+
+typedef struct
+{
+  int x;
+  int y;
+  int width;
+  int height;
+} BgRect;
+
+/* Checks that @plane is usable: data set, sizes > 0, stride >= width. */
+BG_API BgStatus bg_plane_check (const BgPlane * plane);
+
+/* An owned grey image loaded from a file (PNG, JPEG, PGM, ... as OpenCV
+ * reads them). Free with bg_image_free(). */
+typedef struct BgImage BgImage;
+
+/* Loads @path as 8-bit grey. Returns NULL and sets *@status (if non-NULL)
+ * to BG_E_IO or BG_E_CORRUPT on failure. */
+BG_API BgImage *bg_image_load_gray (const char *path, BgStatus * status);
+BG_API void bg_image_free (BgImage * image);
+/* The image as a plane; valid while the image lives. */
+BG_API BgPlane bg_image_plane (const BgImage * image);
+
+BG_END_DECLS
+#endif

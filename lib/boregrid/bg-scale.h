@@ -1,0 +1,70 @@
+/* boregrid: the image scale change between two frames of the same plane.
+ * SPDX-License-Identifier: LGPL-2.1-or-later */
+#ifndef BG_SCALE_H
+#define BG_SCALE_H
+
+#include <boregrid/bg-detect.h>
+
+BG_BEGIN_DECLS
+
+typedef enum
+{
+  BG_METHOD_AUTO = 0,           /* features where the plane has detail, else contour */
+  BG_METHOD_CONTOUR,            /* the paper's largest-contour size ratio */
+  BG_METHOD_FEATURES,           /* keypoint matching, similarity fit */
+} BgMethod;
+
+BG_API const char *bg_method_nick (BgMethod method);
+/* Parses "auto", "contour" or "features"; BG_E_INVALID otherwise. */
+BG_API BgStatus bg_method_from_nick (const char *nick, BgMethod * method);
+
+typedef struct
+{
+  double scale;                 /* size in 'to' / size in 'from' */
+  double scale_sigma;           /* 1-sigma of scale */
+  double rotation_deg;
+  double tx;                    /* translation, pixels of 'to' */
+  double ty;
+  int matches;                  /* putative matches after the ratio test */
+  int inliers;
+  double confidence;            /* 0..1 */
+  BgMethod method;              /* the estimator that produced it */
+} BgScale;
+
+typedef struct
+{
+  int max_features;             /* keypoints kept per frame */
+  int max_side;                 /* extract on a plane downscaled to this (0 = full) */
+  int mask_glare;               /* ignore saturated / specular pixels */
+  int glare_level;              /* luma at or above which a pixel is glare */
+} BgFeatureParams;
+
+BG_API void bg_feature_params_init (BgFeatureParams * params);
+
+/* Keypoints and descriptors of one frame, to match against others. */
+typedef struct BgFeatures BgFeatures;
+
+/* Extracts features from @plane (@params may be NULL). Never NULL for a
+ * valid plane: a textureless frame gives an empty set. NULL on a bad plane. */
+BG_API BgFeatures *bg_features_extract (const BgPlane * plane,
+    const BgFeatureParams * params);
+BG_API int bg_features_count (const BgFeatures * features);
+BG_API void bg_features_free (BgFeatures * features);
+
+/* Scale from @from to @to by matching (ratio test), RANSAC similarity
+ * (estimateAffinePartial2D) and refinement. BG_E_NOT_FOUND when too few
+ * inliers support it. */
+BG_API BgStatus bg_features_scale (const BgFeatures * from,
+    const BgFeatures * to, BgScale * scale);
+
+/* Contour estimator: ratio of the long sides of two detected references. */
+BG_API BgStatus bg_contour_scale (const BgReference * from,
+    const BgReference * to, BgScale * scale);
+
+/* Convenience over two planes with @method; AUTO tries features and falls
+ * back to contours on textureless frames. */
+BG_API BgStatus bg_estimate_scale (const BgPlane * from, const BgPlane * to,
+    BgMethod method, BgScale * scale);
+
+BG_END_DECLS
+#endif

@@ -1,0 +1,86 @@
+/* boregrid: a measurement session, the stations of one approach to a plane.
+ * Shared by the GStreamer element and the command-line tool.
+ * Not thread-safe: one thread owns a session at a time.
+ * SPDX-License-Identifier: LGPL-2.1-or-later */
+#ifndef BG_SESSION_H
+#define BG_SESSION_H
+
+#include <boregrid/bg-scale.h>
+
+BG_BEGIN_DECLS
+
+typedef struct
+{
+  BgMethod method;
+  double focal_px;              /* 0 = unknown */
+  double reference_mm;          /* real long side of the reference, 0 = unknown */
+  double size_sigma_px;         /* error of one contour size measurement, px */
+  BgDetectParams detect;
+  BgFeatureParams features;
+} BgSessionConfig;
+
+BG_API void bg_session_config_init (BgSessionConfig * config);
+
+typedef struct BgSession BgSession;
+
+/* @config may be NULL for defaults; it is copied. NULL on invalid config. */
+BG_API BgSession *bg_session_new (const BgSessionConfig * config);
+BG_API void bg_session_free (BgSession * session);
+/* Forgets every station; keeps the configuration (and a calibrated focal). */
+BG_API void bg_session_reset (BgSession * session);
+BG_API BgStatus bg_session_set_focal (BgSession * session, double focal_px);
+BG_API BgStatus bg_session_set_reference (BgSession * session, double reference_mm);
+BG_API BgStatus bg_session_set_method (BgSession * session, BgMethod method);
+
+/* Adds a frame seen at insertion position @position_m. Frames at the same
+ * position form one station (their sizes are combined robustly); a
+ * different position opens a new station. Runs the contour detection on
+ * the frame and keeps a copy of it for the feature estimator.
+ * @ref (may be NULL) receives this frame's reference; the return value is
+ * that detection's status (BG_E_NOT_FOUND is not fatal: the frame still
+ * counts for the feature estimator). */
+BG_API BgStatus bg_session_add_frame (BgSession * session,
+    const BgPlane * plane, double position_m, BgReference * ref);
+
+BG_API int bg_session_n_stations (const BgSession * session);
+
+typedef struct
+{
+  double position_m;
+  int frames;
+  int reference_frames;         /* frames where a reference was found */
+  double reference_px;          /* median long side, 0 if none */
+  double reference_sigma_px;
+  double scale;                 /* relative to the first station (features or
+                                 * contour, as last estimated), 0 = unknown */
+} BgStationInfo;
+
+BG_API BgStatus bg_session_station (const BgSession * session, int index,
+    BgStationInfo * info);
+
+typedef struct
+{
+  int valid;
+  BgStatus reason;              /* BG_OK when valid */
+  BgMethod method;              /* estimator actually used */
+  int stations;
+  double distance_m;            /* at the last station */
+  double distance_first_m;
+  double uncertainty_m;         /* 1-sigma, at the last station */
+  double uncertainty_first_m;
+  double travel_m;              /* last - first position */
+  double ppm;                   /* at the last station, 0 = unknown */
+  double focal_px;              /* given or calibrated (eq. 4), 0 = unknown */
+  double object_mm;             /* reference long side (eq. 5), 0 = unknown */
+  double reference_px;          /* reference long side at the last station */
+  int short_travel;             /* travel too short for the distance */
+  int focal_calibrated;         /* focal_px came from reference_mm now */
+} BgEstimate;
+
+/* Estimates the distance over all stations so far. Always fills @estimate;
+ * returns its reason. The costly part (feature matching) runs here, so a
+ * real-time caller runs this beside its streaming thread. */
+BG_API BgStatus bg_session_estimate (BgSession * session, BgEstimate * estimate);
+
+BG_END_DECLS
+#endif

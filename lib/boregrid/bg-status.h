@@ -1,0 +1,40 @@
+/* boregrid: status codes shared by every part of the library.
+ * SPDX-License-Identifier: LGPL-2.1-or-later */
+#ifndef BG_STATUS_H
+#define BG_STATUS_H
+
+#include <boregrid/bg-version.h>
+
+BG_BEGIN_DECLS
+
+/**
+ * BgStatus:
+ * Every fallible call returns one of these; out-parameters are written only
+ * on %BG_OK, so a caller never sees a half-computed or non-finite value.
+ */
+typedef enum
+{
+  BG_OK = 0,
+  BG_E_INVALID,                 /* non-positive, non-finite or out-of-range input */
+  BG_E_NO_CHANGE,               /* sizes equal (a = b): the travel shows no scale change */
+  BG_E_DIRECTION,               /* size change contradicts the direction of travel */
+  BG_E_NO_TRAVEL,               /* zero travel between stations */
+  BG_E_TOO_FEW,                 /* fewer than two usable stations */
+  BG_E_NOT_FOUND,               /* no reference / no usable detail in the frame */
+  BG_E_IO,                      /* file missing or unreadable */
+  BG_E_CORRUPT,                 /* file present but malformed */
+  BG_E_MISMATCH,                /* file valid but for another image size */
+} BgStatus;
+
+/* A short, human-readable sentence for @status; never NULL, static storage. */
+BG_API const char *bg_status_message (BgStatus status);
+
+/* A stable lowercase token ("ok", "no-change", "direction", ...), for
+ * machine-readable output such as JSON or bus messages. */
+BG_API const char *bg_status_nick (BgStatus status);
+
+/* Frees strings and objects the library hands out as plain pointers. */
+BG_API void bg_free (void *ptr);
+
+BG_END_DECLS
+#endif

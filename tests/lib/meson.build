@@ -1,0 +1,31 @@
+# Check unit tests of the measurement core, one binary per part.
+# Synthetic frames with exact ground truth, rendered in C (synth.c).
+synth_lib = static_library('bgsynth', 'synth.c',
+  dependencies : [boregrid_dep, math_dep, glib_dep])
+synth_dep = declare_dependency(link_with : synth_lib, dependencies : [boregrid_dep, math_dep])
+
+lib_tests = [
+  'test-optics',
+  'test-stations',
+  'test-grid',
+  'test-calibration',
+  'test-detect',
+  'test-features',
+  'test-session',
+]
+fs = import('fs')  # TEMP while the suite is being written
+foreach t : lib_tests
+  if not fs.exists(t + '.c')
+    continue
+  endif
+  exe = executable(t, t + '.c',
+    dependencies : [synth_dep, check_dep, glib_dep, math_dep])
+  test(t, exe, suite : 'lib', timeout : 300,
+    env : ['CK_DEFAULT_TIMEOUT=240', 'BG_TEST_DATA=' + meson.project_source_root() / 'data'])
+endforeach
+
+# The public headers must compile as C++.
+if fs.exists('test-cxx-headers.cpp')
+test('test-cxx-headers', executable('test-cxx-headers', 'test-cxx-headers.cpp',
+  dependencies : [boregrid_dep]), suite : 'lib')
+endif

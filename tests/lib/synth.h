@@ -1,0 +1,2 @@
+#pragma once
+#include <boregrid/boregrid.h>
