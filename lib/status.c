@@ -10,12 +10,16 @@ static const struct
   const char *message;
 } statuses[] = {
   [BG_OK] = {"ok", "ok"},
-  [BG_E_INVALID] = {"invalid", "invalid input (non-positive, non-finite or out of range)"},
-  [BG_E_NO_CHANGE] = {"no-change", "no size change between stations: travel shows no scale change"},
-  [BG_E_DIRECTION] = {"direction", "size change contradicts the direction of travel"},
+  [BG_E_INVALID] =
+      {"invalid", "invalid input (non-positive, non-finite or out of range)"},
+  [BG_E_NO_CHANGE] = {"no-change",
+      "no size change between stations: travel shows no scale change"},
+  [BG_E_DIRECTION] =
+      {"direction", "size change contradicts the direction of travel"},
   [BG_E_NO_TRAVEL] = {"no-travel", "no travel between stations"},
   [BG_E_TOO_FEW] = {"too-few", "fewer than two usable stations"},
-  [BG_E_NOT_FOUND] = {"not-found", "no reference or usable detail found in the frame"},
+  [BG_E_NOT_FOUND] =
+      {"not-found", "no reference or usable detail found in the frame"},
   [BG_E_IO] = {"io", "file missing or unreadable"},
   [BG_E_CORRUPT] = {"corrupt", "file is malformed"},
   [BG_E_MISMATCH] = {"mismatch", "file was made for another image size"},
