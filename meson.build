@@ -40,7 +40,7 @@ add_project_arguments(cc.get_supported_arguments(warning_flags + warning_c_flags
 add_project_arguments(cxx.get_supported_arguments(warning_flags), language : 'cpp')
 add_project_arguments('-DG_LOG_USE_STRUCTURED=1', language : ['c', 'cpp'])
 
-glib_dep = dependency('glib-2.0', version : '>= 2.66')
+glib_dep = dependency('glib-2.0', version : '>= 2.68')
 opencv_dep = dependency('opencv4', version : '>= 4.2')
 math_dep = cc.find_library('m', required : false)
 json_dep = dependency('json-glib-1.0')

@@ -1,2 +1,475 @@
-/* placeholder: being written */
+/* boregrid: a measurement session, the stations of one approach to a plane.
+ * SPDX-License-Identifier: LGPL-2.1-or-later
+ *
+ * A station is the scope at one insertion position. Each keeps the contour
+ * sizes of its frames (combined by the median) and copies of its last few
+ * frames for the feature estimator, whose features are extracted lazily at
+ * estimate time and cached: adding a frame stays as cheap as one contour
+ * detection plus a copy. */
+#include <math.h>
+#include <string.h>
+#include <glib.h>
+
 #include "boregrid/boregrid.h"
+
+/* Frames per station kept for feature matching: several pairs give a median
+ * scale robust to one bad match, and bound the memory. */
+#define STATION_FRAMES 3
+/* Feature matches with fewer inliers than this are not trusted in AUTO. */
+#define AUTO_MIN_INLIERS 20
+/* Positions closer than this (1 um) are the same station. */
+#define SAME_POSITION_M 1e-6
+
+typedef struct
+{
+  guint8 *data;                 /* packed, stride = width */
+  BgFeatures *features;         /* lazily extracted */
+} Frame;
+
+typedef struct
+{
+  double position_m;
+  int frames;
+  GArray *sizes;                /* long_px of every frame with a reference */
+  Frame kept[STATION_FRAMES];   /* ring of the last frames */
+  int n_kept;
+  int next_kept;
+  double scale;                 /* vs station 0, as last estimated; 0 unknown */
+} Station;
+
+struct BgSession
+{
+  BgSessionConfig config;
+  GPtrArray *stations;
+  int width;
+  int height;
+  double calibrated_focal_px;
+};
+
+void
+bg_session_config_init (BgSessionConfig * config)
+{
+  g_return_if_fail (config != NULL);
+  memset (config, 0, sizeof (*config));
+  config->method = BG_METHOD_AUTO;
+  config->size_sigma_px = 0.5;
+  bg_detect_params_init (&config->detect);
+  bg_feature_params_init (&config->features);
+}
+
+static gboolean
+config_valid (const BgSessionConfig * c)
+{
+  return c->method >= BG_METHOD_AUTO && c->method <= BG_METHOD_FEATURES &&
+      isfinite (c->focal_px) && c->focal_px >= 0 &&
+      isfinite (c->reference_mm) && c->reference_mm >= 0 &&
+      isfinite (c->size_sigma_px) && c->size_sigma_px > 0;
+}
+
+static void
+station_free (gpointer p)
+{
+  Station *st = p;
+  int i;
+
+  for (i = 0; i < STATION_FRAMES; i++) {
+    g_free (st->kept[i].data);
+    if (st->kept[i].features)
+      bg_features_free (st->kept[i].features);
+  }
+  g_array_unref (st->sizes);
+  g_free (st);
+}
+
+BgSession *
+bg_session_new (const BgSessionConfig * config)
+{
+  BgSession *s;
+  BgSessionConfig defaults;
+
+  if (config == NULL) {
+    bg_session_config_init (&defaults);
+    config = &defaults;
+  }
+  if (!config_valid (config))
+    return NULL;
+
+  s = g_new0 (BgSession, 1);
+  s->config = *config;
+  s->stations = g_ptr_array_new_with_free_func (station_free);
+  return s;
+}
+
+void
+bg_session_free (BgSession * session)
+{
+  if (session == NULL)
+    return;
+  g_ptr_array_unref (session->stations);
+  g_free (session);
+}
+
+void
+bg_session_reset (BgSession * session)
+{
+  g_return_if_fail (session != NULL);
+  g_ptr_array_set_size (session->stations, 0);
+  session->width = session->height = 0;
+}
+
+BgStatus
+bg_session_set_focal (BgSession * session, double focal_px)
+{
+  if (session == NULL || !isfinite (focal_px) || focal_px < 0)
+    return BG_E_INVALID;
+  session->config.focal_px = focal_px;
+  return BG_OK;
+}
+
+BgStatus
+bg_session_set_reference (BgSession * session, double reference_mm)
+{
+  if (session == NULL || !isfinite (reference_mm) || reference_mm < 0)
+    return BG_E_INVALID;
+  session->config.reference_mm = reference_mm;
+  return BG_OK;
+}
+
+BgStatus
+bg_session_set_method (BgSession * session, BgMethod method)
+{
+  if (session == NULL || method < BG_METHOD_AUTO || method > BG_METHOD_FEATURES)
+    return BG_E_INVALID;
+  session->config.method = method;
+  return BG_OK;
+}
+
+static Station *
+station_new (double position_m)
+{
+  Station *st = g_new0 (Station, 1);
+
+  st->position_m = position_m;
+  st->sizes = g_array_new (FALSE, FALSE, sizeof (double));
+  return st;
+}
+
+static void
+station_keep_frame (Station * st, const BgPlane * plane)
+{
+  Frame *f = &st->kept[st->next_kept];
+  int y;
+
+  if (f->data == NULL)
+    f->data = g_malloc ((gsize) plane->width * plane->height);
+  for (y = 0; y < plane->height; y++)
+    memcpy (f->data + (gsize) y * plane->width,
+        plane->data + (gsize) y * plane->stride, plane->width);
+  if (f->features) {
+    bg_features_free (f->features);
+    f->features = NULL;
+  }
+  st->next_kept = (st->next_kept + 1) % STATION_FRAMES;
+  st->n_kept = MIN (st->n_kept + 1, STATION_FRAMES);
+}
+
+BgStatus
+bg_session_add_frame (BgSession * session, const BgPlane * plane,
+    double position_m, BgReference * ref)
+{
+  Station *st = NULL;
+  BgReference found;
+  BgStatus status;
+
+  if (session == NULL || !isfinite (position_m)
+      || bg_plane_check (plane) != BG_OK)
+    return BG_E_INVALID;
+  /* Sizes from frames of different resolutions are not comparable. */
+  if (session->stations->len > 0 &&
+      (plane->width != session->width || plane->height != session->height))
+    return BG_E_INVALID;
+
+  if (session->stations->len > 0) {
+    st = g_ptr_array_index (session->stations, session->stations->len - 1);
+    if (fabs (st->position_m - position_m) > SAME_POSITION_M)
+      st = NULL;
+  }
+  if (st == NULL) {
+    st = station_new (position_m);
+    g_ptr_array_add (session->stations, st);
+  }
+  session->width = plane->width;
+  session->height = plane->height;
+
+  status = bg_detect_reference (plane, &session->config.detect, &found);
+  if (status == BG_OK) {
+    g_array_append_val (st->sizes, found.long_px);
+    if (ref)
+      *ref = found;
+  }
+  st->frames++;
+  station_keep_frame (st, plane);
+  return status;
+}
+
+int
+bg_session_n_stations (const BgSession * session)
+{
+  return session ? (int) session->stations->len : 0;
+}
+
+static int
+cmp_double (gconstpointer a, gconstpointer b)
+{
+  double x = *(const double *) a, y = *(const double *) b;
+  return (x > y) - (x < y);
+}
+
+/* Median and a robust 1-sigma of the median (1.4826 MAD / sqrt n). */
+static double
+median_of (const double *v, int n, double *sigma_of_median)
+{
+  double *tmp = g_memdup2 (v, sizeof (double) * n);
+  double med, mad;
+  int i;
+
+  qsort (tmp, n, sizeof (double), cmp_double);
+  med = n % 2 ? tmp[n / 2] : 0.5 * (tmp[n / 2 - 1] + tmp[n / 2]);
+  for (i = 0; i < n; i++)
+    tmp[i] = fabs (tmp[i] - med);
+  qsort (tmp, n, sizeof (double), cmp_double);
+  mad = n % 2 ? tmp[n / 2] : 0.5 * (tmp[n / 2 - 1] + tmp[n / 2]);
+  if (sigma_of_median)
+    *sigma_of_median = 1.4826 * mad / sqrt (n);
+  g_free (tmp);
+  return med;
+}
+
+static void
+station_reference (const BgSession * s, const Station * st, double *px,
+    double *sigma)
+{
+  double spread = 0;
+  int n = st->sizes->len;
+
+  if (n == 0) {
+    *px = *sigma = 0;
+    return;
+  }
+  *px = median_of ((const double *) st->sizes->data, n, &spread);
+  /* One measurement errs by size_sigma_px; n of them average that down,
+   * unless their scatter says the error is larger. */
+  *sigma = MAX (s->config.size_sigma_px / sqrt (n), spread);
+}
+
+BgStatus
+bg_session_station (const BgSession * session, int index, BgStationInfo * info)
+{
+  const Station *st;
+
+  if (session == NULL || info == NULL || index < 0
+      || index >= (int) session->stations->len)
+    return BG_E_INVALID;
+  st = g_ptr_array_index (session->stations, index);
+  info->position_m = st->position_m;
+  info->frames = st->frames;
+  info->reference_frames = st->sizes->len;
+  station_reference (session, st, &info->reference_px,
+      &info->reference_sigma_px);
+  info->scale = st->scale;
+  return BG_OK;
+}
+
+static BgFeatures *
+frame_features (BgSession * s, Frame * f)
+{
+  if (f->features == NULL) {
+    BgPlane p = { f->data, s->width, s->height, s->width };
+    f->features = bg_features_extract (&p, &s->config.features);
+  }
+  return f->features;
+}
+
+/* Scale from station a to station b: the median over pairs of kept frames.
+ * Its sigma is the larger of the matcher's own (averaged over the pairs)
+ * and the scatter of the pairs. */
+static BgStatus
+features_scale (BgSession * s, Station * a, Station * b, double *scale,
+    double *sigma, int *min_inliers)
+{
+  double scales[STATION_FRAMES], sigmas[STATION_FRAMES];
+  int n = 0, i, pairs = MIN (a->n_kept, b->n_kept);
+  double spread, sig;
+
+  *min_inliers = G_MAXINT;
+  for (i = 0; i < pairs; i++) {
+    BgFeatures *fa = frame_features (s, &a->kept[i]);
+    BgFeatures *fb = frame_features (s, &b->kept[i]);
+    BgScale sc;
+
+    if (fa == NULL || fb == NULL || bg_features_scale (fa, fb, &sc) != BG_OK)
+      continue;
+    scales[n] = sc.scale;
+    sigmas[n] = sc.scale_sigma;
+    *min_inliers = MIN (*min_inliers, sc.inliers);
+    n++;
+  }
+  if (n == 0)
+    return BG_E_NOT_FOUND;
+  *scale = median_of (scales, n, &spread);
+  sig = median_of (sigmas, n, NULL) / sqrt (n);
+  *sigma = MAX (sig, spread);
+  return BG_OK;
+}
+
+/* Fills @st (n entries) with the feature scale of each station relative to
+ * station 0, chaining through the previous station where a direct match
+ * fails (large scale changes over many stations). */
+static BgStatus
+fill_feature_stations (BgSession * s, BgStation * fit_in, int *min_inliers)
+{
+  Station *s0 = g_ptr_array_index (s->stations, 0);
+  guint i;
+
+  *min_inliers = G_MAXINT;
+  fit_in[0].position_m = s0->position_m;
+  fit_in[0].size = 1.0;
+  s0->scale = 1.0;
+
+  for (i = 1; i < s->stations->len; i++) {
+    Station *st = g_ptr_array_index (s->stations, i);
+    Station *prev = g_ptr_array_index (s->stations, i - 1);
+    double sc, sig;
+    int inl;
+
+    if (features_scale (s, s0, st, &sc, &sig, &inl) != BG_OK) {
+      double step, step_sig;
+
+      if (i == 1 || features_scale (s, prev, st, &step, &step_sig,
+              &inl) != BG_OK)
+        return BG_E_NOT_FOUND;
+      sc = fit_in[i - 1].size * step;
+      sig = hypot (fit_in[i - 1].size_sigma * step,
+          fit_in[i - 1].size * step_sig);
+    }
+    fit_in[i].position_m = st->position_m;
+    fit_in[i].size = sc;
+    fit_in[i].size_sigma = sig;
+    st->scale = sc;
+    *min_inliers = MIN (*min_inliers, inl);
+  }
+  /* A ratio's error belongs to both of its frames: split it so that two
+   * stations give sigma_d/d = (d/m - 1) sigma_s/s, as in the GUIDE. */
+  fit_in[0].size_sigma = fit_in[1].size_sigma / G_SQRT2;
+  for (i = 1; i < s->stations->len; i++)
+    fit_in[i].size_sigma /= G_SQRT2;
+  return BG_OK;
+}
+
+static BgStatus
+fill_contour_stations (BgSession * s, BgStation * fit_in)
+{
+  guint i;
+
+  for (i = 0; i < s->stations->len; i++) {
+    Station *st = g_ptr_array_index (s->stations, i);
+
+    station_reference (s, st, &fit_in[i].size, &fit_in[i].size_sigma);
+    if (fit_in[i].size <= 0)
+      return BG_E_NOT_FOUND;
+    fit_in[i].position_m = st->position_m;
+  }
+  for (i = 0; i < s->stations->len; i++) {
+    Station *st = g_ptr_array_index (s->stations, i);
+    st->scale = fit_in[i].size / fit_in[0].size;
+  }
+  return BG_OK;
+}
+
+static void
+fill_scale (BgSession * s, const BgFit * fit, BgEstimate * e)
+{
+  const Station *last = g_ptr_array_index (s->stations,
+      s->stations->len - 1);
+  double ref_px, ref_sigma, f = 0, v;
+  gboolean focal_given = s->config.focal_px > 0;
+
+  station_reference (s, last, &ref_px, &ref_sigma);
+  e->reference_px = ref_px;
+
+  /* Eq. 4: a reference of known size seen at a known distance gives f. */
+  if (!focal_given && s->config.reference_mm > 0 && ref_px > 0 &&
+      bg_focal_from_reference (ref_px, fit->distance_last_m,
+          s->config.reference_mm, &v) == BG_OK) {
+    s->calibrated_focal_px = v;
+    e->focal_calibrated = 1;
+  }
+  f = focal_given ? s->config.focal_px : s->calibrated_focal_px;
+  e->focal_px = f;
+  if (f > 0 && bg_ppm_from_focal (f, fit->distance_last_m, &v) == BG_OK)
+    e->ppm = v;
+  /* Eq. 5: the reference's real size, a check when f came from elsewhere. */
+  if (f > 0 && ref_px > 0 &&
+      bg_object_size (ref_px, fit->distance_last_m, f, &v) == BG_OK)
+    e->object_mm = v;
+}
+
+BgStatus
+bg_session_estimate (BgSession * session, BgEstimate * e)
+{
+  BgStation *fit_in;
+  BgFit fit;
+  BgStatus status = BG_E_TOO_FEW;
+  BgMethod method;
+  int n, inliers = 0;
+
+  if (e == NULL)
+    return BG_E_INVALID;
+  memset (e, 0, sizeof (*e));
+  if (session == NULL) {
+    e->reason = BG_E_INVALID;
+    return e->reason;
+  }
+  n = session->stations->len;
+  e->stations = n;
+  method = session->config.method;
+  e->method = method;
+  if (n < 2) {
+    e->reason = BG_E_TOO_FEW;
+    return e->reason;
+  }
+
+  fit_in = g_new0 (BgStation, n);
+  if (method != BG_METHOD_CONTOUR) {
+    status = fill_feature_stations (session, fit_in, &inliers);
+    if (method == BG_METHOD_AUTO && (status != BG_OK
+            || inliers < AUTO_MIN_INLIERS))
+      status = BG_E_NOT_FOUND;
+    if (status == BG_OK) {
+      e->method = BG_METHOD_FEATURES;
+      status = bg_fit_stations (fit_in, n, &fit);
+    }
+  }
+  if (method == BG_METHOD_CONTOUR ||
+      (method == BG_METHOD_AUTO && e->method != BG_METHOD_FEATURES)) {
+    e->method = BG_METHOD_CONTOUR;
+    status = fill_contour_stations (session, fit_in);
+    if (status == BG_OK)
+      status = bg_fit_stations (fit_in, n, &fit);
+  }
+  g_free (fit_in);
+
+  e->reason = status;
+  if (status != BG_OK)
+    return status;
+
+  e->valid = 1;
+  e->distance_m = fit.distance_last_m;
+  e->distance_first_m = fit.distance_first_m;
+  e->uncertainty_m = fit.sigma_last_m;
+  e->uncertainty_first_m = fit.sigma_first_m;
+  e->travel_m = fit.travel_m;
+  e->short_travel = fit.short_travel;
+  fill_scale (session, &fit, e);
+  return BG_OK;
+}

@@ -1,1 +1,5 @@
-# command-line tools
+boregrid_measure = executable('boregrid-measure',
+  'boregrid-measure.c', 'overlay-png.c',
+  dependencies : [boregrid_dep, glib_dep, json_dep, cairo_dep, math_dep],
+  install : true,
+)

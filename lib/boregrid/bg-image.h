@@ -40,5 +40,12 @@ BG_API void bg_image_free (BgImage * image);
 /* The image as a plane; valid while the image lives. */
 BG_API BgPlane bg_image_plane (const BgImage * image);
 
+/* Loads @path as 32-bit BGRx (little-endian xRGB, cairo's RGB24), for
+ * drawing on a still. Same errors as bg_image_load_gray(). */
+BG_API BgImage *bg_image_load_bgrx (const char *path, BgStatus * status);
+/* Pixels of an image: 1 byte per pixel (grey) or 4 (BGRx). */
+BG_API uint8_t *bg_image_pixels (BgImage * image, int *width, int *height,
+    int *stride, int *channels);
+
 BG_END_DECLS
 #endif

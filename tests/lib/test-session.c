@@ -1,0 +1,389 @@
+/* boregrid: tests of the measurement session over synthetic frames.
+ * SPDX-License-Identifier: LGPL-2.1-or-later */
+#include <math.h>
+#include <check.h>
+#include <glib.h>
+
+#include "synth.h"
+
+/* The scene of these tests: 1600x1200, f = 1400 px, the paper's 27 x 13 mm
+ * plate. At 0.30 m the plate's long side is 1400 * 27 / 300 = 126 px. */
+#define FOCAL 1400.0
+#define PLATE_MM 27.0
+
+static void
+scene_at (BgSynthScene * s, double distance_m)
+{
+  bg_synth_scene_init (s);
+  s->distance_m = distance_m;
+  s->noise_sigma = 2.0;
+}
+
+/* Renders @s and adds it to @session at @position_m. */
+static BgStatus
+add_render (BgSession * session, const BgSynthScene * s, double position_m,
+    BgReference * ref)
+{
+  uint8_t *data = bg_synth_render (s);
+  BgPlane plane = bg_synth_plane (s, data);
+  BgStatus st = bg_session_add_frame (session, &plane, position_m, ref);
+
+  g_free (data);
+  return st;
+}
+
+/* Adds one approach: stations at @positions (metres of insertion), the
+ * plane at @d0 when the position is 0. */
+static void
+add_approach (BgSession * session, double d0, const double *positions,
+    int n, int frames_per_station)
+{
+  int i, k;
+
+  for (i = 0; i < n; i++) {
+    for (k = 0; k < frames_per_station; k++) {
+      BgSynthScene s;
+
+      scene_at (&s, d0 - positions[i]);
+      s.noise_seed = 1000 * i + k + 1;
+      add_render (session, &s, positions[i], NULL);
+    }
+  }
+}
+
+static BgSession *
+session_with (BgMethod method, double focal_px, double reference_mm)
+{
+  BgSessionConfig c;
+  BgSession *s;
+
+  bg_session_config_init (&c);
+  c.method = method;
+  c.focal_px = focal_px;
+  c.reference_mm = reference_mm;
+  s = bg_session_new (&c);
+  ck_assert_ptr_nonnull (s);
+  return s;
+}
+
+/* Two stations, contour method: eq. 3 over the plate. The session reports
+ * sigma_d = d (d/m - 1) sqrt(2) 0.5 px / a, i.e. about 0.30 * 5 * 1.41 *
+ * 0.5 / 126 = 8 mm at the first station. The true error must be within 3
+ * of those sigmas, and the sigma itself must be the one the geometry gives
+ * (within 25 %: a and b differ from 126 px and 151 px by the fit). */
+START_TEST (test_contour_two_stations)
+{
+  const double pos[] = { 0.0, 0.05 };
+  BgSession *s = session_with (BG_METHOD_CONTOUR, 0, 0);
+  BgEstimate e;
+  double expect_sigma;
+
+  add_approach (s, 0.30, pos, 2, 1);
+  ck_assert_int_eq (bg_session_n_stations (s), 2);
+  ck_assert_int_eq (bg_session_estimate (s, &e), BG_OK);
+  ck_assert (e.valid);
+  ck_assert_int_eq (e.method, BG_METHOD_CONTOUR);
+  ck_assert_int_eq (e.stations, 2);
+  ck_assert_double_eq_tol (e.travel_m, 0.05, 1e-12);
+
+  expect_sigma = 0.30 * (0.30 / 0.05 - 1) * hypot (0.5 / 126.0, 0.5 / 151.2);
+  ck_assert_double_eq_tol (e.uncertainty_first_m, expect_sigma,
+      0.25 * expect_sigma);
+  ck_assert_double_le (fabs (e.distance_first_m - 0.30),
+      3 * e.uncertainty_first_m);
+  ck_assert_double_le (fabs (e.distance_m - 0.25), 3 * e.uncertainty_m);
+  /* No focal length and no reference size: no scale. */
+  ck_assert_double_eq (e.ppm, 0);
+  ck_assert_double_eq (e.focal_px, 0);
+  bg_session_free (s);
+}
+
+END_TEST
+/* Three frames per station combine by the median: the per-station sigma
+ * falls by sqrt(3) against one frame, and the estimate stays within 3
+ * sigma. */
+START_TEST (test_contour_frames_per_station)
+{
+  const double pos[] = { 0.0, 0.05 };
+  BgSession *one = session_with (BG_METHOD_CONTOUR, 0, 0);
+  BgSession *three = session_with (BG_METHOD_CONTOUR, 0, 0);
+  BgEstimate e1, e3;
+  BgStationInfo info;
+
+  add_approach (one, 0.30, pos, 2, 1);
+  add_approach (three, 0.30, pos, 2, 3);
+  ck_assert_int_eq (bg_session_estimate (one, &e1), BG_OK);
+  ck_assert_int_eq (bg_session_estimate (three, &e3), BG_OK);
+  ck_assert_int_eq (bg_session_n_stations (three), 2);
+  ck_assert_int_eq (bg_session_station (three, 1, &info), BG_OK);
+  ck_assert_int_eq (info.frames, 3);
+  ck_assert_int_eq (info.reference_frames, 3);
+  ck_assert_double_eq_tol (info.position_m, 0.05, 1e-12);
+  ck_assert_double_le (e3.uncertainty_first_m,
+      e1.uncertainty_first_m / sqrt (3) * 1.05 + 1e-9);
+  ck_assert_double_le (fabs (e3.distance_first_m - 0.30),
+      3 * e3.uncertainty_first_m + 1e-9);
+  bg_session_free (one);
+  bg_session_free (three);
+}
+
+END_TEST
+/* Features over six stations of 2 cm: every detail of the textured plane
+ * contributes, so the scale is far more precise than one contour. The
+ * true error must lie within 3 reported sigma, and the reported sigma must
+ * beat the contour estimate of the same frames. */
+START_TEST (test_features_six_stations)
+{
+  const double pos[] = { 0.0, 0.02, 0.04, 0.06, 0.08, 0.10 };
+  BgSession *f = session_with (BG_METHOD_FEATURES, FOCAL, 0);
+  BgSession *c = session_with (BG_METHOD_CONTOUR, FOCAL, 0);
+  BgEstimate ef, ec;
+
+  add_approach (f, 0.30, pos, 6, 1);
+  add_approach (c, 0.30, pos, 6, 1);
+  ck_assert_int_eq (bg_session_estimate (f, &ef), BG_OK);
+  ck_assert_int_eq (bg_session_estimate (c, &ec), BG_OK);
+  ck_assert_int_eq (ef.method, BG_METHOD_FEATURES);
+  ck_assert_int_eq (ef.stations, 6);
+  ck_assert_double_le (fabs (ef.distance_m - 0.20), 3 * ef.uncertainty_m);
+  ck_assert_double_le (fabs (ef.distance_first_m - 0.30),
+      3 * ef.uncertainty_first_m);
+  ck_assert_double_lt (ef.uncertainty_m, ec.uncertainty_m);
+  /* With f known, ppm = f / d at the last station. */
+  ck_assert_double_eq_tol (ef.ppm, FOCAL / (ef.distance_m * 1000), 1e-9);
+  bg_session_free (f);
+  bg_session_free (c);
+}
+
+END_TEST
+/* AUTO picks features on a textured plane. */
+START_TEST (test_auto_picks_features)
+{
+  const double pos[] = { 0.0, 0.05 };
+  BgSession *s = session_with (BG_METHOD_AUTO, 0, 0);
+  BgEstimate e;
+
+  add_approach (s, 0.30, pos, 2, 1);
+  ck_assert_int_eq (bg_session_estimate (s, &e), BG_OK);
+  ck_assert_int_eq (e.method, BG_METHOD_FEATURES);
+  ck_assert_double_le (fabs (e.distance_first_m - 0.30),
+      3 * e.uncertainty_first_m);
+  bg_session_free (s);
+}
+
+END_TEST
+/* AUTO falls back to the contour on a textureless plane. */
+START_TEST (test_auto_falls_back_to_contour)
+{
+  BgSession *s = session_with (BG_METHOD_AUTO, 0, 0);
+  BgSynthScene sc;
+  BgEstimate e;
+
+  scene_at (&sc, 0.30);
+  sc.texture = 0;
+  add_render (s, &sc, 0.0, NULL);
+  sc.distance_m = 0.25;
+  add_render (s, &sc, 0.05, NULL);
+  ck_assert_int_eq (bg_session_estimate (s, &e), BG_OK);
+  ck_assert_int_eq (e.method, BG_METHOD_CONTOUR);
+  ck_assert_double_le (fabs (e.distance_first_m - 0.30),
+      3 * e.uncertainty_first_m);
+  bg_session_free (s);
+}
+
+END_TEST
+/* A reference of known size calibrates f (eq. 4): f = a d / h. Its error
+ * is that of d (the size error of a itself is 0.5/151 = 0.3 %), so f must
+ * be within 3 sigma_d / d of the truth. ppm then is f / d = a / h. */
+START_TEST (test_reference_calibrates_focal)
+{
+  const double pos[] = { 0.0, 0.05 };
+  BgSession *s = session_with (BG_METHOD_CONTOUR, 0, PLATE_MM);
+  BgEstimate e;
+  double rel;
+
+  add_approach (s, 0.30, pos, 2, 1);
+  ck_assert_int_eq (bg_session_estimate (s, &e), BG_OK);
+  ck_assert (e.focal_calibrated);
+  rel = 3 * e.uncertainty_m / e.distance_m + 0.5 / 151.2;
+  ck_assert_double_eq_tol (e.focal_px, FOCAL, rel * FOCAL);
+  ck_assert_double_eq_tol (e.ppm, e.reference_px / PLATE_MM, 1e-9);
+  ck_assert_double_eq_tol (e.object_mm, PLATE_MM, 1e-9);
+
+  /* The calibration outlives a reset: without the reference in view a
+   * later approach still has a scale. */
+  bg_session_reset (s);
+  ck_assert_int_eq (bg_session_n_stations (s), 0);
+  ck_assert_int_eq (bg_session_set_reference (s, 0), BG_OK);
+  add_approach (s, 0.30, pos, 2, 1);
+  ck_assert_int_eq (bg_session_estimate (s, &e), BG_OK);
+  ck_assert (!e.focal_calibrated);
+  ck_assert_double_gt (e.focal_px, 0);
+  ck_assert_double_gt (e.ppm, 0);
+  bg_session_free (s);
+}
+
+END_TEST
+/* With f known, eq. 5 measures the plate: h = a d / f, within the relative
+ * error of d plus that of a. */
+START_TEST (test_object_size_from_focal)
+{
+  const double pos[] = { 0.0, 0.05 };
+  BgSession *s = session_with (BG_METHOD_CONTOUR, FOCAL, 0);
+  BgEstimate e;
+  double rel;
+
+  add_approach (s, 0.30, pos, 2, 1);
+  ck_assert_int_eq (bg_session_estimate (s, &e), BG_OK);
+  ck_assert (!e.focal_calibrated);
+  rel = 3 * e.uncertainty_m / e.distance_m + 3 * 0.5 / 151.2;
+  ck_assert_double_eq_tol (e.object_mm, PLATE_MM, rel * PLATE_MM);
+  bg_session_free (s);
+}
+
+END_TEST
+START_TEST (test_no_reference)
+{
+  BgSession *s = session_with (BG_METHOD_CONTOUR, 0, 0);
+  BgSynthScene sc;
+  BgEstimate e;
+
+  scene_at (&sc, 0.30);
+  sc.plate_long_mm = 0;
+  sc.texture = 0;
+  ck_assert_int_eq (add_render (s, &sc, 0.0, NULL), BG_E_NOT_FOUND);
+  sc.distance_m = 0.25;
+  ck_assert_int_eq (add_render (s, &sc, 0.05, NULL), BG_E_NOT_FOUND);
+  ck_assert_int_eq (bg_session_estimate (s, &e), BG_E_NOT_FOUND);
+  ck_assert (!e.valid);
+  ck_assert_int_eq (e.reason, BG_E_NOT_FOUND);
+  ck_assert (isfinite (e.distance_m) && e.distance_m == 0);
+  bg_session_free (s);
+}
+
+END_TEST
+/* The same view at two positions: the scope did not really move. */
+START_TEST (test_no_change)
+{
+  BgMethod methods[] = { BG_METHOD_CONTOUR, BG_METHOD_FEATURES };
+  int i;
+
+  for (i = 0; i < 2; i++) {
+    BgSession *s = session_with (methods[i], 0, 0);
+    BgSynthScene sc;
+    BgEstimate e;
+
+    scene_at (&sc, 0.30);
+    add_render (s, &sc, 0.0, NULL);
+    sc.noise_seed = 77;
+    add_render (s, &sc, 0.05, NULL);
+    ck_assert_int_eq (bg_session_estimate (s, &e), BG_E_NO_CHANGE);
+    ck_assert (!e.valid);
+    bg_session_free (s);
+  }
+}
+
+END_TEST
+/* Travel says "toward", the view says "away". */
+START_TEST (test_wrong_direction)
+{
+  BgMethod methods[] = { BG_METHOD_CONTOUR, BG_METHOD_FEATURES };
+  int i;
+
+  for (i = 0; i < 2; i++) {
+    BgSession *s = session_with (methods[i], 0, 0);
+    BgSynthScene sc;
+    BgEstimate e;
+
+    scene_at (&sc, 0.25);
+    add_render (s, &sc, 0.0, NULL);
+    sc.distance_m = 0.30;
+    add_render (s, &sc, 0.05, NULL);
+    ck_assert_int_eq (bg_session_estimate (s, &e), BG_E_DIRECTION);
+    ck_assert (!e.valid);
+    bg_session_free (s);
+  }
+}
+
+END_TEST
+START_TEST (test_too_few_and_bad_input)
+{
+  BgSession *s = session_with (BG_METHOD_AUTO, 0, 0);
+  BgSessionConfig c;
+  BgSynthScene sc;
+  BgEstimate e;
+  uint8_t *data;
+  BgPlane plane;
+
+  ck_assert_int_eq (bg_session_estimate (s, &e), BG_E_TOO_FEW);
+  scene_at (&sc, 0.30);
+  add_render (s, &sc, 0.0, NULL);
+  add_render (s, &sc, 0.0, NULL);
+  ck_assert_int_eq (bg_session_n_stations (s), 1);
+  ck_assert_int_eq (bg_session_estimate (s, &e), BG_E_TOO_FEW);
+  ck_assert (!e.valid);
+
+  /* A frame of another size does not join the session. */
+  sc.width = 800;
+  sc.height = 600;
+  data = bg_synth_render (&sc);
+  plane = bg_synth_plane (&sc, data);
+  ck_assert_int_eq (bg_session_add_frame (s, &plane, 0.05, NULL), BG_E_INVALID);
+  ck_assert_int_eq (bg_session_add_frame (s, &plane, NAN, NULL), BG_E_INVALID);
+  plane.data = NULL;
+  ck_assert_int_eq (bg_session_add_frame (s, &plane, 0.05, NULL), BG_E_INVALID);
+  g_free (data);
+  ck_assert_int_eq (bg_session_n_stations (s), 1);
+
+  ck_assert_int_eq (bg_session_set_focal (s, -1), BG_E_INVALID);
+  ck_assert_int_eq (bg_session_set_focal (s, INFINITY), BG_E_INVALID);
+  ck_assert_int_eq (bg_session_set_reference (s, NAN), BG_E_INVALID);
+  ck_assert_int_eq (bg_session_set_method (s, (BgMethod) 42), BG_E_INVALID);
+  ck_assert_int_eq (bg_session_station (s, 5, &(BgStationInfo) {
+          0}
+      ), BG_E_INVALID);
+  bg_session_free (s);
+
+  bg_session_config_init (&c);
+  c.size_sigma_px = 0;
+  ck_assert_ptr_null (bg_session_new (&c));
+  bg_session_config_init (&c);
+  c.focal_px = NAN;
+  ck_assert_ptr_null (bg_session_new (&c));
+  ck_assert_int_eq (bg_session_estimate (NULL, &e), BG_E_INVALID);
+  bg_session_free (NULL);
+}
+
+END_TEST static Suite *
+session_suite (void)
+{
+  Suite *s = suite_create ("session");
+  TCase *tc = tcase_create ("session");
+
+  tcase_set_timeout (tc, 240);
+  tcase_add_test (tc, test_contour_two_stations);
+  tcase_add_test (tc, test_contour_frames_per_station);
+  tcase_add_test (tc, test_features_six_stations);
+  tcase_add_test (tc, test_auto_picks_features);
+  tcase_add_test (tc, test_auto_falls_back_to_contour);
+  tcase_add_test (tc, test_reference_calibrates_focal);
+  tcase_add_test (tc, test_object_size_from_focal);
+  tcase_add_test (tc, test_no_reference);
+  tcase_add_test (tc, test_no_change);
+  tcase_add_test (tc, test_wrong_direction);
+  tcase_add_test (tc, test_too_few_and_bad_input);
+  suite_add_tcase (s, tc);
+  return s;
+}
+
+int
+main (void)
+{
+  SRunner *sr = srunner_create (session_suite ());
+  int failed;
+
+  srunner_run_all (sr, CK_NORMAL);
+  failed = srunner_ntests_failed (sr);
+  srunner_free (sr);
+  return failed ? 1 : 0;
+}
