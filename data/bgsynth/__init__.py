@@ -1,0 +1,1 @@
+"""Synthetic borescope frames with exact ground truth (boregrid test data)."""
