@@ -253,32 +253,97 @@ shape_distance (const Shape * sh, double x, double y)
   return out + MIN (MAX (lx, ly), 0.0);
 }
 
+/* Area of { (x, y) in [0,1]^2 : a x + b y <= c }, exactly: the box-filtered
+ * half-plane, a piecewise quadratic in c. */
+static double
+half_plane_area (double a, double b, double c)
+{
+  double t;
+
+  if (a < 0) {
+    c -= a;
+    a = -a;
+  }
+  if (b < 0) {
+    c -= b;
+    b = -b;
+  }
+  if (b > a) {
+    t = a;
+    a = b;
+    b = t;
+  }
+  if (a <= 0.0)
+    return c >= 0.0 ? 1.0 : 0.0;
+  if (b < 1e-9 * a)
+    return CLAMP (c / a, 0.0, 1.0);
+#define R(x) ((x) > 0.0 ? 0.5 * (x) * (x) : 0.0)
+  t = (R (c) - R (c - a) - R (c - b) + R (c - a - b)) / (a * b);
+#undef R
+  return CLAMP (t, 0.0, 1.0);
+}
+
 /* Fraction of the pixel inside @sh. @px holds the plane coordinates of the
- * pixel's four corners (tl, tr, bl, br); sub-samples interpolate them
- * bilinearly (perspective is affine to high precision across one pixel). */
+ * pixel's four corners (tl, tr, bl, br); across one pixel the perspective
+ * map is affine to high precision, P = P0 + alpha E1 + beta E2. A pixel
+ * crossed by one straight edge (or by a disc's rim, taken as its tangent)
+ * gets its exact area; near a rectangle's corner, ss x ss samples in a
+ * sheared grid (distinct x and y offsets) give it to 1/ss^2. */
 static double
 shape_coverage (const Shape * sh, const double px[8], double xc, double yc,
     double footprint, int ss)
 {
   double d = shape_distance (sh, xc, yc);
+  double e1x = 0.5 * (px[2] - px[0] + px[6] - px[4]);
+  double e1y = 0.5 * (px[3] - px[1] + px[7] - px[5]);
+  double e2x = 0.5 * (px[4] - px[0] + px[6] - px[2]);
+  double e2y = 0.5 * (px[5] - px[1] + px[7] - px[3]);
+  double p0x = xc - 0.5 * (e1x + e2x), p0y = yc - 0.5 * (e1y + e2y);
+  double mx, my, lim;
   int i, j, in = 0;
 
   if (d >= footprint)
     return 0.0;
   if (d <= -footprint)
     return 1.0;
-  for (j = 0; j < ss; j++) {
-    double b = (j + 0.5) / ss;
-    for (i = 0; i < ss; i++) {
-      double a = (i + 0.5) / ss;
-      double x = (1 - b) * ((1 - a) * px[0] + a * px[2])
-          + b * ((1 - a) * px[4] + a * px[6]);
-      double y = (1 - b) * ((1 - a) * px[1] + a * px[3])
-          + b * ((1 - a) * px[5] + a * px[7]);
-      in += shape_distance (sh, x, y) < 0.0;
+
+  if (sh->kind == BG_SYNTH_DISC) {
+    double r = hypot (xc - sh->x, yc - sh->y);
+    if (r < 1e-12)
+      return 1.0;
+    mx = (xc - sh->x) / r;
+    my = (yc - sh->y) / r;
+    lim = mx * sh->x + my * sh->y + sh->hl;
+  } else {
+    double dx = xc - sh->x, dy = yc - sh->y;
+    double lx = dx * sh->c + dy * sh->s, ly = -dx * sh->s + dy * sh->c;
+    gboolean near_x = fabs (fabs (lx) - sh->hl) < footprint;
+    gboolean near_y = fabs (fabs (ly) - sh->hs) < footprint;
+
+    if (near_x && near_y) {
+      for (j = 0; j < ss; j++)
+        for (i = 0; i < ss; i++) {
+          double a = (i + (j + 0.5) / ss) / ss, b = (j + (i + 0.5) / ss) / ss;
+          in += shape_distance (sh, p0x + a * e1x + b * e2x,
+              p0y + a * e1y + b * e2y) < 0.0;
+        }
+      return in / (double) (ss * ss);
+    }
+    if (near_x) {
+      double sg = lx > 0 ? 1.0 : -1.0;
+      mx = sg * sh->c;
+      my = sg * sh->s;
+      lim = mx * sh->x + my * sh->y + sh->hl;
+    } else {
+      double sg = ly > 0 ? 1.0 : -1.0;
+      mx = -sg * sh->s;
+      my = sg * sh->c;
+      lim = mx * sh->x + my * sh->y + sh->hs;
     }
   }
-  return in / (double) (ss * ss);
+  /* m . (P0 + alpha E1 + beta E2) <= lim */
+  return half_plane_area (mx * e1x + my * e1y, mx * e2x + my * e2y,
+      lim - (mx * p0x + my * p0y));
 }
 
 static double
@@ -301,7 +366,10 @@ glare_apply (const BgSynthGlare * g, double v, int u, int w, int ss)
     return 255.0;
   for (j = 0; j < ss; j++)
     for (i = 0; i < ss; i++) {
-      double x = u + (i + 0.5) / ss - g->x_px, y = w + (j + 0.5) / ss - g->y_px;
+      double a = (i + (j + 0.5) / ss) / ss, b = (j + (i + 0.5) / ss) / ss;
+      double x, y;
+      x = u + a - g->x_px;
+      y = w + b - g->y_px;
       in += x * x + y * y < g->radius_px * g->radius_px;
     }
   cov = in / (double) (ss * ss);

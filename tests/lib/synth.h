@@ -4,7 +4,8 @@
  * share code with it. A pinhole camera looks at a plane; the plane carries
  * a procedural texture, a rectangular reference plate and optional clutter
  * shapes; glare blobs and Gaussian noise are added in the image.
- * Edges are supersampled, so sizes are true to a small fraction of a pixel.
+ * Edge pixels get their exact area coverage (anti-aliased as a camera's
+ * pixel integrates light), so sizes are true to a small fraction of a pixel.
  *
  * Coordinates:
  *  - image: x right, y down, pixel centres at integer + 0.5 (the centre of
@@ -101,7 +102,9 @@ typedef struct
   double noise_sigma;           /* Gaussian sensor noise, grey levels (0 = none) */
   guint32 noise_seed;
 
-  int supersample;              /* samples per axis on edge pixels, 1..16 */
+  int supersample;              /* samples per axis at a plate's corners and on
+                                 * glare rims, 1..16 (straight edges and disc
+                                 * rims get their exact pixel coverage) */
 } BgSynthScene;
 
 /* Defaults: a 1600x1200 frame, focal 1400 px, plane at 0.3 m with medium
