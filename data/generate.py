@@ -87,10 +87,10 @@ def cmd_video(a):
 def cmd_sample(a):
     from bgsynth import video
     os.makedirs(a.out, exist_ok=True)
-    s = K.make_scene("clean", 0.10, 0.02, 3, 1600, 1200, None, "brick", a.seed)
+    s = K.make_scene("clean", 0.10, 0.02, 3, 1600, 1200, None, "gravel", a.seed)
     s.optics.jpeg_quality = 90
-    K.write_sequence(s, os.path.join(a.out, "stills"), "jpg", "sample")
-    v = K.make_scene("clean", 0.10, 0.02, 3, 640, 480, None, "brick", a.seed)
+    K.write_sequence(s, a.out, "jpg", "sample")
+    v = K.make_scene("clean", 0.10, 0.02, 3, 640, 480, None, "gravel", a.seed)
     video.write_video(v, os.path.join(a.out, "approach.mp4"), fps=30, dwell_s=1.5,
                       move_s=0.0, bitrate_kbps=900)
     print(f"sample written to {a.out}")

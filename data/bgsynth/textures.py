@@ -29,6 +29,14 @@ PHOTOS = {
 }
 TEXTURES = sorted(PHOTOS) + ["noise", "metal"]
 
+# Grey-level std of the base layer and relative amplitude of the detail
+# layer: the soft, moderate contrast of an LED-lit surface seen through a
+# cheap lens. The plate (a 100-165 grey-level step at its dark border) stays
+# the strongest edge, so the paper's largest-contour rule can work on clean
+# scenes, as its Table 2 says it did; the features have plenty to match.
+CONTRAST = 18.0
+DETAIL = 0.10
+
 
 def skimage_data_dir():
     import skimage.data
@@ -191,7 +199,7 @@ def make_texture(name, seed=0):
     rng = np.random.default_rng([int(seed), 777])
     if name in PHOTOS:
         img = _read_photo(name)
-        base = _normalise(_tinted(img, PHOTOS[name][1]), mean=125, std=38)
+        base = _normalise(_tinted(img, PHOTOS[name][1]), mean=125, std=CONTRAST)
         dname = "grass" if name == "gravel" else "gravel"
         det = _normalise(_read_photo(dname), mean=128, std=40)
         if det.ndim == 3:
@@ -200,16 +208,17 @@ def make_texture(name, seed=0):
         tpm = img.shape[1] / 150.0
         dtile = _mirror_tile(det)
         dtpm = det.shape[1] / 25.0
-        return Texture(Layer(tile, tpm, (-41.3, -27.9)), Layer(dtile, dtpm, (3.7, 1.9)), 0.22,
+        return Texture(Layer(tile, tpm, (-41.3, -27.9)), Layer(dtile, dtpm, (3.7, 1.9)),
+                       DETAIL,
                        f"photo skimage.data {PHOTOS[name][0]} mirrored, "
                        f"{150:g} mm tile, detail {dname} {25:g} mm tile")
     if name == "noise":
         n = _fractal_noise(rng, 1024)
-        n = _normalise(n, 125, 40)
+        n = _normalise(n, 125, CONTRAST)
         base = _tinted(n, (0.85, 0.92, 1.0))
         d = _normalise(_fractal_noise(rng, 1024, beta=0.6), 128, 40)
         return Texture(Layer(base, 1024 / 200.0, (-61.0, -17.0)), Layer(d, 1024 / 30.0, (1.3, 2.1)),
-                       0.22, "procedural fractal value noise, 200 mm tile, "
+                       DETAIL, "procedural fractal value noise, 200 mm tile, "
                              "detail 30 mm tile")
     if name == "metal":
         s = _streaks(rng, 2048)
