@@ -1,0 +1,708 @@
+/* boregrid-rtsp-server: the measured stream over RTSP, one shared media so
+ * every client sees the same grid and the same distance estimates.
+ *
+ *   boregrid-rtsp-server [--device /dev/video0] [--port 8554]
+ *       [--mount /boregrid] [--address 127.0.0.1] [--socket PATH]
+ *
+ * Without a camera (no --device, or it cannot be opened) it serves the
+ * bundled sample clip, looped. Lines on stdin, or on the unix socket given
+ * with --socket, set the element on the running server:
+ *   travel 0.05   grid 2   ppm 4.2   status   quit
+ * each answered with "ok ..." or "error: ...". Every boregrid-distance
+ * message of the media is printed on stdout as one JSON line.
+ *
+ * Modelled on gst-rtsp-server's examples/test-launch.c.
+ * SPDX-License-Identifier: LGPL-2.1-or-later */
+#include <gst/gst.h>
+#include <gst/app/gstappsink.h>
+#include <gst/app/gstappsrc.h>
+#include <gst/rtsp-server/rtsp-server.h>
+#include <gio/gio.h>
+#include <gio/gunixsocketaddress.h>
+#include <glib-unix.h>
+#include <glib/gstdio.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "control.h"
+#include "message-json.h"
+
+#ifndef BG_SAMPLE_CLIP
+#define BG_SAMPLE_CLIP "data/sample/approach.mp4"
+#endif
+
+/* H.264 the clients can join at any time: an IDR every second, SPS/PPS with
+ * every IDR, no B-frames, no lookahead. */
+#define ENCODE \
+  "videoconvert ! " BG_ELEMENT_FACTORY " name=bg ! videoconvert ! " \
+  "x264enc tune=zerolatency speed-preset=ultrafast key-int-max=30 ! " \
+  "video/x-h264,profile=constrained-baseline ! " \
+  "rtph264pay name=pay0 pt=96 config-interval=-1"
+
+typedef struct
+{
+  GMainLoop *loop;
+  GObjectClass *bg_class;
+  const gchar *source;          /* device path or "sample" */
+  gchar *socket_path;
+
+  /* The looped sample feeding the media, when there is no camera. */
+  GstElement *producer;
+  GstCaps *sample_caps;
+  gboolean looping;
+
+  GMutex lock;                  /* guards everything below */
+  GstRTSPMedia *media;          /* the shared media, while prepared */
+  GstElement *bg;               /* boregrid inside it */
+  GstAppSrc *appsrc;            /* the sample's way into it */
+  GstStructure *settings;       /* last value set for each property */
+  guint clients;                /* connected now */
+  guint clients_served;         /* connected since start */
+  guint messages;
+} App;
+
+static GMutex print_lock;
+
+/* stdout carries replies and JSON lines from several threads: whole lines. */
+static void
+print_line (const gchar * line)
+{
+  g_mutex_lock (&print_lock);
+  fputs (line, stdout);
+  fputc ('\n', stdout);
+  fflush (stdout);
+  g_mutex_unlock (&print_lock);
+}
+
+/* ---- the fallback source: the sample decoded and looped ---------------- */
+
+static GstFlowReturn
+on_sample_frame (GstAppSink * sink, gpointer user_data)
+{
+  App *app = user_data;
+  GstSample *sample = gst_app_sink_pull_sample (sink);
+  GstAppSrc *src;
+  GstBuffer *buf;
+
+  if (!sample)
+    return GST_FLOW_EOS;
+  g_mutex_lock (&app->lock);
+  src = app->appsrc ? gst_object_ref (app->appsrc) : NULL;
+  g_mutex_unlock (&app->lock);
+  if (src) {
+    /* Same memory, no timestamps: the live appsrc stamps it with the
+     * media's running time, continuous across loops of the clip. */
+    buf = gst_buffer_copy (gst_sample_get_buffer (sample));
+    GST_BUFFER_PTS (buf) = GST_BUFFER_DTS (buf) = GST_CLOCK_TIME_NONE;
+    gst_app_src_push_buffer (src, buf);
+    gst_object_unref (src);
+  }
+  gst_sample_unref (sample);
+  return GST_FLOW_OK;
+}
+
+static gboolean
+on_producer_message (GstBus * bus, GstMessage * msg, gpointer user_data)
+{
+  App *app = user_data;
+  GError *err = NULL;
+  gchar *dbg = NULL;
+
+  switch (GST_MESSAGE_TYPE (msg)) {
+    case GST_MESSAGE_SEGMENT_DONE:
+      /* A non-flushing segment seek back to the start: the sink keeps its
+       * running time, so the loop is seamless. */
+      gst_element_seek (app->producer, 1.0, GST_FORMAT_TIME,
+          GST_SEEK_FLAG_SEGMENT, GST_SEEK_TYPE_SET, 0, GST_SEEK_TYPE_NONE, -1);
+      break;
+    case GST_MESSAGE_EOS:
+      /* Only when the segment seek was refused: restart with a flush. */
+      gst_element_seek_simple (app->producer, GST_FORMAT_TIME,
+          GST_SEEK_FLAG_FLUSH, 0);
+      break;
+    case GST_MESSAGE_ERROR:
+      gst_message_parse_error (msg, &err, &dbg);
+      g_printerr ("error: sample source: %s\n", err->message);
+      g_clear_error (&err);
+      g_free (dbg);
+      g_main_loop_quit (app->loop);
+      break;
+    default:
+      break;
+  }
+  return TRUE;
+}
+
+static gboolean
+producer_start (App * app, const gchar * clip, GError ** error)
+{
+  GstElement *file, *sink;
+  GstBus *bus;
+  GstMessage *msg;
+  GstPad *pad;
+  GstAppSinkCallbacks cb = { 0 };
+
+  cb.new_sample = on_sample_frame;
+  if (!g_file_test (clip, G_FILE_TEST_IS_REGULAR)) {
+    g_set_error (error, G_FILE_ERROR, G_FILE_ERROR_NOENT,
+        "no sample clip at %s (give --sample FILE or --device)", clip);
+    return FALSE;
+  }
+  app->producer = gst_parse_launch ("filesrc name=file ! decodebin ! "
+      "videoconvert ! video/x-raw,format=I420 ! "
+      "appsink name=sink sync=true max-buffers=2 drop=true", error);
+  if (!app->producer)
+    return FALSE;
+  file = gst_bin_get_by_name (GST_BIN (app->producer), "file");
+  g_object_set (file, "location", clip, NULL);
+  gst_object_unref (file);
+  sink = gst_bin_get_by_name (GST_BIN (app->producer), "sink");
+  gst_app_sink_set_callbacks (GST_APP_SINK (sink), &cb, app, NULL);
+
+  /* Preroll now, so a broken clip is an error at start, not per client. */
+  gst_element_set_state (app->producer, GST_STATE_PAUSED);
+  bus = gst_element_get_bus (app->producer);
+  msg = gst_bus_timed_pop_filtered (bus, 10 * GST_SECOND,
+      GST_MESSAGE_ASYNC_DONE | GST_MESSAGE_ERROR);
+  gst_object_unref (bus);
+  if (!msg || GST_MESSAGE_TYPE (msg) == GST_MESSAGE_ERROR) {
+    GError *err = NULL;
+    if (msg)
+      gst_message_parse_error (msg, &err, NULL);
+    g_set_error (error, GST_STREAM_ERROR, GST_STREAM_ERROR_FAILED,
+        "cannot play %s: %s", clip, err ? err->message : "timed out");
+    g_clear_error (&err);
+    if (msg)
+      gst_message_unref (msg);
+    gst_object_unref (sink);
+    return FALSE;
+  }
+  gst_message_unref (msg);
+
+  pad = gst_element_get_static_pad (sink, "sink");
+  app->sample_caps = gst_pad_get_current_caps (pad);
+  gst_object_unref (pad);
+  gst_object_unref (sink);
+
+  app->looping = gst_element_seek (app->producer, 1.0, GST_FORMAT_TIME,
+      GST_SEEK_FLAG_FLUSH | GST_SEEK_FLAG_SEGMENT, GST_SEEK_TYPE_SET, 0,
+      GST_SEEK_TYPE_NONE, -1);
+  bus = gst_element_get_bus (app->producer);
+  gst_bus_add_watch (bus, on_producer_message, app);
+  gst_object_unref (bus);
+  gst_element_set_state (app->producer, GST_STATE_PLAYING);
+  return TRUE;
+}
+
+/* A camera that is absent, busy or not a capture device gives a reason. */
+static gboolean
+device_usable (const gchar * device, gchar ** reason)
+{
+  GstElement *pipe = gst_pipeline_new (NULL);
+  GstElement *src = gst_element_factory_make ("v4l2src", NULL);
+  GstStateChangeReturn ret;
+  gboolean ok;
+
+  if (!src) {
+    *reason = g_strdup ("v4l2src is not installed");
+    gst_object_unref (pipe);
+    return FALSE;
+  }
+  g_object_set (src, "device", device, NULL);
+  gst_bin_add (GST_BIN (pipe), src);
+  ret = gst_element_set_state (pipe, GST_STATE_READY);
+  ok = ret != GST_STATE_CHANGE_FAILURE;
+  if (!ok) {
+    GstBus *bus = gst_element_get_bus (pipe);
+    GstMessage *msg = gst_bus_pop_filtered (bus, GST_MESSAGE_ERROR);
+    GError *err = NULL;
+    if (msg) {
+      gst_message_parse_error (msg, &err, NULL);
+      gst_message_unref (msg);
+    }
+    *reason = g_strdup (err ? err->message : "cannot open it");
+    g_clear_error (&err);
+    gst_object_unref (bus);
+  }
+  gst_element_set_state (pipe, GST_STATE_NULL);
+  gst_object_unref (pipe);
+  return ok;
+}
+
+/* ---- the shared media --------------------------------------------------- */
+
+static gboolean
+apply_setting (GQuark field, const GValue * value, gpointer user_data)
+{
+  g_object_set_property (G_OBJECT (user_data), g_quark_to_string (field),
+      value);
+  return TRUE;
+}
+
+static gboolean
+on_media_element_message (GstRTSPMedia * media, GstMessage * msg,
+    gpointer user_data)
+{
+  App *app = user_data;
+  const GstStructure *s = gst_message_get_structure (msg);
+  gchar *json;
+
+  if (!s || !gst_structure_has_name (s, "boregrid-distance"))
+    return TRUE;
+  g_mutex_lock (&app->lock);
+  app->messages++;
+  g_mutex_unlock (&app->lock);
+  json = bg_message_json (s);
+  print_line (json);
+  g_free (json);
+  return TRUE;
+}
+
+static gboolean
+on_media_warning (GstRTSPMedia * media, GstMessage * msg, gpointer user_data)
+{
+  GError *err = NULL;
+  const gchar *name = GST_OBJECT_NAME (GST_MESSAGE_SRC (msg));
+
+  /* Only ours: the RTP sinks' own warnings are not the user's concern. */
+  if (!g_str_equal (name, "bg") && !g_str_equal (name, "src"))
+    return TRUE;
+  gst_message_parse_warning (msg, &err, NULL);
+  g_printerr ("warning: %s: %s\n", name, err->message);
+  g_clear_error (&err);
+  return TRUE;
+}
+
+static void
+on_media_unprepared (GstRTSPMedia * media, gpointer user_data)
+{
+  App *app = user_data;
+
+  g_mutex_lock (&app->lock);
+  if (app->media == media) {
+    app->media = NULL;
+    gst_clear_object (&app->bg);
+    gst_clear_object (&app->appsrc);
+  }
+  g_mutex_unlock (&app->lock);
+}
+
+static void
+on_media_configure (GstRTSPMediaFactory * factory, GstRTSPMedia * media,
+    gpointer user_data)
+{
+  App *app = user_data;
+  GstElement *bin = gst_rtsp_media_get_element (media);
+  GstElement *bg = gst_bin_get_by_name (GST_BIN (bin), "bg");
+  GstElement *src = gst_bin_get_by_name (GST_BIN (bin), "src");
+
+  if (GST_IS_APP_SRC (src)) {
+    gst_app_src_set_caps (GST_APP_SRC (src), app->sample_caps);
+  } else if (src) {
+    g_object_set (src, "device", app->source, NULL);
+  }
+
+  g_mutex_lock (&app->lock);
+  /* A new media starts from what was last set on the previous one. */
+  gst_structure_foreach (app->settings, apply_setting, bg);
+  app->media = media;
+  gst_object_replace ((GstObject **) & app->bg, GST_OBJECT (bg));
+  gst_clear_object (&app->appsrc);
+  if (GST_IS_APP_SRC (src))
+    app->appsrc = GST_APP_SRC (gst_object_ref (src));
+  g_mutex_unlock (&app->lock);
+
+  g_signal_connect (media, "handle-message::element",
+      G_CALLBACK (on_media_element_message), app);
+  g_signal_connect (media, "handle-message::warning",
+      G_CALLBACK (on_media_warning), app);
+  g_signal_connect (media, "unprepared", G_CALLBACK (on_media_unprepared), app);
+
+  gst_clear_object (&src);
+  gst_object_unref (bg);
+  gst_object_unref (bin);
+}
+
+static void
+on_client_closed (GstRTSPClient * client, gpointer user_data)
+{
+  App *app = user_data;
+
+  g_mutex_lock (&app->lock);
+  app->clients--;
+  g_mutex_unlock (&app->lock);
+}
+
+static void
+on_client_connected (GstRTSPServer * server, GstRTSPClient * client,
+    gpointer user_data)
+{
+  App *app = user_data;
+
+  g_mutex_lock (&app->lock);
+  app->clients++;
+  app->clients_served++;
+  g_mutex_unlock (&app->lock);
+  g_signal_connect (client, "closed", G_CALLBACK (on_client_closed), app);
+}
+
+/* ---- the control protocol (stdin and the unix socket) ------------------ */
+
+static gboolean
+append_setting (GQuark field, const GValue * value, gpointer user_data)
+{
+  GString *s = user_data;
+  gchar buf[G_ASCII_DTOSTR_BUF_SIZE];
+
+  g_string_append_printf (s, "%s%s=%s", s->len ? " " : "",
+      g_quark_to_string (field), g_ascii_dtostr (buf, sizeof (buf),
+          g_value_get_double (value)));
+  return TRUE;
+}
+
+/* What a client will get, while no media runs. */
+static gchar *
+settings_string (const GstStructure * settings)
+{
+  GString *s = g_string_new (NULL);
+
+  gst_structure_foreach (settings, append_setting, s);
+  return g_string_free (s, FALSE);
+}
+
+static gchar *
+app_command (App * app, const gchar * line)
+{
+  const gchar *prop;
+  gdouble value;
+  gchar *err = NULL, *reply, *props;
+  gchar *cmd = g_strstrip (g_strdup (line));
+
+  if (!*cmd) {
+    reply = NULL;
+  } else if (g_str_equal (cmd, "status")) {
+    g_mutex_lock (&app->lock);
+    props = app->bg ? bg_control_status (app->bg) :
+        settings_string (app->settings);
+    reply = g_strdup_printf ("ok source=%s media=%s clients=%u served=%u "
+        "messages=%u %s", app->source, app->media ? "playing" : "none",
+        app->clients, app->clients_served, app->messages, props);
+    g_mutex_unlock (&app->lock);
+    g_free (props);
+  } else if (g_str_equal (cmd, "quit")) {
+    g_main_loop_quit (app->loop);
+    reply = g_strdup ("ok");
+  } else if (bg_control_parse (app->bg_class, cmd, &prop, &value, &err)) {
+    g_mutex_lock (&app->lock);
+    gst_structure_set (app->settings, prop, G_TYPE_DOUBLE, value, NULL);
+    if (app->bg)
+      g_object_set (app->bg, prop, value, NULL);
+    reply = g_strdup_printf ("ok %s=%g%s", prop, value,
+        app->bg ? "" : " (applied when a client connects)");
+    g_mutex_unlock (&app->lock);
+  } else if (err) {
+    reply = g_strdup_printf ("error: %s", err);
+  } else {
+    reply = g_strdup_printf ("error: unknown command '%s' (travel M, grid MM, "
+        "ppm PX_PER_MM, status, quit)", cmd);
+  }
+  g_free (err);
+  g_free (cmd);
+  return reply;
+}
+
+static gboolean
+on_stdin (GIOChannel * ch, GIOCondition cond, gpointer user_data)
+{
+  App *app = user_data;
+  gchar *line = NULL, *reply;
+  GIOStatus st;
+
+  st = g_io_channel_read_line (ch, &line, NULL, NULL, NULL);
+  if (st == G_IO_STATUS_AGAIN)
+    return TRUE;
+  if (st != G_IO_STATUS_NORMAL)
+    return FALSE;               /* end of input: keep serving */
+  reply = app_command (app, line);
+  if (reply)
+    print_line (reply);
+  g_free (reply);
+  g_free (line);
+  return TRUE;
+}
+
+typedef struct
+{
+  App *app;
+  GSocketConnection *conn;
+  GDataInputStream *in;
+} Peer;
+
+static void
+peer_free (Peer * peer)
+{
+  g_object_unref (peer->in);
+  g_object_unref (peer->conn);
+  g_free (peer);
+}
+
+static void
+on_peer_line (GObject * source, GAsyncResult * res, gpointer user_data)
+{
+  Peer *peer = user_data;
+  GOutputStream *out;
+  gchar *line, *reply;
+
+  line = g_data_input_stream_read_line_finish (peer->in, res, NULL, NULL);
+  if (!line) {                  /* closed or failed: forget the peer */
+    peer_free (peer);
+    return;
+  }
+  reply = app_command (peer->app, line);
+  if (reply) {
+    out = g_io_stream_get_output_stream (G_IO_STREAM (peer->conn));
+    if (!g_output_stream_write_all (out, reply, strlen (reply), NULL, NULL,
+            NULL) || !g_output_stream_write_all (out, "\n", 1, NULL, NULL,
+            NULL)) {
+      g_free (reply);
+      g_free (line);
+      peer_free (peer);
+      return;
+    }
+  }
+  g_free (reply);
+  g_free (line);
+  g_data_input_stream_read_line_async (peer->in, G_PRIORITY_DEFAULT, NULL,
+      on_peer_line, peer);
+}
+
+static gboolean
+on_socket_incoming (GSocketService * service, GSocketConnection * conn,
+    GObject * source, gpointer user_data)
+{
+  Peer *peer = g_new0 (Peer, 1);
+
+  peer->app = user_data;
+  peer->conn = g_object_ref (conn);
+  peer->in = g_data_input_stream_new (g_io_stream_get_input_stream
+      (G_IO_STREAM (conn)));
+  g_data_input_stream_read_line_async (peer->in, G_PRIORITY_DEFAULT, NULL,
+      on_peer_line, peer);
+  return TRUE;
+}
+
+static GSocketService *
+control_socket_start (App * app, const gchar * path, GError ** error)
+{
+  GSocketService *service = g_socket_service_new ();
+  GSocketAddress *addr = g_unix_socket_address_new (path);
+  gboolean ok;
+
+  /* A stale socket from an earlier run would refuse the bind. */
+  if (g_file_test (path, G_FILE_TEST_EXISTS)
+      && !g_file_test (path, G_FILE_TEST_IS_REGULAR))
+    g_unlink (path);
+  ok = g_socket_listener_add_address (G_SOCKET_LISTENER (service), addr,
+      G_SOCKET_TYPE_STREAM, G_SOCKET_PROTOCOL_DEFAULT, NULL, NULL, error);
+  g_object_unref (addr);
+  if (!ok) {
+    g_object_unref (service);
+    return NULL;
+  }
+  g_signal_connect (service, "incoming", G_CALLBACK (on_socket_incoming), app);
+  g_socket_service_start (service);
+  return service;
+}
+
+static gboolean
+on_signal (gpointer user_data)
+{
+  g_main_loop_quit (((App *) user_data)->loop);
+  return G_SOURCE_CONTINUE;
+}
+
+/* ---- main ---------------------------------------------------------------- */
+
+static void
+usage_error (GOptionContext * ctx, const gchar * message)
+{
+  gchar *help = g_option_context_get_help (ctx, TRUE, NULL);
+
+  g_printerr ("boregrid-rtsp-server: %s\n\n%s", message, help);
+  g_free (help);
+}
+
+int
+main (int argc, char *argv[])
+{
+  gchar *port = g_strdup ("8554"), *mount = g_strdup ("/boregrid");
+  gchar *address = g_strdup ("127.0.0.1"), *device = NULL;
+  gchar *sample = g_strdup (BG_SAMPLE_CLIP), *socket_path = NULL;
+  GOptionEntry entries[] = {
+    {"port", 'p', 0, G_OPTION_ARG_STRING, &port,
+        "Port to listen on, 0 for any free one (default: 8554)", "PORT"},
+    {"mount", 'm', 0, G_OPTION_ARG_STRING, &mount,
+        "Mount point (default: /boregrid)", "PATH"},
+    {"address", 'a', 0, G_OPTION_ARG_STRING, &address,
+        "Address to bind (default: 127.0.0.1, loopback only)", "ADDR"},
+    {"device", 'd', 0, G_OPTION_ARG_FILENAME, &device,
+        "V4L2 camera (default: the bundled sample, looped)", "DEVICE"},
+    {"sample", 0, 0, G_OPTION_ARG_FILENAME, &sample,
+        "Clip served when there is no camera", "FILE"},
+    {"socket", 's', 0, G_OPTION_ARG_FILENAME, &socket_path,
+        "Also take commands on this unix socket", "PATH"},
+    {NULL}
+  };
+  GOptionContext *ctx;
+  GError *error = NULL;
+  App app = { 0 };
+  GstRTSPServer *server;
+  GstRTSPMountPoints *mounts;
+  GstRTSPMediaFactory *factory;
+  GSocketService *control = NULL;
+  GSource *listen;
+  GIOChannel *in;
+  gchar *launch, *end, *reason = NULL;
+  guint64 port_num;
+  int ret = 1;
+
+  setvbuf (stdout, NULL, _IOLBF, 0);
+  ctx = g_option_context_new ("- serve the boregrid measured stream over RTSP");
+  g_option_context_add_main_entries (ctx, entries, NULL);
+  g_option_context_add_group (ctx, gst_init_get_option_group ());
+  if (!g_option_context_parse (ctx, &argc, &argv, &error)) {
+    usage_error (ctx, error->message);
+    return 2;
+  }
+  port_num = g_ascii_strtoull (port, &end, 10);
+  if (argc > 1) {
+    usage_error (ctx, "unexpected arguments");
+    return 2;
+  }
+  if (!*port || *end || port_num > 65535) {
+    usage_error (ctx, "--port takes a number from 0 to 65535");
+    return 2;
+  }
+  if (mount[0] != '/' || mount[1] == '\0') {
+    usage_error (ctx, "--mount takes a path such as /boregrid");
+    return 2;
+  }
+  if (!g_hostname_is_ip_address (address)) {
+    usage_error (ctx, "--address takes an IP address such as 127.0.0.1");
+    return 2;
+  }
+  g_option_context_free (ctx);
+
+  app.loop = g_main_loop_new (NULL, FALSE);
+  app.settings = gst_structure_new_empty ("settings");
+  g_mutex_init (&app.lock);
+  app.bg_class = bg_control_element_class ();
+  if (!app.bg_class) {
+    g_printerr ("error: no '%s' element: install the plugin or set "
+        "GST_PLUGIN_PATH\n", BG_ELEMENT_FACTORY);
+    goto out;
+  }
+
+  if (device && !device_usable (device, &reason)) {
+    g_printerr ("warning: cannot use %s (%s): serving the sample instead\n",
+        device, reason);
+    g_clear_pointer (&device, g_free);
+  }
+  if (device) {
+    app.source = device;
+    launch = g_strdup ("( v4l2src name=src ! " ENCODE " )");
+  } else {
+    app.source = "sample";
+    if (!producer_start (&app, sample, &error)) {
+      g_printerr ("error: %s\n", error->message);
+      goto out;
+    }
+    launch = g_strdup ("( appsrc name=src is-live=true do-timestamp=true "
+        "format=time max-buffers=2 leaky-type=downstream ! " ENCODE " )");
+  }
+
+  server = gst_rtsp_server_new ();
+  gst_rtsp_server_set_address (server, address);
+  gst_rtsp_server_set_service (server, port);
+  g_signal_connect (server, "client-connected",
+      G_CALLBACK (on_client_connected), &app);
+
+  factory = gst_rtsp_media_factory_new ();
+  gst_rtsp_media_factory_set_launch (factory, launch);
+  gst_rtsp_media_factory_set_shared (factory, TRUE);
+  g_signal_connect (factory, "media-configure",
+      G_CALLBACK (on_media_configure), &app);
+  mounts = gst_rtsp_server_get_mount_points (server);
+  gst_rtsp_mount_points_add_factory (mounts, mount, factory);
+  g_object_unref (mounts);
+  g_free (launch);
+
+  /* gst_rtsp_server_attach() only returns 0; creating the source ourselves
+   * gives the reason a port cannot be had. */
+  listen = gst_rtsp_server_create_source (server, NULL, &error);
+  if (!listen) {
+    g_printerr ("error: cannot listen on %s port %s: %s\n", address, port,
+        error->message);
+    g_object_unref (server);
+    goto out;
+  }
+  g_source_attach (listen, NULL);
+  g_source_unref (listen);
+
+  if (socket_path) {
+    control = control_socket_start (&app, socket_path, &error);
+    if (!control) {
+      g_printerr ("error: control socket %s: %s\n", socket_path,
+          error->message);
+      g_object_unref (server);
+      goto out;
+    }
+    app.socket_path = socket_path;
+  }
+
+  in = g_io_channel_unix_new (0);
+  g_io_add_watch (in, G_IO_IN | G_IO_HUP | G_IO_ERR, on_stdin, &app);
+  g_io_channel_unref (in);
+  g_unix_signal_add (SIGINT, on_signal, &app);
+  g_unix_signal_add (SIGTERM, on_signal, &app);
+
+  launch = g_strdup_printf ("stream ready at rtsp://%s:%d%s (source: %s%s)",
+      address, gst_rtsp_server_get_bound_port (server), mount, app.source,
+      device || app.looping ? "" : ", not looping");
+  print_line (launch);
+  g_free (launch);
+  g_main_loop_run (app.loop);
+  ret = 0;
+
+  if (control) {
+    g_socket_service_stop (control);
+    g_socket_listener_close (G_SOCKET_LISTENER (control));
+    g_object_unref (control);
+    g_unlink (socket_path);
+  }
+  g_object_unref (server);
+
+out:
+  if (app.producer) {
+    gst_element_set_state (app.producer, GST_STATE_NULL);
+    gst_object_unref (app.producer);
+  }
+  g_mutex_lock (&app.lock);
+  gst_clear_object (&app.bg);
+  gst_clear_object (&app.appsrc);
+  g_mutex_unlock (&app.lock);
+  gst_clear_caps (&app.sample_caps);
+  if (app.settings)
+    gst_structure_free (app.settings);
+  if (app.loop)
+    g_main_loop_unref (app.loop);
+  g_free (port);
+  g_free (mount);
+  g_free (address);
+  g_free (device);
+  g_free (sample);
+  g_free (socket_path);
+  g_free (reason);
+  return ret;
+}
