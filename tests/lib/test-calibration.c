@@ -194,6 +194,8 @@ START_TEST (test_default_path)
 
 END_TEST;
 
+/* The start of a PNG file: binary, with NULs. */
+#define PNG_HEAD "\x89PNG\r\n\x1a\n\0\0\0\rIHDR\0\0\0\x10"
 #define VALID_HEAD "[boregrid-calibration]\nversion=1\n"
 #define VALID_SIZE "image-width=1600\nimage-height=1200\n"
 
@@ -208,7 +210,7 @@ static const struct
   {"", -1, "[boregrid-calibration]"},
   {"\n\n\n", -1, "[boregrid-calibration]"},
   {"hello world, this is not a key file\n", -1, NULL},
-  {"\x89PNG\r\n\x1a\n\0\0\0\rIHDR\0\0\0\x10", 24, NULL},
+  {PNG_HEAD, sizeof (PNG_HEAD) - 1, NULL},
   {"[boregrid-calibration\nversion=1\n", -1, NULL},
   {"[other]\nversion=1\nfocal-px=1380\n" VALID_SIZE, -1,
       "[boregrid-calibration]"},
