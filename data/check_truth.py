@@ -2,7 +2,7 @@
 """Prove the generator's ground truth: measure the plate in generated frames
 by its colour alone and compare with truth.json.
 
-  check_truth.py [--generate DIR] [--video FILE.mp4] [DIR ...]
+  check_truth.py [--generate DIR] [--video FILE.mp4] [--exact] [DIR ...]
 
 Each DIR is a sequence (with truth.json) or a folder of sequences.
 --generate DIR first writes the Table 2 and hard-case sets into DIR.
@@ -95,10 +95,11 @@ def measure(img, st, border_p, vignetting=0.0):
             "area": area, "level": level}
 
 
-def check_station(img, st, meta, label):
+def check_station(img, st, meta, label, tol=1.0, vignetting=None):
     bgr = meta["border_colour_bgr"]
     border_p = (bgr[1] + bgr[2]) / 2.0 - bgr[0]
-    m = measure(img, st, border_p, meta["optics"]["vignetting"])
+    m = measure(img, st, border_p, meta["optics"]["vignetting"]
+                if vignetting is None else vignetting)
     if m is None:
         print(f"FAIL {label}: plate not found")
         return False
@@ -110,8 +111,8 @@ def check_station(img, st, meta, label):
         "centre": float(np.linalg.norm(np.array(m["centre"]) - true_c)),
         "area": m["area"] - st["plate_inner_area_px"],
     }
-    ok = (abs(errs["long"]) <= 1.0 and abs(errs["short"]) <= 1.0
-          and errs["centre"] <= 1.0 and abs(errs["area"]) <= 0.25 * per)
+    ok = (abs(errs["long"]) <= tol and abs(errs["short"]) <= tol
+          and errs["centre"] <= 1.0 and abs(errs["area"]) <= 0.25 * tol * per)
     print(f"{'ok  ' if ok else 'FAIL'} {label}: inner long {st['plate_inner_long_px']:.2f} "
           f"measured {m['long']:.2f} ({errs['long']:+.2f}), short "
           f"{st['plate_inner_short_px']:.2f} ({errs['short']:+.2f}), centre "
@@ -135,6 +136,27 @@ def check_sequence(d):
             ok = False
             continue
         ok &= check_station(img, st, meta, f"{os.path.basename(d)}/{st['file']}")
+    return ok
+
+
+def check_exact():
+    """The scene radiance itself (before glare, vignetting, blur, noise and
+    JPEG) for every Table 2 and hard-case station: the plate's coverage
+    must sum to the truth within 0.1 px (what is left is the background's
+    own small plateness next to a 1.3 px border at 94 cm)."""
+    sys.path.insert(0, HERE)
+    from bgsynth import cases as K
+    from bgsynth import render as R
+    ok = True
+    for name, kw in K.table2_specs() + K.hard_specs():
+        scene = K.make_scene(**kw)
+        meta = K.scene_json(scene)
+        for i, pose in enumerate(scene.poses):
+            img, H, q_out, q_in = R.render_scene(scene, pose)
+            st = K.station_truth(scene, pose, H, q_out, q_in)
+            u8 = np.clip(img + 0.5, 0, 255).astype(np.uint8)
+            ok &= check_station(u8, st, meta, f"exact {name}/{i}", tol=0.1,
+                                vignetting=0.0)
     return ok
 
 
@@ -173,6 +195,8 @@ def main():
     ap.add_argument("dirs", nargs="*")
     ap.add_argument("--generate", metavar="DIR")
     ap.add_argument("--video", action="append", default=[])
+    ap.add_argument("--exact", action="store_true",
+                    help="also check noiseless renders of all cases to 0.1 px")
     a = ap.parse_args()
     roots = list(a.dirs)
     if a.generate:
@@ -183,7 +207,7 @@ def main():
                            stdout=subprocess.DEVNULL)
             roots.append(out)
     seqs = [s for r in roots for s in sequences(r)]
-    if not seqs and not a.video:
+    if not seqs and not a.video and not a.exact:
         print("no sequences found", file=sys.stderr)
         return 2
     ok = True
@@ -191,6 +215,8 @@ def main():
         ok &= check_sequence(s)
     for v in a.video:
         ok &= check_video(v)
+    if a.exact:
+        ok &= check_exact()
     print("all truth checks passed" if ok else "TRUTH CHECK FAILED")
     return 0 if ok else 1
 

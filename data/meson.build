@@ -41,7 +41,7 @@ hard_fixture = custom_target('hard-fixture',
 # generated frame (and the bundled sample and clip) matches truth.json.
 test('generator-truth', python3,
   args : [bg_check_truth, sample_dir, table2_dir, hard_dir,
-          '--video', sample_dir / 'approach.mp4'],
+          '--video', sample_dir / 'approach.mp4', '--exact'],
   depends : [table2_fixture, hard_fixture],
   suite : 'data',
   timeout : 120)
