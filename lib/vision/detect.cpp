@@ -2,6 +2,7 @@
  * found on a downscaled plane and refined to sub-pixel on the full one.
  * SPDX-License-Identifier: LGPL-2.1-or-later */
 #include <algorithm>
+#include <climits>
 #include <cmath>
 #include <exception>
 #include <vector>
@@ -57,7 +58,9 @@ params_ok (const BgDetectParams & p, const BgPlane & plane, cv::Rect & roi)
 struct DetectScratch
 {
   cv::Mat small, blurred, edges;
+  cv::Mat fill, inner, outer, ring;
   std::vector < std::vector < cv::Point >> contours;
+  std::vector < std::pair < double, int >> order;
 };
 
 /* --- sub-pixel refinement on the full-resolution plane --- */
@@ -301,6 +304,40 @@ candidate_ok (const std::vector < cv::Point > &c, const cv::Size & sz,
   return true;
 }
 
+/* An object differs from its surroundings: the mean grey inside the outline
+ * and in a ring just outside must differ by more than both regions vary.
+ * Blobs that closing welds out of noise or texture edges fail this. */
+static bool
+contrast_ok (DetectScratch & sc, const cv::Mat & img,
+    const std::vector < cv::Point > &c)
+{
+  const int m = 8;
+  cv::Rect br = cv::boundingRect (c);
+  cv::Rect win = cv::Rect (br.x - m, br.y - m, br.width + 2 * m,
+      br.height + 2 * m) & cv::Rect (0, 0, img.cols, img.rows);
+  const std::vector < std::vector < cv::Point >> one (1, c);
+  static const cv::Mat k3 =
+      cv::getStructuringElement (cv::MORPH_RECT, cv::Size (3, 3));
+
+  sc.fill.create (win.size (), CV_8UC1);
+  sc.fill.setTo (0);
+  cv::drawContours (sc.fill, one, 0, cv::Scalar (255), cv::FILLED,
+      cv::LINE_8, cv::noArray (), INT_MAX, -win.tl ());
+  cv::erode (sc.fill, sc.inner, k3, cv::Point (-1, -1), 2);
+  cv::dilate (sc.fill, sc.outer, k3, cv::Point (-1, -1), 2);
+  cv::dilate (sc.fill, sc.ring, k3, cv::Point (-1, -1), 5);
+  cv::subtract (sc.ring, sc.outer, sc.ring);
+  if (cv::countNonZero (sc.inner) < 4 || cv::countNonZero (sc.ring) < 4)
+    return false;
+  cv::Scalar mi, si, mo, so;
+  const cv::Mat sub = img (win);
+  cv::meanStdDev (sub, mi, si, sc.inner);
+  cv::meanStdDev (sub, mo, so, sc.ring);
+  double step = std::fabs (mi[0] - mo[0]);
+  double spread = std::sqrt (0.5 * (si[0] * si[0] + so[0] * so[0]));
+  return step >= 10.0 && step >= 1.5 * spread;
+}
+
 BgStatus
 bg_detect_reference (const BgPlane * plane, const BgDetectParams * params,
     BgReference * ref)
@@ -351,14 +388,28 @@ bg_detect_reference (const BgPlane * plane, const BgDetectParams * params,
 
     const cv::Size sz = sc.edges.size ();
     double min_area = std::max (16.0, params->min_area_fraction * sz.area ());
+    /* the largest outline that passes, checked largest first */
+    sc.order.clear ();
+    for (size_t i = 0; i < sc.contours.size (); i++) {
+      double area = cv::contourArea (sc.contours[i]);
+      if (area >= min_area)
+        sc.order.emplace_back (area, (int) i);
+    }
+    std::sort (sc.order.begin (), sc.order.end (),
+        [](const auto & a, const auto & b) {
+          return a.first > b.first;
+        });
     double best_area = 0.0;
     cv::RotatedRect best_box;
-    for (const auto & c:sc.contours) {
+    for (const auto & o:sc.order) {
+      const auto & c = sc.contours[o.second];
       double area;
       cv::RotatedRect box;
-      if (candidate_ok (c, sz, min_area, area, box) && area > best_area) {
+      if (candidate_ok (c, sz, min_area, area, box)
+          && contrast_ok (sc, *src, c)) {
         best_area = area;
         best_box = box;
+        break;
       }
     }
     if (best_area <= 0.0)
