@@ -1,1 +1,22 @@
-# the boregrid element (issue 3)
+# The boregrid element (issue 3): a GstVideoFilter over libboregrid.
+gst_sources = files(
+  'plugin.c',
+  'gstboregrid.c',
+  'overlay.c',
+  'estimator.c',
+  'luma.c',
+)
+
+gstboregrid = library('gstboregrid', gst_sources,
+  c_args : [
+    '-DVERSION="@0@"'.format(meson.project_version()),
+    '-DPACKAGE="boregrid"',
+    '-DGST_PACKAGE_NAME="boregrid"',
+    '-DGST_PACKAGE_ORIGIN="https://example.invalid/boregrid"',
+    '-DG_LOG_DOMAIN="GStreamer-boregrid"',
+  ],
+  dependencies : [boregrid_dep, gst_dep, gstbase_dep, gstvideo_dep,
+    gstcontroller_dep, cairo_dep, math_dep],
+  install : true,
+  install_dir : plugins_install_dir,
+)

@@ -1,0 +1,878 @@
+/* boregrid element: a live measuring grid and travel distance estimates.
+ * SPDX-License-Identifier: LGPL-2.1-or-later */
+
+/**
+ * SECTION:element-boregrid
+ * @title: boregrid
+ *
+ * Overlays a measuring grid of known spacing at the object plane on the
+ * video of a single-camera borescope, and estimates the working distance
+ * from the change of image scale as the scope is pushed in.
+ *
+ * The scale (#GstBoregrid:ppm, pixels per millimetre at the object plane)
+ * is set by hand, or comes from a travel estimate: set
+ * #GstBoregrid:travel-m to the scope's insertion position (metres, any
+ * origin, increasing toward the object) as the inspector pushes it, from a
+ * script or with a #GstController curve. Each change closes the current
+ * station; once the new station has settled (#GstBoregrid:settle-frames
+ * frames, combined by median), the distance is estimated over all stations
+ * beside the streaming thread and the result posted. With a known focal
+ * length (#GstBoregrid:focal-px, or #GstBoregrid:calibration-file) the
+ * scale is f / d; with a reference of known size
+ * (#GstBoregrid:reference-mm) in view, the first estimate calibrates the
+ * focal length.
+ *
+ * The grid, its legend (spacing, distance and its 1-sigma uncertainty) and
+ * the outline of the detected reference are drawn once with cairo and
+ * redrawn only when they change. They are blended into the frame, or
+ * attached as #GstVideoOverlayCompositionMeta when downstream says (in the
+ * allocation query) it renders that meta.
+ *
+ * Frames are modified in place. When upstream and downstream have no raw
+ * format in common (a YUY2-only camera into x264enc), the element converts
+ * to a format downstream takes.
+ *
+ * ## Messages
+ *
+ * After each travel estimate (when #GstBoregrid:post-messages is %TRUE),
+ * an element message named `boregrid-distance` with these fields:
+ *
+ * * `timestamp` (#GstClockTime): buffer timestamp of the frame that
+ *   completed the last station.
+ * * `stream-time` (#GstClockTime): its stream time.
+ * * `running-time` (#GstClockTime): its running time.
+ * * `valid` (#gboolean): whether a distance could be estimated.
+ * * `distance-m` (#gdouble): working distance at the last station, metres
+ *   (0 when not valid).
+ * * `uncertainty-m` (#gdouble): its 1-sigma uncertainty, metres.
+ * * `travel-m` (#gdouble): travel between the first and the last station
+ *   used, metres.
+ * * `stations` (#gint): number of stations used.
+ * * `ppm` (#gdouble): pixels per millimetre at the object plane at the
+ *   last station, 0 when unknown (no focal length and no reference).
+ * * `focal-px` (#gdouble): focal length in pixels, given or calibrated
+ *   from the reference, 0 when unknown.
+ * * `object-mm` (#gdouble): real long side of the detected reference in
+ *   millimetres; present only when known.
+ * * `method` (#gchararray): the estimator used: "contour" or "features".
+ * * `reason` (#gchararray): present when not valid: "not-found" (no
+ *   reference or detail seen), "no-change" (no size change beyond the
+ *   noise), "direction" (the size change contradicts the travel),
+ *   "no-travel", "too-few" or "invalid".
+ * * `short-travel` (#gboolean): %TRUE when the travel is short against the
+ *   distance, so that each pixel of error is much amplified.
+ *
+ * ## Example launch line
+ * |[
+ * gst-launch-1.0 v4l2src ! boregrid grid-mm=5 ! x264enc ! filesink location=out.h264
+ * ]| Records a borescope with a 5 mm grid (no scale is known until one is
+ * set or estimated, so the legend says "no scale").
+ * |[
+ * gst-launch-1.0 -m videotestsrc ! boregrid ppm=12.5 grid-mm=2 ! videoconvert ! autovideosink
+ * ]| A 2 mm grid at a hand-set scale of 12.5 pixels per millimetre.
+ */
+
+#include "gstboregrid.h"
+
+#include <math.h>
+#include <string.h>
+#include <gst/controller/controller.h>
+
+GST_DEBUG_CATEGORY (gst_boregrid_debug);
+#define GST_CAT_DEFAULT gst_boregrid_debug
+
+#define DEFAULT_GRID_MM 5.0
+#define DEFAULT_LINE_COLOR 0xffffff00   /* opaque yellow */
+#define DEFAULT_LINE_WIDTH 2.0
+#define DEFAULT_SETTLE_FRAMES 5
+/* Stations that may wait for the worker before new ones are dropped. */
+#define MAX_QUEUED_STATIONS 2
+/* Per-frame detection, for the outline, on a plane downscaled to this. */
+#define DETECT_MAX_SIDE 480
+
+enum
+{
+  PROP_0,
+  PROP_GRID_MM,
+  PROP_PPM,
+  PROP_TRAVEL_M,
+  PROP_FOCAL_PX,
+  PROP_REFERENCE_MM,
+  PROP_DISTANCE_M,
+  PROP_UNCERTAINTY_M,
+  PROP_LINE_COLOR,
+  PROP_LINE_WIDTH,
+  PROP_SHOW_LABELS,
+  PROP_SHOW_REFERENCE,
+  PROP_METHOD,
+  PROP_POST_MESSAGES,
+  PROP_SETTLE_FRAMES,
+  PROP_CALIBRATION_FILE,
+};
+
+#define FORMATS "{ I420, YV12, NV12, NV21, YUY2, UYVY, GRAY8, BGRx, RGBx, " \
+    "xRGB, xBGR, BGRA, RGBA, ARGB, ABGR }"
+
+static GstStaticCaps boregrid_caps =
+GST_STATIC_CAPS (GST_VIDEO_CAPS_MAKE (FORMATS));
+
+static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
+    GST_PAD_SINK, GST_PAD_ALWAYS,
+    GST_STATIC_CAPS (GST_VIDEO_CAPS_MAKE (FORMATS)));
+
+static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
+    GST_PAD_SRC, GST_PAD_ALWAYS,
+    GST_STATIC_CAPS (GST_VIDEO_CAPS_MAKE (FORMATS)));
+
+#define gst_boregrid_parent_class parent_class
+G_DEFINE_TYPE (GstBoregrid, gst_boregrid, GST_TYPE_VIDEO_FILTER);
+GST_ELEMENT_REGISTER_DEFINE (boregrid, "boregrid", GST_RANK_NONE,
+    GST_TYPE_BOREGRID);
+
+GType
+gst_boregrid_method_get_type (void)
+{
+  static gsize type = 0;
+  static const GEnumValue values[] = {
+    {BG_METHOD_AUTO, "Keypoint matching where the plane has detail, "
+          "else the reference contour", "auto"},
+    {BG_METHOD_CONTOUR, "The size ratio of the largest contour (the paper's)",
+        "contour"},
+    {BG_METHOD_FEATURES, "Keypoint matching with a similarity fit",
+        "features"},
+    {0, NULL, NULL},
+  };
+
+  if (g_once_init_enter (&type)) {
+    GType t = g_enum_register_static ("GstBoregridMethod", values);
+    g_once_init_leave (&type, t);
+  }
+  return type;
+}
+
+/* What one frame is processed with, taken under the lock once per frame. */
+typedef struct
+{
+  BgOverlayGrid grid;
+  BgEstimatorSettings settings;
+  gdouble travel_m;
+  gboolean show_reference;
+} Snapshot;
+
+static void
+snapshot (GstBoregrid * self, Snapshot * s)
+{
+  GST_OBJECT_LOCK (self);
+  s->grid.ppm = self->ppm;
+  s->grid.grid_mm = self->grid_mm;
+  s->grid.color = self->line_color;
+  s->grid.line_width = self->line_width;
+  s->grid.show_labels = self->show_labels;
+  s->grid.lens = self->lens;
+  s->grid.distance_m = self->distance_m;
+  s->grid.uncertainty_m = self->uncertainty_m;
+  s->grid.short_travel = self->short_travel;
+  s->settings.method = self->method;
+  s->settings.focal_px = self->focal_px;
+  s->settings.reference_mm = self->reference_mm;
+  s->travel_m = self->travel_m;
+  s->show_reference = self->show_reference;
+  GST_OBJECT_UNLOCK (self);
+}
+
+/* Worker thread: apply the estimate under the lock, post and notify after. */
+static void
+on_estimate (const BgEstimate * est, const BgFrameTimes * t, gpointer data)
+{
+  GstBoregrid *self = data;
+  GstStructure *s = NULL;
+  gboolean ppm_changed = FALSE, distance_changed = FALSE, focal_changed = FALSE;
+
+  GST_OBJECT_LOCK (self);
+  if (est->valid) {
+    if (est->ppm > 0 && est->ppm != self->ppm) {
+      self->ppm = est->ppm;
+      ppm_changed = TRUE;
+    }
+    if (est->distance_m != self->distance_m) {
+      self->distance_m = est->distance_m;
+      distance_changed = TRUE;
+    }
+    self->uncertainty_m = est->uncertainty_m;
+    self->short_travel = est->short_travel;
+    if (est->focal_px > 0 && est->focal_px != self->focal_px) {
+      self->focal_px = est->focal_px;
+      focal_changed = TRUE;
+    }
+  }
+  if (self->post_messages) {
+    s = gst_structure_new ("boregrid-distance",
+        "timestamp", G_TYPE_UINT64, t->timestamp,
+        "stream-time", G_TYPE_UINT64, t->stream_time,
+        "running-time", G_TYPE_UINT64, t->running_time,
+        "valid", G_TYPE_BOOLEAN, est->valid,
+        "distance-m", G_TYPE_DOUBLE, est->valid ? est->distance_m : 0.0,
+        "uncertainty-m", G_TYPE_DOUBLE, est->valid ? est->uncertainty_m : 0.0,
+        "travel-m", G_TYPE_DOUBLE, est->travel_m,
+        "stations", G_TYPE_INT, est->stations,
+        "ppm", G_TYPE_DOUBLE, est->valid ? est->ppm : 0.0,
+        "focal-px", G_TYPE_DOUBLE, est->focal_px,
+        "method", G_TYPE_STRING, bg_method_nick (est->method),
+        "short-travel", G_TYPE_BOOLEAN, est->short_travel, NULL);
+    if (est->valid && est->object_mm > 0)
+      gst_structure_set (s, "object-mm", G_TYPE_DOUBLE, est->object_mm, NULL);
+    if (!est->valid)
+      gst_structure_set (s, "reason", G_TYPE_STRING,
+          bg_status_nick (est->reason), NULL);
+  }
+  GST_OBJECT_UNLOCK (self);
+
+  if (est->valid)
+    GST_INFO_OBJECT (self, "distance %.4f m +- %.4f over %d stations",
+        est->distance_m, est->uncertainty_m, est->stations);
+  else
+    GST_INFO_OBJECT (self, "no estimate: %s", bg_status_message (est->reason));
+  if (s)
+    gst_element_post_message (GST_ELEMENT (self),
+        gst_message_new_element (GST_OBJECT (self), s));
+  if (ppm_changed)
+    g_object_notify (G_OBJECT (self), "ppm");
+  if (distance_changed)
+    g_object_notify (G_OBJECT (self), "distance-m");
+  if (focal_changed)
+    g_object_notify (G_OBJECT (self), "focal-px");
+}
+
+/* Loads @path and applies it whole, or warns and applies nothing. */
+static void
+apply_calibration (GstBoregrid * self, const gchar * path, gint width,
+    gint height)
+{
+  BgCalibration cal;
+  char *error = NULL;
+  BgStatus status;
+
+  status = bg_calibration_load (path, &cal, &error);
+  if (status != BG_OK) {
+    GST_ELEMENT_WARNING (self, RESOURCE, READ,
+        ("Calibration file \"%s\" not applied: %s", path,
+            error ? error : bg_status_message (status)), (NULL));
+    bg_free (error);
+    return;
+  }
+  status = bg_calibration_check_size (&cal, width, height);
+  if (status != BG_OK) {
+    GST_ELEMENT_WARNING (self, RESOURCE, SETTINGS,
+        ("Calibration file \"%s\" not applied: it was made at %dx%d, "
+            "the video is %dx%d", path, cal.width, cal.height, width,
+            height), (NULL));
+    return;
+  }
+  GST_INFO_OBJECT (self, "calibration %s: focal %.2f px", path, cal.focal_px);
+  GST_OBJECT_LOCK (self);
+  self->focal_px = cal.focal_px;
+  self->lens = cal.lens;
+  GST_OBJECT_UNLOCK (self);
+  g_object_notify (G_OBJECT (self), "focal-px");
+}
+
+static void
+gst_boregrid_set_property (GObject * object, guint prop_id,
+    const GValue * value, GParamSpec * pspec)
+{
+  GstBoregrid *self = GST_BOREGRID (object);
+  gchar *load = NULL;
+  gint width = 0, height = 0;
+
+  GST_OBJECT_LOCK (self);
+  switch (prop_id) {
+    case PROP_GRID_MM:
+      self->grid_mm = g_value_get_double (value);
+      break;
+    case PROP_PPM:
+      self->ppm = g_value_get_double (value);
+      break;
+    case PROP_TRAVEL_M:
+      self->travel_m = g_value_get_double (value);
+      break;
+    case PROP_FOCAL_PX:
+      self->focal_px = g_value_get_double (value);
+      break;
+    case PROP_REFERENCE_MM:
+      self->reference_mm = g_value_get_double (value);
+      break;
+    case PROP_LINE_COLOR:
+      self->line_color = g_value_get_uint (value);
+      break;
+    case PROP_LINE_WIDTH:
+      self->line_width = g_value_get_double (value);
+      break;
+    case PROP_SHOW_LABELS:
+      self->show_labels = g_value_get_boolean (value);
+      break;
+    case PROP_SHOW_REFERENCE:
+      self->show_reference = g_value_get_boolean (value);
+      break;
+    case PROP_METHOD:
+      self->method = g_value_get_enum (value);
+      break;
+    case PROP_POST_MESSAGES:
+      self->post_messages = g_value_get_boolean (value);
+      break;
+    case PROP_SETTLE_FRAMES:
+      self->settle_frames = g_value_get_uint (value);
+      break;
+    case PROP_CALIBRATION_FILE:
+      g_free (self->calibration_file);
+      self->calibration_file = g_value_dup_string (value);
+      if (self->calibration_file && self->calibration_file[0]) {
+        /* The size is checked against the caps: now, or at negotiation. */
+        self->calibration_pending = self->width == 0;
+        if (self->width > 0) {
+          load = g_strdup (self->calibration_file);
+          width = self->width;
+          height = self->height;
+        }
+      } else {
+        self->calibration_pending = FALSE;
+      }
+      break;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
+      break;
+  }
+  GST_OBJECT_UNLOCK (self);
+
+  if (load) {
+    apply_calibration (self, load, width, height);
+    g_free (load);
+  }
+}
+
+static void
+gst_boregrid_get_property (GObject * object, guint prop_id, GValue * value,
+    GParamSpec * pspec)
+{
+  GstBoregrid *self = GST_BOREGRID (object);
+
+  GST_OBJECT_LOCK (self);
+  switch (prop_id) {
+    case PROP_GRID_MM:
+      g_value_set_double (value, self->grid_mm);
+      break;
+    case PROP_PPM:
+      g_value_set_double (value, self->ppm);
+      break;
+    case PROP_TRAVEL_M:
+      g_value_set_double (value, self->travel_m);
+      break;
+    case PROP_FOCAL_PX:
+      g_value_set_double (value, self->focal_px);
+      break;
+    case PROP_REFERENCE_MM:
+      g_value_set_double (value, self->reference_mm);
+      break;
+    case PROP_DISTANCE_M:
+      g_value_set_double (value, self->distance_m);
+      break;
+    case PROP_UNCERTAINTY_M:
+      g_value_set_double (value, self->uncertainty_m);
+      break;
+    case PROP_LINE_COLOR:
+      g_value_set_uint (value, self->line_color);
+      break;
+    case PROP_LINE_WIDTH:
+      g_value_set_double (value, self->line_width);
+      break;
+    case PROP_SHOW_LABELS:
+      g_value_set_boolean (value, self->show_labels);
+      break;
+    case PROP_SHOW_REFERENCE:
+      g_value_set_boolean (value, self->show_reference);
+      break;
+    case PROP_METHOD:
+      g_value_set_enum (value, self->method);
+      break;
+    case PROP_POST_MESSAGES:
+      g_value_set_boolean (value, self->post_messages);
+      break;
+    case PROP_SETTLE_FRAMES:
+      g_value_set_uint (value, self->settle_frames);
+      break;
+    case PROP_CALIBRATION_FILE:
+      g_value_set_string (value, self->calibration_file);
+      break;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
+      break;
+  }
+  GST_OBJECT_UNLOCK (self);
+}
+
+/* Offers the input caps first (in place, untouched), then the same size and
+ * rate in every format we handle (converted, only when the peers share no
+ * format). */
+static GstCaps *
+gst_boregrid_transform_caps (GstBaseTransform * trans,
+    GstPadDirection direction, GstCaps * caps, GstCaps * filter)
+{
+  GstCaps *tmpl = gst_static_caps_get (&boregrid_caps);
+  GstCaps *same = gst_caps_intersect_full (caps, tmpl,
+      GST_CAPS_INTERSECT_FIRST);
+  GstCaps *any = gst_caps_copy (same);
+  const GValue *formats =
+      gst_structure_get_value (gst_caps_get_structure (tmpl, 0), "format");
+  GstCaps *res;
+  guint i;
+
+  for (i = 0; i < gst_caps_get_size (any); i++) {
+    GstStructure *s = gst_caps_get_structure (any, i);
+
+    gst_structure_set_value (s, "format", formats);
+    gst_structure_remove_fields (s, "colorimetry", "chroma-site", NULL);
+  }
+  res = gst_caps_merge (same, any);
+  gst_caps_unref (tmpl);
+
+  if (filter) {
+    GstCaps *tmp = gst_caps_intersect_full (filter, res,
+        GST_CAPS_INTERSECT_FIRST);
+    gst_caps_unref (res);
+    res = tmp;
+  }
+  GST_DEBUG_OBJECT (trans, "%s %" GST_PTR_FORMAT " -> %" GST_PTR_FORMAT,
+      direction == GST_PAD_SINK ? "sink" : "src", caps, res);
+  return res;
+}
+
+/* Keeps the input format when the other side takes it. */
+static GstCaps *
+gst_boregrid_fixate_caps (GstBaseTransform * trans, GstPadDirection direction,
+    GstCaps * caps, GstCaps * othercaps)
+{
+  const gchar *format =
+      gst_structure_get_string (gst_caps_get_structure (caps, 0), "format");
+
+  if (format) {
+    GstCaps *pref = gst_caps_new_simple ("video/x-raw", "format",
+        G_TYPE_STRING, format, NULL);
+    GstCaps *keep = gst_caps_intersect_full (othercaps, pref,
+        GST_CAPS_INTERSECT_FIRST);
+
+    gst_caps_unref (pref);
+    if (!gst_caps_is_empty (keep)) {
+      gst_caps_unref (othercaps);
+      othercaps = keep;
+    } else {
+      gst_caps_unref (keep);
+    }
+  }
+  return GST_BASE_TRANSFORM_CLASS (parent_class)->fixate_caps (trans,
+      direction, caps, othercaps);
+}
+
+static void
+reset_station (GstBoregrid * self)
+{
+  self->have_station = FALSE;
+  self->station_closed = FALSE;
+}
+
+static gboolean
+gst_boregrid_set_info (GstVideoFilter * filter, GstCaps * incaps,
+    GstVideoInfo * in_info, GstCaps * outcaps, GstVideoInfo * out_info)
+{
+  GstBoregrid *self = GST_BOREGRID (filter);
+  gboolean in_place = GST_VIDEO_INFO_FORMAT (in_info) ==
+      GST_VIDEO_INFO_FORMAT (out_info);
+  gint width = GST_VIDEO_INFO_WIDTH (in_info);
+  gint height = GST_VIDEO_INFO_HEIGHT (in_info);
+  gboolean resized;
+  gchar *calibration = NULL;
+  BgEstimatorSettings settings;
+  guint settle;
+
+  g_clear_pointer (&self->convert, gst_video_converter_free);
+  if (!in_place) {
+    self->convert = gst_video_converter_new (in_info, out_info,
+        gst_structure_new ("options", GST_VIDEO_CONVERTER_OPT_THREADS,
+            G_TYPE_UINT, 1, NULL));
+    if (!self->convert) {
+      GST_ELEMENT_ERROR (self, CORE, NEGOTIATION,
+          ("Cannot convert %s to %s",
+              gst_video_format_to_string (GST_VIDEO_INFO_FORMAT (in_info)),
+              gst_video_format_to_string (GST_VIDEO_INFO_FORMAT (out_info))),
+          (NULL));
+      return FALSE;
+    }
+    GST_INFO_OBJECT (self, "converting %s to %s",
+        gst_video_format_to_string (GST_VIDEO_INFO_FORMAT (in_info)),
+        gst_video_format_to_string (GST_VIDEO_INFO_FORMAT (out_info)));
+  }
+  gst_base_transform_set_in_place (GST_BASE_TRANSFORM (self), in_place);
+
+  if (!bg_luma_configure (&self->luma, in_info)) {
+    GST_ELEMENT_ERROR (self, CORE, NEGOTIATION,
+        ("Cannot read luma from %s",
+            gst_video_format_to_string (GST_VIDEO_INFO_FORMAT (in_info))),
+        (NULL));
+    return FALSE;
+  }
+
+  GST_OBJECT_LOCK (self);
+  resized = width != self->width || height != self->height;
+  self->width = width;
+  self->height = height;
+  if (self->calibration_file && self->calibration_file[0]
+      && (self->calibration_pending || resized))
+    calibration = g_strdup (self->calibration_file);
+  self->calibration_pending = FALSE;
+  GST_OBJECT_UNLOCK (self);
+
+  if (calibration) {
+    apply_calibration (self, calibration, width, height);
+    g_free (calibration);
+  }
+
+  bg_overlay_set_size (self->overlay, width, height);
+  if (resized || !self->estimator) {
+    Snapshot s;
+
+    snapshot (self, &s);
+    settings = s.settings;
+    GST_OBJECT_LOCK (self);
+    settle = self->settle_frames;
+    GST_OBJECT_UNLOCK (self);
+    /* A new size is a new session: the stations cannot be compared. */
+    g_clear_pointer (&self->estimator, bg_estimator_free);
+    self->estimator = bg_estimator_new (&settings, width, height, settle,
+        MAX_QUEUED_STATIONS, on_estimate, self);
+    self->station_frames = settle;
+    if (!self->estimator) {
+      GST_ELEMENT_ERROR (self, LIBRARY, INIT,
+          ("Cannot start a measurement session"), (NULL));
+      return FALSE;
+    }
+    reset_station (self);
+  }
+  self->check_allocation = TRUE;
+  return TRUE;
+}
+
+static gboolean
+gst_boregrid_start (GstBaseTransform * trans)
+{
+  GstBoregrid *self = GST_BOREGRID (trans);
+
+  reset_station (self);
+  self->attach_meta = FALSE;
+  return TRUE;
+}
+
+static gboolean
+gst_boregrid_stop (GstBaseTransform * trans)
+{
+  GstBoregrid *self = GST_BOREGRID (trans);
+
+  g_clear_pointer (&self->estimator, bg_estimator_free);
+  g_clear_pointer (&self->convert, gst_video_converter_free);
+  bg_luma_clear (&self->luma);
+  bg_overlay_set_size (self->overlay, 0, 0);
+  GST_OBJECT_LOCK (self);
+  self->width = self->height = 0;
+  if (self->calibration_file && self->calibration_file[0])
+    self->calibration_pending = TRUE;
+  GST_OBJECT_UNLOCK (self);
+  reset_station (self);
+  return TRUE;
+}
+
+static gboolean
+gst_boregrid_sink_event (GstBaseTransform * trans, GstEvent * event)
+{
+  GstBoregrid *self = GST_BOREGRID (trans);
+
+  /* After a flush the frames come from elsewhere: start a new session. */
+  if (GST_EVENT_TYPE (event) == GST_EVENT_FLUSH_STOP) {
+    if (self->estimator)
+      bg_estimator_reset (self->estimator);
+    reset_station (self);
+  }
+  return GST_BASE_TRANSFORM_CLASS (parent_class)->sink_event (trans, event);
+}
+
+static void
+gst_boregrid_before_transform (GstBaseTransform * trans, GstBuffer * buf)
+{
+  GstClockTime ts = GST_BUFFER_TIMESTAMP (buf);
+  GstClockTime st = gst_segment_to_stream_time (&trans->segment,
+      GST_FORMAT_TIME, ts);
+
+  /* Controlled properties (travel-m) take their value at this frame. */
+  if (GST_CLOCK_TIME_IS_VALID (st))
+    gst_object_sync_values (GST_OBJECT (trans), st);
+}
+
+static gboolean
+downstream_takes_meta (GstBoregrid * self)
+{
+  GstPad *srcpad = GST_BASE_TRANSFORM_SRC_PAD (self);
+  GstCaps *caps = gst_pad_get_current_caps (srcpad);
+  GstQuery *query;
+  gboolean takes = FALSE;
+
+  if (!caps)
+    return FALSE;
+  query = gst_query_new_allocation (caps, FALSE);
+  if (gst_pad_peer_query (srcpad, query))
+    takes = gst_query_find_allocation_meta (query,
+        GST_VIDEO_OVERLAY_COMPOSITION_META_API_TYPE, NULL);
+  gst_query_unref (query);
+  gst_caps_unref (caps);
+  GST_DEBUG_OBJECT (self, "downstream %s the overlay meta",
+      takes ? "takes" : "does not take");
+  return takes;
+}
+
+/* Stations: a travel change closes the current one and opens a new one,
+ * whose first settle-frames frames go to the worker. */
+static void
+track_station (GstBoregrid * self, const Snapshot * s,
+    const GstVideoFrame * src, const BgFrameTimes * times, BgPlane * plane,
+    gboolean * have_plane)
+{
+  BgEstimator *est = self->estimator;
+
+  if (!self->have_station || s->travel_m != self->station_m) {
+    if (self->have_station && !self->station_closed)
+      bg_estimator_commit (est, &self->last_settings, &self->last_times);
+    bg_estimator_begin (est, s->travel_m);
+    self->have_station = TRUE;
+    self->station_m = s->travel_m;
+    self->station_closed = FALSE;
+    GST_DEBUG_OBJECT (self, "station at %.4f m", s->travel_m);
+  }
+  if (self->station_closed)
+    return;
+
+  if (!*have_plane)
+    *have_plane = bg_luma_get (&self->luma, src, plane);
+  if (!*have_plane || !bg_estimator_add (est, plane)) {
+    GST_ELEMENT_WARNING (self, STREAM, FAILED,
+        ("Station at %.4f m dropped: the estimator is still busy with "
+            "earlier stations", s->travel_m), (NULL));
+    bg_estimator_discard (est);
+    self->station_closed = TRUE;
+    return;
+  }
+  self->last_times = *times;
+  self->last_settings = s->settings;
+  if (bg_estimator_n_frames (est) >= self->station_frames) {
+    bg_estimator_commit (est, &s->settings, times);
+    self->station_closed = TRUE;
+  }
+}
+
+static GstFlowReturn
+process (GstBoregrid * self, const GstVideoFrame * src, GstVideoFrame * dst)
+{
+  GstBaseTransform *trans = GST_BASE_TRANSFORM (self);
+  GstClockTime ts = GST_BUFFER_PTS (dst->buffer);
+  BgFrameTimes times;
+  Snapshot s;
+  BgPlane plane;
+  gboolean have_plane = FALSE;
+  BgOverlayOutline outline = { FALSE, };
+  GstVideoOverlayComposition *comp;
+
+  snapshot (self, &s);
+  if (self->check_allocation) {
+    self->attach_meta = downstream_takes_meta (self);
+    self->check_allocation = FALSE;
+  }
+
+  times.timestamp = ts;
+  times.stream_time = gst_segment_to_stream_time (&trans->segment,
+      GST_FORMAT_TIME, ts);
+  times.running_time = gst_segment_to_running_time (&trans->segment,
+      GST_FORMAT_TIME, ts);
+
+  if (self->estimator)
+    track_station (self, &s, src, &times, &plane, &have_plane);
+
+  if (s.show_reference) {
+    BgReference ref;
+
+    if (!have_plane)
+      have_plane = bg_luma_get (&self->luma, src, &plane);
+    if (have_plane
+        && bg_detect_reference (&plane, &self->detect, &ref) == BG_OK) {
+      outline.valid = TRUE;
+      memcpy (outline.corners, ref.corners, sizeof (outline.corners));
+    }
+  }
+
+  comp = bg_overlay_get (self->overlay, &s.grid, &outline);
+  if (!comp)
+    return GST_FLOW_OK;
+  if (self->attach_meta)
+    gst_buffer_add_video_overlay_composition_meta (dst->buffer, comp);
+  else
+    gst_video_overlay_composition_blend (comp, dst);
+  return GST_FLOW_OK;
+}
+
+static GstFlowReturn
+gst_boregrid_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * frame)
+{
+  return process (GST_BOREGRID (filter), frame, frame);
+}
+
+static GstFlowReturn
+gst_boregrid_transform_frame (GstVideoFilter * filter, GstVideoFrame * in,
+    GstVideoFrame * out)
+{
+  GstBoregrid *self = GST_BOREGRID (filter);
+
+  gst_video_converter_frame (self->convert, in, out);
+  return process (self, in, out);
+}
+
+static void
+gst_boregrid_finalize (GObject * object)
+{
+  GstBoregrid *self = GST_BOREGRID (object);
+
+  g_clear_pointer (&self->estimator, bg_estimator_free);
+  g_clear_pointer (&self->convert, gst_video_converter_free);
+  bg_luma_clear (&self->luma);
+  bg_overlay_free (self->overlay);
+  g_free (self->calibration_file);
+  G_OBJECT_CLASS (parent_class)->finalize (object);
+}
+
+static void
+gst_boregrid_init (GstBoregrid * self)
+{
+  self->grid_mm = DEFAULT_GRID_MM;
+  self->line_color = DEFAULT_LINE_COLOR;
+  self->line_width = DEFAULT_LINE_WIDTH;
+  self->show_labels = TRUE;
+  self->show_reference = TRUE;
+  self->method = BG_METHOD_AUTO;
+  self->post_messages = TRUE;
+  self->settle_frames = DEFAULT_SETTLE_FRAMES;
+  bg_luma_init (&self->luma);
+  self->overlay = bg_overlay_new ();
+  bg_detect_params_init (&self->detect);
+  self->detect.max_side = DETECT_MAX_SIDE;
+}
+
+#define RW_FLAGS (G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | \
+    GST_PARAM_MUTABLE_PLAYING)
+#define RO_FLAGS (G_PARAM_READABLE | G_PARAM_STATIC_STRINGS)
+
+static void
+gst_boregrid_class_init (GstBoregridClass * klass)
+{
+  GObjectClass *gobject_class = G_OBJECT_CLASS (klass);
+  GstElementClass *element_class = GST_ELEMENT_CLASS (klass);
+  GstBaseTransformClass *trans_class = GST_BASE_TRANSFORM_CLASS (klass);
+  GstVideoFilterClass *filter_class = GST_VIDEO_FILTER_CLASS (klass);
+
+  GST_DEBUG_CATEGORY_INIT (gst_boregrid_debug, "boregrid", 0,
+      "borescope measuring grid");
+
+  gobject_class->set_property = gst_boregrid_set_property;
+  gobject_class->get_property = gst_boregrid_get_property;
+  gobject_class->finalize = gst_boregrid_finalize;
+
+  g_object_class_install_property (gobject_class, PROP_GRID_MM,
+      g_param_spec_double ("grid-mm", "Grid spacing",
+          "Spacing of the grid lines at the object plane, in millimetres",
+          0.01, 1000.0, DEFAULT_GRID_MM, RW_FLAGS));
+  g_object_class_install_property (gobject_class, PROP_PPM,
+      g_param_spec_double ("ppm", "Pixels per millimetre",
+          "Scale at the object plane in pixels per millimetre (0 = unknown). "
+          "Reads the scale in use; writing sets it by hand; travel "
+          "estimates update it (notify::ppm)", 0.0, 100000.0, 0.0, RW_FLAGS));
+  g_object_class_install_property (gobject_class, PROP_TRAVEL_M,
+      g_param_spec_double ("travel-m", "Travel",
+          "Insertion position of the scope in metres (any origin, increasing "
+          "toward the object). Each change closes a measuring station",
+          -1000.0, 1000.0, 0.0, RW_FLAGS | GST_PARAM_CONTROLLABLE));
+  g_object_class_install_property (gobject_class, PROP_FOCAL_PX,
+      g_param_spec_double ("focal-px", "Focal length",
+          "Focal length of the camera in pixels (0 = unknown); calibrated "
+          "by the first estimate when reference-mm is known", 0.0, 1.0e6, 0.0,
+          RW_FLAGS));
+  g_object_class_install_property (gobject_class, PROP_REFERENCE_MM,
+      g_param_spec_double ("reference-mm", "Reference size",
+          "Real length of the reference object's longer side in millimetres "
+          "(0 = unknown)", 0.0, 10000.0, 0.0, RW_FLAGS));
+  g_object_class_install_property (gobject_class, PROP_DISTANCE_M,
+      g_param_spec_double ("distance-m", "Working distance",
+          "Estimated distance from the scope tip to the object plane in "
+          "metres (0 = unknown)", 0.0, G_MAXDOUBLE, 0.0, RO_FLAGS));
+  g_object_class_install_property (gobject_class, PROP_UNCERTAINTY_M,
+      g_param_spec_double ("uncertainty-m", "Distance uncertainty",
+          "1-sigma uncertainty of distance-m in metres (0 = unknown)",
+          0.0, G_MAXDOUBLE, 0.0, RO_FLAGS));
+  g_object_class_install_property (gobject_class, PROP_LINE_COLOR,
+      g_param_spec_uint ("line-color", "Line colour",
+          "Colour of the grid lines and legend text as 0xAARRGGBB", 0,
+          G_MAXUINT32, DEFAULT_LINE_COLOR, RW_FLAGS));
+  g_object_class_install_property (gobject_class, PROP_LINE_WIDTH,
+      g_param_spec_double ("line-width", "Line width",
+          "Width of the grid lines in pixels", 0.5, 32.0, DEFAULT_LINE_WIDTH,
+          RW_FLAGS));
+  g_object_class_install_property (gobject_class, PROP_SHOW_LABELS,
+      g_param_spec_boolean ("show-labels", "Show labels",
+          "Draw the legend (grid spacing, distance and its uncertainty)",
+          TRUE, RW_FLAGS));
+  g_object_class_install_property (gobject_class, PROP_SHOW_REFERENCE,
+      g_param_spec_boolean ("show-reference", "Show reference",
+          "Detect the reference object in every frame (on a downscaled "
+          "plane) and outline it", TRUE, RW_FLAGS));
+  g_object_class_install_property (gobject_class, PROP_METHOD,
+      g_param_spec_enum ("method", "Method",
+          "How the scale change between stations is measured",
+          GST_TYPE_BOREGRID_METHOD, BG_METHOD_AUTO, RW_FLAGS));
+  g_object_class_install_property (gobject_class, PROP_POST_MESSAGES,
+      g_param_spec_boolean ("post-messages", "Post messages",
+          "Post a boregrid-distance element message after each estimate",
+          TRUE, RW_FLAGS));
+  g_object_class_install_property (gobject_class, PROP_SETTLE_FRAMES,
+      g_param_spec_uint ("settle-frames", "Settle frames",
+          "Frames measured at each station, combined by median (buffers for "
+          "them are allocated when the stream starts)", 1, 60,
+          DEFAULT_SETTLE_FRAMES, G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS |
+          GST_PARAM_MUTABLE_READY));
+  g_object_class_install_property (gobject_class, PROP_CALIBRATION_FILE,
+      g_param_spec_string ("calibration-file", "Calibration file",
+          "Focal-length calibration file (key file) written by "
+          "boregrid-measure; refused with a warning when corrupt or made at "
+          "another image size", NULL, RW_FLAGS));
+
+  gst_element_class_set_static_metadata (element_class,
+      "Borescope measuring grid", "Filter/Effect/Video/Analyzer",
+      "Overlays a grid of known spacing at the object plane and estimates "
+      "the working distance from the scope's travel", "boregrid developers");
+  gst_element_class_add_static_pad_template (element_class, &sink_template);
+  gst_element_class_add_static_pad_template (element_class, &src_template);
+
+  trans_class->transform_caps = GST_DEBUG_FUNCPTR (gst_boregrid_transform_caps);
+  trans_class->fixate_caps = GST_DEBUG_FUNCPTR (gst_boregrid_fixate_caps);
+  trans_class->start = GST_DEBUG_FUNCPTR (gst_boregrid_start);
+  trans_class->stop = GST_DEBUG_FUNCPTR (gst_boregrid_stop);
+  trans_class->sink_event = GST_DEBUG_FUNCPTR (gst_boregrid_sink_event);
+  trans_class->before_transform =
+      GST_DEBUG_FUNCPTR (gst_boregrid_before_transform);
+  filter_class->set_info = GST_DEBUG_FUNCPTR (gst_boregrid_set_info);
+  filter_class->transform_frame =
+      GST_DEBUG_FUNCPTR (gst_boregrid_transform_frame);
+  filter_class->transform_frame_ip =
+      GST_DEBUG_FUNCPTR (gst_boregrid_transform_frame_ip);
+
+  gst_type_mark_as_plugin_api (GST_TYPE_BOREGRID_METHOD, 0);
+}

@@ -1,0 +1,32 @@
+/* boregrid element: an 8-bit luma plane from any supported frame.
+ * SPDX-License-Identifier: LGPL-2.1-or-later */
+#ifndef BG_LUMA_H
+#define BG_LUMA_H
+
+#include <gst/video/video.h>
+#include <boregrid/boregrid.h>
+
+G_BEGIN_DECLS
+/* Formats whose first plane is already luma are read in place, with their
+ * stride; the others are converted into one cached GRAY8 frame. */
+    typedef struct
+{
+  GstVideoInfo info;
+  GstVideoConverter *convert;   /* NULL when plane 0 is luma */
+  GstVideoInfo gray_info;
+  GstBuffer *gray;
+  GstVideoFrame gray_frame;     /* mapped for the converter's lifetime */
+  gboolean mapped;
+} BgLuma;
+
+void bg_luma_init (BgLuma * luma);
+/* Prepares for frames of @info; FALSE if the format cannot give luma. */
+gboolean bg_luma_configure (BgLuma * luma, const GstVideoInfo * info);
+void bg_luma_clear (BgLuma * luma);
+
+/* The luma of @frame: borrowed, valid until the next call or clear. */
+gboolean bg_luma_get (BgLuma * luma, const GstVideoFrame * frame,
+    BgPlane * plane);
+
+G_END_DECLS
+#endif

@@ -1,0 +1,48 @@
+/* boregrid element: the grid, legend and reference outline as a cached
+ * overlay composition of thin rectangles.
+ * SPDX-License-Identifier: LGPL-2.1-or-later */
+#ifndef BG_OVERLAY_H
+#define BG_OVERLAY_H
+
+#include <gst/video/video.h>
+#include <boregrid/boregrid.h>
+
+G_BEGIN_DECLS
+/* What the grid and the legend show; a change redraws them. */
+    typedef struct
+{
+  double ppm;                   /* pixels per mm, 0 = no scale: no grid */
+  double grid_mm;
+  guint32 color;                /* ARGB */
+  double line_width;            /* pixels */
+  gboolean show_labels;         /* the legend */
+  BgLens lens;
+  double distance_m;            /* 0 = unknown */
+  double uncertainty_m;
+  gboolean short_travel;
+} BgOverlayGrid;
+
+typedef struct
+{
+  gboolean valid;
+  double corners[8];            /* x0,y0..x3,y3; pixel centres on integers
+                                 * (OpenCV's convention) */
+} BgOverlayOutline;
+
+typedef struct _BgOverlay BgOverlay;
+
+BgOverlay *bg_overlay_new (void);
+void bg_overlay_free (BgOverlay * overlay);
+/* Forgets everything drawn; the next get redraws at this size. */
+void bg_overlay_set_size (BgOverlay * overlay, int width, int height);
+
+/* The composition for @grid and @outline (NULL: none), redrawn only where
+ * they differ from the last call. Borrowed; NULL when nothing is drawn. */
+GstVideoOverlayComposition *bg_overlay_get (BgOverlay * overlay,
+    const BgOverlayGrid * grid, const BgOverlayOutline * outline);
+
+/* Number of times the grid was redrawn (for tests of the cache). */
+guint bg_overlay_redraws (const BgOverlay * overlay);
+
+G_END_DECLS
+#endif

@@ -1,0 +1,614 @@
+/* boregrid element tests: formats, negotiation, properties, states.
+ * SPDX-License-Identifier: LGPL-2.1-or-later */
+#include <math.h>
+#include <string.h>
+#include <gst/check/gstcheck.h>
+#include <gst/check/gstharness.h>
+#include <gst/video/video.h>
+#include <boregrid/boregrid.h>
+
+static const gchar *formats[] = {
+  "I420", "YV12", "NV12", "NV21", "YUY2", "UYVY", "GRAY8", "BGRx", "RGBx",
+  "xRGB", "xBGR", "BGRA", "RGBA", "ARGB", "ABGR",
+};
+
+/* Odd sizes catch chroma rounding and padded strides. */
+#define W 385
+#define H 289
+#define PPM 4.0
+#define GRID_MM 5.0
+#define LINE_WIDTH 2.0
+/* Beyond this distance from a line's centre no pixel may change: half the
+ * line, one pixel of antialiasing, one of chroma subsampling, one spare. */
+#define AWAY_PX (LINE_WIDTH / 2.0 + 3.0)
+
+static gchar *
+caps_str (const gchar * format, gint w, gint h)
+{
+  return g_strdup_printf ("video/x-raw,format=%s,width=%d,height=%d,"
+      "framerate=30/1", format, w, h);
+}
+
+/* Pseudo-random bytes under 0x80 everywhere: the default yellow line
+ * (luma ~210, R = G = 255) differs from every input pixel. */
+static GstBuffer *
+make_frame (const GstVideoInfo * info, guint32 seed)
+{
+  GstBuffer *buf = gst_buffer_new_allocate (NULL, info->size, NULL);
+  GstMapInfo map;
+  guint32 x = seed * 2654435761u + 1;
+  gsize i;
+
+  gst_buffer_map (buf, &map, GST_MAP_WRITE);
+  for (i = 0; i < map.size; i++) {
+    x ^= x << 13;
+    x ^= x >> 17;
+    x ^= x << 5;
+    map.data[i] = x & 0x7f;
+  }
+  gst_buffer_unmap (buf, &map);
+  GST_BUFFER_PTS (buf) = 0;
+  GST_BUFFER_DURATION (buf) = GST_SECOND / 30;
+  return buf;
+}
+
+/* One row unpacked to 4 bytes per pixel (AYUV or ARGB), format-independent. */
+static void
+unpack_row (GstVideoFrame * f, gint y, guint8 * dst)
+{
+  const GstVideoFormatInfo *finfo = f->info.finfo;
+
+  finfo->unpack_func (finfo, GST_VIDEO_PACK_FLAG_NONE, dst, f->data,
+      f->info.stride, 0, y, f->info.width);
+}
+
+typedef struct
+{
+  GArray *xs;                   /* vertical line positions */
+  GArray *ys;                   /* horizontal */
+} Lines;
+
+/* The grid the element draws, from the same library call. */
+static void
+expected_lines (Lines * l, gint w, gint h, double spacing)
+{
+  BgGridSpec spec = { 0, };
+  BgGrid *grid;
+  int i;
+
+  spec.width = w;
+  spec.height = h;
+  spec.spacing_px = spacing;
+  spec.origin_x = spec.origin_y = -1;
+  spec.samples = 2;
+  fail_unless_equals_int (bg_grid_new (&spec, &grid), BG_OK);
+  l->xs = g_array_new (FALSE, FALSE, sizeof (double));
+  l->ys = g_array_new (FALSE, FALSE, sizeof (double));
+  for (i = 0; i < bg_grid_n_lines (grid); i++) {
+    BgGridLine line;
+    fail_unless_equals_int (bg_grid_line (grid, i, &line), BG_OK);
+    if (line.vertical)
+      g_array_append_val (l->xs, line.points[0]);
+    else
+      g_array_append_val (l->ys, line.points[1]);
+  }
+  bg_grid_free (grid);
+  fail_unless (l->xs->len >= 3 && l->ys->len >= 3);
+}
+
+static double
+nearest (GArray * a, double v)
+{
+  double best = G_MAXDOUBLE;
+  guint i;
+
+  for (i = 0; i < a->len; i++)
+    best = MIN (best, fabs (g_array_index (a, double, i) - v));
+  return best;
+}
+
+static GstHarness *
+grid_harness (const gchar * format, gint w, gint hh)
+{
+  GstHarness *h = gst_harness_new ("boregrid");
+  gchar *caps = caps_str (format, w, hh);
+
+  g_object_set (h->element, "ppm", PPM, "grid-mm", GRID_MM, "line-width",
+      LINE_WIDTH, "show-labels", FALSE, "show-reference", FALSE, NULL);
+  gst_harness_set_src_caps_str (h, caps);
+  gst_harness_set_sink_caps_str (h, caps);
+  g_free (caps);
+  return h;
+}
+
+/* Compares @out with @in: every pixel on a line's centre column/row (away
+ * from crossings) changed, every pixel away from all lines identical. */
+static void
+check_grid_drawn (GstBuffer * in, GstBuffer * out, const GstVideoInfo * info,
+    gboolean drawn)
+{
+  GstVideoFrame fi, fo;
+  Lines l;
+  guint8 *ri = g_malloc (info->width * 4), *ro = g_malloc (info->width * 4);
+  gint x, y, on = 0, on_changed = 0, away = 0, away_changed = 0;
+
+  expected_lines (&l, info->width, info->height, PPM * GRID_MM);
+  fail_unless (gst_video_frame_map (&fi, info, in, GST_MAP_READ));
+  fail_unless (gst_video_frame_map (&fo, info, out, GST_MAP_READ));
+  for (y = 0; y < info->height; y++) {
+    double dy = nearest (l.ys, y + 0.5);
+
+    unpack_row (&fi, y, ri);
+    unpack_row (&fo, y, ro);
+    for (x = 0; x < info->width; x++) {
+      double dx = nearest (l.xs, x + 0.5);
+      gboolean changed = memcmp (ri + 4 * x, ro + 4 * x, 4) != 0;
+
+      /* On a vertical line's centre column, away from horizontal lines
+       * and from the frame edges. */
+      if (dx <= 0.5 && dy > AWAY_PX && y > 2 && y < info->height - 3) {
+        on++;
+        on_changed += changed;
+      } else if (dx > AWAY_PX && dy > AWAY_PX) {
+        away++;
+        away_changed += changed;
+      }
+    }
+  }
+  gst_video_frame_unmap (&fi);
+  gst_video_frame_unmap (&fo);
+  g_free (ri);
+  g_free (ro);
+  g_array_unref (l.xs);
+  g_array_unref (l.ys);
+
+  fail_unless (on > 100, "%d line pixels", on);
+  fail_unless (away > 1000, "%d pixels away from lines", away);
+  fail_unless_equals_int (away_changed, 0);
+  if (drawn) {
+    fail_unless_equals_int (on_changed, on);
+  } else {
+    fail_unless_equals_int (on_changed, 0);
+  }
+}
+
+GST_START_TEST (test_blend_every_format)
+{
+  const gchar *format = formats[__i__];
+  GstHarness *h = grid_harness (format, W, H);
+  GstVideoInfo info;
+  GstBuffer *in, *out;
+  GstCaps *caps;
+
+  caps = gst_caps_from_string (caps_str (format, W, H));
+  fail_unless (gst_video_info_from_caps (&info, caps));
+  gst_caps_unref (caps);
+  in = make_frame (&info, __i__);
+  out = gst_harness_push_and_pull (h, gst_buffer_ref (in));
+  fail_unless (out != NULL);
+  fail_unless (gst_buffer_get_video_overlay_composition_meta (out) == NULL);
+  check_grid_drawn (in, out, &info, TRUE);
+  gst_buffer_unref (in);
+  gst_buffer_unref (out);
+  gst_harness_teardown (h);
+}
+
+GST_END_TEST;
+
+GST_START_TEST (test_meta_every_format)
+{
+  const gchar *format = formats[__i__];
+  GstHarness *h = grid_harness (format, W, H);
+  GstVideoOverlayCompositionMeta *meta;
+  GstVideoInfo info;
+  GstBuffer *in, *out, *out2;
+  GstCaps *caps;
+  guint i, n;
+
+  gst_harness_add_propose_allocation_meta (h,
+      GST_VIDEO_OVERLAY_COMPOSITION_META_API_TYPE, NULL);
+  caps = gst_caps_from_string (caps_str (format, W, H));
+  fail_unless (gst_video_info_from_caps (&info, caps));
+  gst_caps_unref (caps);
+  in = make_frame (&info, 100 + __i__);
+  out = gst_harness_push_and_pull (h, gst_buffer_ref (in));
+  fail_unless (out != NULL);
+  /* Pixels untouched, the grid in the meta: one strip per line. */
+  check_grid_drawn (in, out, &info, FALSE);
+  meta = gst_buffer_get_video_overlay_composition_meta (out);
+  fail_unless (meta != NULL);
+  n = gst_video_overlay_composition_n_rectangles (meta->overlay);
+  fail_unless (n >= 6, "%u rectangles", n);
+  for (i = 0; i < n; i++) {
+    GstVideoOverlayRectangle *r =
+        gst_video_overlay_composition_get_rectangle (meta->overlay, i);
+    gint x, y;
+    guint rw, rh;
+
+    fail_unless (gst_video_overlay_rectangle_get_render_rectangle (r, &x, &y,
+            &rw, &rh));
+    fail_unless (x >= 0 && y >= 0 && x + rw <= W && y + rh <= H);
+    /* Thin strips: none covers a large part of the frame. */
+    fail_unless ((gint64) rw * rh < (gint64) W * H / 8);
+  }
+
+  /* Nothing changed: the same cached composition on the next frame. */
+  out2 = gst_harness_push_and_pull (h, gst_buffer_ref (in));
+  fail_unless (gst_buffer_get_video_overlay_composition_meta (out2)->overlay
+      == meta->overlay);
+  gst_buffer_unref (out2);
+
+  /* A new spacing redraws. */
+  g_object_set (h->element, "grid-mm", 2.0, NULL);
+  out2 = gst_harness_push_and_pull (h, gst_buffer_ref (in));
+  fail_unless (gst_buffer_get_video_overlay_composition_meta (out2)->overlay
+      != meta->overlay);
+  fail_unless (gst_video_overlay_composition_n_rectangles
+      (gst_buffer_get_video_overlay_composition_meta (out2)->overlay) > n);
+  gst_buffer_unref (out2);
+
+  gst_buffer_unref (in);
+  gst_buffer_unref (out);
+  gst_harness_teardown (h);
+}
+
+GST_END_TEST;
+
+/* Without a scale: no grid, only a short label in the bottom-left corner. */
+GST_START_TEST (test_no_scale_label)
+{
+  GstHarness *h = gst_harness_new ("boregrid");
+  gchar *caps = caps_str ("I420", 640, 480);
+  GstVideoInfo info;
+  GstVideoFrame fi, fo;
+  GstBuffer *in, *out;
+  guint8 *ri = g_malloc (640 * 4), *ro = g_malloc (640 * 4);
+  gint x, y, corner = 0, elsewhere = 0;
+  gdouble ppm = -1;
+
+  g_object_set (h->element, "show-reference", FALSE, NULL);
+  gst_harness_set_src_caps_str (h, caps);
+  gst_video_info_set_format (&info, GST_VIDEO_FORMAT_I420, 640, 480);
+  in = make_frame (&info, 7);
+  out = gst_harness_push_and_pull (h, gst_buffer_ref (in));
+  g_object_get (h->element, "ppm", &ppm, NULL);
+  fail_unless_equals_float (ppm, 0.0);
+
+  fail_unless (gst_video_frame_map (&fi, &info, in, GST_MAP_READ));
+  fail_unless (gst_video_frame_map (&fo, &info, out, GST_MAP_READ));
+  for (y = 0; y < 480; y++) {
+    unpack_row (&fi, y, ri);
+    unpack_row (&fo, y, ro);
+    for (x = 0; x < 640; x++) {
+      gboolean changed = memcmp (ri + 4 * x, ro + 4 * x, 4) != 0;
+      if (x < 320 && y > 400)
+        corner += changed;
+      else
+        elsewhere += changed;
+    }
+  }
+  gst_video_frame_unmap (&fi);
+  gst_video_frame_unmap (&fo);
+  fail_unless (corner > 500, "label: %d pixels", corner);
+  fail_unless_equals_int (elsewhere, 0);
+
+  g_free (ri);
+  g_free (ro);
+  g_free (caps);
+  gst_buffer_unref (in);
+  gst_buffer_unref (out);
+  gst_harness_teardown (h);
+}
+
+GST_END_TEST;
+
+static GstCaps *
+negotiated_out (const gchar * in_format, const gchar * sink_caps,
+    GstBuffer ** out)
+{
+  GstHarness *h = gst_harness_new ("boregrid");
+  gchar *caps = caps_str (in_format, 640, 480);
+  GstVideoInfo info;
+  GstBuffer *in;
+  GstCaps *res;
+
+  g_object_set (h->element, "ppm", PPM, "show-reference", FALSE, NULL);
+  gst_harness_set_src_caps_str (h, caps);
+  gst_harness_set_sink_caps_str (h, sink_caps);
+  gst_video_info_set_format (&info,
+      gst_video_format_from_string (in_format), 640, 480);
+  in = make_frame (&info, 3);
+  *out = gst_harness_push_and_pull (h, in);
+  fail_unless (*out != NULL);
+  res = gst_pad_get_current_caps (h->sinkpad);
+  fail_unless (res != NULL);
+  g_free (caps);
+  gst_harness_teardown (h);
+  return res;
+}
+
+/* A YUY2-only camera into an I420-only encoder: converted to I420. */
+GST_START_TEST (test_negotiate_convert)
+{
+  GstBuffer *out;
+  GstCaps *caps = negotiated_out ("YUY2",
+      "video/x-raw,format={I420,NV12},width=[1,4096],height=[1,4096],"
+      "framerate=[0/1,1000/1]", &out);
+  GstStructure *s = gst_caps_get_structure (caps, 0);
+  GstVideoInfo info;
+
+  fail_unless_equals_string (gst_structure_get_string (s, "format"), "I420");
+  fail_unless (gst_video_info_from_caps (&info, caps));
+  fail_unless_equals_int (info.width, 640);
+  fail_unless_equals_int (info.height, 480);
+  fail_unless_equals_int (gst_buffer_get_size (out), info.size);
+  gst_caps_unref (caps);
+  gst_buffer_unref (out);
+}
+
+GST_END_TEST;
+
+/* When downstream takes the input format, nothing is converted. */
+GST_START_TEST (test_negotiate_passthrough_format)
+{
+  GstBuffer *out;
+  GstCaps *caps = negotiated_out ("YUY2",
+      "video/x-raw,format={I420,YUY2,NV12}", &out);
+
+  fail_unless_equals_string (gst_structure_get_string
+      (gst_caps_get_structure (caps, 0), "format"), "YUY2");
+  gst_caps_unref (caps);
+  gst_buffer_unref (out);
+
+  caps = negotiated_out ("NV12", "video/x-raw", &out);
+  fail_unless_equals_string (gst_structure_get_string
+      (gst_caps_get_structure (caps, 0), "format"), "NV12");
+  gst_caps_unref (caps);
+  gst_buffer_unref (out);
+}
+
+GST_END_TEST;
+
+static const gchar *bad_caps[] = {
+  "video/x-bayer,format=bggr,width=64,height=48,framerate=30/1",
+  "video/x-raw,format=GRAY16_LE,width=64,height=48,framerate=30/1",
+  "video/x-raw,format=I420_10LE,width=64,height=48,framerate=30/1",
+  "audio/x-raw,format=S16LE,rate=48000,channels=2,layout=interleaved",
+  "image/jpeg,width=64,height=48,framerate=30/1",
+};
+
+GST_START_TEST (test_unsupported_caps)
+{
+  GstHarness *h = gst_harness_new ("boregrid");
+
+  gst_harness_set_src_caps_str (h, bad_caps[__i__]);
+  fail_unless_equals_int (gst_harness_push (h,
+          gst_buffer_new_allocate (NULL, 64 * 48 * 2, NULL)),
+      GST_FLOW_NOT_NEGOTIATED);
+  gst_harness_teardown (h);
+}
+
+GST_END_TEST;
+
+/* In a pipeline the same caps fail with an error on the bus, no crash. */
+GST_START_TEST (test_unsupported_caps_pipeline)
+{
+  GError *err = NULL;
+  GstElement *p = gst_parse_launch ("videotestsrc num-buffers=5 ! "
+      "video/x-raw,format=GRAY16_LE ! boregrid ! fakesink", &err);
+
+  if (p) {
+    GstBus *bus = gst_element_get_bus (p);
+    GstMessage *m;
+
+    gst_element_set_state (p, GST_STATE_PLAYING);
+    m = gst_bus_timed_pop_filtered (bus, 10 * GST_SECOND,
+        GST_MESSAGE_ERROR | GST_MESSAGE_EOS);
+    fail_unless (m != NULL);
+    fail_unless_equals_int (GST_MESSAGE_TYPE (m), GST_MESSAGE_ERROR);
+    gst_message_unref (m);
+    gst_element_set_state (p, GST_STATE_NULL);
+    gst_object_unref (bus);
+    gst_object_unref (p);
+  }
+  /* Or refused at link time, with a message naming the elements. */
+  if (err) {
+    fail_unless (strstr (err->message, "boregrid") != NULL, "%s", err->message);
+    g_error_free (err);
+  }
+}
+
+GST_END_TEST;
+
+typedef struct
+{
+  const gchar *name;
+  gdouble lo, hi;
+} Range;
+
+static const Range ranges[] = {
+  {"grid-mm", 0.01, 1000.0},
+  {"ppm", 0.0, 100000.0},
+  {"travel-m", -1000.0, 1000.0},
+  {"focal-px", 0.0, 1.0e6},
+  {"reference-mm", 0.0, 10000.0},
+  {"line-width", 0.5, 32.0},
+};
+
+GST_START_TEST (test_property_ranges)
+{
+  GstElement *e = gst_element_factory_make ("boregrid", NULL);
+  GParamSpec *pspec;
+  gdouble v;
+  guint u, i;
+  gboolean b;
+  gint method;
+  gchar *s;
+
+  fail_unless (e != NULL);
+  for (i = 0; i < G_N_ELEMENTS (ranges); i++) {
+    GParamSpecDouble *d;
+    pspec = g_object_class_find_property (G_OBJECT_GET_CLASS (e),
+        ranges[i].name);
+    fail_unless (pspec != NULL, "%s", ranges[i].name);
+    d = G_PARAM_SPEC_DOUBLE (pspec);
+    fail_unless_equals_float (d->minimum, ranges[i].lo);
+    fail_unless_equals_float (d->maximum, ranges[i].hi);
+    fail_unless (pspec->flags & GST_PARAM_MUTABLE_PLAYING);
+    fail_unless (pspec->flags & G_PARAM_STATIC_NAME);
+
+    /* Inside the range: taken. */
+    g_object_set (e, ranges[i].name, (ranges[i].lo + ranges[i].hi) / 2, NULL);
+    g_object_get (e, ranges[i].name, &v, NULL);
+    fail_unless_equals_float (v, (ranges[i].lo + ranges[i].hi) / 2);
+    /* Outside, infinite or NaN: refused with a warning, value kept. */
+    ASSERT_WARNING (g_object_set (e, ranges[i].name, ranges[i].hi * 2 + 1,
+            NULL));
+    ASSERT_WARNING (g_object_set (e, ranges[i].name, ranges[i].lo - 1, NULL));
+    ASSERT_WARNING (g_object_set (e, ranges[i].name, (gdouble) INFINITY, NULL));
+    g_object_get (e, ranges[i].name, &v, NULL);
+    fail_unless_equals_float (v, (ranges[i].lo + ranges[i].hi) / 2);
+  }
+
+  /* Defaults. */
+  g_object_unref (e);
+  e = gst_element_factory_make ("boregrid", NULL);
+  g_object_get (e, "grid-mm", &v, NULL);
+  fail_unless_equals_float (v, 5.0);
+  g_object_get (e, "ppm", &v, NULL);
+  fail_unless_equals_float (v, 0.0);
+  g_object_get (e, "distance-m", &v, NULL);
+  fail_unless_equals_float (v, 0.0);
+  g_object_get (e, "settle-frames", &u, NULL);
+  fail_unless (u >= 1);
+  g_object_get (e, "post-messages", &b, NULL);
+  fail_unless (b);
+  g_object_get (e, "method", &method, NULL);
+  fail_unless_equals_int (method, BG_METHOD_AUTO);
+  g_object_get (e, "calibration-file", &s, NULL);
+  fail_unless (s == NULL);
+
+  /* Read-only results cannot be written. */
+  pspec = g_object_class_find_property (G_OBJECT_GET_CLASS (e), "distance-m");
+  fail_unless (!(pspec->flags & G_PARAM_WRITABLE));
+  ASSERT_WARNING (g_object_set (e, "distance-m", 1.0, NULL));
+
+  /* travel-m is controllable, for GstController curves. */
+  pspec = g_object_class_find_property (G_OBJECT_GET_CLASS (e), "travel-m");
+  fail_unless (pspec->flags & GST_PARAM_CONTROLLABLE);
+
+  /* settle-frames: 1..60; 0 refused. */
+  ASSERT_WARNING (g_object_set (e, "settle-frames", 0, NULL));
+  ASSERT_WARNING (g_object_set (e, "settle-frames", 61, NULL));
+  g_object_set (e, "settle-frames", 3, NULL);
+  g_object_get (e, "settle-frames", &u, NULL);
+  fail_unless_equals_int (u, 3);
+
+  /* method by nick, as gst-launch sets it; unknown nicks refused. */
+  gst_util_set_object_arg (G_OBJECT (e), "method", "contour");
+  g_object_get (e, "method", &method, NULL);
+  fail_unless_equals_int (method, BG_METHOD_CONTOUR);
+  gst_util_set_object_arg (G_OBJECT (e), "method", "features");
+  g_object_get (e, "method", &method, NULL);
+  fail_unless_equals_int (method, BG_METHOD_FEATURES);
+  ASSERT_WARNING (g_object_set (e, "method", 17, NULL));
+  g_object_get (e, "method", &method, NULL);
+  fail_unless_equals_int (method, BG_METHOD_FEATURES);
+
+  g_object_set (e, "line-color", 0x80ff0000, NULL);
+  g_object_get (e, "line-color", &u, NULL);
+  fail_unless_equals_int (u, 0x80ff0000);
+  gst_object_unref (e);
+}
+
+GST_END_TEST;
+
+/* NULL -> PLAYING -> NULL, repeated, with buffers flowing and a travel
+ * change each time: the worker stops cleanly every time. */
+GST_START_TEST (test_state_cycles)
+{
+  GstElement *p, *bg;
+  GstBus *bus;
+  int i;
+
+  p = gst_parse_launch ("videotestsrc is-live=false ! "
+      "video/x-raw,format=I420,width=320,height=240,framerate=30/1 ! "
+      "boregrid name=bg ppm=3 settle-frames=2 ! fakesink sync=false", NULL);
+  fail_unless (p != NULL);
+  bg = gst_bin_get_by_name (GST_BIN (p), "bg");
+  bus = gst_element_get_bus (p);
+  for (i = 0; i < 6; i++) {
+    GstMessage *m;
+
+    fail_if (gst_element_set_state (p, GST_STATE_PLAYING) ==
+        GST_STATE_CHANGE_FAILURE);
+    fail_unless_equals_int (gst_element_get_state (p, NULL, NULL,
+            10 * GST_SECOND), GST_STATE_CHANGE_SUCCESS);
+    g_object_set (bg, "travel-m", 0.01 * (i + 1), NULL);
+    g_usleep (G_USEC_PER_SEC / 20);
+    m = gst_bus_pop_filtered (bus, GST_MESSAGE_ERROR);
+    fail_unless (m == NULL);
+    if (i % 2)
+      fail_if (gst_element_set_state (p, GST_STATE_READY) ==
+          GST_STATE_CHANGE_FAILURE);
+    fail_if (gst_element_set_state (p, GST_STATE_NULL) ==
+        GST_STATE_CHANGE_FAILURE);
+  }
+  gst_object_unref (bus);
+  gst_object_unref (bg);
+  gst_object_unref (p);
+}
+
+GST_END_TEST;
+
+/* Flushing mid-stream resets the stations and keeps the element working. */
+GST_START_TEST (test_flush)
+{
+  GstHarness *h = grid_harness ("GRAY8", 160, 120);
+  GstVideoInfo info;
+  GstBuffer *in, *out;
+
+  gst_video_info_set_format (&info, GST_VIDEO_FORMAT_GRAY8, 160, 120);
+  in = make_frame (&info, 1);
+  out = gst_harness_push_and_pull (h, gst_buffer_ref (in));
+  gst_buffer_unref (out);
+  g_object_set (h->element, "travel-m", 0.02, NULL);
+  out = gst_harness_push_and_pull (h, gst_buffer_ref (in));
+  gst_buffer_unref (out);
+  fail_unless (gst_harness_push_event (h, gst_event_new_flush_start ()));
+  fail_unless (gst_harness_push_event (h, gst_event_new_flush_stop (TRUE)));
+  {
+    GstSegment seg;
+    gst_segment_init (&seg, GST_FORMAT_TIME);
+    fail_unless (gst_harness_push_event (h, gst_event_new_segment (&seg)));
+  }
+  out = gst_harness_push_and_pull (h, gst_buffer_ref (in));
+  fail_unless (out != NULL);
+  gst_buffer_unref (out);
+  gst_buffer_unref (in);
+  gst_harness_teardown (h);
+}
+
+GST_END_TEST;
+
+static Suite *
+boregrid_element_suite (void)
+{
+  Suite *s = suite_create ("boregrid-element");
+  TCase *tc = tcase_create ("general");
+
+  suite_add_tcase (s, tc);
+  tcase_add_loop_test (tc, test_blend_every_format, 0, G_N_ELEMENTS (formats));
+  tcase_add_loop_test (tc, test_meta_every_format, 0, G_N_ELEMENTS (formats));
+  tcase_add_test (tc, test_no_scale_label);
+  tcase_add_test (tc, test_negotiate_convert);
+  tcase_add_test (tc, test_negotiate_passthrough_format);
+  tcase_add_loop_test (tc, test_unsupported_caps, 0, G_N_ELEMENTS (bad_caps));
+  tcase_add_test (tc, test_unsupported_caps_pipeline);
+  tcase_add_test (tc, test_property_ranges);
+  tcase_add_test (tc, test_state_cycles);
+  tcase_add_test (tc, test_flush);
+  return s;
+}
+
+GST_CHECK_MAIN (boregrid_element);

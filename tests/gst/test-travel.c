@@ -1,0 +1,650 @@
+/* boregrid element tests: travel stations, distance messages, controller,
+ * calibration file, over synthetic frames with exact ground truth.
+ * SPDX-License-Identifier: LGPL-2.1-or-later */
+#include <math.h>
+#include <string.h>
+#include <glib/gstdio.h>
+#include <gst/check/gstcheck.h>
+#include <gst/check/gstharness.h>
+#include <gst/controller/controller.h>
+#include <gst/video/video.h>
+#include <boregrid/boregrid.h>
+
+#include "synth.h"
+
+/* 640x480 with the field of view of the paper's 1600x1200 scope
+ * (f = 1400 px there). */
+#define W 640
+#define H 480
+#define FOCAL 560.0
+#define SETTLE 5
+#define FRAME_DUR (GST_SECOND / 30)
+
+/* Tolerance of a two-station estimate. With the plane at d = 0.15 m and
+ * m = 0.05 m of travel (to d - m = 0.10 m), eq. 3's first-order error is
+ * sigma_d = d (d/m - 1) sqrt(ea^2 + eb^2) (GUIDE, "Uncertainty").
+ * The 27 mm plate is a = 560 * 27 / 150 = 100.8 px long, then b = 151.2 px.
+ * Its rendered edges are exact to a small fraction of a pixel (4x4
+ * supersampling), so a size measurement within 1 px of the truth is a
+ * generous bound (the texture scale from features is finer still):
+ * ea = 1 / 100.8, eb = 1 / 151.2, sqrt(ea^2 + eb^2) = 0.0119, and
+ * sigma_d = 0.15 * 2 * 0.0119 = 3.6 mm, the same absolute error at the
+ * last station. We allow 4 mm. The scale there, ppm = f / d = b / h with
+ * f calibrated from the plate, inherits about eb: 1 px in 151 = 0.7 %;
+ * we allow 2 %. The calibrated f = a d / h inherits ea and the distance
+ * error: 1 % + 2.4 %; we allow 4 %. */
+#define D0 0.15
+#define TRAVEL 0.05
+#define DIST_TOL 0.004
+#define PPM_REL_TOL 0.02
+#define FOCAL_REL_TOL 0.04
+
+static void
+scene_at (BgSynthScene * s, double distance_m, guint32 noise_seed)
+{
+  bg_synth_scene_init (s);
+  s->width = W;
+  s->height = H;
+  s->focal_px = FOCAL;
+  s->distance_m = distance_m;
+  s->noise_sigma = 1.0;
+  s->noise_seed = noise_seed;
+}
+
+/* A frame of @format whose luma is the rendered scene (chroma neutral). */
+static GstBuffer *
+frame_from_scene (const BgSynthScene * s, GstVideoFormat format, guint index)
+{
+  GstVideoInfo info;
+  GstVideoFrame f;
+  GstBuffer *buf;
+  guint8 *luma = bg_synth_render (s);
+  int stride = bg_synth_stride (s);
+  int x, y;
+
+  gst_video_info_set_format (&info, format, s->width, s->height);
+  buf = gst_buffer_new_allocate (NULL, info.size, NULL);
+  fail_unless (gst_video_frame_map (&f, &info, buf, GST_MAP_WRITE));
+  if (format == GST_VIDEO_FORMAT_YUY2) {
+    for (y = 0; y < s->height; y++) {
+      guint8 *row = (guint8 *) GST_VIDEO_FRAME_PLANE_DATA (&f, 0) +
+          y * GST_VIDEO_FRAME_PLANE_STRIDE (&f, 0);
+      for (x = 0; x < s->width; x++) {
+        row[2 * x] = luma[y * stride + x];
+        row[2 * x + 1] = 128;
+      }
+    }
+  } else {
+    guint p;
+    for (y = 0; y < s->height; y++)
+      memcpy ((guint8 *) GST_VIDEO_FRAME_PLANE_DATA (&f, 0) +
+          y * GST_VIDEO_FRAME_PLANE_STRIDE (&f, 0), luma + y * stride,
+          s->width);
+    for (p = 1; p < GST_VIDEO_FRAME_N_PLANES (&f); p++)
+      memset (GST_VIDEO_FRAME_PLANE_DATA (&f, p), 128,
+          GST_VIDEO_FRAME_PLANE_STRIDE (&f, p) *
+          GST_VIDEO_FRAME_COMP_HEIGHT (&f, p));
+  }
+  gst_video_frame_unmap (&f);
+  g_free (luma);
+  GST_BUFFER_PTS (buf) = gst_util_uint64_scale (index, GST_SECOND, 30);
+  GST_BUFFER_DURATION (buf) = FRAME_DUR;
+  return buf;
+}
+
+typedef struct
+{
+  GstHarness *h;
+  GstBus *bus;
+  GstVideoFormat format;
+  guint index;                  /* frames pushed */
+} Run;
+
+static void
+run_start_settle (Run * r, const gchar * format, const gchar * sink_format,
+    guint settle)
+{
+  gchar *caps = g_strdup_printf ("video/x-raw,format=%s,width=%d,height=%d,"
+      "framerate=30/1", format, W, H);
+
+  r->h = gst_harness_new ("boregrid");
+  r->bus = gst_bus_new ();
+  gst_element_set_bus (r->h->element, r->bus);
+  r->format = gst_video_format_from_string (format);
+  r->index = 0;
+  g_object_set (r->h->element, "settle-frames", settle, NULL);
+  gst_harness_set_src_caps_str (r->h, caps);
+  g_free (caps);
+  if (sink_format) {
+    caps = g_strdup_printf ("video/x-raw,format=%s", sink_format);
+    gst_harness_set_sink_caps_str (r->h, caps);
+    g_free (caps);
+  }
+}
+
+static void
+run_start (Run * r, const gchar * format, const gchar * sink_format)
+{
+  run_start_settle (r, format, sink_format, SETTLE);
+}
+
+static void
+run_stop (Run * r)
+{
+  gst_harness_teardown (r->h);
+  gst_bus_set_flushing (r->bus, TRUE);
+  gst_object_unref (r->bus);
+}
+
+/* Pushes @n frames of the plane at @distance_m; returns the last output. */
+static GstBuffer *
+push_station (Run * r, double distance_m, guint n)
+{
+  GstBuffer *out = NULL;
+  guint i;
+
+  for (i = 0; i < n; i++) {
+    BgSynthScene s;
+    scene_at (&s, distance_m, 1000 + r->index);
+    if (out)
+      gst_buffer_unref (out);
+    out = gst_harness_push_and_pull (r->h, frame_from_scene (&s, r->format,
+            r->index));
+    fail_unless (out != NULL);
+    r->index++;
+  }
+  return out;
+}
+
+static const GstStructure *
+wait_distance (Run * r, GstMessage ** msg)
+{
+  for (;;) {
+    GstMessage *m = gst_bus_timed_pop_filtered (r->bus, 120 * GST_SECOND,
+        GST_MESSAGE_ELEMENT);
+    fail_unless (m != NULL, "no boregrid-distance message");
+    if (gst_message_has_name (m, "boregrid-distance")) {
+      *msg = m;
+      return gst_message_get_structure (m);
+    }
+    gst_message_unref (m);
+  }
+}
+
+static double
+get_double (const GstStructure * s, const gchar * field)
+{
+  double v = NAN;
+  fail_unless (gst_structure_get_double (s, field, &v), "no %s", field);
+  fail_unless (isfinite (v));
+  return v;
+}
+
+static void
+check_valid_estimate (const GstStructure * s, double distance, double travel,
+    gint stations, gboolean ppm_known)
+{
+  gboolean valid = FALSE, short_travel = TRUE;
+  gint n = 0;
+  const gchar *method = gst_structure_get_string (s, "method");
+
+  fail_unless (gst_structure_get_boolean (s, "valid", &valid));
+  fail_unless (valid, "not valid: %s", gst_structure_get_string (s, "reason"));
+  fail_unless (!gst_structure_has_field (s, "reason"));
+  fail_unless (fabs (get_double (s, "distance-m") - distance) <= DIST_TOL,
+      "distance %.5f m, truth %.5f m", get_double (s, "distance-m"), distance);
+  fail_unless (get_double (s, "uncertainty-m") > 0);
+  fail_unless (get_double (s, "uncertainty-m") < DIST_TOL);
+  fail_unless (fabs (get_double (s, "travel-m") - travel) < 1e-9);
+  fail_unless (gst_structure_get_int (s, "stations", &n));
+  fail_unless_equals_int (n, stations);
+  fail_unless (method && (!strcmp (method, "contour")
+          || !strcmp (method, "features")), "method %s", method);
+  fail_unless (gst_structure_get_boolean (s, "short-travel", &short_travel));
+  fail_if (short_travel);       /* d / m = 3, far under 10 */
+  if (ppm_known) {
+    double ppm_true = FOCAL / (distance * 1000.0);
+    fail_unless (fabs (get_double (s, "ppm") / ppm_true - 1) < PPM_REL_TOL,
+        "ppm %.4f, truth %.4f", get_double (s, "ppm"), ppm_true);
+    fail_unless (fabs (get_double (s, "focal-px") / FOCAL - 1) <
+        FOCAL_REL_TOL, "focal %.2f", get_double (s, "focal-px"));
+  }
+}
+
+static void
+check_times (const GstStructure * s, guint frame)
+{
+  GstClockTime expect = gst_util_uint64_scale (frame, GST_SECOND, 30), t;
+
+  fail_unless (gst_structure_get_uint64 (s, "timestamp", &t));
+  fail_unless_equals_uint64 (t, expect);
+  fail_unless (gst_structure_get_uint64 (s, "running-time", &t));
+  fail_unless_equals_uint64 (t, expect);
+  fail_unless (gst_structure_get_uint64 (s, "stream-time", &t));
+  fail_unless_equals_uint64 (t, expect);
+}
+
+static void
+count_notify (GObject * obj, GParamSpec * pspec, gint * n)
+{
+  g_atomic_int_inc (n);
+}
+
+/* Whether the centre column (a grid line when there is a grid) changed
+ * in the top rows, far from the plate and the legend. */
+static gboolean
+centre_column_changed (GstBuffer * out, double distance_m, guint index,
+    GstVideoFormat format)
+{
+  BgSynthScene s;
+  GstBuffer *in;
+  GstVideoInfo info;
+  GstVideoFrame fi, fo;
+  guint8 ri[W * 4], ro[W * 4];
+  gint y, changed = 0;
+
+  scene_at (&s, distance_m, 1000 + index);
+  in = frame_from_scene (&s, format, index);
+  gst_video_info_set_format (&info, format, W, H);
+  fail_unless (gst_video_frame_map (&fi, &info, in, GST_MAP_READ));
+  fail_unless (gst_video_frame_map (&fo, &info, out, GST_MAP_READ));
+  for (y = 5; y < 60; y++) {
+    info.finfo->unpack_func (info.finfo, 0, ri, fi.data, fi.info.stride, 0, y,
+        W);
+    info.finfo->unpack_func (info.finfo, 0, ro, fo.data, fo.info.stride, 0, y,
+        W);
+    changed += memcmp (ri + 4 * (W / 2), ro + 4 * (W / 2), 4) != 0;
+  }
+  gst_video_frame_unmap (&fi);
+  gst_video_frame_unmap (&fo);
+  gst_buffer_unref (in);
+  if (changed == 0)
+    return FALSE;
+  fail_unless_equals_int (changed, 55);
+  return TRUE;
+}
+
+/* Input formats: luma in place (GRAY8, I420), converted (YUY2), and a
+ * YUY2 source into an I420-only sink (format conversion). */
+static const gchar *travel_formats[][2] = {
+  {"GRAY8", NULL}, {"I420", NULL}, {"YUY2", NULL}, {"YUY2", "I420"},
+};
+
+GST_START_TEST (test_two_stations)
+{
+  Run r;
+  GstMessage *m;
+  const GstStructure *s;
+  GstBuffer *out;
+  gint notified_ppm = 0, notified_distance = 0;
+  double ppm, distance, focal;
+  GstVideoFormat out_format;
+
+  run_start (&r, travel_formats[__i__][0], travel_formats[__i__][1]);
+  out_format = travel_formats[__i__][1] ?
+      gst_video_format_from_string (travel_formats[__i__][1]) : r.format;
+  g_object_set (r.h->element, "reference-mm", 27.0, "show-labels", FALSE, NULL);
+  g_signal_connect (r.h->element, "notify::ppm", G_CALLBACK (count_notify),
+      &notified_ppm);
+  g_signal_connect (r.h->element, "notify::distance-m",
+      G_CALLBACK (count_notify), &notified_distance);
+
+  /* No scale yet: no grid. */
+  out = push_station (&r, D0, SETTLE + 1);
+  if (!travel_formats[__i__][1])
+    fail_if (centre_column_changed (out, D0, r.index - 1, r.format));
+  gst_buffer_unref (out);
+
+  g_object_set (r.h->element, "travel-m", TRAVEL, NULL);
+  gst_buffer_unref (push_station (&r, D0 - TRAVEL, SETTLE + 1));
+
+  s = wait_distance (&r, &m);
+  check_valid_estimate (s, D0 - TRAVEL, TRAVEL, 2, TRUE);
+  fail_unless (get_double (s, "object-mm") > 27.0 * 0.96
+      && get_double (s, "object-mm") < 27.0 * 1.04);
+  /* The station opened at frame SETTLE + 1 and completed SETTLE frames on. */
+  check_times (s, 2 * SETTLE);
+
+  /* The properties follow the estimate, with notifications. */
+  g_object_get (r.h->element, "ppm", &ppm, "distance-m", &distance,
+      "focal-px", &focal, NULL);
+  fail_unless_equals_float (ppm, get_double (s, "ppm"));
+  fail_unless_equals_float (distance, get_double (s, "distance-m"));
+  fail_unless_equals_float (focal, get_double (s, "focal-px"));
+  fail_unless (g_atomic_int_get (&notified_ppm) >= 1);
+  fail_unless (g_atomic_int_get (&notified_distance) >= 1);
+  gst_message_unref (m);
+
+  /* The next frame has the grid. */
+  if (!travel_formats[__i__][1]) {
+    out = push_station (&r, D0 - TRAVEL, 1);
+    fail_unless (centre_column_changed (out, D0 - TRAVEL, r.index - 1,
+            out_format));
+    gst_buffer_unref (out);
+  }
+  run_stop (&r);
+}
+
+GST_END_TEST;
+
+/* A known focal length and no reference size: ppm = f / d over three
+ * stations, one message per new station. */
+GST_START_TEST (test_three_stations_known_focal)
+{
+  Run r;
+  GstMessage *m;
+  const GstStructure *s;
+
+  run_start (&r, "GRAY8", NULL);
+  g_object_set (r.h->element, "focal-px", FOCAL, NULL);
+  gst_buffer_unref (push_station (&r, D0, SETTLE));
+  g_object_set (r.h->element, "travel-m", 0.02, NULL);
+  gst_buffer_unref (push_station (&r, D0 - 0.02, SETTLE));
+  s = wait_distance (&r, &m);
+  /* Tolerance for 2 cm of travel: d/m - 1 = 6.5, so 3x the 5 cm case. */
+  fail_unless (fabs (get_double (s, "distance-m") - (D0 - 0.02)) < 3 *
+      DIST_TOL);
+  gst_message_unref (m);
+
+  g_object_set (r.h->element, "travel-m", 0.05, NULL);
+  gst_buffer_unref (push_station (&r, D0 - 0.05, SETTLE));
+  s = wait_distance (&r, &m);
+  check_valid_estimate (s, D0 - 0.05, 0.05, 3, TRUE);
+  fail_unless_equals_float (get_double (s, "focal-px"), FOCAL);
+  gst_message_unref (m);
+  run_stop (&r);
+}
+
+GST_END_TEST;
+
+static void
+check_invalid (const GstStructure * s, const gchar * reason)
+{
+  gboolean valid = TRUE;
+  const gchar *got = gst_structure_get_string (s, "reason");
+
+  fail_unless (gst_structure_get_boolean (s, "valid", &valid));
+  fail_if (valid);
+  fail_unless (got != NULL && got[0] != '\0');
+  fail_if (strcmp (got, "ok") == 0);
+  if (reason)
+    fail_unless_equals_string (got, reason);
+  fail_unless_equals_float (get_double (s, "distance-m"), 0.0);
+}
+
+static void
+check_no_scale (Run * r)
+{
+  double ppm = -1, distance = -1;
+
+  g_object_get (r->h->element, "ppm", &ppm, "distance-m", &distance, NULL);
+  fail_unless_equals_float (ppm, 0.0);
+  fail_unless_equals_float (distance, 0.0);
+}
+
+/* Flat grey plane, no plate, no texture: nothing to measure. */
+GST_START_TEST (test_no_reference)
+{
+  Run r;
+  GstMessage *m;
+  guint i, j;
+
+  run_start (&r, "GRAY8", NULL);
+  g_object_set (r.h->element, "reference-mm", 27.0, NULL);
+  for (j = 0; j < 2; j++) {
+    if (j)
+      g_object_set (r.h->element, "travel-m", TRAVEL, NULL);
+    for (i = 0; i < SETTLE; i++) {
+      BgSynthScene s;
+      scene_at (&s, D0 - j * TRAVEL, 1 + r.index);
+      s.texture = 0;
+      s.plate_long_mm = 0;
+      gst_buffer_unref (gst_harness_push_and_pull (r.h,
+              frame_from_scene (&s, r.format, r.index++)));
+    }
+  }
+  check_invalid (wait_distance (&r, &m), NULL);
+  gst_message_unref (m);
+  check_no_scale (&r);
+  run_stop (&r);
+}
+
+GST_END_TEST;
+
+/* The travel changes but the picture does not (the scope slipped). */
+GST_START_TEST (test_no_change)
+{
+  Run r;
+  GstMessage *m;
+
+  run_start (&r, "GRAY8", NULL);
+  g_object_set (r.h->element, "reference-mm", 27.0, NULL);
+  gst_buffer_unref (push_station (&r, D0, SETTLE));
+  g_object_set (r.h->element, "travel-m", TRAVEL, NULL);
+  gst_buffer_unref (push_station (&r, D0, SETTLE));
+  check_invalid (wait_distance (&r, &m), "no-change");
+  gst_message_unref (m);
+  check_no_scale (&r);
+  run_stop (&r);
+}
+
+GST_END_TEST;
+
+/* Travel toward the plane while the picture shrinks: contradictory. */
+GST_START_TEST (test_contradictory_direction)
+{
+  Run r;
+  GstMessage *m;
+
+  run_start (&r, "GRAY8", NULL);
+  g_object_set (r.h->element, "reference-mm", 27.0, NULL);
+  gst_buffer_unref (push_station (&r, D0, SETTLE));
+  g_object_set (r.h->element, "travel-m", TRAVEL, NULL);
+  gst_buffer_unref (push_station (&r, D0 + TRAVEL, SETTLE));
+  check_invalid (wait_distance (&r, &m), "direction");
+  gst_message_unref (m);
+  check_no_scale (&r);
+  run_stop (&r);
+}
+
+GST_END_TEST;
+
+/* travel-m from a controller curve: a step to 5 cm between frames 5 and 6
+ * (at 190 ms), synced per buffer from its stream time. */
+GST_START_TEST (test_controller_travel)
+{
+  Run r;
+  GstMessage *m;
+  const GstStructure *s;
+  GstControlSource *cs;
+  double travel = -1;
+
+  run_start (&r, "GRAY8", NULL);
+  g_object_set (r.h->element, "reference-mm", 27.0, NULL);
+  cs = gst_interpolation_control_source_new ();
+  g_object_set (cs, "mode", GST_INTERPOLATION_MODE_NONE, NULL);
+  fail_unless (gst_timed_value_control_source_set
+      (GST_TIMED_VALUE_CONTROL_SOURCE (cs), 0, 0.0));
+  fail_unless (gst_timed_value_control_source_set
+      (GST_TIMED_VALUE_CONTROL_SOURCE (cs), 190 * GST_MSECOND, TRAVEL));
+  fail_unless (gst_object_add_control_binding (GST_OBJECT (r.h->element),
+          gst_direct_control_binding_new_absolute (GST_OBJECT (r.h->element),
+              "travel-m", cs)));
+
+  /* Frames 0..5 (0..167 ms) at 0.15 m, 6.. (200 ms on) at 0.10 m; nobody
+   * sets travel-m by hand. */
+  gst_buffer_unref (push_station (&r, D0, 6));
+  g_object_get (r.h->element, "travel-m", &travel, NULL);
+  fail_unless_equals_float (travel, 0.0);
+  gst_buffer_unref (push_station (&r, D0 - TRAVEL, SETTLE));
+  g_object_get (r.h->element, "travel-m", &travel, NULL);
+  fail_unless_equals_float (travel, TRAVEL);
+
+  s = wait_distance (&r, &m);
+  check_valid_estimate (s, D0 - TRAVEL, TRAVEL, 2, TRUE);
+  check_times (s, 6 + SETTLE - 1);
+  gst_message_unref (m);
+  gst_object_unref (cs);
+  run_stop (&r);
+}
+
+GST_END_TEST;
+
+/* A new station every frame, faster than any estimate: the streaming
+ * thread drops stations with a warning rather than wait for the worker. */
+GST_START_TEST (test_worker_behind_drops)
+{
+  Run r;
+  GstMessage *m;
+  guint i, warnings = 0, distances = 0;
+  BgSynthScene s;
+  GstBuffer *frames[2];
+
+  run_start_settle (&r, "GRAY8", NULL, 1);
+  g_object_set (r.h->element, "focal-px", FOCAL, NULL);
+  scene_at (&s, D0, 1);
+  frames[0] = frame_from_scene (&s, r.format, 0);
+  scene_at (&s, D0 - 0.01, 2);
+  frames[1] = frame_from_scene (&s, r.format, 0);
+  for (i = 0; i < 60; i++) {
+    GstBuffer *b = gst_buffer_copy (frames[i % 2]);
+    GST_BUFFER_PTS (b) = gst_util_uint64_scale (i, GST_SECOND, 30);
+    g_object_set (r.h->element, "travel-m", (i % 2) * 0.01, NULL);
+    gst_buffer_unref (gst_harness_push_and_pull (r.h, b));
+  }
+  gst_buffer_unref (frames[0]);
+  gst_buffer_unref (frames[1]);
+  while ((m = gst_bus_timed_pop_filtered (r.bus, 5 * GST_SECOND,
+              GST_MESSAGE_ELEMENT | GST_MESSAGE_WARNING))) {
+    if (GST_MESSAGE_TYPE (m) == GST_MESSAGE_WARNING)
+      warnings++;
+    else if (gst_message_has_name (m, "boregrid-distance"))
+      distances++;
+    gst_message_unref (m);
+  }
+  fail_unless (warnings > 0);
+  fail_unless (distances > 0);
+  fail_unless (warnings + distances <= 60);
+  run_stop (&r);
+}
+
+GST_END_TEST;
+
+static gchar *
+write_calibration (const gchar * dir, const gchar * name, int w, int h)
+{
+  gchar *path = g_build_filename (dir, name, NULL);
+  BgCalibration cal = { 0, };
+  char *err = NULL;
+
+  cal.focal_px = FOCAL;
+  cal.width = w;
+  cal.height = h;
+  cal.reference_mm = 27.0;
+  fail_unless_equals_int (bg_calibration_save (path, &cal, &err), BG_OK);
+  return path;
+}
+
+static gboolean
+pop_warning (GstBus * bus, const gchar * needle)
+{
+  GstMessage *m = gst_bus_pop_filtered (bus, GST_MESSAGE_WARNING);
+  GError *err = NULL;
+  gboolean found;
+
+  if (!m)
+    return FALSE;
+  gst_message_parse_warning (m, &err, NULL);
+  found = strstr (err->message, needle) != NULL;
+  fail_unless (found, "warning: %s", err->message);
+  g_error_free (err);
+  gst_message_unref (m);
+  return found;
+}
+
+static void
+calibration_case (const gchar * path, gboolean applied, const gchar * needle,
+    gboolean while_playing)
+{
+  Run r;
+  double focal = -1;
+  BgSynthScene s;
+
+  if (!while_playing) {
+    r.h = gst_harness_new ("boregrid");
+    r.bus = gst_bus_new ();
+    gst_element_set_bus (r.h->element, r.bus);
+    g_object_set (r.h->element, "calibration-file", path, NULL);
+    gst_harness_set_src_caps_str (r.h, "video/x-raw,format=GRAY8,"
+        "width=640,height=480,framerate=30/1");
+    r.format = GST_VIDEO_FORMAT_GRAY8;
+  } else {
+    run_start (&r, "GRAY8", NULL);
+  }
+  scene_at (&s, D0, 1);
+  gst_buffer_unref (gst_harness_push_and_pull (r.h,
+          frame_from_scene (&s, r.format, 0)));
+  if (while_playing)
+    g_object_set (r.h->element, "calibration-file", path, NULL);
+  g_object_get (r.h->element, "focal-px", &focal, NULL);
+  if (applied) {
+    fail_unless_equals_float (focal, FOCAL);
+    fail_if (gst_bus_pop_filtered (r.bus, GST_MESSAGE_WARNING));
+  } else {
+    /* Never half-applied: nothing changed, and the user is told why. */
+    fail_unless_equals_float (focal, 0.0);
+    fail_unless (pop_warning (r.bus, needle));
+  }
+  run_stop (&r);
+}
+
+GST_START_TEST (test_calibration_file)
+{
+  gchar *dir = g_dir_make_tmp ("boregrid-cal-XXXXXX", NULL);
+  gchar *good = write_calibration (dir, "good.ini", W, H);
+  gchar *other = write_calibration (dir, "other.ini", 1600, 1200);
+  gchar *corrupt = g_build_filename (dir, "corrupt.ini", NULL);
+  gchar *missing = g_build_filename (dir, "missing.ini", NULL);
+
+  fail_unless (g_file_set_contents (corrupt, "[boregrid\nfocal=\x01\x02",
+          -1, NULL));
+  calibration_case (good, TRUE, NULL, FALSE);
+  calibration_case (good, TRUE, NULL, TRUE);
+  calibration_case (other, FALSE, "1600x1200", FALSE);
+  calibration_case (other, FALSE, "1600x1200", TRUE);
+  calibration_case (corrupt, FALSE, "corrupt.ini", FALSE);
+  calibration_case (missing, FALSE, "missing.ini", TRUE);
+
+  g_unlink (good);
+  g_unlink (other);
+  g_unlink (corrupt);
+  g_rmdir (dir);
+  g_free (good);
+  g_free (other);
+  g_free (corrupt);
+  g_free (missing);
+  g_free (dir);
+}
+
+GST_END_TEST;
+
+static Suite *
+boregrid_travel_suite (void)
+{
+  Suite *s = suite_create ("boregrid-travel");
+  TCase *tc = tcase_create ("travel");
+
+  tcase_set_timeout (tc, 240);
+  suite_add_tcase (s, tc);
+  tcase_add_loop_test (tc, test_two_stations, 0, G_N_ELEMENTS (travel_formats));
+  tcase_add_test (tc, test_three_stations_known_focal);
+  tcase_add_test (tc, test_no_reference);
+  tcase_add_test (tc, test_no_change);
+  tcase_add_test (tc, test_contradictory_direction);
+  tcase_add_test (tc, test_controller_travel);
+  tcase_add_test (tc, test_worker_behind_drops);
+  tcase_add_test (tc, test_calibration_file);
+  return s;
+}
+
+GST_CHECK_MAIN (boregrid_travel);
