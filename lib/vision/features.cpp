@@ -179,27 +179,32 @@ bg_features_free (BgFeatures * features)
   delete features;
 }
 
-/* Least-squares similarity y = [a -b; b a] x + t over the pairs, closed
- * form about the centroids. Returns sum |x - xbar|^2 (0 if degenerate). */
+/* Weighted least-squares similarity y = [a -b; b a] x + t over the pairs,
+ * closed form about the weighted centroids. Returns sum w |x - xbar|^2
+ * (0 if degenerate). */
 static double
 fit_similarity (const std::vector < cv::Point2d > &x,
-    const std::vector < cv::Point2d > &y, double &a, double &b,
-    cv::Point2d & t)
+    const std::vector < cv::Point2d > &y, const std::vector < double >&w,
+    double &a, double &b, cv::Point2d & t)
 {
   size_t n = x.size ();
   cv::Point2d mx (0, 0), my (0, 0);
+  double sw = 0.0;
   for (size_t i = 0; i < n; i++) {
-    mx += x[i];
-    my += y[i];
+    mx += w[i] * x[i];
+    my += w[i] * y[i];
+    sw += w[i];
   }
-  mx *= 1.0 / n;
-  my *= 1.0 / n;
+  if (!(sw > 0.0))
+    return 0.0;
+  mx *= 1.0 / sw;
+  my *= 1.0 / sw;
   double sxx = 0, sdot = 0, scross = 0;
   for (size_t i = 0; i < n; i++) {
     cv::Point2d p = x[i] - mx, q = y[i] - my;
-    sxx += p.dot (p);
-    sdot += p.dot (q);
-    scross += p.x * q.y - p.y * q.x;
+    sxx += w[i] * p.dot (p);
+    sdot += w[i] * p.dot (q);
+    scross += w[i] * (p.x * q.y - p.y * q.x);
   }
   if (!(sxx > 0.0))
     return 0.0;
@@ -225,11 +230,14 @@ bg_features_scale (const BgFeatures * from, const BgFeatures * to,
     matcher.knnMatch (from->descriptors, to->descriptors, knn, 2);
 
     std::vector < cv::Point2f > pf, pt;
+    std::vector < float >sf, st;        /* keypoint sizes, full-resolution px */
     for (const auto & m:knn) {
       if (m.size () < 2 || m[0].distance >= RATIO * m[1].distance)
         continue;
       pf.push_back (from->keypoints[m[0].queryIdx].pt);
       pt.push_back (to->keypoints[m[0].trainIdx].pt);
+      sf.push_back (from->keypoints[m[0].queryIdx].size);
+      st.push_back (to->keypoints[m[0].trainIdx].size);
     }
     int matches = (int) pf.size ();
     if (matches < MIN_INLIERS)
@@ -245,21 +253,30 @@ bg_features_scale (const BgFeatures * from, const BgFeatures * to,
     if (M.empty ())
       return BG_E_NOT_FOUND;
 
-    /* Least-squares refit on the inliers, then once more without those
-     * beyond 3 sigma of the refit, which RANSAC's loose threshold let in. */
-    std::vector < cv::Point2d > x, y;
-    for (int i = 0; i < matches; i++)
-      if (inl.at < uchar > (i)) {
-        x.emplace_back (pf[i].x, pf[i].y);
-        y.emplace_back (pt[i].x, pt[i].y);
-      }
+    /* A keypoint is located to a fraction of its own scale: coarse-scale
+     * blobs wander more. So weight each pair by 1 / (sigma_from^2 +
+     * (sigma_to / s)^2) with sigma proportional to the keypoint size, both
+     * expressed in 'to' pixels: residual r_i then has unit variance times
+     * an unknown common factor c^2, which the residuals estimate.
+     * Refit on the RANSAC inliers, then once more without those beyond 3
+     * sigma of the refit, which RANSAC's loose threshold let in. */
     double a = M.at < double >(0, 0), b = M.at < double >(1, 0);
     cv::Point2d t (M.at < double >(0, 2), M.at < double >(1, 2));
+    double s0 = std::hypot (a, b);
+    std::vector < cv::Point2d > x, y;
+    std::vector < double >w;
+    for (int i = 0; i < matches; i++)
+      if (inl.at < uchar > (i)) {
+        double vf = s0 * sf[i], vt = st[i];
+        x.emplace_back (pf[i].x, pf[i].y);
+        y.emplace_back (pt[i].x, pt[i].y);
+        w.push_back (1.0 / (vf * vf + vt * vt + 1e-6));
+      }
     double sxx = 0.0, rss = 0.0;
     for (int pass = 0; pass < 2; pass++) {
       if ((int) x.size () < MIN_INLIERS)
         return BG_E_NOT_FOUND;
-      sxx = fit_similarity (x, y, a, b, t);
+      sxx = fit_similarity (x, y, w, a, b, t);
       if (!(sxx > 0.0))
         return BG_E_NOT_FOUND;
       std::vector < double >r2 (x.size ());
@@ -267,42 +284,90 @@ bg_features_scale (const BgFeatures * from, const BgFeatures * to,
       for (size_t i = 0; i < x.size (); i++) {
         cv::Point2d e = y[i] - cv::Point2d (a * x[i].x - b * x[i].y + t.x,
             b * x[i].x + a * x[i].y + t.y);
-        r2[i] = e.dot (e);
+        r2[i] = w[i] * e.dot (e);
         rss += r2[i];
       }
       if (pass == 1)
         break;
       double lim = 9.0 * rss / std::max < size_t > (1, x.size () - 2);
       std::vector < cv::Point2d > kx, ky;
+      std::vector < double >kw;
       for (size_t i = 0; i < x.size (); i++)
         if (r2[i] <= lim) {
           kx.push_back (x[i]);
           ky.push_back (y[i]);
+          kw.push_back (w[i]);
         }
       x.swap (kx);
       y.swap (ky);
+      w.swap (kw);
     }
 
     int n = (int) x.size ();
     double s = std::hypot (a, b);
     /* Sigma of the scale. The model y = a x + b Jx + t is linear in
-     * (a, b, tx, ty); about the centroid the regressors x and Jx are
-     * orthogonal, each with squared norm Sxx = sum |x_i - xbar|^2, so
-     * var(a) = var(b) = sigma_r^2 / Sxx, where sigma_r^2 = RSS / (2n - 4)
-     * is the per-coordinate residual variance (2n equations, 4 unknowns).
-     * s = |(a, b)| then has the same sigma:
-     *   sigma_s = sigma_r / (R_rms sqrt(n)),  R_rms^2 = Sxx / n,
-     * i.e. the residual rms over the spread of the points, shrinking as
-     * 1/sqrt(n). The noise of the 'from' keypoints is in the residuals
-     * too (errors in variables), which is what we want in sigma_r. */
+     * (a, b, tx, ty); about the weighted centroid the regressors x and Jx
+     * are orthogonal, each with weighted squared norm
+     * Sxx = sum w_i |x_i - xbar|^2, so var(a) = var(b) = c^2 / Sxx, where
+     * c^2 = RSS_w / (2n - 4) is the common variance factor (2n equations,
+     * 4 unknowns). s = |(a, b)| then has the same sigma; unweighted this
+     * is the familiar sigma_s = sigma_r / (R_rms sqrt(n)), the residual
+     * rms over the spread of the points, shrinking as 1/sqrt(n). The noise
+     * of the 'from' keypoints is in the residuals too (errors in
+     * variables), which is what we want in c. */
     double sigma_r = std::sqrt (rss / std::max (1, 2 * n - 4));
-    /* Keypoints located on a scale space carry small biases shared by
-     * neighbours (a blob's position shifts with the scale it is seen at),
-     * which do not average out as 1/sqrt(n): on synthetic pairs with
-     * exact truth they leave about 1e-4 of relative scale error, added
-     * here as a floor so the sigma stays honest with thousands of inliers. */
+    double sigma_fit = sigma_r / std::sqrt (sxx);
+    /* That sigma assumes independent keypoint errors. Neighbouring
+     * keypoints share image structure (and, across a large scale change,
+     * the same scale-space level), so their errors correlate and the
+     * formula can be optimistic. A delete-one-block jackknife over a 4 x 4
+     * grid of the 'from' frame sees such spatially shared errors: refit
+     * without each block, sigma_J^2 = (G - 1) / G sum (s_g - mean)^2. The
+     * larger of the two is reported. */
+    double sigma_jack = 0.0;
+    {
+      std::vector < int >cell (n);
+      std::vector < int >count (16, 0);
+      for (int i = 0; i < n; i++) {
+        int cx = std::clamp ((int) (4.0 * x[i].x / from->width), 0, 3);
+        int cy = std::clamp ((int) (4.0 * x[i].y / from->height), 0, 3);
+        cell[i] = cy * 4 + cx;
+        count[cell[i]]++;
+      }
+      std::vector < double >sg;
+      for (int g = 0; g < 16; g++) {
+        if (count[g] == 0 || n - count[g] < MIN_INLIERS)
+          continue;
+        std::vector < cv::Point2d > jx, jy;
+        std::vector < double >jw;
+        for (int i = 0; i < n; i++)
+          if (cell[i] != g) {
+            jx.push_back (x[i]);
+            jy.push_back (y[i]);
+            jw.push_back (w[i]);
+          }
+        double ja, jb;
+        cv::Point2d jt;
+        if (fit_similarity (jx, jy, jw, ja, jb, jt) > 0.0)
+          sg.push_back (std::hypot (ja, jb));
+      }
+      int G = (int) sg.size ();
+      if (G >= 4) {
+        double mean = std::accumulate (sg.begin (), sg.end (), 0.0) / G;
+        double ss = 0.0;
+        for (double v:sg)
+          ss += (v - mean) * (v - mean);
+        sigma_jack = std::sqrt ((G - 1.0) / G * ss);
+      }
+    }
+    /* Keypoints located on a scale space also carry a small bias common
+     * to the whole frame, which neither sigma sees: on synthetic pairs
+     * with exact truth it leaves about 1e-4 of relative scale error,
+     * added here as a floor so the sigma stays honest with thousands of
+     * inliers. */
     const double rel_floor = 1e-4;
-    double sigma_s = std::hypot (sigma_r / std::sqrt (sxx), rel_floor * std::hypot (a, b));
+    double sigma_s = std::hypot (std::max (sigma_fit, sigma_jack),
+        rel_floor * std::hypot (a, b));
     if (!std::isfinite (s) || !std::isfinite (sigma_s) || s < 0.05 || s > 20.0)
       return BG_E_NOT_FOUND;
 

@@ -20,7 +20,7 @@ bg_synth_scene_init (BgSynthScene * s)
   s->background = 110.0;
   s->texture = 40.0;
   s->texture_scale_mm = 8.0;
-  s->texture_octaves = 5;
+  s->texture_octaves = 7;
   s->texture_seed = 1;
   s->plate_long_mm = 27.0;
   s->plate_short_mm = 13.0;

@@ -108,7 +108,7 @@ typedef struct
 } BgSynthScene;
 
 /* Defaults: a 1600x1200 frame, focal 1400 px, plane at 0.3 m with medium
- * texture (background 110, amplitude 40, 8 mm cells, 5 octaves), a
+ * texture (background 110, amplitude 40, 8 mm cells, 7 octaves), a
  * 27 x 13 mm plate (the paper's reference) at the centre, level 220,
  * no clutter, glare, noise, shift, roll or tilt; supersample 4. */
 void bg_synth_scene_init (BgSynthScene * s);
