@@ -232,15 +232,16 @@ on_estimate (const BgEstimate * est, const BgFrameTimes * t, gpointer data)
         est->distance_m, est->uncertainty_m, est->stations);
   else
     GST_INFO_OBJECT (self, "no estimate: %s", bg_status_message (est->reason));
-  if (s)
-    gst_element_post_message (GST_ELEMENT (self),
-        gst_message_new_element (GST_OBJECT (self), s));
+  /* Notify first: whoever handles the message sees the new values. */
   if (ppm_changed)
     g_object_notify (G_OBJECT (self), "ppm");
   if (distance_changed)
     g_object_notify (G_OBJECT (self), "distance-m");
   if (focal_changed)
     g_object_notify (G_OBJECT (self), "focal-px");
+  if (s)
+    gst_element_post_message (GST_ELEMENT (self),
+        gst_message_new_element (GST_OBJECT (self), s));
 }
 
 /* Loads @path and applies it whole, or warns and applies nothing. */
@@ -718,7 +719,7 @@ process (GstBoregrid * self, const GstVideoFrame * src, GstVideoFrame * dst)
   if (self->attach_meta)
     gst_buffer_add_video_overlay_composition_meta (dst->buffer, comp);
   else
-    gst_video_overlay_composition_blend (comp, dst);
+    bg_overlay_blend (self->overlay, dst);
   return GST_FLOW_OK;
 }
 

@@ -2,14 +2,26 @@
  * overlay composition of thin rectangles.
  *
  * One rectangle per grid line (a strip a few pixels wide), one for the
- * legend and one for the outline: blending touches only the pixels near
- * what is drawn, never the whole frame.
+ * legend and one for the outline. gst_video_blend() unpacks and packs the
+ * whole width of every row a rectangle spans, so each rectangle is blended
+ * into a view of the frame cut to its own columns: the blend touches only
+ * the pixels near what is drawn, never the whole frame.
  * SPDX-License-Identifier: LGPL-2.1-or-later */
 #include "overlay.h"
 
 #include <math.h>
 #include <string.h>
 #include <cairo.h>
+
+/* One drawn rectangle, twice: in frame coordinates for the meta, and at
+ * (0, y) in the view of columns [x, x + w) for blending. */
+typedef struct
+{
+  GstVideoOverlayRectangle *rect;
+  GstVideoOverlayComposition *local;
+  int x;
+  int w;
+} Piece;
 
 struct _BgOverlay
 {
@@ -18,11 +30,11 @@ struct _BgOverlay
 
   gboolean have_grid;
   BgOverlayGrid grid;
-  GPtrArray *grid_rects;        /* GstVideoOverlayRectangle */
+  GPtrArray *grid_rects;        /* Piece */
 
   gboolean have_outline;
   BgOverlayOutline outline;
-  GstVideoOverlayRectangle *outline_rect;
+  Piece *outline_rect;
 
   GstVideoOverlayComposition *comp;
   guint redraws;
@@ -43,9 +55,10 @@ static gboolean
 canvas_begin (Canvas * c, const BgOverlay * ov, double x0, double y0,
     double x1, double y1)
 {
-  int ix0 = MAX (0, (int) floor (x0));
+  /* Even columns, so that a view starting there keeps chroma pairs whole. */
+  int ix0 = MAX (0, (int) floor (x0)) & ~1;
   int iy0 = MAX (0, (int) floor (y0));
-  int ix1 = MIN (ov->width, (int) ceil (x1));
+  int ix1 = MIN (ov->width, ((int) ceil (x1) + 1) & ~1);
   int iy1 = MIN (ov->height, (int) ceil (y1));
 
   if (ix1 <= ix0 || iy1 <= iy0)
@@ -68,10 +81,19 @@ canvas_begin (Canvas * c, const BgOverlay * ov, double x0, double y0,
   return TRUE;
 }
 
-static GstVideoOverlayRectangle *
+static void
+piece_free (Piece * p)
+{
+  gst_video_overlay_rectangle_unref (p->rect);
+  gst_video_overlay_composition_unref (p->local);
+  g_free (p);
+}
+
+static Piece *
 canvas_end (Canvas * c)
 {
-  GstVideoOverlayRectangle *rect;
+  GstVideoOverlayRectangle *local;
+  Piece *p = g_new0 (Piece, 1);
   gsize offset[GST_VIDEO_MAX_PLANES] = { 0, };
   gint stride[GST_VIDEO_MAX_PLANES] = { c->stride, };
 
@@ -82,10 +104,16 @@ canvas_end (Canvas * c)
   /* cairo's ARGB32 is premultiplied, native endian: the overlay's RGB. */
   gst_buffer_add_video_meta_full (c->buf, GST_VIDEO_FRAME_FLAG_NONE,
       GST_VIDEO_OVERLAY_COMPOSITION_FORMAT_RGB, c->w, c->h, 1, offset, stride);
-  rect = gst_video_overlay_rectangle_new_raw (c->buf, c->x, c->y, c->w, c->h,
+  p->rect = gst_video_overlay_rectangle_new_raw (c->buf, c->x, c->y, c->w,
+      c->h, GST_VIDEO_OVERLAY_FORMAT_FLAG_PREMULTIPLIED_ALPHA);
+  local = gst_video_overlay_rectangle_new_raw (c->buf, 0, c->y, c->w, c->h,
       GST_VIDEO_OVERLAY_FORMAT_FLAG_PREMULTIPLIED_ALPHA);
+  p->local = gst_video_overlay_composition_new (local);
+  gst_video_overlay_rectangle_unref (local);
+  p->x = c->x;
+  p->w = c->w;
   gst_buffer_unref (c->buf);
-  return rect;
+  return p;
 }
 
 static void
@@ -102,7 +130,7 @@ bg_overlay_new (void)
   BgOverlay *ov = g_new0 (BgOverlay, 1);
 
   ov->grid_rects = g_ptr_array_new_with_free_func ((GDestroyNotify)
-      gst_video_overlay_rectangle_unref);
+      piece_free);
   return ov;
 }
 
@@ -112,7 +140,7 @@ forget (BgOverlay * ov)
   ov->have_grid = FALSE;
   ov->have_outline = FALSE;
   g_ptr_array_set_size (ov->grid_rects, 0);
-  g_clear_pointer (&ov->outline_rect, gst_video_overlay_rectangle_unref);
+  g_clear_pointer (&ov->outline_rect, piece_free);
   g_clear_pointer (&ov->comp, gst_video_overlay_composition_unref);
 }
 
@@ -300,7 +328,7 @@ draw_outline (BgOverlay * ov, const BgOverlayGrid * g,
   Canvas c;
   int i;
 
-  g_clear_pointer (&ov->outline_rect, gst_video_overlay_rectangle_unref);
+  g_clear_pointer (&ov->outline_rect, piece_free);
   ov->outline = *o;
   ov->have_outline = TRUE;
   if (!o->valid)
@@ -350,7 +378,8 @@ bg_overlay_get (BgOverlay * ov, const BgOverlayGrid * grid,
 
   g_clear_pointer (&ov->comp, gst_video_overlay_composition_unref);
   for (i = 0; i < ov->grid_rects->len; i++) {
-    GstVideoOverlayRectangle *r = g_ptr_array_index (ov->grid_rects, i);
+    GstVideoOverlayRectangle *r =
+        ((Piece *) g_ptr_array_index (ov->grid_rects, i))->rect;
     if (!ov->comp)
       ov->comp = gst_video_overlay_composition_new (r);
     else
@@ -358,9 +387,51 @@ bg_overlay_get (BgOverlay * ov, const BgOverlayGrid * grid,
   }
   if (ov->outline_rect) {
     if (!ov->comp)
-      ov->comp = gst_video_overlay_composition_new (ov->outline_rect);
+      ov->comp = gst_video_overlay_composition_new (ov->outline_rect->rect);
     else
-      gst_video_overlay_composition_add_rectangle (ov->comp, ov->outline_rect);
+      gst_video_overlay_composition_add_rectangle (ov->comp,
+          ov->outline_rect->rect);
   }
   return ov->comp;
+}
+
+/* @frame cut to columns [x, x + w): same rows, strides and format. */
+static void
+column_view (const GstVideoFrame * frame, int x, int w, GstVideoFrame * view)
+{
+  const GstVideoFormatInfo *finfo = frame->info.finfo;
+  guint p, c;
+
+  *view = *frame;
+  GST_VIDEO_INFO_WIDTH (&view->info) = w;
+  for (p = 0; p < GST_VIDEO_FRAME_N_PLANES (frame); p++) {
+    for (c = 0; c < GST_VIDEO_FORMAT_INFO_N_COMPONENTS (finfo); c++)
+      if (GST_VIDEO_FORMAT_INFO_PLANE (finfo, c) == p)
+        break;
+    view->data[p] = (guint8 *) frame->data[p] +
+        GST_VIDEO_FORMAT_INFO_PSTRIDE (finfo, c) *
+        GST_VIDEO_FORMAT_INFO_SCALE_WIDTH (finfo, c, x);
+  }
+}
+
+static void
+blend_piece (const Piece * piece, GstVideoFrame * frame)
+{
+  GstVideoFrame view;
+
+  column_view (frame, piece->x, piece->w, &view);
+  gst_video_overlay_composition_blend (piece->local, &view);
+}
+
+void
+bg_overlay_blend (BgOverlay * ov, GstVideoFrame * frame)
+{
+  guint i;
+
+  g_return_if_fail (GST_VIDEO_FRAME_WIDTH (frame) == ov->width
+      && GST_VIDEO_FRAME_HEIGHT (frame) == ov->height);
+  for (i = 0; i < ov->grid_rects->len; i++)
+    blend_piece (g_ptr_array_index (ov->grid_rects, i), frame);
+  if (ov->outline_rect)
+    blend_piece (ov->outline_rect, frame);
 }

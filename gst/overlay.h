@@ -41,6 +41,10 @@ void bg_overlay_set_size (BgOverlay * overlay, int width, int height);
 GstVideoOverlayComposition *bg_overlay_get (BgOverlay * overlay,
     const BgOverlayGrid * grid, const BgOverlayOutline * outline);
 
+/* Blends what the last get returned into @frame, each rectangle over
+ * only the columns it covers. */
+void bg_overlay_blend (BgOverlay * overlay, GstVideoFrame * frame);
+
 /* Number of times the grid was redrawn (for tests of the cache). */
 guint bg_overlay_redraws (const BgOverlay * overlay);
 
