@@ -7,12 +7,13 @@
 #include <sys/stat.h>
 
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "boregrid/bg-image.h"
 
 struct BgImage
 {
-  cv::Mat mat;                  /* CV_8UC1, continuous or not */
+  cv::Mat mat;                  /* CV_8UC1 grey or CV_8UC4 BGRx */
 };
 
 BgStatus
@@ -32,8 +33,10 @@ fail (BgStatus * status, BgStatus s)
   return nullptr;
 }
 
-BgImage *
-bg_image_load_gray (const char *path, BgStatus * status)
+/* imread with the status the API promises: BG_E_IO when the file cannot
+ * be opened, BG_E_CORRUPT when it opens but does not decode. */
+static BgImage *
+load (const char *path, bool color, BgStatus * status)
 {
   if (!path || !*path)
     return fail (status, BG_E_IO);
@@ -48,11 +51,16 @@ bg_image_load_gray (const char *path, BgStatus * status)
   std::fclose (f);
 
   try {
-    cv::Mat m = cv::imread (path, cv::IMREAD_GRAYSCALE);
-    if (m.empty () || m.type () != CV_8UC1 || m.cols <= 0 || m.rows <= 0)
+    cv::Mat m = cv::imread (path, color ? cv::IMREAD_COLOR :
+        cv::IMREAD_GRAYSCALE);
+    if (m.empty () || m.cols <= 0 || m.rows <= 0
+        || m.type () != (color ? CV_8UC3 : CV_8UC1))
       return fail (status, BG_E_CORRUPT);
     BgImage *image = new BgImage;
-    image->mat = m;
+    if (color)
+      cv::cvtColor (m, image->mat, cv::COLOR_BGR2BGRA);
+    else
+      image->mat = m;
     if (status)
       *status = BG_OK;
     return image;
@@ -62,6 +70,37 @@ bg_image_load_gray (const char *path, BgStatus * status)
     /* cv::Exception from a decoder choking on a malformed file */
     return fail (status, BG_E_CORRUPT);
   }
+}
+
+BgImage *
+bg_image_load_gray (const char *path, BgStatus * status)
+{
+  return load (path, false, status);
+}
+
+/* cairo's RGB24 is a native-endian 32-bit xRGB word: on little-endian
+ * hosts the bytes are B, G, R, x, which is OpenCV's BGRA. */
+BgImage *
+bg_image_load_bgrx (const char *path, BgStatus * status)
+{
+  return load (path, true, status);
+}
+
+uint8_t *
+bg_image_pixels (BgImage * image, int *width, int *height, int *stride,
+    int *channels)
+{
+  if (!image)
+    return nullptr;
+  if (width)
+    *width = image->mat.cols;
+  if (height)
+    *height = image->mat.rows;
+  if (stride)
+    *stride = (int) image->mat.step[0];
+  if (channels)
+    *channels = image->mat.channels ();
+  return image->mat.data;
 }
 
 void
@@ -74,7 +113,8 @@ BgPlane
 bg_image_plane (const BgImage * image)
 {
   BgPlane p = { nullptr, 0, 0, 0 };
-  if (!image)
+  /* a BGRx image is no luma plane */
+  if (!image || image->mat.type () != CV_8UC1)
     return p;
   p.data = image->mat.data;
   p.width = image->mat.cols;

@@ -423,6 +423,32 @@ START_TEST (test_load)
   ck_assert (memcmp (&r1, &r2, sizeof (r1)) == 0);
 
   bg_image_free (img);
+
+  /* the same file as BGRx for drawing: grey in B, G and R, x opaque */
+  {
+    int w = 0, h = 0, stride = 0, ch = 0, x;
+    uint8_t *px;
+
+    img = bg_image_load_bgrx (path, &st);
+    ck_assert_ptr_nonnull (img);
+    ck_assert_int_eq (st, BG_OK);
+    px = bg_image_pixels (img, &w, &h, &stride, &ch);
+    ck_assert_ptr_nonnull (px);
+    ck_assert_int_eq (w, 385);
+    ck_assert_int_eq (h, 289);
+    ck_assert_int_eq (ch, 4);
+    ck_assert_int_ge (stride, 4 * 385);
+    for (y = 0; y < 289; y += 17)
+      for (x = 0; x < 385; x += 13) {
+        uint8_t g = data[y * 400 + x];
+        const uint8_t *q = px + y * stride + 4 * x;
+        ck_assert (q[0] == g && q[1] == g && q[2] == g && q[3] == 255);
+      }
+    /* no luma plane of a colour image */
+    ck_assert_ptr_null (bg_image_plane (img).data);
+    bg_image_free (img);
+    ck_assert_ptr_null (bg_image_pixels (NULL, &w, &h, &stride, &ch));
+  }
   bg_image_free (NULL);
   p = bg_image_plane (NULL);
   ck_assert_ptr_null (p.data);
@@ -457,9 +483,16 @@ START_TEST (test_load_errors)
   ck_assert_ptr_null (bg_image_load_gray ("", &st));
   ck_assert_int_eq (st, BG_E_IO);
 
+  st = BG_OK;
+  ck_assert_ptr_null (bg_image_load_bgrx (missing, &st));
+  ck_assert_int_eq (st, BG_E_IO);
+
   ck_assert (g_file_set_contents (junk, "this is not an image\n", -1, NULL));
   st = BG_OK;
   ck_assert_ptr_null (bg_image_load_gray (junk, &st));
+  ck_assert_int_eq (st, BG_E_CORRUPT);
+  st = BG_OK;
+  ck_assert_ptr_null (bg_image_load_bgrx (junk, &st));
   ck_assert_int_eq (st, BG_E_CORRUPT);
 
   /* a PNG signature and nothing after it */
