@@ -56,6 +56,7 @@ typedef struct
   int status;
   BgCalibration cal;
   gboolean have_cal;
+  gboolean focal_from_cal;      /* focal-px came from the file */
 } Recorder;
 
 static gboolean
@@ -247,10 +248,15 @@ on_caps (GstPad * pad, GParamSpec * pspec, gpointer user_data)
 
   if (caps && gst_video_info_from_caps (&info, caps) &&
       bg_calibration_check_size (&rec->cal, GST_VIDEO_INFO_WIDTH (&info),
-          GST_VIDEO_INFO_HEIGHT (&info)) != BG_OK)
-    g_printerr ("warning: calibration made at %dx%d, camera gives %dx%d: %s\n",
-        rec->cal.width, rec->cal.height, GST_VIDEO_INFO_WIDTH (&info),
-        GST_VIDEO_INFO_HEIGHT (&info), bg_status_message (BG_E_MISMATCH));
+          GST_VIDEO_INFO_HEIGHT (&info)) != BG_OK) {
+    g_printerr ("warning: calibration made at %dx%d, camera gives %dx%d: "
+        "%s%s\n", rec->cal.width, rec->cal.height,
+        GST_VIDEO_INFO_WIDTH (&info), GST_VIDEO_INFO_HEIGHT (&info),
+        bg_status_message (BG_E_MISMATCH),
+        rec->focal_from_cal ? "; its focal length is not used" : "");
+    if (rec->focal_from_cal)
+      g_object_set (rec->bg, "focal-px", 0.0, NULL);
+  }
   gst_clear_caps (&caps);
 }
 
@@ -399,8 +405,10 @@ main (int argc, char *argv[])
       return 1;
     }
     rec.have_cal = TRUE;
-    if (isnan (focal_px))
+    if (isnan (focal_px)) {
       focal_px = rec.cal.focal_px;
+      rec.focal_from_cal = TRUE;
+    }
     g_printerr ("calibration: focal length %.1f px at %dx%d\n",
         rec.cal.focal_px, rec.cal.width, rec.cal.height);
   }

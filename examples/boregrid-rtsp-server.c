@@ -3,11 +3,12 @@
  *
  *   boregrid-rtsp-server [--device /dev/video0] [--port 8554]
  *       [--mount /boregrid] [--address 127.0.0.1] [--socket PATH]
+ *       [--grid-mm MM] [--reference-mm MM] [--focal-px PX]
  *
  * Without a camera (no --device, or it cannot be opened) it serves the
  * bundled sample clip, looped. Lines on stdin, or on the unix socket given
  * with --socket, set the element on the running server:
- *   travel 0.05   grid 2   ppm 4.2   status   quit
+ *   travel 0.05   grid 2   ppm 4.2   reference 27   focal 480   status   quit
  * each answered with "ok ..." or "error: ...". Every boregrid-distance
  * message of the media is printed on stdout as one JSON line.
  *
@@ -21,6 +22,7 @@
 #include <gio/gunixsocketaddress.h>
 #include <glib-unix.h>
 #include <glib/gstdio.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -405,7 +407,7 @@ app_command (App * app, const gchar * line)
     reply = g_strdup_printf ("error: %s", err);
   } else {
     reply = g_strdup_printf ("error: unknown command '%s' (travel M, grid MM, "
-        "ppm PX_PER_MM, status, quit)", cmd);
+        "ppm PX_PER_MM, reference MM, focal PX, status, quit)", cmd);
   }
   g_free (err);
   g_free (cmd);
@@ -539,6 +541,8 @@ main (int argc, char *argv[])
   gchar *port = g_strdup ("8554"), *mount = g_strdup ("/boregrid");
   gchar *address = g_strdup ("127.0.0.1"), *device = NULL;
   gchar *sample = g_strdup (BG_SAMPLE_CLIP), *socket_path = NULL;
+  const gchar *initial_props[] = { "grid-mm", "reference-mm", "focal-px" };
+  gdouble initial[] = { NAN, NAN, NAN };
   GOptionEntry entries[] = {
     {"port", 'p', 0, G_OPTION_ARG_STRING, &port,
         "Port to listen on, 0 for any free one (default: 8554)", "PORT"},
@@ -552,6 +556,12 @@ main (int argc, char *argv[])
         "Clip served when there is no camera", "FILE"},
     {"socket", 's', 0, G_OPTION_ARG_FILENAME, &socket_path,
         "Also take commands on this unix socket", "PATH"},
+    {"grid-mm", 0, 0, G_OPTION_ARG_DOUBLE, &initial[0],
+        "Grid spacing at the object plane", "MM"},
+    {"reference-mm", 0, 0, G_OPTION_ARG_DOUBLE, &initial[1],
+        "Real long side of the reference object", "MM"},
+    {"focal-px", 0, 0, G_OPTION_ARG_DOUBLE, &initial[2],
+        "Known focal length of the camera", "PX"},
     {NULL}
   };
   GOptionContext *ctx;
@@ -566,6 +576,7 @@ main (int argc, char *argv[])
   gchar *launch, *end, *reason = NULL;
   guint64 port_num;
   int ret = 1;
+  guint i;
 
   setvbuf (stdout, NULL, _IOLBF, 0);
   ctx = g_option_context_new ("- serve the boregrid measured stream over RTSP");
@@ -602,6 +613,17 @@ main (int argc, char *argv[])
     g_printerr ("error: no '%s' element: install the plugin or set "
         "GST_PLUGIN_PATH\n", BG_ELEMENT_FACTORY);
     goto out;
+  }
+  for (i = 0; i < G_N_ELEMENTS (initial); i++) {
+    if (isnan (initial[i]))
+      continue;
+    if (!bg_control_check (app.bg_class, initial_props[i], initial[i], &reason)) {
+      g_printerr ("boregrid-rtsp-server: --%s\n", reason);
+      ret = 2;
+      goto out;
+    }
+    gst_structure_set (app.settings, initial_props[i], G_TYPE_DOUBLE,
+        initial[i], NULL);
   }
 
   if (device && !device_usable (device, &reason)) {

@@ -14,6 +14,8 @@ static const struct
   {"travel", "travel-m"},
   {"grid", "grid-mm"},
   {"ppm", "ppm"},
+  {"reference", "reference-mm"},
+  {"focal", "focal-px"},
 };
 
 static const gchar *status_properties[] = {

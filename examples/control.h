@@ -1,5 +1,5 @@
 /* boregrid examples: the line protocol that sets the element's properties
- * ("travel 0.05", "grid 2", "ppm 4.2").
+ * ("travel 0.05", "grid 2", "ppm 4.2", "reference 27", "focal 480").
  * SPDX-License-Identifier: LGPL-2.1-or-later */
 #ifndef BG_CONTROL_H
 #define BG_CONTROL_H

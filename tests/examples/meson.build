@@ -1,0 +1,35 @@
+# Tests of the example programs (issue 4): real clients, the bundled sample
+# and its truth, the recorder's files, and an install into a fresh prefix.
+examples_test_env = environment()
+examples_test_env.set('GST_PLUGIN_PATH', meson.project_build_root() / 'gst')
+examples_test_env.set('GST_REGISTRY', meson.current_build_dir() / 'registry.bin')
+examples_sample = meson.project_source_root() / 'data' / 'sample'
+# examples/ is configured after tests/, so its programs are named by path;
+# `meson test` builds everything before it runs them.
+examples_bin = meson.project_build_root() / 'examples'
+
+if rtsp_server_dep.found()
+  test('examples-rtsp-server', python3,
+    args : [files('test-rtsp-server.py'), examples_bin / 'boregrid-rtsp-server'],
+    env : examples_test_env, depends : gstboregrid,
+    suite : 'examples', timeout : 240, is_parallel : false)
+endif
+
+foreach what : ['distance', 'scale', 'input', 'output']
+  test('examples-travel-' + what, python3,
+    args : [files('test-travel.py'), meson.project_source_root() / 'examples' / 'boregrid-travel.py',
+      examples_sample, what],
+    env : examples_test_env, depends : gstboregrid,
+    suite : 'examples', timeout : 120)
+endforeach
+
+test('examples-recorder', python3,
+  args : [files('test-recorder.py'), examples_bin / 'boregrid-recorder', examples_sample],
+  env : examples_test_env, depends : gstboregrid,
+  suite : 'examples', timeout : 180)
+
+# A whole configure, build and install of its own: slow, so kept apart
+# (`meson test --suite install`) and never run in parallel with others.
+test('examples-install', find_program('bash'),
+  args : [files('test-install.sh'), meson.project_source_root()],
+  suite : ['examples', 'install'], timeout : 300, is_parallel : false)

@@ -1,0 +1,208 @@
+#!/usr/bin/python3
+# SPDX-License-Identifier: LGPL-2.1-or-later
+"""boregrid-recorder: the MP4 it writes decodes to the frames it recorded,
+the sidecar has one row per estimate with its running time, snapshots are
+PNGs of the frame size, and SIGINT or `quit` still finalise the file.
+
+usage: test-recorder.py RECORDER SAMPLE_DIR
+"""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+import cv2
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from exutil import Proc, main, run  # noqa: E402
+
+RECORDER, SAMPLE = os.path.abspath(sys.argv[1]), sys.argv[2]
+CLIP = os.path.join(SAMPLE, "approach.mp4")
+with open(os.path.join(SAMPLE, "approach.json"), encoding="utf-8") as f:
+    TRUTH = json.load(f)
+W, H = TRUTH["camera"]["width"], TRUTH["camera"]["height"]
+FPS = TRUTH["fps"]
+TMP = tempfile.mkdtemp(prefix="bg-recorder-")
+
+
+def probe(path):
+    """Frames really decoded (not the header's count), size, duration."""
+    r = run(["ffprobe", "-v", "error", "-count_frames", "-select_streams",
+             "v", "-show_entries",
+             "stream=codec_name,nb_read_frames,nb_frames,width,height",
+             "-of", "json", path], 60)
+    assert r.returncode == 0, (path, r.stderr)
+    return json.loads(r.stdout)["streams"][0]
+
+
+def sidecar(path):
+    with open(path, encoding="utf-8") as f:
+        return [json.loads(l) for l in f if l.strip()]
+
+
+def check_png(path):
+    with open(path, "rb") as f:
+        assert f.read(8) == b"\x89PNG\r\n\x1a\n", path
+    img = cv2.imread(path, cv2.IMREAD_UNCHANGED)
+    assert img is not None, path
+    assert img.shape[:2] == (H, W), (path, img.shape)
+    # A frame of the sample, not a blank: the textured plane has contrast.
+    assert img[..., :3].std() > 10, (path, img.std())
+    return img
+
+
+def test_whole_sample():
+    """Records the whole sample with its travel positions: every frame in
+    the MP4, a sidecar row per estimate, snapshots from stdin and SIGUSR1."""
+    out = os.path.join(TMP, "whole.mp4")
+    p = Proc([RECORDER, "--output", out, "--input", CLIP,
+              "--reference-mm", "27", "--grid-mm", "2",
+              "--positions", "0:0,1.5:0.02,3:0.04"])
+    try:
+        time.sleep(2.0)   # the clip plays in real time: mid-recording
+        p.send("snapshot")
+        p.expect(lambda l: l.startswith("snapshot "), 10, "snapshot 1")
+        p.p.send_signal(signal.SIGUSR1)
+        p.expect(lambda l: l.startswith("snapshot "), 10, "snapshot 2")
+        p.send("grid 0")
+        p.expect(lambda l: l.startswith("error: "), 10, "grid 0 refused")
+        rc = p.wait(30)   # ends by itself at the end of the clip
+    finally:
+        p.kill()
+    assert rc == 0, (rc, p.err)
+
+    st = probe(out)
+    assert st["codec_name"] == "h264", st
+    assert (st["width"], st["height"]) == (W, H), st
+    assert int(st["nb_read_frames"]) == TRUTH["frames"], st
+
+    rows = sidecar(os.path.join(TMP, "whole.distances.jsonl"))
+    assert len(rows) == len(TRUTH["stations"]) - 1, rows
+    last = 0
+    for row, st in zip(rows, TRUTH["stations"][1:]):
+        assert row["message"] == "boregrid-distance", row
+        rt = row["running-time"]
+        # Running time of a frame in the station it closed (the clip starts
+        # at 0, so running time is the clip's time here).
+        assert isinstance(rt, int) and rt > last, row
+        assert st["t_start_s"] <= rt / 1e9 < st["t_end_s"], (row, st)
+        assert row["valid"] is True and row["stations"] == st["index"] + 1
+        last = rt
+    # Printed on stdout too, one line per row.
+    assert sum(1 for l in p.out if l.startswith("{")) == len(rows)
+
+    for n in (1, 2):
+        check_png(os.path.join(TMP, "whole-snapshot-%d.png" % n))
+
+
+def test_sigint_finalises():
+    """SIGINT mid-recording: EOS reaches mp4mux, the file decodes and its
+    header's frame count agrees with the frames that decode."""
+    out = os.path.join(TMP, "cut.mp4")
+    p = Proc([RECORDER, "--output", out, "--source", "test"])
+    try:
+        time.sleep(2.5)
+        p.p.send_signal(signal.SIGINT)
+        rc = p.wait(20)
+    finally:
+        p.kill()
+    assert rc == 0, (rc, p.err)
+    st = probe(out)
+    n = int(st["nb_read_frames"])
+    # videotestsrc is live at 30 fps: 2.5 s, less start-up (< 1.5 s).
+    assert FPS <= n <= 2.5 * FPS + 2, n
+    assert int(st["nb_frames"]) == n, st
+    assert sidecar(os.path.join(TMP, "cut.distances.jsonl")) == []
+
+
+def test_quit_and_duration():
+    """`quit` on stdin and --duration both end with a finalised MP4."""
+    out = os.path.join(TMP, "quit.mp4")
+    p = Proc([RECORDER, "--output", out, "--source", "test"])
+    try:
+        time.sleep(1.5)
+        p.send("quit")
+        rc = p.wait(20)
+    finally:
+        p.kill()
+    assert rc == 0, (rc, p.err)
+    assert int(probe(out)["nb_read_frames"]) > 0
+
+    out = os.path.join(TMP, "timed.mp4")
+    r = run([RECORDER, "--output", out, "--source", "test", "--duration",
+             "1.5"], 30, stdin=subprocess.DEVNULL)
+    assert r.returncode == 0, r.stderr
+    n = int(probe(out)["nb_read_frames"])
+    assert 0.5 * FPS <= n <= 1.5 * FPS + 2, n
+
+
+def write_calibration(path, width, height, focal):
+    with open(path, "w") as f:
+        f.write("[boregrid-calibration]\nversion=1\nfocal-px=%g\n"
+                "image-width=%d\nimage-height=%d\n" % (focal, width, height))
+
+
+def test_calibration():
+    """A calibration file read through libboregrid gives the element its
+    focal length: no reference needed, ppm = f / d (within the 3-sigma of
+    d, the only uncertain term), and a file made at another image size is
+    flagged when the caps arrive."""
+    f = TRUTH["camera"]["focal_px"]
+    cal = os.path.join(TMP, "cal.ini")
+    write_calibration(cal, W, H, f)
+    out = os.path.join(TMP, "cal.mp4")
+    r = run([RECORDER, "--output", out, "--input", CLIP, "--calibration", cal,
+             "--positions", "0:0,1.5:0.02,3:0.04"], 30,
+            stdin=subprocess.DEVNULL)
+    assert r.returncode == 0, r.stderr
+    assert "focal length %.1f px at %dx%d" % (f, W, H) in r.stderr, r.stderr
+    rows = sidecar(os.path.join(TMP, "cal.distances.jsonl"))
+    assert len(rows) == 2, rows
+    for row in rows:
+        assert row["valid"] and row["focal-px"] == f, row
+        rel = 3 * row["uncertainty-m"] / row["distance-m"]
+        expect = f / (row["distance-m"] * 1000)
+        assert abs(row["ppm"] - expect) <= rel * expect, (row, expect)
+
+    write_calibration(cal, 2 * W, 2 * H, 2 * f)
+    r = run([RECORDER, "--output", out, "--source", "test", "--duration",
+             "0.5", "--calibration", cal], 30, stdin=subprocess.DEVNULL)
+    assert r.returncode == 0, r.stderr
+    assert "calibration made at %dx%d, camera gives %dx%d" % (
+        2 * W, 2 * H, W, H) in r.stderr, r.stderr
+    assert "focal length is not used" in r.stderr, r.stderr
+
+
+def test_bad_input():
+    """Bad options exit 2 with usage; a bad calibration file is refused
+    through libboregrid's own message; a missing clip is an error."""
+    out = os.path.join(TMP, "bad.mp4")
+    for args in ([], ["--output"], ["--output", out, "stray"],
+                 ["--output", out, "--duration", "-1"],
+                 ["--output", out, "--grid-mm", "0"],
+                 ["--output", out, "--ppm", "-2"],
+                 ["--output", out, "--positions", "1:abc"]):
+        r = run([RECORDER] + args, 20, stdin=subprocess.DEVNULL)
+        assert r.returncode == 2, (args, r.returncode, r.stderr)
+        assert r.stderr.strip(), args
+    cal = os.path.join(TMP, "broken.ini")
+    with open(cal, "w") as f:
+        f.write("[calibration]\nfocal_px = banana\n")
+    r = run([RECORDER, "--output", out, "--calibration", cal], 20,
+            stdin=subprocess.DEVNULL)
+    assert r.returncode == 1 and cal in r.stderr, r.stderr
+    r = run([RECORDER, "--output", out, "--calibration",
+             os.path.join(TMP, "missing.ini")], 20, stdin=subprocess.DEVNULL)
+    assert r.returncode == 1 and "missing.ini" in r.stderr, r.stderr
+    r = run([RECORDER, "--output", out, "--input", "/nonexistent.mp4"], 20,
+            stdin=subprocess.DEVNULL)
+    assert r.returncode == 1 and "/nonexistent.mp4" in r.stderr, r.stderr
+
+
+if __name__ == "__main__":
+    main([test_whole_sample, test_sigint_finalises, test_quit_and_duration,
+          test_calibration, test_bad_input])
