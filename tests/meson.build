@@ -1,2 +1,5 @@
 subdir('lib')
 subdir('gst')
+if get_option('examples').allowed()
+  subdir('examples')
+endif
