@@ -535,7 +535,7 @@ gst_boregrid_set_info (GstVideoFilter * filter, GstCaps * incaps,
     g_free (calibration);
   }
 
-  bg_overlay_set_size (self->overlay, width, height);
+  bg_overlay_set_info (self->overlay, out_info);
   if (resized || !self->estimator) {
     Snapshot s;
 
@@ -578,7 +578,7 @@ gst_boregrid_stop (GstBaseTransform * trans)
   g_clear_pointer (&self->estimator, bg_estimator_free);
   g_clear_pointer (&self->convert, gst_video_converter_free);
   bg_luma_clear (&self->luma);
-  bg_overlay_set_size (self->overlay, 0, 0);
+  bg_overlay_set_info (self->overlay, NULL);
   GST_OBJECT_LOCK (self);
   self->width = self->height = 0;
   if (self->calibration_file && self->calibration_file[0])

@@ -3,6 +3,7 @@ gst_sources = files(
   'plugin.c',
   'gstboregrid.c',
   'overlay.c',
+  'blend.c',
   'estimator.c',
   'luma.c',
 )
@@ -19,4 +20,6 @@ gstboregrid = library('gstboregrid', gst_sources,
     gstcontroller_dep, cairo_dep, math_dep],
   install : true,
   install_dir : plugins_install_dir,
+  # libboregrid sits one level up, in libdir: found from any prefix.
+  install_rpath : '$ORIGIN/..',
 )

@@ -8,6 +8,7 @@
  * the pixels near what is drawn, never the whole frame.
  * SPDX-License-Identifier: LGPL-2.1-or-later */
 #include "overlay.h"
+#include "blend.h"
 
 #include <math.h>
 #include <string.h>
@@ -37,6 +38,7 @@ struct _BgOverlay
   Piece *outline_rect;
 
   GstVideoOverlayComposition *comp;
+  BgBlend *blend;               /* the grid in the frame's format, if possible */
   guint redraws;
 };
 
@@ -150,16 +152,20 @@ bg_overlay_free (BgOverlay * ov)
   if (!ov)
     return;
   forget (ov);
+  bg_blend_free (ov->blend);
   g_ptr_array_unref (ov->grid_rects);
   g_free (ov);
 }
 
 void
-bg_overlay_set_size (BgOverlay * ov, int width, int height)
+bg_overlay_set_info (BgOverlay * ov, const GstVideoInfo * info)
 {
   forget (ov);
-  ov->width = width;
-  ov->height = height;
+  g_clear_pointer (&ov->blend, bg_blend_free);
+  ov->width = info ? GST_VIDEO_INFO_WIDTH (info) : 0;
+  ov->height = info ? GST_VIDEO_INFO_HEIGHT (info) : 0;
+  if (info)
+    ov->blend = bg_blend_new (info);
 }
 
 guint
@@ -314,6 +320,16 @@ draw_grid (BgOverlay * ov, const BgOverlayGrid * g)
     draw_lines (ov, g, spacing);
   if (g->show_labels)
     draw_legend (ov, g, spacing);
+  if (ov->blend) {
+    GPtrArray *rects = g_ptr_array_new ();
+    guint i;
+
+    for (i = 0; i < ov->grid_rects->len; i++)
+      g_ptr_array_add (rects,
+          ((Piece *) g_ptr_array_index (ov->grid_rects, i))->rect);
+    bg_blend_set (ov->blend, rects);
+    g_ptr_array_unref (rects);
+  }
   ov->grid = *g;
   ov->have_grid = TRUE;
   ov->redraws++;
@@ -430,8 +446,12 @@ bg_overlay_blend (BgOverlay * ov, GstVideoFrame * frame)
 
   g_return_if_fail (GST_VIDEO_FRAME_WIDTH (frame) == ov->width
       && GST_VIDEO_FRAME_HEIGHT (frame) == ov->height);
-  for (i = 0; i < ov->grid_rects->len; i++)
-    blend_piece (g_ptr_array_index (ov->grid_rects, i), frame);
+  if (ov->blend)
+    bg_blend_apply (ov->blend, frame);
+  else
+    for (i = 0; i < ov->grid_rects->len; i++)
+      blend_piece (g_ptr_array_index (ov->grid_rects, i), frame);
+  /* The outline moves with the detection: a small box, blended as is. */
   if (ov->outline_rect)
     blend_piece (ov->outline_rect, frame);
 }

@@ -33,16 +33,17 @@ typedef struct _BgOverlay BgOverlay;
 
 BgOverlay *bg_overlay_new (void);
 void bg_overlay_free (BgOverlay * overlay);
-/* Forgets everything drawn; the next get redraws at this size. */
-void bg_overlay_set_size (BgOverlay * overlay, int width, int height);
+/* Forgets everything drawn; the next get redraws for frames of @info
+ * (NULL: none). */
+void bg_overlay_set_info (BgOverlay * overlay, const GstVideoInfo * info);
 
 /* The composition for @grid and @outline (NULL: none), redrawn only where
  * they differ from the last call. Borrowed; NULL when nothing is drawn. */
 GstVideoOverlayComposition *bg_overlay_get (BgOverlay * overlay,
     const BgOverlayGrid * grid, const BgOverlayOutline * outline);
 
-/* Blends what the last get returned into @frame, each rectangle over
- * only the columns it covers. */
+/* Blends what the last get returned into @frame (of the info set),
+ * touching only the samples it covers. */
 void bg_overlay_blend (BgOverlay * overlay, GstVideoFrame * frame);
 
 /* Number of times the grid was redrawn (for tests of the cache). */

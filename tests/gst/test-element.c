@@ -254,6 +254,92 @@ GST_START_TEST (test_meta_every_format)
 
 GST_END_TEST;
 
+/* Our blend agrees with GStreamer's own blending of the same composition
+ * (the meta's), on every pixel of a line's centre column: both are 8-bit
+ * conversions of one colour, within 1 of the exact value each, plus 1 for
+ * the two RGB to YUV matrices' rounding: 3 levels. Only luma is compared
+ * for YUV formats (chroma is subsampled across the line's edges, where
+ * the two blends differ by design); every channel for RGB.
+ * gst_video_blend() converts RGB to YUV with BT.709 whatever the frame's
+ * colorimetry, where we honour it: the YUV frames here are BT.709, so
+ * that both mean the same colour. */
+GST_START_TEST (test_blend_matches_gstreamer)
+{
+  const gchar *format = formats[__i__];
+  GstHarness *hb = gst_harness_new ("boregrid");
+  GstHarness *hm = gst_harness_new ("boregrid");
+  gboolean yuv = !GST_VIDEO_FORMAT_INFO_IS_RGB (gst_video_format_get_info
+      (gst_video_format_from_string (format)));
+  gchar *caps_s = g_strdup_printf ("video/x-raw,format=%s,width=%d,"
+      "height=%d,framerate=30/1%s", format, W, H,
+      yuv ? ",colorimetry=bt709" : "");
+  GstVideoInfo info;
+  GstBuffer *in, *ours, *meta_out, *theirs;
+  GstVideoFrame fo, ft;
+  GstCaps *caps;
+  Lines l;
+  guint8 *ro = g_malloc (W * 4), *rt = g_malloc (W * 4);
+  gint x, y, c, n = 0, worst = 0;
+  gboolean rgb;
+
+  g_object_set (hb->element, "ppm", PPM, "grid-mm", GRID_MM, "line-width",
+      LINE_WIDTH, "show-labels", FALSE, "show-reference", FALSE, NULL);
+  g_object_set (hm->element, "ppm", PPM, "grid-mm", GRID_MM, "line-width",
+      LINE_WIDTH, "show-labels", FALSE, "show-reference", FALSE, NULL);
+  gst_harness_set_src_caps_str (hb, caps_s);
+  gst_harness_set_src_caps_str (hm, caps_s);
+  gst_harness_add_propose_allocation_meta (hm,
+      GST_VIDEO_OVERLAY_COMPOSITION_META_API_TYPE, NULL);
+  caps = gst_caps_from_string (caps_s);
+  fail_unless (gst_video_info_from_caps (&info, caps));
+  gst_caps_unref (caps);
+  g_free (caps_s);
+  rgb = GST_VIDEO_INFO_IS_RGB (&info);
+  in = make_frame (&info, 200 + __i__);
+  ours = gst_harness_push_and_pull (hb, gst_buffer_ref (in));
+  meta_out = gst_harness_push_and_pull (hm, gst_buffer_ref (in));
+  theirs = gst_buffer_copy_deep (meta_out);
+  fail_unless (gst_video_frame_map (&ft, &info, theirs, GST_MAP_READWRITE));
+  fail_unless (gst_video_overlay_composition_blend
+      (gst_buffer_get_video_overlay_composition_meta (meta_out)->overlay, &ft));
+  fail_unless (gst_video_frame_map (&fo, &info, ours, GST_MAP_READ));
+
+  expected_lines (&l, W, H, PPM * GRID_MM);
+  for (y = 3; y < H - 3; y++) {
+    if (nearest (l.ys, y + 0.5) <= AWAY_PX)
+      continue;
+    unpack_row (&fo, y, ro);
+    unpack_row (&ft, y, rt);
+    for (x = 0; x < W; x++) {
+      if (nearest (l.xs, x + 0.5) > 0.5)
+        continue;
+      for (c = 1; c < 4; c++) {
+        if (!rgb && c > 1)
+          break;
+        worst = MAX (worst, ABS (ro[4 * x + c] - rt[4 * x + c]));
+      }
+      n++;
+    }
+  }
+  fail_unless (n > 100);
+  fail_unless (worst <= 3, "%s: differs by %d", format, worst);
+
+  gst_video_frame_unmap (&fo);
+  gst_video_frame_unmap (&ft);
+  g_array_unref (l.xs);
+  g_array_unref (l.ys);
+  g_free (ro);
+  g_free (rt);
+  gst_buffer_unref (in);
+  gst_buffer_unref (ours);
+  gst_buffer_unref (meta_out);
+  gst_buffer_unref (theirs);
+  gst_harness_teardown (hb);
+  gst_harness_teardown (hm);
+}
+
+GST_END_TEST;
+
 /* Without a scale: no grid, only a short label in the bottom-left corner. */
 GST_START_TEST (test_no_scale_label)
 {
@@ -600,6 +686,8 @@ boregrid_element_suite (void)
   suite_add_tcase (s, tc);
   tcase_add_loop_test (tc, test_blend_every_format, 0, G_N_ELEMENTS (formats));
   tcase_add_loop_test (tc, test_meta_every_format, 0, G_N_ELEMENTS (formats));
+  tcase_add_loop_test (tc, test_blend_matches_gstreamer, 0,
+      G_N_ELEMENTS (formats));
   tcase_add_test (tc, test_no_scale_label);
   tcase_add_test (tc, test_negotiate_convert);
   tcase_add_test (tc, test_negotiate_passthrough_format);
