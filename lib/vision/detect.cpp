@@ -364,12 +364,16 @@ bg_detect_reference (const BgPlane * plane, const BgDetectParams * params,
 
     int side = std::max (roi.width, roi.height);
     if (params->max_side > 0 && side > params->max_side) {
-      double k = params->max_side / (double) side;
-      cv::Size sz (std::max (1, (int) std::lround (roi.width * k)),
-          std::max (1, (int) std::lround (roi.height * k)));
-      cv::resize (sub, sc.small, sz, 0, 0, cv::INTER_AREA);
-      kx = sz.width / (double) roi.width;
-      ky = sz.height / (double) roi.height;
+      /* an integer factor: INTER_AREA then averages whole blocks, several
+       * times faster than at a fractional one */
+      int k = (side + params->max_side - 1) / params->max_side;
+      cv::Size sz (std::max (1, roi.width / k), std::max (1, roi.height / k));
+      /* the last few columns and rows beyond a whole block are dropped */
+      cv::Rect crop (0, 0, std::min (roi.width, sz.width * k),
+          std::min (roi.height, sz.height * k));
+      cv::resize (sub (crop), sc.small, sz, 0, 0, cv::INTER_AREA);
+      kx = sz.width / (double) crop.width;
+      ky = sz.height / (double) crop.height;
       src = &sc.small;
     }
     int b = params->blur_size;
