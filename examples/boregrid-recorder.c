@@ -399,8 +399,11 @@ main (int argc, char *argv[])
     /* The library, called directly: a bad file is a clear error. */
     st = bg_calibration_load (calibration, &rec.cal, &err_text);
     if (st != BG_OK) {
-      g_printerr ("error: %s: %s (%s)\n", calibration,
-          err_text ? err_text : bg_status_message (st), bg_status_nick (st));
+      /* The library's message names the file and the key. */
+      if (err_text)
+        g_printerr ("error: %s (%s)\n", err_text, bg_status_nick (st));
+      else
+        g_printerr ("error: %s: %s\n", calibration, bg_status_message (st));
       bg_free (err_text);
       return 1;
     }

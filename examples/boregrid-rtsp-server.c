@@ -689,8 +689,10 @@ main (int argc, char *argv[])
   g_unix_signal_add (SIGINT, on_signal, &app);
   g_unix_signal_add (SIGTERM, on_signal, &app);
 
-  launch = g_strdup_printf ("stream ready at rtsp://%s:%d%s (source: %s%s)",
-      address, gst_rtsp_server_get_bound_port (server), mount, app.source,
+  launch = g_strdup_printf ("stream ready at rtsp://%s%s%s:%d%s (source: %s%s)",
+      strchr (address, ':') ? "[" : "", address,
+      strchr (address, ':') ? "]" : "",
+      gst_rtsp_server_get_bound_port (server), mount, app.source,
       device || app.looping ? "" : ", not looping");
   print_line (launch);
   g_free (launch);

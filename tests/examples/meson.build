@@ -15,7 +15,7 @@ if rtsp_server_dep.found()
     suite : 'examples', timeout : 240, is_parallel : false)
 endif
 
-foreach what : ['distance', 'scale', 'input', 'output']
+foreach what : ['distance', 'scale', 'calibrate', 'input', 'output']
   test('examples-travel-' + what, python3,
     args : [files('test-travel.py'), meson.project_source_root() / 'examples' / 'boregrid-travel.py',
       examples_sample, what],

@@ -3,7 +3,8 @@
 """boregrid-travel.py on the bundled sample clip, with the travel positions
 of its truth file, checked against its true distances.
 
-usage: test-travel.py SCRIPT SAMPLE_DIR {distance|scale|input|output}
+usage: test-travel.py SCRIPT SAMPLE_DIR
+       {distance|scale|calibrate|input|output}
 
 The sample (data/sample/approach.json) is a pinhole camera (f = 480 px,
 640x480) approaching a textured plane with a 27 mm reference plate: three
@@ -55,10 +56,13 @@ def station_of(msg):
     raise AssertionError("timestamp %.3f s is in no station" % t)
 
 
-def scripted_run():
+def scripted_run(*known):
+    """The truth's positions; the reference size known unless told what
+    is known instead."""
+    known = known or ("--reference-mm", str(TRUTH["plate"]["long_mm"]))
     r = travel("--positions-file", os.path.join(SAMPLE,
                                                 "approach.travel.csv"),
-               "--reference-mm", str(TRUTH["plate"]["long_mm"]))
+               *known)
     assert r.returncode == 0, (r.returncode, r.stderr)
     msgs = messages(r.stdout)
     # One estimate per travel change after the first station.
@@ -89,6 +93,20 @@ def test_distance():
 
 
 def test_scale():
+    """With the focal length known, ppm = f / d: its relative error is that
+    of d, so it is within 3 sigma_d / d of the truth's ppm at the plate."""
+    f_true = TRUTH["camera"]["focal_px"]
+    for m in scripted_run("--focal-px", str(f_true)):
+        st = station_of(m)
+        assert m["valid"] and m["focal-px"] == f_true, m
+        rel = m["uncertainty-m"] / m["distance-m"]
+        print("station %d: ppm %.4f, truth %.4f" % (st["index"], m["ppm"],
+                                                    st["ppm_at_plate"]))
+        assert abs(m["ppm"] - st["ppm_at_plate"]) <= \
+            3 * rel * st["ppm_at_plate"], (m, st["ppm_at_plate"])
+
+
+def test_calibrate():
     """With the 27 mm reference known, the first estimate calibrates the
     focal length (eq. 4, f = a d / h) and the scale is ppm = f / d.
 
@@ -173,4 +191,5 @@ def test_output():
 
 if __name__ == "__main__":
     main([{"distance": test_distance, "scale": test_scale,
-           "input": test_input, "output": test_output}[WHICH]])
+           "calibrate": test_calibrate, "input": test_input,
+           "output": test_output}[WHICH]])
