@@ -386,23 +386,50 @@ fill_contour_stations (BgSession * s, BgStation * fit_in)
   return BG_OK;
 }
 
+/* Eq. 4 at every station where the reference was seen, f_i = a_i d_i / h,
+ * combined with weights 1/var(f_i): the distance of each station is known
+ * from the fit, and a reference lost at the last station still calibrates. */
+static double
+calibrate_focal (const BgSession * s, const BgFit * fit)
+{
+  double sum = 0, wsum = 0, x0, rel_d;
+  guint i;
+
+  x0 = ((Station *) g_ptr_array_index (s->stations, 0))->position_m;
+  rel_d = fit->sigma_first_m / fit->distance_first_m;
+  for (i = 0; i < s->stations->len; i++) {
+    const Station *st = g_ptr_array_index (s->stations, i);
+    double px, sigma, d = fit->distance_first_m - (st->position_m - x0), f, w;
+
+    station_reference (s, st, &px, &sigma);
+    if (px <= 0 || bg_focal_from_reference (px, d, s->config.reference_mm,
+            &f) != BG_OK)
+      continue;
+    /* The distance error is shared by every station; the size error not. */
+    w = 1.0 / (f * f * (pow (sigma / px, 2) + pow (rel_d, 2)));
+    sum += w * f;
+    wsum += w;
+  }
+  return wsum > 0 ? sum / wsum : 0;
+}
+
 static void
 fill_scale (BgSession * s, const BgFit * fit, BgEstimate * e)
 {
   const Station *last = g_ptr_array_index (s->stations,
       s->stations->len - 1);
-  double ref_px, ref_sigma, f = 0, v;
+  double ref_px, ref_sigma, f, v;
   gboolean focal_given = s->config.focal_px > 0;
 
   station_reference (s, last, &ref_px, &ref_sigma);
   e->reference_px = ref_px;
 
-  /* Eq. 4: a reference of known size seen at a known distance gives f. */
-  if (!focal_given && s->config.reference_mm > 0 && ref_px > 0 &&
-      bg_focal_from_reference (ref_px, fit->distance_last_m,
-          s->config.reference_mm, &v) == BG_OK) {
-    s->calibrated_focal_px = v;
-    e->focal_calibrated = 1;
+  if (!focal_given && s->config.reference_mm > 0) {
+    f = calibrate_focal (s, fit);
+    if (f > 0) {
+      s->calibrated_focal_px = f;
+      e->focal_calibrated = 1;
+    }
   }
   f = focal_given ? s->config.focal_px : s->calibrated_focal_px;
   e->focal_px = f;
