@@ -512,7 +512,7 @@ gst_boregrid_set_info (GstVideoFilter * filter, GstCaps * incaps,
   }
   gst_base_transform_set_in_place (GST_BASE_TRANSFORM (self), in_place);
 
-  if (!bg_luma_configure (&self->luma, in_info)) {
+  if (!bg_luma_configure (&self->luma, in_info, DETECT_MAX_SIDE)) {
     GST_ELEMENT_ERROR (self, CORE, NEGOTIATION,
         ("Cannot read luma from %s",
             gst_video_format_to_string (GST_VIDEO_INFO_FORMAT (in_info))),
@@ -703,13 +703,22 @@ process (GstBoregrid * self, const GstVideoFrame * src, GstVideoFrame * dst)
 
   if (s.show_reference) {
     BgReference ref;
+    BgPlane small;
+    double scale = 1.0;
+    gboolean found;
+    int i;
 
-    if (!have_plane)
-      have_plane = bg_luma_get (&self->luma, src, &plane);
-    if (have_plane
-        && bg_detect_reference (&plane, &self->detect, &ref) == BG_OK) {
+    if (have_plane && !self->luma.convert_small) {
+      small = plane;
+      found = TRUE;
+    } else {
+      found = bg_luma_get_small (&self->luma, src, &small, &scale);
+    }
+    if (found && bg_detect_reference (&small, &self->detect, &ref) == BG_OK) {
       outline.valid = TRUE;
-      memcpy (outline.corners, ref.corners, sizeof (outline.corners));
+      /* Pixel centres on integers: x_frame + 0.5 = (x_small + 0.5) scale. */
+      for (i = 0; i < 8; i++)
+        outline.corners[i] = (ref.corners[i] + 0.5) * scale - 0.5;
     }
   }
 

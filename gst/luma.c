@@ -31,6 +31,11 @@ bg_luma_init (BgLuma * luma)
 void
 bg_luma_clear (BgLuma * luma)
 {
+  if (luma->small_mapped)
+    gst_video_frame_unmap (&luma->small_frame);
+  luma->small_mapped = FALSE;
+  gst_clear_buffer (&luma->small);
+  g_clear_pointer (&luma->convert_small, gst_video_converter_free);
   if (luma->mapped)
     gst_video_frame_unmap (&luma->gray_frame);
   luma->mapped = FALSE;
@@ -38,39 +43,85 @@ bg_luma_clear (BgLuma * luma)
   g_clear_pointer (&luma->convert, gst_video_converter_free);
 }
 
-gboolean
-bg_luma_configure (BgLuma * luma, const GstVideoInfo * info)
+/* A GRAY8 target of @width x @height for frames of @info, with its
+ * converter and a buffer mapped for the converter's lifetime. */
+static gboolean
+gray_target (const GstVideoInfo * info, int width, int height,
+    GstVideoInfo * gray_info, GstVideoConverter ** convert, GstBuffer ** buf,
+    GstVideoFrame * frame)
 {
+  gst_video_info_set_format (gray_info, GST_VIDEO_FORMAT_GRAY8, width, height);
+  /* The converter wants the same rate and layout on both sides. */
+  GST_VIDEO_INFO_FPS_N (gray_info) = GST_VIDEO_INFO_FPS_N (info);
+  GST_VIDEO_INFO_FPS_D (gray_info) = GST_VIDEO_INFO_FPS_D (info);
+  GST_VIDEO_INFO_INTERLACE_MODE (gray_info) =
+      GST_VIDEO_INFO_INTERLACE_MODE (info);
+  /* One thread: the streaming thread's core is all we may take. Nearest
+   * when downscaling: the per-frame detection only places the outline
+   * (stations are measured on full-size luma), and it runs every frame. */
+  *convert = gst_video_converter_new ((GstVideoInfo *) info, gray_info,
+      gst_structure_new ("options",
+          GST_VIDEO_CONVERTER_OPT_DITHER_METHOD, GST_TYPE_VIDEO_DITHER_METHOD,
+          GST_VIDEO_DITHER_NONE, GST_VIDEO_CONVERTER_OPT_RESAMPLER_METHOD,
+          GST_TYPE_VIDEO_RESAMPLER_METHOD, GST_VIDEO_RESAMPLER_METHOD_NEAREST,
+          GST_VIDEO_CONVERTER_OPT_THREADS, G_TYPE_UINT, 1, NULL));
+  if (!*convert)
+    return FALSE;
+  *buf = gst_buffer_new_allocate (NULL, GST_VIDEO_INFO_SIZE (gray_info), NULL);
+  return gst_video_frame_map (frame, gray_info, *buf, GST_MAP_READWRITE);
+}
+
+gboolean
+bg_luma_configure (BgLuma * luma, const GstVideoInfo * info, int small_side)
+{
+  int w = GST_VIDEO_INFO_WIDTH (info), h = GST_VIDEO_INFO_HEIGHT (info);
+  int long_side = MAX (w, h);
+
   bg_luma_clear (luma);
   luma->info = *info;
   if (plane0_is_luma (GST_VIDEO_INFO_FORMAT (info)))
     return TRUE;
 
-  gst_video_info_set_format (&luma->gray_info, GST_VIDEO_FORMAT_GRAY8,
-      GST_VIDEO_INFO_WIDTH (info), GST_VIDEO_INFO_HEIGHT (info));
-  /* The converter wants the same rate and layout on both sides. */
-  GST_VIDEO_INFO_FPS_N (&luma->gray_info) = GST_VIDEO_INFO_FPS_N (info);
-  GST_VIDEO_INFO_FPS_D (&luma->gray_info) = GST_VIDEO_INFO_FPS_D (info);
-  GST_VIDEO_INFO_PAR_N (&luma->gray_info) = GST_VIDEO_INFO_PAR_N (info);
-  GST_VIDEO_INFO_PAR_D (&luma->gray_info) = GST_VIDEO_INFO_PAR_D (info);
-  GST_VIDEO_INFO_INTERLACE_MODE (&luma->gray_info) =
-      GST_VIDEO_INFO_INTERLACE_MODE (info);
-  /* One thread: the streaming thread's core is all we may take. */
-  luma->convert = gst_video_converter_new ((GstVideoInfo *) info,
-      &luma->gray_info, gst_structure_new ("options",
-          GST_VIDEO_CONVERTER_OPT_DITHER_METHOD, GST_TYPE_VIDEO_DITHER_METHOD,
-          GST_VIDEO_DITHER_NONE, GST_VIDEO_CONVERTER_OPT_THREADS, G_TYPE_UINT,
-          1, NULL));
-  if (!luma->convert)
-    return FALSE;
-  luma->gray = gst_buffer_new_allocate (NULL,
-      GST_VIDEO_INFO_SIZE (&luma->gray_info), NULL);
-  luma->mapped = gst_video_frame_map (&luma->gray_frame, &luma->gray_info,
-      luma->gray, GST_MAP_READWRITE);
-  if (!luma->mapped) {
-    bg_luma_clear (luma);
-    return FALSE;
+  luma->mapped = gray_target (info, w, h, &luma->gray_info, &luma->convert,
+      &luma->gray, &luma->gray_frame);
+  if (!luma->mapped)
+    goto failed;
+  if (small_side > 0 && long_side > small_side) {
+    int sw = MAX (1, (int) ((gint64) w * small_side / long_side));
+    int sh = MAX (1, (int) ((gint64) h * small_side / long_side));
+
+    luma->small_mapped = gray_target (info, sw, sh, &luma->small_info,
+        &luma->convert_small, &luma->small, &luma->small_frame);
+    if (!luma->small_mapped)
+      goto failed;
   }
+  return TRUE;
+
+failed:
+  bg_luma_clear (luma);
+  return FALSE;
+}
+
+static void
+plane_of (const GstVideoFrame * f, BgPlane * plane)
+{
+  plane->data = GST_VIDEO_FRAME_COMP_DATA (f, 0);
+  plane->width = GST_VIDEO_FRAME_COMP_WIDTH (f, 0);
+  plane->height = GST_VIDEO_FRAME_COMP_HEIGHT (f, 0);
+  plane->stride = GST_VIDEO_FRAME_COMP_STRIDE (f, 0);
+}
+
+gboolean
+bg_luma_get_small (BgLuma * luma, const GstVideoFrame * frame,
+    BgPlane * plane, double *scale)
+{
+  if (!luma->convert_small) {
+    *scale = 1.0;
+    return bg_luma_get (luma, frame, plane);
+  }
+  gst_video_converter_frame (luma->convert_small, frame, &luma->small_frame);
+  plane_of (&luma->small_frame, plane);
+  *scale = (double) GST_VIDEO_FRAME_WIDTH (frame) / plane->width;
   return TRUE;
 }
 
@@ -85,9 +136,6 @@ bg_luma_get (BgLuma * luma, const GstVideoFrame * frame, BgPlane * plane)
   } else if (!plane0_is_luma (GST_VIDEO_FRAME_FORMAT (frame))) {
     return FALSE;
   }
-  plane->data = GST_VIDEO_FRAME_COMP_DATA (src, 0);
-  plane->width = GST_VIDEO_FRAME_COMP_WIDTH (src, 0);
-  plane->height = GST_VIDEO_FRAME_COMP_HEIGHT (src, 0);
-  plane->stride = GST_VIDEO_FRAME_COMP_STRIDE (src, 0);
+  plane_of (src, plane);
   return TRUE;
 }

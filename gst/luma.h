@@ -17,16 +17,31 @@ G_BEGIN_DECLS
   GstBuffer *gray;
   GstVideoFrame gray_frame;     /* mapped for the converter's lifetime */
   gboolean mapped;
+  /* A downscaled luma for per-frame detection, when converting anyway. */
+  GstVideoConverter *convert_small;
+  GstVideoInfo small_info;
+  GstBuffer *small;
+  GstVideoFrame small_frame;
+  gboolean small_mapped;
 } BgLuma;
 
 void bg_luma_init (BgLuma * luma);
-/* Prepares for frames of @info; FALSE if the format cannot give luma. */
-gboolean bg_luma_configure (BgLuma * luma, const GstVideoInfo * info);
+/* Prepares for frames of @info; FALSE if the format cannot give luma.
+ * @small_side: long side of the plane bg_luma_get_small() gives for
+ * formats that are converted (0 = full size). */
+gboolean bg_luma_configure (BgLuma * luma, const GstVideoInfo * info,
+    int small_side);
 void bg_luma_clear (BgLuma * luma);
 
 /* The luma of @frame: borrowed, valid until the next call or clear. */
 gboolean bg_luma_get (BgLuma * luma, const GstVideoFrame * frame,
     BgPlane * plane);
+
+/* A luma plane for detection: plane 0 in place where the format has it
+ * (full size: the detector downscales), else converted straight to at
+ * most small_side. *@scale (>= 1) maps its pixels to the frame's. */
+gboolean bg_luma_get_small (BgLuma * luma, const GstVideoFrame * frame,
+    BgPlane * plane, double *scale);
 
 G_END_DECLS
 #endif

@@ -628,6 +628,92 @@ GST_START_TEST (test_calibration_file)
 
 GST_END_TEST;
 
+/* The reference outline lands on the plate's edges, from detection on the
+ * full luma plane (GRAY8) or on a downscaled converted one (YUY2, BGRx). */
+static const gchar *outline_formats[] = { "GRAY8", "YUY2", "BGRx" };
+
+GST_START_TEST (test_reference_outline)
+{
+  GstHarness *h = gst_harness_new ("boregrid");
+  GstVideoFormat format = gst_video_format_from_string (outline_formats[__i__]);
+  gchar *caps = g_strdup_printf ("video/x-raw,format=%s,width=%d,height=%d,"
+      "framerate=30/1", outline_formats[__i__], W, H);
+  BgSynthScene s;
+  GstBuffer *in, *out;
+  GstVideoInfo info;
+  GstVideoFrame fi, fo;
+  guint8 ri[W * 4], ro[W * 4];
+  double cx, cy, half_long, half_short;
+  gint x, y, near_edge = 0, inside = 0, outside = 0;
+
+  g_object_set (h->element, "show-labels", FALSE, NULL);
+  gst_harness_set_src_caps_str (h, caps);
+  gst_harness_set_sink_caps_str (h, caps);
+  scene_at (&s, D0, 5);
+  /* BGRx: the grey scene in every channel. */
+  if (format == GST_VIDEO_FORMAT_BGRx) {
+    guint8 *luma = bg_synth_render (&s);
+    GstVideoFrame f;
+    gst_video_info_set_format (&info, format, W, H);
+    in = gst_buffer_new_allocate (NULL, info.size, NULL);
+    fail_unless (gst_video_frame_map (&f, &info, in, GST_MAP_WRITE));
+    for (y = 0; y < H; y++)
+      for (x = 0; x < W; x++)
+        memset ((guint8 *) GST_VIDEO_FRAME_PLANE_DATA (&f, 0) +
+            y * GST_VIDEO_FRAME_PLANE_STRIDE (&f, 0) + 4 * x,
+            luma[y * W + x], 4);
+    gst_video_frame_unmap (&f);
+    g_free (luma);
+  } else {
+    in = frame_from_scene (&s, format, 0);
+  }
+  out = gst_harness_push_and_pull (h, gst_buffer_ref (in));
+
+  /* The plate is centred, its long side along x. */
+  fail_unless (bg_synth_project (&s, 0, 0, &cx, &cy));
+  half_long = bg_synth_plate_long_px (&s) / 2;
+  half_short = bg_synth_plate_short_px (&s) / 2;
+  gst_video_info_set_format (&info, format, W, H);
+  fail_unless (gst_video_frame_map (&fi, &info, in, GST_MAP_READ));
+  fail_unless (gst_video_frame_map (&fo, &info, out, GST_MAP_READ));
+  for (y = 0; y < H; y++) {
+    double py = y + 0.5;
+    info.finfo->unpack_func (info.finfo, 0, ri, fi.data, fi.info.stride, 0,
+        y, W);
+    info.finfo->unpack_func (info.finfo, 0, ro, fo.data, fo.info.stride, 0,
+        y, W);
+    for (x = 0; x < W; x++) {
+      double px = x + 0.5;
+      double dx = fabs (px - cx) - half_long, dy = fabs (py - cy) - half_short;
+      /* Distance outside the plate's box (negative inside). */
+      double d = MAX (dx, dy);
+      gboolean changed = memcmp (ri + 4 * x, ro + 4 * x, 4) != 0;
+
+      if (d < -6)
+        inside += changed;
+      else if (d > 6)
+        outside += changed;
+      else if (fabs (dx) < 1 && fabs (py - cy) < half_short - 6)
+        near_edge += changed;   /* on the short sides, away from corners */
+    }
+  }
+  gst_video_frame_unmap (&fi);
+  gst_video_frame_unmap (&fo);
+  /* The outline (3 px wide) is drawn on both short sides, nothing else is
+   * drawn: no scale, no legend. 6 px of slack covers the outline's width,
+   * its antialiasing, chroma pairs and a detection off by 2 px. */
+  fail_unless (near_edge > 2 * 0.8 * 2 * (half_short - 6), "%d", near_edge);
+  fail_unless_equals_int (inside, 0);
+  fail_unless_equals_int (outside, 0);
+
+  g_free (caps);
+  gst_buffer_unref (in);
+  gst_buffer_unref (out);
+  gst_harness_teardown (h);
+}
+
+GST_END_TEST;
+
 static Suite *
 boregrid_travel_suite (void)
 {
@@ -644,6 +730,8 @@ boregrid_travel_suite (void)
   tcase_add_test (tc, test_controller_travel);
   tcase_add_test (tc, test_worker_behind_drops);
   tcase_add_test (tc, test_calibration_file);
+  tcase_add_loop_test (tc, test_reference_outline, 0,
+      G_N_ELEMENTS (outline_formats));
   return s;
 }
 
