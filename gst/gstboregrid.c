@@ -28,6 +28,12 @@
  * attached as #GstVideoOverlayCompositionMeta when downstream says (in the
  * allocation query) it renders that meta.
  *
+ * Per frame, the element blends the cached picture (only the samples it
+ * covers) and, with #GstBoregrid:show-reference, detects the reference on
+ * a downscaled luma plane to outline it; set it to %FALSE for the overlay
+ * alone. The travel estimate runs in a worker thread: the streaming thread
+ * never waits for it, and drops a station with a warning when it is behind.
+ *
  * Frames are modified in place. When upstream and downstream have no raw
  * format in common (a YUY2-only camera into x264enc), the element converts
  * to a format downstream takes.
