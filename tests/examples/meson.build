@@ -15,18 +15,20 @@ if rtsp_server_dep.found()
     suite : 'examples', timeout : 240, is_parallel : false)
 endif
 
+# The programs run in real time and the element estimates beside the
+# streaming thread: each test runs alone, so its timing is its own.
 foreach what : ['distance', 'scale', 'calibrate', 'input', 'output']
   test('examples-travel-' + what, python3,
     args : [files('test-travel.py'), meson.project_source_root() / 'examples' / 'boregrid-travel.py',
       examples_sample, what],
     env : examples_test_env, depends : gstboregrid,
-    suite : 'examples', timeout : 120)
+    suite : 'examples', timeout : 120, is_parallel : false)
 endforeach
 
 test('examples-recorder', python3,
   args : [files('test-recorder.py'), examples_bin / 'boregrid-recorder', examples_sample],
   env : examples_test_env, depends : gstboregrid,
-  suite : 'examples', timeout : 180)
+  suite : 'examples', timeout : 180, is_parallel : false)
 
 # A whole configure, build and install of its own: slow, so kept apart
 # (`meson test --suite install`) and never run in parallel with others.

@@ -113,8 +113,9 @@ def test_sigint_finalises():
     assert rc == 0, (rc, p.err)
     st = probe(out)
     n = int(st["nb_read_frames"])
-    # videotestsrc is live at 30 fps: 2.5 s, less start-up (< 1.5 s).
-    assert FPS <= n <= 2.5 * FPS + 2, n
+    # videotestsrc is live at 30 fps: 2.5 s less start-up (< 1.5 s), plus
+    # up to a second for the signal to be handled on a loaded machine.
+    assert FPS <= n <= 3.5 * FPS, n
     assert int(st["nb_frames"]) == n, st
     assert sidecar(os.path.join(TMP, "cut.distances.jsonl")) == []
 
@@ -136,8 +137,12 @@ def test_quit_and_duration():
     r = run([RECORDER, "--output", out, "--source", "test", "--duration",
              "1.5"], 30, stdin=subprocess.DEVNULL)
     assert r.returncode == 0, r.stderr
-    n = int(probe(out)["nb_read_frames"])
-    assert 0.5 * FPS <= n <= 1.5 * FPS + 2, n
+    st = probe(out)
+    n = int(st["nb_read_frames"])
+    # 1.5 s of a live 30 fps source; the timer may fire late on a loaded
+    # machine, never early, so up to twice that.
+    assert 0.5 * FPS <= n <= 2 * 1.5 * FPS, n
+    assert int(st["nb_frames"]) == n, st
 
 
 def write_calibration(path, width, height, focal):

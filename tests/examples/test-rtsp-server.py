@@ -117,7 +117,8 @@ def wait_for(cond, timeout, what):
         if cond():
             return
         time.sleep(0.1)
-    raise AssertionError("timed out after %gs: %s" % (timeout, what))
+    raise AssertionError("timed out after %gs: %s" % (
+        timeout, what() if callable(what) else what))
 
 
 # ---- tests -----------------------------------------------------------------
@@ -213,7 +214,9 @@ def test_clients_and_travel():
         assert gst_frames(f) == 30
         assert ffmpeg_frames(g) == 30
         wait_for(lambda: len(distance_lines(srv)) >= 2, 15,
-                 "a boregrid-distance line per travel change")
+                 lambda: "a boregrid-distance line per travel change; "
+                 "server stdout %s, stderr %s, status %s" % (
+                     srv.out[-6:], srv.err[-6:], control(sock, "status")))
         assert ffprobe_result(watcher) >= 7 * FPS
         served += 5
         assert srv.alive()
