@@ -40,6 +40,8 @@
 
 /* How long EOS may take to reach the muxer before we give up on it. */
 #define EOS_TIMEOUT_S 10
+/* How long estimates still running at EOS may take to arrive. */
+#define DRAIN_TIMEOUT_S 5
 
 typedef struct
 {
@@ -52,7 +54,11 @@ typedef struct
   guint snapshots;
   guint rows;
   gboolean stopping;
+  guint eos_timeout;
   gboolean eos;
+  guint due;                    /* estimates expected, once EOS came */
+  guint changes;                /* travel changes from stdin */
+  GstTimedValueControlSource *curve;    /* travel from --positions */
   int status;
   BgCalibration cal;
   gboolean have_cal;
@@ -76,7 +82,7 @@ stop (Recorder * rec, const gchar * why)
   if (rec->stopping)
     return;
   rec->stopping = TRUE;
-  g_timeout_add_seconds (EOS_TIMEOUT_S, on_eos_timeout, rec);
+  rec->eos_timeout = g_timeout_add_seconds (EOS_TIMEOUT_S, on_eos_timeout, rec);
   g_printerr ("stopping (%s): finishing the recording\n", why);
   gst_element_send_event (rec->pipeline, gst_event_new_eos ());
 }
@@ -174,6 +180,11 @@ on_stdin (GIOChannel * ch, GIOCondition cond, gpointer user_data)
     stop (rec, "quit");
   } else if (bg_control_parse (G_OBJECT_GET_CLASS (rec->bg), cmd, &prop,
           &value, &err)) {
+    gdouble old;
+
+    g_object_get (rec->bg, prop, &old, NULL);
+    if (g_str_equal (prop, "travel-m") && old != value)
+      rec->changes++;
     g_object_set (rec->bg, prop, value, NULL);
     g_print ("ok %s=%g\n", prop, value);
   } else {
@@ -196,6 +207,53 @@ write_row (Recorder * rec, const GstStructure * s)
   rec->rows++;
   g_print ("%s\n", json);
   g_free (json);
+  if (rec->eos && rec->rows >= rec->due)
+    g_main_loop_quit (rec->loop);
+}
+
+static gboolean
+on_drain_timeout (gpointer user_data)
+{
+  Recorder *rec = user_data;
+
+  g_printerr ("warning: %u of %u estimates came within %d s of the end\n",
+      rec->rows, rec->due, DRAIN_TIMEOUT_S);
+  g_main_loop_quit (rec->loop);
+  return G_SOURCE_REMOVE;
+}
+
+/* Each travel change closes a station whose estimate runs beside the
+ * streaming thread, and may arrive after EOS: the recording is complete,
+ * but the sidecar waits for the rows still due. */
+static void
+on_eos (Recorder * rec)
+{
+  gint64 end = -1;
+  GList *values, *l;
+  gdouble prev = 0;
+
+  rec->eos = TRUE;
+  if (rec->eos_timeout)
+    g_source_remove (rec->eos_timeout);
+  rec->eos_timeout = 0;
+  rec->due = rec->changes;
+  if (rec->curve
+      && gst_element_query_position (rec->pipeline, GST_FORMAT_TIME, &end)) {
+    values = gst_timed_value_control_source_get_all (rec->curve);
+    for (l = values; l; l = l->next) {
+      GstTimedValue *tv = l->data;
+      /* A value at 0 is where the first station starts, not a change. */
+      if (tv->value != prev && tv->timestamp > 0
+          && tv->timestamp <= (GstClockTime) end)
+        rec->due++;
+      prev = tv->value;
+    }
+    g_list_free (values);
+  }
+  if (rec->rows >= rec->due)
+    g_main_loop_quit (rec->loop);
+  else
+    g_timeout_add_seconds (DRAIN_TIMEOUT_S, on_drain_timeout, rec);
 }
 
 static gboolean
@@ -213,8 +271,7 @@ on_message (GstBus * bus, GstMessage * msg, gpointer user_data)
         write_row (rec, s);
       break;
     case GST_MESSAGE_EOS:
-      rec->eos = TRUE;
-      g_main_loop_quit (rec->loop);
+      on_eos (rec);
       break;
     case GST_MESSAGE_WARNING:
       gst_message_parse_warning (msg, &err, &dbg);
@@ -261,8 +318,9 @@ on_caps (GstPad * pad, GParamSpec * pspec, gpointer user_data)
 }
 
 static gboolean
-parse_positions (GstElement * bg, const gchar * spec, GError ** error)
+parse_positions (Recorder * rec, const gchar * spec, GError ** error)
 {
+  GstElement *bg = rec->bg;
   GstControlSource *cs = gst_interpolation_control_source_new ();
   gchar **pairs = g_strsplit (spec, ",", -1);
   gboolean ok = TRUE;
@@ -290,11 +348,14 @@ parse_positions (GstElement * bg, const gchar * spec, GError ** error)
     }
     g_strfreev (tx);
   }
-  if (ok)
+  if (ok) {
     gst_object_add_control_binding (GST_OBJECT (bg),
         gst_direct_control_binding_new_absolute (GST_OBJECT (bg), "travel-m",
             cs));
-  gst_object_unref (cs);
+    rec->curve = GST_TIMED_VALUE_CONTROL_SOURCE (cs);
+  } else {
+    gst_object_unref (cs);
+  }
   g_strfreev (pairs);
   return ok;
 }
@@ -477,7 +538,7 @@ main (int argc, char *argv[])
     }
     g_object_set (rec.bg, props[i].name, *props[i].value, NULL);
   }
-  if (positions && !parse_positions (rec.bg, positions, &error)) {
+  if (positions && !parse_positions (&rec, positions, &error)) {
     g_printerr ("boregrid-recorder: %s\n", error->message);
     rec.status = 2;
     goto out;
@@ -527,6 +588,7 @@ out:
   }
   gst_clear_object (&rec.bg);
   gst_clear_object (&rec.last);
+  gst_clear_object (&rec.curve);
   if (rec.sidecar)
     fclose (rec.sidecar);
   if (rec.loop)

@@ -62,6 +62,7 @@ typedef struct
   guint clients;                /* connected now */
   guint clients_served;         /* connected since start */
   guint messages;
+  guint medias;                 /* media pipelines made since start */
 } App;
 
 static GMutex print_lock;
@@ -309,6 +310,7 @@ on_media_configure (GstRTSPMediaFactory * factory, GstRTSPMedia * media,
   /* A new media starts from what was last set on the previous one. */
   gst_structure_foreach (app->settings, apply_setting, bg);
   app->media = media;
+  app->medias++;
   gst_object_replace ((GstObject **) & app->bg, GST_OBJECT (bg));
   gst_clear_object (&app->appsrc);
   if (GST_IS_APP_SRC (src))
@@ -387,9 +389,10 @@ app_command (App * app, const gchar * line)
     g_mutex_lock (&app->lock);
     props = app->bg ? bg_control_status (app->bg) :
         settings_string (app->settings);
-    reply = g_strdup_printf ("ok source=%s media=%s clients=%u served=%u "
-        "messages=%u %s", app->source, app->media ? "playing" : "none",
-        app->clients, app->clients_served, app->messages, props);
+    reply = g_strdup_printf ("ok source=%s media=%s medias=%u clients=%u "
+        "served=%u messages=%u %s", app->source,
+        app->media ? "playing" : "none", app->medias, app->clients,
+        app->clients_served, app->messages, props);
     g_mutex_unlock (&app->lock);
     g_free (props);
   } else if (g_str_equal (cmd, "quit")) {

@@ -113,6 +113,8 @@ class Travel:
         self.status = 0
         self.position = args.start
         self.count = 0
+        self.changes = 0          # travel changes applied from input lines
+        self.eos_expected = None  # estimates still due once EOS came
         self.pipeline = self.build()
 
     def build(self):
@@ -147,9 +149,8 @@ class Travel:
             out.set_property("sync", a.sync)
         else:
             tail = Gst.ElementFactory.make("fakesink", "sink")
-            # Typed positions need real time; and the estimate runs beside
-            # the streaming thread, so a file raced through may reach EOS
-            # before the last one is posted.
+            # Typed positions need real time; a scripted curve is exact at
+            # any speed (the last estimates then come after EOS: --drain).
             tail.set_property("sync", a.sync)
         pipe = Gst.Pipeline.new("travel")
         chain = [src] + decode + [conv, self.bg, tail]
@@ -207,6 +208,8 @@ class Travel:
             cs.set(int(t * Gst.SECOND), x)
 
     def set_travel(self, x):
+        if x != self.position:
+            self.changes += 1
         self.position = x
         self.bg.set_property("travel-m", x)
 
@@ -247,6 +250,9 @@ class Travel:
             if s and s.get_name() == "boregrid-distance":
                 self.count += 1
                 print(json.dumps(structure_to_dict(s)), flush=True)
+                if self.eos_expected is not None and \
+                        self.count >= self.eos_expected:
+                    self.loop.quit()
         elif t == Gst.MessageType.WARNING:
             err, _ = msg.parse_warning()
             warn("warning: %s" % err.message)
@@ -256,7 +262,31 @@ class Travel:
             self.status = 1
             self.loop.quit()
         elif t == Gst.MessageType.EOS:
+            self.on_eos()
+
+    def on_eos(self):
+        """Each travel change closes a station whose estimate runs beside
+        the streaming thread and may come after EOS: wait for those due
+        (up to --drain seconds), then stop."""
+        ok, pos = self.pipeline.query_position(Gst.Format.TIME)
+        end = pos / Gst.SECOND if ok else float("inf")
+        due, prev = self.changes, self.args.start
+        for t, x in sorted(self.args.pairs or []):
+            if x != prev and 0 < t <= end:
+                due += 1
+            prev = x
+        if self.count >= due:
             self.loop.quit()
+            return
+        self.eos_expected = due
+        GLib.timeout_add(int(self.args.drain * 1000), self.on_drain_timeout,
+                         due)
+
+    def on_drain_timeout(self, due):
+        warn("%d of %d estimates came within %g s of the end"
+             % (self.count, due, self.args.drain))
+        self.loop.quit()
+        return False
 
     def run(self):
         a = self.args
@@ -309,16 +339,21 @@ def main(argv=None):
     p.add_argument("--start", type=float, default=0.0,
                    help="travel-m before the first position (default 0)")
     p.add_argument("--output", help="also write an MP4 with the grid")
+    p.add_argument("--drain", type=float, default=5.0,
+                   help="seconds to wait after the end for estimates still "
+                   "running (default 5)")
     p.add_argument("--sync", action=argparse.BooleanOptionalAction,
                    default=True, help="play a file in real time, as a "
                    "camera would (default); --no-sync runs as fast as it "
-                   "can, and the last estimates may then miss the end")
+                   "can")
     for name, kind in PROPERTIES:
         p.add_argument("--" + name, type=kind, help="boregrid's %s" % name)
     a = p.parse_args(argv)
 
-    if not math.isfinite(a.step) or not math.isfinite(a.start):
-        p.error("--step and --start take finite numbers")
+    if not all(math.isfinite(v) for v in (a.step, a.start, a.drain)) or \
+            a.drain < 0:
+        p.error("--step, --start and --drain take finite numbers "
+                "(--drain >= 0)")
     try:
         a.pairs = (parse_positions(a.positions) if a.positions else
                    read_positions_file(a.positions_file)

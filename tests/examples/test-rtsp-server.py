@@ -195,6 +195,10 @@ def test_clients_and_travel():
         assert n >= 2 * FPS, n
         served += 4
         assert srv.alive()
+        # The clients overlapped (ffprobe played through the others): one
+        # shared media served them all, so they saw one measurement state.
+        r = control(sock, "status")
+        assert " medias=1 " in r, r
 
         # Round 2: a watcher plays while travel is set, from stdin and from
         # the socket, and other clients come and go, one killed mid-stream.
@@ -250,11 +254,14 @@ def test_clients_and_travel():
         # new client gets a new media with the settings carried over.
         wait_for(lambda: " clients=0 " in control(sock, "status"), 20,
                  "all clients gone")
+        medias = int(re.search(r"medias=(\d+)", control(sock, "status"))
+                     .group(1))
         h = ffmpeg(url, "tcp")
         wait_for(lambda: "grid-mm=3 " in control(sock, "status"), 15,
                  "the new media with grid 3")
         assert ffmpeg_frames(h) == 30
         served += 1
+        assert " medias=%d " % (medias + 1) in control(sock, "status")
         r = control(sock, "status")
         m = re.search(r"served=(\d+)", r)
         assert m and int(m.group(1)) == served, (r, served)
