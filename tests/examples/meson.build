@@ -17,7 +17,8 @@ endif
 
 # The programs run in real time and the element estimates beside the
 # streaming thread: each test runs alone, so its timing is its own.
-foreach what : ['distance', 'scale', 'calibrate', 'input', 'output']
+foreach what : ['distance', 'scale', 'calibrate', 'input', 'keyboard',
+    'output']
   test('examples-travel-' + what, python3,
     args : [files('test-travel.py'), meson.project_source_root() / 'examples' / 'boregrid-travel.py',
       examples_sample, what],

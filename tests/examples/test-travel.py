@@ -4,7 +4,7 @@
 of its truth file, checked against its true distances.
 
 usage: test-travel.py SCRIPT SAMPLE_DIR
-       {distance|scale|calibrate|input|output}
+       {distance|scale|calibrate|input|keyboard|output}
 
 The sample (data/sample/approach.json) is a pinhole camera (f = 480 px,
 640x480) approaching a textured plane with a 27 mm reference plate: three
@@ -166,6 +166,30 @@ def test_input():
     assert [m["stations"] for m in msgs] == [2, 3], msgs
 
 
+def test_keyboard():
+    """--keyboard: Enter advances --step metres, q ends (EOS, the MP4 would
+    be finalised); the estimate still due at that moment is waited for."""
+    p = Proc([PY, SCRIPT, "--input", CLIP, "--keyboard", "--step", "0.02",
+              "--focal-px", "480"])
+    try:
+        import time
+        t0 = time.monotonic()
+        time.sleep(2.0)            # mid-station 1 at start-up under 0.5 s
+        p.send("")
+        time.sleep(max(0.0, 2.6 - (time.monotonic() - t0)))
+        p.send("q")
+        rc = p.wait(TIMEOUT)
+    finally:
+        p.kill()
+    assert rc == 0, (rc, p.err)
+    assert any("travel-m = 0.0200" in l for l in p.err), p.err
+    msgs = messages("\n".join(p.out))
+    assert len(msgs) == 1 and msgs[0]["stations"] == 2, msgs
+    m, st = msgs[0], station_of(msgs[0])
+    assert st["index"] == 1, (m, st)
+    assert abs(m["distance-m"] - st["distance_m"]) <= 3 * m["uncertainty-m"]
+
+
 def test_output():
     """--output writes an MP4 of every frame, and bad options are refused
     with usage and exit 2."""
@@ -185,6 +209,13 @@ def test_output():
                 ["--positions", "0:0", "--stdin"]):
         r = travel(*bad)
         assert r.returncode == 2 and "usage:" in r.stderr, (bad, r.stderr)
+    csv = os.path.join(os.path.dirname(out), "positions.csv")
+    with open(csv, "w") as f:
+        f.write("time_s,travel_m\n0,0\n1.5,0.02\n2.0,oops\n3,0.04\n")
+    r = travel("--positions-file", csv, "--focal-px", "480", "--no-sync")
+    assert r.returncode == 0, r.stderr
+    assert "skipped" in r.stderr and "oops" in r.stderr, r.stderr
+    assert [m["stations"] for m in messages(r.stdout)] == [2, 3], r.stdout
     r = run([PY, SCRIPT, "--input", "/nonexistent.mp4"], 30)
     assert r.returncode == 1 and "/nonexistent.mp4" in r.stderr, r.stderr
 
@@ -192,4 +223,4 @@ def test_output():
 if __name__ == "__main__":
     main([{"distance": test_distance, "scale": test_scale,
            "calibrate": test_calibrate, "input": test_input,
-           "output": test_output}[WHICH]])
+           "keyboard": test_keyboard, "output": test_output}[WHICH]])
