@@ -12,12 +12,35 @@
 #include <string.h>
 #include <cairo.h>
 
+/* What one op does to a run of bytes of a plane row. */
+typedef enum
+{
+  OP_COPY,                      /* opaque: the bytes are the picture's */
+  OP_BLEND,                     /* colour samples: v + (c - v) a */
+  OP_ACCUM,                     /* alpha samples: a + v (1 - a) */
+} OpKind;
+
+/* A run of @len bytes from byte @x of a row. @data indexes the plane's
+ * data: @len target bytes (the picture's colour; for OP_ACCUM its alpha),
+ * then for OP_BLEND and OP_ACCUM @len alphas. */
 typedef struct
 {
-  gint row;                     /* in the component's own sampling */
-  gint x0;
-  gint x1;                      /* exclusive */
-} Run;
+  guint32 x;
+  guint32 data;
+  guint16 len;
+  guint16 kind;
+} Op;
+
+/* A plane's ops, row by row. Rows with the same ops and data (every row
+ * between two horizontal lines) share one program. */
+typedef struct
+{
+  GArray *ops;                  /* Op */
+  GByteArray *data;
+  guint32 *row_first;           /* index into ops, per plane row */
+  guint32 *row_n;               /* ops in the row; 0: untouched */
+  gint rows;
+} Plane;
 
 struct _BgBlend
 {
@@ -32,15 +55,35 @@ struct _BgBlend
   GstVideoConverter *convert;
 
   guint8 *alpha[GST_VIDEO_MAX_COMPONENTS];      /* per component sample */
-  GArray *runs[GST_VIDEO_MAX_COMPONENTS];
+  gint n_planes;
+  Plane planes[GST_VIDEO_MAX_PLANES];
+  /* One row's bytes, while planning: alpha, target, OpKind + 1 (0: none). */
+  guint8 *row_alpha;
+  guint8 *row_target;
+  guint8 *row_kind;
+  GArray *row_ops;
+  GByteArray *row_data;
+  GHashTable *programs;         /* GBytes of a row's ops and data -> first op + 1 */
 };
+
+/* The first component stored in @plane. */
+static gint
+plane_comp (const GstVideoFormatInfo * finfo, gint plane)
+{
+  guint c;
+
+  for (c = 0; c < GST_VIDEO_FORMAT_INFO_N_COMPONENTS (finfo); c++)
+    if (GST_VIDEO_FORMAT_INFO_PLANE (finfo, c) == (guint) plane)
+      return c;
+  return 0;
+}
 
 BgBlend *
 bg_blend_new (const GstVideoInfo * info)
 {
   const GstVideoFormatInfo *finfo = info->finfo;
   BgBlend *b;
-  gint c;
+  gint c, p, max_stride = 0;
 
   if (GST_VIDEO_FORMAT_INFO_BITS (finfo) != 8
       || GST_VIDEO_FORMAT_INFO_IS_COMPLEX (finfo)
@@ -55,8 +98,25 @@ bg_blend_new (const GstVideoInfo * info)
         && c == GST_VIDEO_COMP_A;
     b->alpha[c] = g_malloc0 ((gsize) GST_VIDEO_INFO_COMP_WIDTH (info, c) *
         GST_VIDEO_INFO_COMP_HEIGHT (info, c));
-    b->runs[c] = g_array_new (FALSE, FALSE, sizeof (Run));
   }
+  b->n_planes = GST_VIDEO_INFO_N_PLANES (info);
+  for (p = 0; p < b->n_planes; p++) {
+    Plane *pl = &b->planes[p];
+
+    pl->rows = GST_VIDEO_INFO_COMP_HEIGHT (info, plane_comp (finfo, p));
+    pl->ops = g_array_new (FALSE, FALSE, sizeof (Op));
+    pl->data = g_byte_array_new ();
+    pl->row_first = g_new0 (guint32, pl->rows);
+    pl->row_n = g_new0 (guint32, pl->rows);
+    max_stride = MAX (max_stride, GST_VIDEO_INFO_PLANE_STRIDE (info, p));
+  }
+  b->row_alpha = g_malloc (max_stride);
+  b->row_target = g_malloc (max_stride);
+  b->row_kind = g_malloc (max_stride);
+  b->row_ops = g_array_new (FALSE, FALSE, sizeof (Op));
+  b->row_data = g_byte_array_new ();
+  b->programs = g_hash_table_new_full (g_bytes_hash, g_bytes_equal,
+      (GDestroyNotify) g_bytes_unref, NULL);
   b->picture = cairo_image_surface_create (CAIRO_FORMAT_ARGB32,
       info->width, info->height);
 
@@ -89,10 +149,23 @@ bg_blend_free (BgBlend * b)
 
   if (!b)
     return;
-  for (c = 0; c < b->n_comps; c++) {
+  for (c = 0; c < b->n_comps; c++)
     g_free (b->alpha[c]);
-    g_array_unref (b->runs[c]);
+  for (c = 0; c < b->n_planes; c++) {
+    g_array_unref (b->planes[c].ops);
+    g_byte_array_unref (b->planes[c].data);
+    g_free (b->planes[c].row_first);
+    g_free (b->planes[c].row_n);
   }
+  g_free (b->row_alpha);
+  g_free (b->row_target);
+  g_free (b->row_kind);
+  if (b->row_ops)
+    g_array_unref (b->row_ops);
+  if (b->row_data)
+    g_byte_array_unref (b->row_data);
+  if (b->programs)
+    g_hash_table_unref (b->programs);
   if (b->picture)
     cairo_surface_destroy (b->picture);
   gst_clear_buffer (&b->straight);
@@ -167,6 +240,133 @@ fill_blocks (GstVideoFrame * f)
     }
 }
 
+/* Appends to b->row_ops and b->row_data the ops of bytes [0, n) of the row
+ * being planned, data offsets relative to the row's. */
+static void
+plan_row (BgBlend * b, gint n)
+{
+  const guint8 *kind = b->row_kind;
+  gint i = 0, j;
+
+  g_array_set_size (b->row_ops, 0);
+  g_byte_array_set_size (b->row_data, 0);
+  while (i < n) {
+    Op op;
+
+    if (!kind[i]) {
+      i++;
+      continue;
+    }
+    for (j = i + 1; j < n && kind[j] == kind[i] && j - i < G_MAXUINT16; j++);
+    op.x = i;
+    op.len = j - i;
+    op.kind = kind[i] - 1;
+    op.data = b->row_data->len;
+    g_byte_array_append (b->row_data, b->row_target + i, op.len);
+    if (op.kind != OP_COPY)
+      g_byte_array_append (b->row_data, b->row_alpha + i, op.len);
+    g_array_append_val (b->row_ops, op);
+    i = j;
+  }
+}
+
+/* Adds the planned row to @pl as @row, sharing an identical earlier row's
+ * ops when there is one. */
+static void
+add_row (BgBlend * b, Plane * pl, gint row)
+{
+  GByteArray *key;
+  GBytes *bytes;
+  gpointer first;
+  guint i;
+
+  pl->row_n[row] = b->row_ops->len;
+  pl->row_first[row] = 0;
+  if (!b->row_ops->len)
+    return;
+  key = g_byte_array_sized_new (b->row_ops->len * sizeof (Op) +
+      b->row_data->len);
+  g_byte_array_append (key, (const guint8 *) b->row_ops->data,
+      b->row_ops->len * sizeof (Op));
+  g_byte_array_append (key, b->row_data->data, b->row_data->len);
+  bytes = g_byte_array_free_to_bytes (key);
+  if (g_hash_table_lookup_extended (b->programs, bytes, NULL, &first)) {
+    pl->row_first[row] = GPOINTER_TO_UINT (first) - 1;
+    g_bytes_unref (bytes);
+    return;
+  }
+  pl->row_first[row] = pl->ops->len;
+  g_hash_table_insert (b->programs, bytes, GUINT_TO_POINTER (pl->ops->len + 1));
+  for (i = 0; i < b->row_ops->len; i++) {
+    Op op = g_array_index (b->row_ops, Op, i);
+
+    op.data += pl->data->len;
+    g_array_append_val (pl->ops, op);
+  }
+  g_byte_array_append (pl->data, b->row_data->data, b->row_data->len);
+}
+
+/* Turns the picture (colour and per-sample alpha) into each plane's ops:
+ * runs of bytes that are opaque (copied), or partly covered (blended);
+ * uncovered bytes get no op. */
+static void
+plan (BgBlend * b)
+{
+  const GstVideoFormatInfo *finfo = b->info.finfo;
+  GstVideoFrame colour;
+  gint p, c, row, xs;
+
+  if (!gst_video_frame_map (&colour, &b->info, b->colour, GST_MAP_READ))
+    return;
+  for (p = 0; p < b->n_planes; p++) {
+    Plane *pl = &b->planes[p];
+    const guint8 *cbase = GST_VIDEO_FRAME_PLANE_DATA (&colour, p);
+    gint cstride = GST_VIDEO_FRAME_PLANE_STRIDE (&colour, p);
+    gint n = 0;
+
+    g_array_set_size (pl->ops, 0);
+    g_byte_array_set_size (pl->data, 0);
+    g_hash_table_remove_all (b->programs);
+    for (c = 0; c < b->n_comps; c++)
+      if ((gint) GST_VIDEO_FORMAT_INFO_PLANE (finfo, c) == p)
+        n = MAX (n, (gint) GST_VIDEO_FORMAT_INFO_POFFSET (finfo, c) +
+            (GST_VIDEO_INFO_COMP_WIDTH (&b->info, c) - 1) *
+            GST_VIDEO_FORMAT_INFO_PSTRIDE (finfo, c) + 1);
+
+    for (row = 0; row < pl->rows; row++) {
+      const guint8 *crow = cbase + (gsize) row * cstride;
+
+      memset (b->row_kind, 0, n);
+      for (c = 0; c < b->n_comps; c++) {
+        gint cw = GST_VIDEO_INFO_COMP_WIDTH (&b->info, c);
+        gint ps = GST_VIDEO_FORMAT_INFO_PSTRIDE (finfo, c);
+        gint po = GST_VIDEO_FORMAT_INFO_POFFSET (finfo, c);
+        const guint8 *alpha = b->alpha[c] + (gsize) row * cw;
+
+        if ((gint) GST_VIDEO_FORMAT_INFO_PLANE (finfo, c) != p)
+          continue;
+        for (xs = 0; xs < cw; xs++) {
+          gint at = po + xs * ps;
+          guint a = alpha[xs];
+
+          if (!a)
+            continue;
+          b->row_alpha[at] = a;
+          b->row_target[at] = b->alpha_comp[c] ? a : crow[at];
+          if (a == 255)
+            b->row_kind[at] = OP_COPY + 1;
+          else
+            b->row_kind[at] = (b->alpha_comp[c] ? OP_ACCUM : OP_BLEND) + 1;
+        }
+      }
+      plan_row (b, n);
+      add_row (b, pl, row);
+    }
+  }
+  g_hash_table_remove_all (b->programs);
+  gst_video_frame_unmap (&colour);
+}
+
 void
 bg_blend_set (BgBlend * b, GPtrArray * rects)
 {
@@ -219,10 +419,7 @@ bg_blend_set (BgBlend * b, GPtrArray * rects)
     gint ch = GST_VIDEO_INFO_COMP_HEIGHT (&b->info, c);
     gint xs, ys;
 
-    g_array_set_size (b->runs[c], 0);
     for (ys = 0; ys < ch; ys++) {
-      Run run = { ys, -1, -1 };
-
       for (xs = 0; xs < cw; xs++) {
         guint sum = 0, n = 0, a;
         gint px, py;
@@ -234,20 +431,10 @@ bg_blend_set (BgBlend * b, GPtrArray * rects)
           }
         a = n ? (sum + n / 2) / n : 0;
         b->alpha[c][(gsize) ys * cw + xs] = a;
-        if (a && run.x0 < 0)
-          run.x0 = xs;
-        if (!a && run.x0 >= 0) {
-          run.x1 = xs;
-          g_array_append_val (b->runs[c], run);
-          run.x0 = -1;
-        }
-      }
-      if (run.x0 >= 0) {
-        run.x1 = cw;
-        g_array_append_val (b->runs[c], run);
       }
     }
   }
+  plan (b);
 }
 
 /* Rounded v / 255 for v in 0..255 * 255, exact at both ends. */
@@ -261,49 +448,51 @@ div255 (guint v)
 void
 bg_blend_apply (const BgBlend * b, GstVideoFrame * frame)
 {
-  const GstVideoFormatInfo *finfo = b->info.finfo;
-  GstVideoFrame colour;
-  gint c;
+  gint p;
 
   g_return_if_fail (GST_VIDEO_FRAME_FORMAT (frame) ==
       GST_VIDEO_INFO_FORMAT (&b->info)
       && GST_VIDEO_FRAME_WIDTH (frame) == b->info.width
       && GST_VIDEO_FRAME_HEIGHT (frame) == b->info.height);
-  if (!gst_video_frame_map (&colour, &b->info, b->colour, GST_MAP_READ))
-    return;
 
-  for (c = 0; c < b->n_comps; c++) {
-    gint plane = GST_VIDEO_FORMAT_INFO_PLANE (finfo, c);
-    gint ps = GST_VIDEO_FORMAT_INFO_PSTRIDE (finfo, c);
-    gint po = GST_VIDEO_FORMAT_INFO_POFFSET (finfo, c);
-    gint ds = GST_VIDEO_FRAME_PLANE_STRIDE (frame, plane);
-    gint ss = GST_VIDEO_FRAME_PLANE_STRIDE (&colour, plane);
-    gint cw = GST_VIDEO_INFO_COMP_WIDTH (&b->info, c);
-    guint8 *dbase = (guint8 *) GST_VIDEO_FRAME_PLANE_DATA (frame, plane) + po;
-    const guint8 *sbase =
-        (const guint8 *) GST_VIDEO_FRAME_PLANE_DATA (&colour, plane) + po;
-    gboolean is_alpha = b->alpha_comp[c];
-    guint r;
+  for (p = 0; p < b->n_planes; p++) {
+    const Plane *pl = &b->planes[p];
+    const Op *ops = (const Op *) pl->ops->data;
+    const guint8 *data = pl->data->data;
+    guint8 *base = GST_VIDEO_FRAME_PLANE_DATA (frame, p);
+    gint stride = GST_VIDEO_FRAME_PLANE_STRIDE (frame, p);
+    gint row;
 
-    for (r = 0; r < b->runs[c]->len; r++) {
-      const Run *run = &g_array_index (b->runs[c], Run, r);
-      const guint8 *a = b->alpha[c] + (gsize) run->row * cw;
-      guint8 *d = dbase + (gsize) run->row * ds;
-      const guint8 *s = sbase + (gsize) run->row * ss;
-      gint x;
+    for (row = 0; row < pl->rows; row++) {
+      const Op *op = ops + pl->row_first[row];
+      const Op *end = op + pl->row_n[row];
+      guint8 *d = base + (gsize) row * stride;
 
-      if (is_alpha) {
-        /* Coverage accumulates: a + d (1 - a). */
-        for (x = run->x0; x < run->x1; x++)
-          d[x * ps] = a[x] + div255 (d[x * ps] * (255 - a[x]));
-      } else if (ps == 1) {
-        for (x = run->x0; x < run->x1; x++)
-          d[x] = div255 (s[x] * a[x] + d[x] * (255 - a[x]));
-      } else {
-        for (x = run->x0; x < run->x1; x++)
-          d[x * ps] = div255 (s[x * ps] * a[x] + d[x * ps] * (255 - a[x]));
+      for (; op < end; op++) {
+        guint8 *v = d + op->x;
+        const guint8 *t = data + op->data;
+        const guint8 *a = t + op->len;
+        guint k, n = op->len;
+
+        switch (op->kind) {
+          case OP_COPY:
+            if (n <= 4) {
+              for (k = 0; k < n; k++)
+                v[k] = t[k];
+            } else {
+              memcpy (v, t, n);
+            }
+            break;
+          case OP_BLEND:
+            for (k = 0; k < n; k++)
+              v[k] = div255 (t[k] * a[k] + v[k] * (255 - a[k]));
+            break;
+          default:
+            for (k = 0; k < n; k++)
+              v[k] = a[k] + div255 (v[k] * (255 - a[k]));
+            break;
+        }
       }
     }
   }
-  gst_video_frame_unmap (&colour);
 }
