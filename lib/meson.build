@@ -26,6 +26,7 @@ bg_vision_sources = files(
   'vision/image.cpp',
   'vision/detect.cpp',
   'vision/features.cpp',
+  'vision/align.cpp',
 )
 
 bg_inc = include_directories('.')

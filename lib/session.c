@@ -24,7 +24,24 @@ typedef struct
 {
   guint8 *data;                 /* packed, stride = width */
   BgFeatures *features;         /* lazily extracted */
+  BgReference ref;              /* this frame's reference, if has_ref */
+  int has_ref;
 } Frame;
+
+/* A station's scale against station 0 by AUTO (features or contour, then
+ * direct alignment), kept while neither station's frames change: the
+ * alignment costs a fraction of a second per pair. */
+typedef struct
+{
+  guint gen;                    /* this station's generation it was made at */
+  guint gen0;                   /* station 0's */
+  BgStatus status;
+  double scale;
+  double sigma;
+  int inliers;
+  int seeded_by_features;
+  int aligned;
+} ScaleCache;
 
 typedef struct
 {
@@ -35,6 +52,8 @@ typedef struct
   int n_kept;
   int next_kept;
   double scale;                 /* vs station 0, as last estimated; 0 unknown */
+  guint gen;                    /* bumped whenever a kept frame changes */
+  ScaleCache cache;
 } Station;
 
 struct BgSession
@@ -155,7 +174,8 @@ station_new (double position_m)
 }
 
 static void
-station_keep_frame (Station * st, const BgPlane * plane)
+station_keep_frame (Station * st, const BgPlane * plane,
+    const BgReference * ref)
 {
   Frame *f = &st->kept[st->next_kept];
   int y;
@@ -169,6 +189,10 @@ station_keep_frame (Station * st, const BgPlane * plane)
     bg_features_free (f->features);
     f->features = NULL;
   }
+  f->has_ref = ref != NULL;
+  if (ref)
+    f->ref = *ref;
+  st->gen++;
   st->next_kept = (st->next_kept + 1) % STATION_FRAMES;
   st->n_kept = MIN (st->n_kept + 1, STATION_FRAMES);
 }
@@ -208,7 +232,7 @@ bg_session_add_frame (BgSession * session, const BgPlane * plane,
       *ref = found;
   }
   st->frames++;
-  station_keep_frame (st, plane);
+  station_keep_frame (st, plane, status == BG_OK ? &found : NULL);
   return status;
 }
 
@@ -290,35 +314,151 @@ frame_features (BgSession * s, Frame * f)
   return f->features;
 }
 
-/* Scale from station a to station b: the median over pairs of kept frames.
- * Its sigma is the larger of the matcher's own (averaged over the pairs)
- * and the scatter of the pairs. */
+/* AUTO on one pair of kept frames: a similarity from keypoints where the
+ * plane has detail enough, else from the two frames' references; then
+ * refined by direct alignment of the whole frames (bg_refine_scale), which
+ * also turns the similarity into the homography a tilted plane needs. If
+ * the alignment fails the seed stands. */
 static BgStatus
-features_scale (BgSession * s, Station * a, Station * b, double *scale,
-    double *sigma, int *min_inliers)
+auto_pair (BgSession * s, Frame * fa, Frame * fb, BgScale * out,
+    int *by_features, int *aligned)
+{
+  BgFeatures *xa = frame_features (s, fa), *xb = frame_features (s, fb);
+  BgPlane pa = { fa->data, s->width, s->height, s->width };
+  BgPlane pb = { fb->data, s->width, s->height, s->width };
+  BgScale sc, r;
+
+  *by_features = *aligned = 0;
+  if (xa && xb && bg_features_scale (xa, xb, &sc) == BG_OK
+      && sc.inliers >= AUTO_MIN_INLIERS)
+    *by_features = 1;
+  else if (!(fa->has_ref && fb->has_ref
+          && bg_contour_scale (&fa->ref, &fb->ref, &sc) == BG_OK))
+    return BG_E_NOT_FOUND;
+  r = sc;
+  if (bg_refine_scale (&pa, &pb, &s->config.features, &r) == BG_OK) {
+    sc = r;
+    *aligned = 1;
+  }
+  *out = sc;
+  return BG_OK;
+}
+
+/* Scale from station a to station b: the median over pairs of kept frames
+ * (features alone, or AUTO when @use_auto). Its sigma is the larger of the
+ * estimator's own (averaged over the pairs) and the scatter of the pairs.
+ * @by_features and @aligned (may be NULL) count the pairs seeded by
+ * keypoints and refined by alignment. */
+static BgStatus
+pair_scales (BgSession * s, Station * a, Station * b, gboolean use_auto,
+    double *scale, double *sigma, int *min_inliers, int *by_features,
+    int *aligned)
 {
   double scales[STATION_FRAMES], sigmas[STATION_FRAMES];
-  int n = 0, i, pairs = MIN (a->n_kept, b->n_kept);
+  int n = 0, i, pairs = MIN (a->n_kept, b->n_kept), nf = 0, na = 0;
   double spread, sig;
 
   *min_inliers = G_MAXINT;
   for (i = 0; i < pairs; i++) {
-    BgFeatures *fa = frame_features (s, &a->kept[i]);
-    BgFeatures *fb = frame_features (s, &b->kept[i]);
     BgScale sc;
 
-    if (fa == NULL || fb == NULL || bg_features_scale (fa, fb, &sc) != BG_OK)
-      continue;
+    if (use_auto) {
+      int f, al;
+
+      if (auto_pair (s, &a->kept[i], &b->kept[i], &sc, &f, &al) != BG_OK)
+        continue;
+      nf += f;
+      na += al;
+    } else {
+      BgFeatures *fa = frame_features (s, &a->kept[i]);
+      BgFeatures *fb = frame_features (s, &b->kept[i]);
+
+      if (fa == NULL || fb == NULL || bg_features_scale (fa, fb, &sc) != BG_OK)
+        continue;
+    }
     scales[n] = sc.scale;
     sigmas[n] = sc.scale_sigma;
     *min_inliers = MIN (*min_inliers, sc.inliers);
     n++;
   }
+  if (by_features)
+    *by_features = nf;
+  if (aligned)
+    *aligned = na;
   if (n == 0)
     return BG_E_NOT_FOUND;
   *scale = median_of (scales, n, &spread);
   sig = median_of (sigmas, n, NULL) / sqrt (n);
   *sigma = MAX (sig, spread);
+  return BG_OK;
+}
+
+static BgStatus
+features_scale (BgSession * s, Station * a, Station * b, double *scale,
+    double *sigma, int *min_inliers)
+{
+  return pair_scales (s, a, b, FALSE, scale, sigma, min_inliers, NULL, NULL);
+}
+
+/* AUTO's scale of @st against station 0 @s0, cached while their frames
+ * stay the same. */
+static BgStatus
+auto_scale (BgSession * s, Station * s0, Station * st, double *scale,
+    double *sigma, int *inliers, int *by_features, int *aligned)
+{
+  ScaleCache *c = &st->cache;
+
+  if (c->gen != st->gen || c->gen0 != s0->gen || c->gen == 0) {
+    c->status = pair_scales (s, s0, st, TRUE, &c->scale, &c->sigma,
+        &c->inliers, &c->seeded_by_features, &c->aligned);
+    c->gen = st->gen;
+    c->gen0 = s0->gen;
+  }
+  *scale = c->scale;
+  *sigma = c->sigma;
+  *inliers = c->inliers;
+  *by_features = c->seeded_by_features;
+  *aligned = c->aligned;
+  return c->status;
+}
+
+/* AUTO over every station against station 0. A station that neither
+ * keypoints nor references link to station 0 fails the whole estimate
+ * (the contour sizes are tried next). Sets *@all_features when every pair
+ * was seeded by keypoints, and *@aligned to the stations refined by
+ * alignment. */
+static BgStatus
+fill_auto_stations (BgSession * s, BgStation * fit_in, int *all_features,
+    int *aligned)
+{
+  Station *s0 = g_ptr_array_index (s->stations, 0);
+  guint i;
+
+  *all_features = 1;
+  *aligned = 0;
+  fit_in[0].position_m = s0->position_m;
+  fit_in[0].size = 1.0;
+  s0->scale = 1.0;
+  for (i = 1; i < s->stations->len; i++) {
+    Station *st = g_ptr_array_index (s->stations, i);
+    double sc, sig;
+    int inl, nf, na;
+
+    if (auto_scale (s, s0, st, &sc, &sig, &inl, &nf, &na) != BG_OK)
+      return BG_E_NOT_FOUND;
+    if (nf == 0)
+      *all_features = 0;
+    if (na > 0)
+      (*aligned)++;
+    fit_in[i].position_m = st->position_m;
+    fit_in[i].size = sc;
+    fit_in[i].size_sigma = sig;
+    st->scale = sc;
+  }
+  /* as for features: a ratio's error belongs to both of its frames */
+  fit_in[0].size_sigma = fit_in[1].size_sigma / G_SQRT2;
+  for (i = 1; i < s->stations->len; i++)
+    fit_in[i].size_sigma /= G_SQRT2;
   return BG_OK;
 }
 
@@ -467,23 +607,33 @@ bg_session_estimate (BgSession * session, BgEstimate * e)
   }
 
   fit_in = g_new0 (BgStation, n);
-  if (method != BG_METHOD_CONTOUR) {
+  if (method == BG_METHOD_AUTO) {
+    int all_features, aligned;
+
+    status = fill_auto_stations (session, fit_in, &all_features, &aligned);
+    if (status == BG_OK) {
+      e->method = all_features ? BG_METHOD_FEATURES : BG_METHOD_CONTOUR;
+      e->aligned = aligned;
+      status = bg_fit_stations (fit_in, n, &fit);
+    }
+    if (status == BG_OK)
+      goto fitted;
+    e->aligned = 0;
+  }
+  if (method == BG_METHOD_FEATURES) {
     status = fill_feature_stations (session, fit_in, &inliers);
-    if (method == BG_METHOD_AUTO && (status != BG_OK
-            || inliers < AUTO_MIN_INLIERS))
-      status = BG_E_NOT_FOUND;
     if (status == BG_OK) {
       e->method = BG_METHOD_FEATURES;
       status = bg_fit_stations (fit_in, n, &fit);
     }
   }
-  if (method == BG_METHOD_CONTOUR ||
-      (method == BG_METHOD_AUTO && e->method != BG_METHOD_FEATURES)) {
+  if (method == BG_METHOD_CONTOUR || method == BG_METHOD_AUTO) {
     e->method = BG_METHOD_CONTOUR;
     status = fill_contour_stations (session, fit_in);
     if (status == BG_OK)
       status = bg_fit_stations (fit_in, n, &fit);
   }
+fitted:
   g_free (fit_in);
 
   e->reason = status;

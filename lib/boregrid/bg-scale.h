@@ -61,6 +61,20 @@ BG_API BgStatus bg_features_scale (const BgFeatures * from,
 BG_API BgStatus bg_contour_scale (const BgReference * from,
     const BgReference * to, BgScale * scale);
 
+/* Refines @scale, an estimate from @from to @to (scale, rotation_deg, tx,
+ * ty as bg_features_scale() or bg_contour_scale() give them), by direct
+ * image alignment: ECC over a homography on two downscaled levels (about
+ * 400 and 800 px), high-passed so that vignetting fixed in the image does
+ * not pull it, glare masked (@params: mask_glare, glare_level; may be
+ * NULL). On BG_OK, scale becomes the local magnification at the plane
+ * point seen at the centre of @from (exact for a tilted plane too),
+ * scale_sigma a cluster-robust 1-sigma from the residuals, confidence the
+ * correlation; other fields are kept. BG_E_NOT_FOUND (and @scale
+ * untouched) when the alignment diverges or leaves its start by more than
+ * 5 %. The planes must have the same size. Costs ~0.3 s at 1600x1200. */
+BG_API BgStatus bg_refine_scale (const BgPlane * from, const BgPlane * to,
+    const BgFeatureParams * params, BgScale * scale);
+
 /* Convenience over two planes with @method; AUTO tries features and falls
  * back to contours on textureless frames. */
 BG_API BgStatus bg_estimate_scale (const BgPlane * from, const BgPlane * to,

@@ -75,6 +75,8 @@ typedef struct
   double reference_px;          /* reference long side at the last station */
   int short_travel;             /* travel too short for the distance */
   int focal_calibrated;         /* focal_px came from reference_mm now */
+  int aligned;                  /* stations whose scale AUTO refined by direct
+                                 * image alignment (bg_refine_scale) */
 } BgEstimate;
 
 /* Estimates the distance over all stations so far. Always fills @estimate;
