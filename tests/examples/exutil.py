@@ -96,6 +96,26 @@ class Proc:
             self.p.wait(timeout=10)
 
 
+def interpreter_env():
+    """The environment for a Python child that loads the plugin: in an
+    AddressSanitizer build the runtime must come first, and the
+    interpreter's own never-freed memory is not ours to report."""
+    env = dict(os.environ)
+    asan = env.get("BG_ASAN_RUNTIME")
+    if asan:
+        env["LD_PRELOAD"] = asan
+        env["ASAN_OPTIONS"] = "detect_leaks=0"
+    return env
+
+
+def warm_registry():
+    """Scans the plugins once, before any timed step (in-process under
+    ASan, where a first scan loads every system plugin)."""
+    r = subprocess.run(["gst-inspect-1.0", "boregrid"], capture_output=True,
+                       text=True, timeout=120, env=interpreter_env())
+    assert r.returncode == 0, "no boregrid element: %s" % r.stderr[-500:]
+
+
 def run(argv, timeout, **kw):
     """subprocess.run with a bounded time, output captured as text."""
     return subprocess.run(argv, capture_output=True, text=True,
@@ -114,6 +134,7 @@ def main(tests):
     """Runs each test function, prints ok/FAIL per test, exit 1 on any
     failure (meson reads the exit code)."""
     failed = 0
+    warm_registry()
     for t in tests:
         t0 = time.monotonic()
         try:

@@ -3,6 +3,14 @@
 examples_test_env = environment()
 examples_test_env.set('GST_PLUGIN_PATH', meson.project_build_root() / 'gst')
 examples_test_env.set('GST_REGISTRY', meson.current_build_dir() / 'registry.bin')
+# Under AddressSanitizer the uninstrumented gst-plugin-scanner cannot load
+# the plugin: scan in the (instrumented) process, and let the Python tests
+# preload the runtime for their interpreter (exutil.py).
+if get_option('b_sanitize').contains('address')
+  examples_test_env.set('GST_REGISTRY_FORK', 'no')
+  examples_test_env.set('BG_ASAN_RUNTIME', run_command(cc,
+    '-print-file-name=libasan.so', check : true).stdout().strip())
+endif
 examples_sample = meson.project_source_root() / 'data' / 'sample'
 # examples/ is configured after tests/, so its programs are named by path;
 # `meson test` builds everything before it runs them.

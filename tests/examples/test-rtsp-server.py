@@ -202,7 +202,9 @@ def test_clients_and_travel():
 
         # Round 2: a watcher plays while travel is set, from stdin and from
         # the socket, and other clients come and go, one killed mid-stream.
-        watcher = ffprobe(url, 9, "udp")
+        # It outlasts the estimates (they die with the media when the last
+        # client leaves), even on a slow sanitizer build.
+        watcher = ffprobe(url, 20, "udp")
         wait_for(lambda: "media=playing" in control(sock, "status"), 15,
                  "the shared media to play")
         srv.send("travel 0.02")
@@ -221,7 +223,7 @@ def test_clients_and_travel():
                  lambda: "a boregrid-distance line per travel change; "
                  "server stdout %s, stderr %s, status %s" % (
                      srv.out[-6:], srv.err[-6:], control(sock, "status")))
-        assert ffprobe_result(watcher) >= 7 * FPS
+        assert ffprobe_result(watcher) >= 18 * FPS
         served += 5
         assert srv.alive()
 

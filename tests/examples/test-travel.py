@@ -20,7 +20,7 @@ import sys
 import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from exutil import Proc, main, run  # noqa: E402
+from exutil import Proc, interpreter_env, main, run  # noqa: E402
 
 SCRIPT, SAMPLE, WHICH = sys.argv[1], sys.argv[2], sys.argv[3]
 CLIP = os.path.join(SAMPLE, "approach.mp4")
@@ -34,7 +34,7 @@ TIMEOUT = 60
 
 def travel(*args, stdin=subprocess.DEVNULL):
     return run([PY, SCRIPT, "--input", CLIP] + list(args), TIMEOUT,
-               stdin=stdin)
+               stdin=stdin, env=interpreter_env())
 
 
 def messages(stdout):
@@ -136,7 +136,7 @@ def test_input():
     among them: each bad line is skipped with a message, the good ones
     still set travel, nothing crashes."""
     p = Proc([PY, SCRIPT, "--input", CLIP, "--stdin", "--reference-mm",
-              "27"])
+              "27"], env=interpreter_env())
     try:
         import time
         t0 = time.monotonic()
@@ -170,7 +170,7 @@ def test_keyboard():
     """--keyboard: Enter advances --step metres, q ends (EOS, the MP4 would
     be finalised); the estimate still due at that moment is waited for."""
     p = Proc([PY, SCRIPT, "--input", CLIP, "--keyboard", "--step", "0.02",
-              "--focal-px", "480"])
+              "--focal-px", "480"], env=interpreter_env())
     try:
         import time
         t0 = time.monotonic()
@@ -216,7 +216,8 @@ def test_output():
     assert r.returncode == 0, r.stderr
     assert "skipped" in r.stderr and "oops" in r.stderr, r.stderr
     assert [m["stations"] for m in messages(r.stdout)] == [2, 3], r.stdout
-    r = run([PY, SCRIPT, "--input", "/nonexistent.mp4"], 30)
+    r = run([PY, SCRIPT, "--input", "/nonexistent.mp4"], 30,
+            env=interpreter_env())
     assert r.returncode == 1 and "/nonexistent.mp4" in r.stderr, r.stderr
 
 
