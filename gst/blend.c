@@ -16,13 +16,12 @@
 typedef enum
 {
   OP_COPY,                      /* opaque: the bytes are the picture's */
-  OP_BLEND,                     /* colour samples: v + (c - v) a */
-  OP_ACCUM,                     /* alpha samples: a + v (1 - a) */
+  OP_BLEND,                     /* v + (t - v) a; for alpha samples t = 1,
+                                 * which is a + v (1 - a) */
 } OpKind;
 
 /* A run of @len bytes from byte @x of a row. @data indexes the plane's
- * data: @len target bytes (the picture's colour; for OP_ACCUM its alpha),
- * then for OP_BLEND and OP_ACCUM @len alphas. */
+ * data: @len target bytes, then for OP_BLEND @len alphas. */
 typedef struct
 {
   guint32 x;
@@ -240,34 +239,73 @@ fill_blocks (GstVideoFrame * f)
     }
 }
 
+/* Covered runs this close (bytes) are blended as one op: the bytes between
+ * get alpha 0, which writes each back unchanged (exactly), and a few more
+ * bytes in one vectorised loop cost less than another op. Opaque runs
+ * longer than MERGE_COPY stay copies. */
+#define MERGE_GAP 8
+#define MERGE_COPY 32
+
+static void
+emit (BgBlend * b, gint x, gint len, gboolean copy)
+{
+  Op op;
+  gint k;
+
+  op.x = x;
+  op.len = len;
+  op.kind = copy ? OP_COPY : OP_BLEND;
+  op.data = b->row_data->len;
+  for (k = x; k < x + len; k++) {
+    guint8 t = b->row_kind[k] ? b->row_target[k] : 0;
+    g_byte_array_append (b->row_data, &t, 1);
+  }
+  if (!copy)
+    for (k = x; k < x + len; k++) {
+      guint8 a = b->row_kind[k] ? b->row_alpha[k] : 0;
+      g_byte_array_append (b->row_data, &a, 1);
+    }
+  g_array_append_val (b->row_ops, op);
+}
+
 /* Appends to b->row_ops and b->row_data the ops of bytes [0, n) of the row
  * being planned, data offsets relative to the row's. */
 static void
 plan_row (BgBlend * b, gint n)
 {
   const guint8 *kind = b->row_kind;
-  gint i = 0, j;
+  gint i = 0, j, x0 = -1, x1 = 0;
+  gboolean group_copy = FALSE;
 
   g_array_set_size (b->row_ops, 0);
   g_byte_array_set_size (b->row_data, 0);
   while (i < n) {
-    Op op;
+    gboolean run_copy;
 
     if (!kind[i]) {
       i++;
       continue;
     }
-    for (j = i + 1; j < n && kind[j] == kind[i] && j - i < G_MAXUINT16; j++);
-    op.x = i;
-    op.len = j - i;
-    op.kind = kind[i] - 1;
-    op.data = b->row_data->len;
-    g_byte_array_append (b->row_data, b->row_target + i, op.len);
-    if (op.kind != OP_COPY)
-      g_byte_array_append (b->row_data, b->row_alpha + i, op.len);
-    g_array_append_val (b->row_ops, op);
+    /* The run [i, j) of one kind; then it joins the group [x0, x1) or
+     * starts one. */
+    for (j = i + 1; j < n && kind[j] == kind[i]; j++);
+    run_copy = kind[i] == OP_COPY + 1;
+    if (x0 >= 0 && i - x1 <= MERGE_GAP && j - x0 < G_MAXUINT16
+        && !(run_copy && j - i > MERGE_COPY)
+        && !(group_copy && x1 - x0 > MERGE_COPY)) {
+      group_copy = FALSE;
+      x1 = j;
+    } else {
+      if (x0 >= 0)
+        emit (b, x0, x1 - x0, group_copy);
+      x0 = i;
+      x1 = j;
+      group_copy = run_copy;
+    }
     i = j;
   }
+  if (x0 >= 0)
+    emit (b, x0, x1 - x0, group_copy);
 }
 
 /* Adds the planned row to @pl as @row, sharing an identical earlier row's
@@ -352,11 +390,8 @@ plan (BgBlend * b)
           if (!a)
             continue;
           b->row_alpha[at] = a;
-          b->row_target[at] = b->alpha_comp[c] ? a : crow[at];
-          if (a == 255)
-            b->row_kind[at] = OP_COPY + 1;
-          else
-            b->row_kind[at] = (b->alpha_comp[c] ? OP_ACCUM : OP_BLEND) + 1;
+          b->row_target[at] = b->alpha_comp[c] ? 255 : crow[at];
+          b->row_kind[at] = (a == 255 ? OP_COPY : OP_BLEND) + 1;
         }
       }
       plan_row (b, n);
@@ -445,6 +480,15 @@ div255 (guint v)
   return (v + (v >> 8)) >> 8;
 }
 
+static inline void
+blend_n (guint8 * v, const guint8 * t, const guint8 * a, guint n)
+{
+  guint k;
+
+  for (k = 0; k < n; k++)
+    v[k] = div255 (t[k] * a[k] + v[k] * (255 - a[k]));
+}
+
 void
 bg_blend_apply (const BgBlend * b, GstVideoFrame * frame)
 {
@@ -472,25 +516,35 @@ bg_blend_apply (const BgBlend * b, GstVideoFrame * frame)
         guint8 *v = d + op->x;
         const guint8 *t = data + op->data;
         const guint8 *a = t + op->len;
-        guint k, n = op->len;
+        guint n = op->len;
 
-        switch (op->kind) {
-          case OP_COPY:
-            if (n <= 4) {
-              for (k = 0; k < n; k++)
-                v[k] = t[k];
-            } else {
+        /* Most ops are a thin line's few bytes: fixed sizes unroll. */
+        if (op->kind == OP_COPY) {
+          switch (n) {
+            case 1:
+              v[0] = t[0];
+              break;
+            case 2:
+              memcpy (v, t, 2);
+              break;
+            case 3:
+              memcpy (v, t, 3);
+              break;
+            case 4:
+              memcpy (v, t, 4);
+              break;
+            default:
               memcpy (v, t, n);
-            }
-            break;
-          case OP_BLEND:
-            for (k = 0; k < n; k++)
-              v[k] = div255 (t[k] * a[k] + v[k] * (255 - a[k]));
-            break;
-          default:
-            for (k = 0; k < n; k++)
-              v[k] = a[k] + div255 (v[k] * (255 - a[k]));
-            break;
+              break;
+          }
+        } else if (n == 2) {
+          blend_n (v, t, a, 2);
+        } else if (n == 4) {
+          blend_n (v, t, a, 4);
+        } else if (n == 8) {
+          blend_n (v, t, a, 8);
+        } else {
+          blend_n (v, t, a, n);
         }
       }
     }
