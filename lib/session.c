@@ -17,6 +17,8 @@
 #define STATION_FRAMES 3
 /* Feature matches with fewer inliers than this are not trusted in AUTO. */
 #define AUTO_MIN_INLIERS 20
+/* Relative sigma floor of an alignment seeded by references (see auto_pair). */
+#define CONTOUR_ALIGN_FLOOR 1e-3
 /* Positions closer than this (1 um) are the same station. */
 #define SAME_POSITION_M 1e-6
 
@@ -337,6 +339,13 @@ auto_pair (BgSession * s, Frame * fa, Frame * fb, BgScale * out,
     return BG_E_NOT_FOUND;
   r = sc;
   if (bg_refine_scale (&pa, &pb, &s->config.features, &r) == BG_OK) {
+    /* On a textureless plane one object carries the alignment, and the
+     * pixel-sized kernels (reduction, smoothing, the optics' own blur)
+     * that do not scale with it leave up to ~8e-4 of relative bias
+     * (measured on a lone plate over a flat ground, exact truth): a
+     * floor the residuals cannot see. */
+    if (!*by_features)
+      r.scale_sigma = hypot (r.scale_sigma, CONTOUR_ALIGN_FLOOR * r.scale);
     sc = r;
     *aligned = 1;
   }

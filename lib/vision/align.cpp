@@ -45,15 +45,19 @@ level_to_full (const Level & l)
 /* An integer reduction (INTER_AREA averages whole blocks), then a
  * high-pass: LED vignetting and the scope's own light fall-off are fixed
  * in the image, not on the plane, and would pull the alignment toward
- * scale 1; detail finer than the blur survives. The high-pass is only
+ * scale 1; detail finer than the blur survives. A filter of fixed width
+ * would not commute with the scale change: on one plate against a flat
+ * ground it biases the scale by 0.3 %. So 'to' is filtered at @hp_scale
+ * times the width of 'from', @hp_scale being the first estimate of the
+ * scale (good to 1e-3, which leaves 1e-3 of that bias). The high-pass is only
  * true a few sigma inside the frame (beyond, it sees an invented border
  * that does not move with the plane and biases the scale by some 3e-5),
  * so that rim is cut off. Glare (at or above @glare_level) is masked,
  * dilated beyond the high-pass's reach: its rim is fixed in the image
  * too. */
 static void
-make_level (const cv::Mat & full, int k, const BgFeatureParams & p,
-    Level & out)
+make_level (const cv::Mat & full, int k, double hp_scale, double cut_scale,
+    const BgFeatureParams & p, Level & out)
 {
   cv::Mat small;
   if (k > 1) {
@@ -63,11 +67,13 @@ make_level (const cv::Mat & full, int k, const BgFeatureParams & p,
   } else {
     small = full;
   }
-  double sigma = std::max (small.cols, small.rows) / 100.0;
+  double sigma0 = std::max (small.cols, small.rows) / 100.0;
+  double sigma = sigma0 * hp_scale;
   cv::Mat f, low;
   small.convertTo (f, CV_32F);
   cv::GaussianBlur (f, low, cv::Size (), sigma, sigma, cv::BORDER_REPLICATE);
-  int m = (int) std::ceil (3.0 * sigma);
+  /* the same cut in both frames, for the larger of their high-passes */
+  int m = (int) std::ceil (3.0 * sigma0 * cut_scale);
   cv::Rect in (m, m, small.cols - 2 * m, small.rows - 2 * m);
   /* relative detail, I / low-pass - 1: the vignetting V multiplies both,
    * so V cancels, where a difference would keep the plane's contrast
@@ -337,8 +343,9 @@ bg_refine_scale (const BgPlane * from, const BgPlane * to,
     const int ks[2] = { 2 * kf, kf };
     const int iters[2] = { 40, 15 };
     for (int l = 0; l < 2; l++) {
-      make_level (fa, ks[l], *params, la);
-      make_level (fb, ks[l], *params, lb);
+      double cut = std::max (1.0, s0.scale);
+      make_level (fa, ks[l], 1.0, cut, *params, la);
+      make_level (fb, ks[l], s0.scale, cut, *params, lb);
       cv::Matx33d D = level_to_full (la);
       cv::Matx33d Hl = D.inv () * H * D;
       if (!run_ecc (la, lb, Hl, iters[l]))
