@@ -3,9 +3,12 @@
  * gst_video_overlay_composition_blend() converts every row a rectangle
  * spans to AYUV and back, which for a grid (thin lines across the whole
  * frame) costs about a full-frame conversion per line. Here the picture is
- * converted to the frame's format once, when it changes, and each frame
- * only interpolates the samples it covers, component by component:
- * v = v + (c - v) a, with the alpha averaged over each subsampled block.
+ * converted to the frame's format once, when it changes, and planned as
+ * ops on each plane row: opaque runs are copied, partly covered ones
+ * blended, v = v + (c - v) a, with the alpha averaged over each subsampled
+ * block; uncovered bytes are not touched. Rows with the same ops (all rows
+ * between two horizontal lines) share them, so each frame runs a few
+ * cached programs over the rows.
  * SPDX-License-Identifier: LGPL-2.1-or-later */
 #include "blend.h"
 
@@ -250,20 +253,23 @@ static void
 emit (BgBlend * b, gint x, gint len, gboolean copy)
 {
   Op op;
+  guint8 *t;
   gint k;
 
   op.x = x;
   op.len = len;
   op.kind = copy ? OP_COPY : OP_BLEND;
   op.data = b->row_data->len;
-  for (k = x; k < x + len; k++) {
-    guint8 t = b->row_kind[k] ? b->row_target[k] : 0;
-    g_byte_array_append (b->row_data, &t, 1);
-  }
+  g_byte_array_set_size (b->row_data, op.data + (copy ? len : 2 * len));
+  t = b->row_data->data + op.data;
+  memcpy (t, b->row_target + x, len);
   if (!copy)
-    for (k = x; k < x + len; k++) {
-      guint8 a = b->row_kind[k] ? b->row_alpha[k] : 0;
-      g_byte_array_append (b->row_data, &a, 1);
+    memcpy (t + len, b->row_alpha + x, len);
+  /* Bytes between covered runs: alpha 0, unchanged. */
+  for (k = 0; k < len; k++)
+    if (!b->row_kind[x + k]) {
+      t[k] = 0;
+      t[len + k] = 0;
     }
   g_array_append_val (b->row_ops, op);
 }
@@ -402,6 +408,30 @@ plan (BgBlend * b)
   gst_video_frame_unmap (&colour);
 }
 
+/* The alpha of each sample of @c: the mean over its block, any size. */
+static void
+block_alpha (BgBlend * b, gint c, const guint8 * pic, gint pic_stride)
+{
+  const GstVideoFormatInfo *finfo = b->info.finfo;
+  gint ws = GST_VIDEO_FORMAT_INFO_W_SUB (finfo, c);
+  gint hs = GST_VIDEO_FORMAT_INFO_H_SUB (finfo, c);
+  gint cw = GST_VIDEO_INFO_COMP_WIDTH (&b->info, c);
+  gint ch = GST_VIDEO_INFO_COMP_HEIGHT (&b->info, c);
+  gint xs, ys, px, py;
+
+  for (ys = 0; ys < ch; ys++)
+    for (xs = 0; xs < cw; xs++) {
+      guint sum = 0, n = 0;
+
+      for (py = ys << hs; py < MIN (b->info.height, (ys + 1) << hs); py++)
+        for (px = xs << ws; px < MIN (b->info.width, (xs + 1) << ws); px++) {
+          sum += pic[(gsize) py * pic_stride + 4 * px + 3];
+          n++;
+        }
+      b->alpha[c][(gsize) ys * cw + xs] = n ? (sum + n / 2) / n : 0;
+    }
+}
+
 void
 bg_blend_set (BgBlend * b, GPtrArray * rects)
 {
@@ -454,18 +484,28 @@ bg_blend_set (BgBlend * b, GPtrArray * rects)
     gint ch = GST_VIDEO_INFO_COMP_HEIGHT (&b->info, c);
     gint xs, ys;
 
+    /* Components sampled alike have the same alphas. */
+    if (c > 0 && (gint) GST_VIDEO_FORMAT_INFO_W_SUB (finfo, c - 1) == ws
+        && (gint) GST_VIDEO_FORMAT_INFO_H_SUB (finfo, c - 1) == hs) {
+      memcpy (b->alpha[c], b->alpha[c - 1], (gsize) cw * ch);
+      continue;
+    }
+    if (ws > 1 || hs > 1) {
+      block_alpha (b, c, pic, pic_stride);
+      continue;
+    }
     for (ys = 0; ys < ch; ys++) {
-      for (xs = 0; xs < cw; xs++) {
-        guint sum = 0, n = 0, a;
-        gint px, py;
+      guint8 *out = b->alpha[c] + (gsize) ys * cw;
+      const guint8 *r0 = pic + (gsize) (ys << hs) * pic_stride + 3;
+      /* The block's last row, or its first at the frame's bottom edge. */
+      const guint8 *r1 = hs && (ys << hs) + 1 < height ? r0 + pic_stride : r0;
 
-        for (py = ys << hs; py < MIN (height, (ys + 1) << hs); py++)
-          for (px = xs << ws; px < MIN (width, (xs + 1) << ws); px++) {
-            sum += pic[(gsize) py * pic_stride + 4 * px + 3];
-            n++;
-          }
-        a = n ? (sum + n / 2) / n : 0;
-        b->alpha[c][(gsize) ys * cw + xs] = a;
+      for (xs = 0; xs < cw; xs++) {
+        gint x0 = xs << ws, x1 = ws && x0 + 1 < width ? x0 + 1 : x0;
+
+        /* The mean of the block's 1, 2 or 4 samples, rounded (a block
+         * cut by the frame's edge repeats its samples, same mean). */
+        out[xs] = (r0[4 * x0] + r0[4 * x1] + r1[4 * x0] + r1[4 * x1] + 2) >> 2;
       }
     }
   }

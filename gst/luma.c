@@ -87,8 +87,12 @@ bg_luma_configure (BgLuma * luma, const GstVideoInfo * info, int small_side)
   if (!luma->mapped)
     goto failed;
   if (small_side > 0 && long_side > small_side) {
-    int sw = MAX (1, (int) ((gint64) w * small_side / long_side));
-    int sh = MAX (1, (int) ((gint64) h * small_side / long_side));
+    /* The integer factor the detector takes for a plane read in place, so
+     * that every format detects on the same number of pixels (640x480
+     * gives 320x240, not 480x360: half the per-frame detection). */
+    int k = (long_side + small_side - 1) / small_side;
+    int sw = MAX (1, w / k);
+    int sh = MAX (1, h / k);
 
     luma->small_mapped = gray_target (info, sw, sh, &luma->small_info,
         &luma->convert_small, &luma->small, &luma->small_frame);
