@@ -100,9 +100,48 @@ def measure(raw, fmt, width, height, middle, names, frames, skip, env):
     for n in names:
         if len(times[n]) < skip + 10:
             sys.exit("too few tracer records for %s in: %s" % (n, pipeline))
-        # The first frames redraw the overlay and fill the first station.
-        times[n] = times[n][skip:]
+        # The first frames redraw the overlay and fill the first station:
+        # the first is kept apart.
+        times[n] = (times[n][0], times[n][skip:])
     return times
+
+
+REDRAW_SCRIPT = r"""
+import sys, gi
+gi.require_version("Gst", "1.0")
+from gi.repository import Gst
+Gst.init(None)
+p = Gst.parse_launch(sys.argv[1])
+m = p.get_by_name("m")
+n = [0]
+def probe(pad, info):
+    n[0] += 1
+    if n[0] % %EVERY% == 0:
+        m.set_property("ppm", m.get_property("ppm") + 0.1)
+    return Gst.PadProbeReturn.OK
+m.get_static_pad("sink").add_probe(Gst.PadProbeType.BUFFER, probe)
+p.set_state(Gst.State.PLAYING)
+msg = p.get_bus().timed_pop_filtered(Gst.CLOCK_TIME_NONE,
+    Gst.MessageType.EOS | Gst.MessageType.ERROR)
+p.set_state(Gst.State.NULL)
+sys.exit(msg.type != Gst.MessageType.EOS)
+"""
+
+
+def measure_redraw(raw, fmt, width, height, ppm, frames, env, every=20):
+    """Frames on which the scale changed (as after a travel estimate): the
+    grid and legend are redrawn and replanned on the streaming thread."""
+    pipeline = ("multifilesrc location=%s loop=true num-buffers=%d ! "
+                "rawvideoparse format=%s width=%d height=%d framerate=30/1 ! "
+                "boregrid name=m ppm=%g grid-mm=5 show-reference=false ! "
+                "fakesink" % (raw, frames, fmt.lower(), width, height, ppm))
+    err = run(["taskset", "-c", "0", sys.executable, "-c",
+               REDRAW_SCRIPT.replace("%EVERY%", str(every)), pipeline], env)
+    t = [int(m.group(2)) / 1000.0 for m in LINE_RE.finditer(err)
+         if m.group(1) == "m"]
+    # Buffer k (1-based) is the first drawn at the new scale when k % every
+    # == 0; the very first frame also initialises fonts: left out.
+    return [t[k - 1] for k in range(every, len(t) + 1, every)]
 
 
 def _split(s):
@@ -255,13 +294,16 @@ def main():
                                 a.skip, env)
                     if "cv" in names:
                         rows.append(("videoconvert %s>RGB (for edgedetect)"
-                                     % fmt, size, fmt, t["cv"]))
-                        rows.append((label, size, "RGB", t["m"]))
+                                     % fmt, size, fmt) + t["cv"])
+                        rows.append((label, size, "RGB") + t["m"])
                     else:
-                        rows.append((label, size, fmt, t["m"]))
+                        rows.append((label, size, fmt) + t["m"])
                     print("%-48s %-9s %-4s %9.1f us" % (
-                        rows[-1][0], size, fmt, statistics.median(t["m"])),
+                        rows[-1][0], size, fmt, statistics.median(t["m"][1])),
                         file=sys.stderr)
+                r = measure_redraw(raw, fmt, w, h, ppms[0], a.frames, env)
+                rows.append(("boregrid redraw (scale changed, every 20th "
+                             "frame)", size, fmt, r[0], r))
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 
@@ -278,38 +320,29 @@ def main():
 
 def table(rows, a):
     med = {}
-    for label, size, fmt, v in rows:
+    for label, size, fmt, first, v in rows:
         med[(label, size, fmt)] = statistics.median(v)
 
-    def ref(label_prefix, size, fmt):
-        for (l, s, f), m in med.items():
-            if l.startswith(label_prefix) and s == size and (
-                    f == fmt or f == "RGB"):
-                return m
-        return None
-
-    out = ["| element | size | format | median us | p95 us | x identity "
-           "| x textoverlay (legend-matched) | x edgedetect | share of 33.3 ms |",
-           "|---|---|---|---:|---:|---:|---:|---:|---:|"]
-    for label, size, fmt, v in rows:
+    out = ["| element | size | format | median us | p95 us | first frame us "
+           "| x identity | x textoverlay legend-matched | x textoverlay default "
+           "| x edgedetect | share of 33.3 ms |",
+           "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for label, size, fmt, first, v in rows:
         m = statistics.median(v)
         src_fmt = fmt
         if fmt == "RGB":
             src_fmt = re.search(r"videoconvert (\w+)>", label)
             src_fmt = src_fmt.group(1) if src_fmt else fmt
-        ident = None
-        tov = None
-        for (l, s, f), mm in med.items():
-            if s == size and f == src_fmt and l == "identity":
-                ident = mm
-            if s == size and f == src_fmt and \
-                    l == "textoverlay (legend-matched)":
-                tov = mm
+        ident = med.get(("identity", size, src_fmt))
+        tov = med.get(("textoverlay (legend-matched)", size, src_fmt))
+        tod = med.get(("textoverlay (default props)", size, src_fmt))
         edge = med.get(("edgedetect", size, "RGB"))
-        out.append("| %s | %s | %s | %.0f | %.0f | %s | %s | %s | %.1f %% |" % (
-            label, size, fmt, m, p95(v),
+        out.append("| %s | %s | %s | %.0f | %.0f | %.0f | %s | %s | %s | %s "
+                   "| %.1f %% |" % (
+            label, size, fmt, m, p95(v), first,
             "%.1f" % (m / ident) if ident else "-",
             "%.2f" % (m / tov) if tov else "-",
+            "%.2f" % (m / tod) if tod else "-",
             "%.3f" % (m / edge) if edge else "-",
             100.0 * m / FRAME_PERIOD_US))
     # Detection alone: overlay+detect minus overlay, against edgedetect.
