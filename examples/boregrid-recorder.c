@@ -41,7 +41,7 @@
 /* How long EOS may take to reach the muxer before we give up on it. */
 #define EOS_TIMEOUT_S 10
 /* How long estimates still running at EOS may take to arrive. */
-#define DRAIN_TIMEOUT_S 5
+#define DRAIN_TIMEOUT_S 15
 
 typedef struct
 {

@@ -339,9 +339,9 @@ def main(argv=None):
     p.add_argument("--start", type=float, default=0.0,
                    help="travel-m before the first position (default 0)")
     p.add_argument("--output", help="also write an MP4 with the grid")
-    p.add_argument("--drain", type=float, default=5.0,
+    p.add_argument("--drain", type=float, default=15.0,
                    help="seconds to wait after the end for estimates still "
-                   "running (default 5)")
+                   "running (default 15)")
     p.add_argument("--sync", action=argparse.BooleanOptionalAction,
                    default=True, help="play a file in real time, as a "
                    "camera would (default); --no-sync runs as fast as it "
