@@ -5,6 +5,11 @@ gst_test_env.set('GST_PLUGIN_PATH_1_0', meson.project_build_root() / 'gst')
 gst_test_env.set('GST_REGISTRY_1_0', meson.current_build_dir() / 'registry.bin')
 gst_test_env.set('GST_STATE_IGNORE_ELEMENTS', '')
 gst_test_env.set('CK_DEFAULT_TIMEOUT', '120')
+# Under AddressSanitizer the uninstrumented gst-plugin-scanner cannot load
+# the instrumented plugin: scan it in the (instrumented) test process.
+if get_option('b_sanitize').contains('address')
+  gst_test_env.set('GST_REGISTRY_FORK', 'no')
+endif
 
 gst_tests = {
   'test-element' : [],

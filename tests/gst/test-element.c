@@ -29,6 +29,14 @@ caps_str (const gchar * format, gint w, gint h)
       "framerate=30/1", format, w, h);
 }
 
+static GstCaps *
+make_caps (const gchar * format, gint w, gint h)
+{
+  return gst_caps_new_simple ("video/x-raw", "format", G_TYPE_STRING, format,
+      "width", G_TYPE_INT, w, "height", G_TYPE_INT, h,
+      "framerate", GST_TYPE_FRACTION, 30, 1, NULL);
+}
+
 /* Pseudo-random bytes under 0x80 everywhere: the default yellow line
  * (luma ~210, R = G = 255) differs from every input pixel. */
 static GstBuffer *
@@ -180,7 +188,7 @@ GST_START_TEST (test_blend_every_format)
   GstBuffer *in, *out;
   GstCaps *caps;
 
-  caps = gst_caps_from_string (caps_str (format, W, H));
+  caps = make_caps (format, W, H);
   fail_unless (gst_video_info_from_caps (&info, caps));
   gst_caps_unref (caps);
   in = make_frame (&info, __i__);
@@ -207,7 +215,7 @@ GST_START_TEST (test_meta_every_format)
 
   gst_harness_add_propose_allocation_meta (h,
       GST_VIDEO_OVERLAY_COMPOSITION_META_API_TYPE, NULL);
-  caps = gst_caps_from_string (caps_str (format, W, H));
+  caps = make_caps (format, W, H);
   fail_unless (gst_video_info_from_caps (&info, caps));
   gst_caps_unref (caps);
   in = make_frame (&info, 100 + __i__);
