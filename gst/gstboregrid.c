@@ -782,6 +782,12 @@ gst_boregrid_init (GstBoregrid * self)
   self->overlay = bg_overlay_new ();
   bg_detect_params_init (&self->detect);
   self->detect.max_side = DETECT_MAX_SIDE;
+  /* The outline is only shown: the coarse box of the downscaled plane
+   * (within about one of its pixels) places it, and skipping the sub-pixel
+   * refinement on the full plane cuts the per-frame detection about three
+   * times (bench/element-cost.md). Stations are measured by the worker
+   * with refinement, on full-size luma. */
+  self->detect.refine = 0;
 }
 
 #define RW_FLAGS (G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | \
