@@ -16,12 +16,15 @@ bg_detect_params_init (BgDetectParams * params)
 {
   if (!params)
     return;
-  params->max_side = 640;
-  params->blur_size = 5;
+  /* 800: the integer factor 2 at 1600x1200 keeps a plate of 34 px (the
+   * paper's 94 cm) 17 coarse pixels long, with its inside still open after
+   * closing; the reduction already averages 2x2, so a 3x3 blur does. */
+  params->max_side = 800;
+  params->blur_size = 3;
   params->canny_low = 50.0;
   params->canny_high = 150.0;
-  params->morph_iterations = 2;
-  params->min_area_fraction = 2e-4;
+  params->morph_iterations = 1;
+  params->min_area_fraction = 5e-5;
   params->refine = 1;
   params->roi.x = params->roi.y = params->roi.width = params->roi.height = 0;
 }
@@ -57,8 +60,9 @@ params_ok (const BgDetectParams & p, const BgPlane & plane, cv::Rect & roi)
 /* Buffers reused across calls on the same (streaming) thread. */
 struct DetectScratch
 {
-  cv::Mat small, blurred, edges;
-  cv::Mat fill, inner, outer, ring;
+  cv::Mat small, blurred, edges, dx, dy;
+  cv::Mat fill, inner, inner2, outer, ring;
+  std::vector < cv::Vec4i > hierarchy;
   std::vector < std::vector < cv::Point >> contours;
   std::vector < std::pair < double, int >> order;
 };
@@ -229,14 +233,223 @@ edge_offset (const View & v, cv::Point2d m, cv::Point2d n, cv::Point2d t,
   return (best - w0) * h + area * h;
 }
 
-/* Refines the four sides of @box (full-resolution coordinates) and writes
- * the refined corners. false leaves the caller with the coarse box. */
+/* --- a rim: the object's outer boundary beyond the strongest edge --- */
+
+static double
+phi (double z)
+{
+  return 0.5 * std::erfc (-z / std::sqrt (2.0));
+}
+
+/* p(t) = Y + (D - Y) Phi((t - e1) / s) + (B - D) Phi((t - e2) / s) */
+static double
+rim_model (const double q[6], double t)
+{
+  return q[0] + (q[1] - q[0]) * phi ((t - q[3]) / q[5])
+      + (q[2] - q[1]) * phi ((t - q[4]) / q[5]);
+}
+
+/* Gauss-Newton (Levenberg-damped) fit of the two-step model to (t, p).
+ * Returns the RMS residual, or NAN. */
+static double
+fit_rim (const std::vector < double >&t, const std::vector < double >&p,
+    double q[6])
+{
+  const int P = 6;
+  double lambda = 1e-3, cost = 0;
+  auto eval =[&](const double *x) {
+    double c = 0;
+    for (size_t i = 0; i < t.size (); i++) {
+      double r = p[i] - rim_model (x, t[i]);
+      c += r * r;
+    }
+    return c;
+  };
+  cost = eval (q);
+  for (int it = 0; it < 30; it++) {
+    cv::Matx < double, 6, 6 > A = cv::Matx < double, 6, 6 >::zeros ();
+    cv::Vec < double, 6 > g = cv::Vec < double, 6 >::all (0);
+    const double is = 1.0 / q[5], k = 0.3989422804014327 * is;
+    for (size_t i = 0; i < t.size (); i++) {
+      double z1 = (t[i] - q[3]) * is, z2 = (t[i] - q[4]) * is;
+      double p1 = phi (z1), p2 = phi (z2);
+      double g1 = k * std::exp (-0.5 * z1 * z1), g2 = k * std::exp (-0.5 * z2 * z2);
+      double f0 = q[0] + (q[1] - q[0]) * p1 + (q[2] - q[1]) * p2;
+      cv::Vec < double, 6 > J;
+      J[0] = 1.0 - p1;
+      J[1] = p1 - p2;
+      J[2] = p2;
+      J[3] = -(q[1] - q[0]) * g1;
+      J[4] = -(q[2] - q[1]) * g2;
+      J[5] = -((q[1] - q[0]) * g1 * z1 + (q[2] - q[1]) * g2 * z2);
+      A += J * J.t ();
+      g += (p[i] - f0) * J;
+    }
+    bool improved = false;
+    for (int tries = 0; tries < 8 && !improved; tries++) {
+      cv::Matx < double, 6, 6 > Ad = A;
+      for (int k = 0; k < P; k++)
+        Ad (k, k) *= 1.0 + lambda;
+      cv::Vec < double, 6 > step;
+      if (!cv::solve (Ad, g, step, cv::DECOMP_CHOLESKY))
+        return NAN;
+      double n[6];
+      for (int k = 0; k < P; k++)
+        n[k] = q[k] + step[k];
+      /* a rim thinner than the blur trades depth for width: bound its
+       * level by what a pixel can hold */
+      n[1] = std::clamp (n[1], 0.0, 255.0);
+      if (n[5] < 0.1 || n[5] > 5.0) {
+        lambda *= 10;
+        continue;
+      }
+      double c = eval (n);
+      if (c < cost) {
+        double rel = (cost - c) / std::max (cost, 1e-12);
+        std::copy (n, n + 6, q);
+        cost = c;
+        lambda = std::max (1e-6, lambda * 0.3);
+        improved = true;
+        if (rel < 1e-9)
+          return std::sqrt (cost / t.size ());
+      } else {
+        lambda *= 10;
+      }
+    }
+    if (!improved)
+      break;
+  }
+  return std::sqrt (cost / t.size ());
+}
+
+/* The side from @a to @b sits on the strongest edge near the coarse
+ * outline, which on an object with a rim (a plate with a dark border) is
+ * the rim's inner edge. A rim shows, in the profile across the side
+ * averaged along it, as a second step of the other polarity just outside;
+ * averaging cancels the texture of the plane, and the rim must be there
+ * in each third of the side at the same offset. Its outer edge is then
+ * placed by a fit of two blurred steps (a rim as thin as the blur moves
+ * both edges' single-step estimates). Returns the offset of the outer
+ * boundary along @n (0 when there is no rim), or NAN. @sign: +1 when the
+ * inside of the main edge is brighter. */
+static double
+rim_offset (const View & v, cv::Point2d a, cv::Point2d b, cv::Point2d n,
+    int sign, double reach)
+{
+  const double h = 0.25, t0 = -4.0;
+  const int K = (int) std::floor ((reach - t0) / h) + 1;
+  double len = cv::norm (b - a);
+  cv::Point2d tdir = (b - a) * (1.0 / len);
+  if (K < 24 || len < 12.0)
+    return 0.0;
+  const int np = std::clamp ((int) (len / 2.0), 6, 96);
+  std::vector < double >prof[3], all (K, 0.0);
+  int cnt[3] = { 0, 0, 0 };
+  for (int j = 0; j < 3; j++)
+    prof[j].assign (K, 0.0);
+  for (int j = 0; j < np; j++) {
+    double u = 0.15 + 0.7 * (j + 0.5) / np;
+    int third = std::min (2, (int) ((u - 0.15) / 0.7 * 3.0));
+    cv::Point2d m = a + (u * len) * tdir;
+    cv::Point2d e0 = m + t0 * n, e1 = m + (t0 + (K - 1) * h) * n;
+    if (!v.inside (e0.x, e0.y) || !v.inside (e1.x, e1.y))
+      return NAN;
+    for (int k = 0; k < K; k++) {
+      cv::Point2d q = m + (t0 + k * h) * n;
+      prof[third][k] += v.at (q.x, q.y);
+    }
+    cnt[third]++;
+  }
+  for (int j = 0; j < 3; j++) {
+    if (cnt[j] == 0)
+      return 0.0;
+    for (int k = 0; k < K; k++) {
+      prof[j][k] /= cnt[j];
+      all[k] += prof[j][k] / 3.0;
+    }
+  }
+  /* the main edge's slope, and the strongest step of the other polarity
+   * beyond it, in each third: -sign dp/dt is > 0 on the main edge */
+  const int d = 2;              /* half a pixel each way */
+  auto slope =[&](const std::vector < double >&p, int k) {
+    return (p[k + d] - p[k - d]) / (2 * d * h);
+  };
+  int k0 = (int) std::lround (-t0 / h);
+  double main_peak = 0;
+  for (int k = std::max (d, k0 - 4); k <= k0 + 4; k++)
+    main_peak = std::max (main_peak, -sign * slope (all, k));
+  if (!(main_peak > 0))
+    return 0.0;
+  double where[3];
+  for (int j = 0; j < 3; j++) {
+    double best = 0;
+    int bk = -1;
+    for (int k = k0 + 3; k < K - d - 4; k++) {
+      double g = sign * slope (prof[j], k);
+      if (g > best) {
+        best = g;
+        bk = k;
+      }
+    }
+    if (bk < 0 || best < 0.25 * main_peak)
+      return 0.0;
+    where[j] = t0 + bk * h;
+  }
+  double lo = std::min ({ where[0], where[1], where[2] });
+  double hi = std::max ({ where[0], where[1], where[2] });
+  if (hi - lo > 1.5)
+    return 0.0;
+  double t2 = (where[0] + where[1] + where[2]) / 3.0;
+
+  /* fit over [t0, t2 + 4] */
+  std::vector < double >tt, pp;
+  double y = 0, bgl = 0, dl = sign > 0 ? 1e9 : -1e9;
+  int ny = 0, nb = 0;
+  for (int k = 0; k < K; k++) {
+    double t = t0 + k * h;
+    if (t > t2 + 4.0)
+      break;
+    tt.push_back (t);
+    pp.push_back (all[k]);
+    if (t < -2.5) {
+      y += all[k];
+      ny++;
+    }
+    if (t > t2 + 2.0) {
+      bgl += all[k];
+      nb++;
+    }
+    if (t > 0 && t < t2)
+      dl = sign > 0 ? std::min (dl, all[k]) : std::max (dl, all[k]);
+  }
+  if (ny == 0 || nb == 0 || std::fabs (dl) > 1e8)
+    return 0.0;
+  double q[6] = { y / ny, dl, bgl / nb, 0.0, t2, 0.8 };
+  double rms = fit_rim (tt, pp, q);
+  if (!std::isfinite (rms))
+    return 0.0;
+  /* a rim darker (or brighter) than both sides by a real step, outside
+   * the main edge and within reach */
+  double step_in = sign * (q[0] - q[1]), step_out = sign * (q[2] - q[1]);
+  if (!(step_in >= 10.0 && step_out >= 10.0 && step_out >= 0.15 * step_in
+          && q[4] > q[3] + 0.3 && q[4] < t2 + 2.0 && q[4] > 0.3
+          && rms < 0.25 * step_out))
+    return 0.0;
+  return q[4];
+}
+
+/* Refines the four sides of @in (full-resolution coordinates) and writes
+ * the corners of the refined edges to @sides and those of the object's
+ * outer boundary (beyond a rim, if it has one) to @out. false leaves the
+ * caller with the coarse box. */
 static bool
 refine_box (const View & v, const cv::Point2d in[4], double search,
-    cv::Point2d out[4])
+    cv::Point2d sides[4], cv::Point2d out[4])
 {
   cv::Point2d c = 0.25 * (in[0] + in[1] + in[2] + in[3]);
   Line lines[4];
+  int signs[4];
+  cv::Point2d normals[4];
   std::vector < cv::Point2d > pts;
 
   for (int i = 0; i < 4; i++) {
@@ -271,14 +484,74 @@ refine_box (const View & v, const cv::Point2d in[4], double search,
     }
     if ((int) pts.size () < std::max (4, np / 3) || !fit_side (pts, lines[i]))
       return false;
+    /* the fitted direction, outward */
+    cv::Point2d nn (lines[i].d.y, -lines[i].d.x);
+    if (nn.dot (n) < 0)
+      nn = -nn;
+    normals[i] = nn;
+    signs[i] = sign;
   }
   for (int i = 0; i < 4; i++)
     if (!intersect (lines[(i + 3) % 4], lines[i], out[i]))
       return false;
+  std::copy (out, out + 4, sides);
+
+  /* A rim must be all round (an object's border), or it is not one: each
+   * side has it beyond its main edge, or its main edge is the rim's own
+   * outer edge already (the other polarity, nothing beyond). */
+  double off[4];
+  int rims = 0, rim_sign = 0;
+  for (int i = 0; i < 4; i++) {
+    double other = cv::norm (out[(i + 2) % 4] - out[(i + 1) % 4]);
+    double reach = std::min (0.25 * other, 32.0);
+    off[i] = rim_offset (v, out[i], out[(i + 1) % 4], normals[i], signs[i],
+        reach);
+    if (!std::isfinite (off[i]))
+      off[i] = 0.0;
+    if (off[i] > 0.0) {
+      rims++;
+      rim_sign = signs[i];
+    }
+  }
+  int outer = 0;
+  for (int i = 0; i < 4; i++)
+    outer += off[i] > 0.0 || (rims > 0 && signs[i] == -rim_sign);
+  if (rims > 0 && outer == 4) {
+    for (int i = 0; i < 4; i++)
+      lines[i].p += off[i] * normals[i];
+    for (int i = 0; i < 4; i++)
+      if (!intersect (lines[(i + 3) % 4], lines[i], out[i]))
+        return false;
+  }
   return true;
 }
 
 /* --- the coarse search --- */
+
+/* The @q quantile of |dx| + |dy| (Canny's L1 magnitude) over every other
+ * row and column, by a histogram. */
+static double
+gradient_percentile (const cv::Mat & dx, const cv::Mat & dy, double q)
+{
+  const int NB = 2048;          /* L1 of 3x3 Sobel on 8 bits is < 2040 */
+  int hist[NB] = { 0 };
+  long n = 0;
+  for (int y = 1; y < dx.rows - 1; y += 2) {
+    const short *a = dx.ptr < short >(y), *b = dy.ptr < short >(y);
+    for (int x = 1; x < dx.cols - 1; x += 2) {
+      int m = std::abs (a[x]) + std::abs (b[x]);
+      hist[std::min (m, NB - 1)]++;
+      n++;
+    }
+  }
+  long want = (long) (q * n), acc = 0;
+  for (int i = 0; i < NB; i++) {
+    acc += hist[i];
+    if (acc > want)
+      return i;
+  }
+  return NB - 1;
+}
 
 static bool
 candidate_ok (const std::vector < cv::Point > &c, const cv::Size & sz,
@@ -301,12 +574,21 @@ candidate_ok (const std::vector < cv::Point > &c, const cv::Size & sz,
   /* a closed, compact outline: edge mazes of noise or texture are neither */
   if (area / (bw * bh) < 0.6)
     return false;
+  /* and convex: an object's outline that closing welded to the texture
+   * around it has bays */
+  thread_local std::vector < cv::Point > hull;
+  cv::convexHull (c, hull);
+  double ha = cv::contourArea (hull);
+  if (!(ha > 0.0) || area / ha < 0.9)
+    return false;
   return true;
 }
 
-/* An object differs from its surroundings: the mean grey inside the outline
- * and in a ring just outside must differ by more than both regions vary.
- * Blobs that closing welds out of noise or texture edges fail this. */
+/* An object differs from its surroundings: the mean grey in a band just
+ * inside the outline and in a band just outside must differ by more than
+ * both bands vary. Blobs that closing welds out of noise or texture edges
+ * fail this. Bands, not the whole inside: an object with a rim (a plate
+ * with a dark border) is not uniform inside, but its rim is. */
 static bool
 contrast_ok (DetectScratch & sc, const cv::Mat & img,
     const std::vector < cv::Point > &c)
@@ -323,9 +605,11 @@ contrast_ok (DetectScratch & sc, const cv::Mat & img,
   sc.fill.setTo (0);
   cv::drawContours (sc.fill, one, 0, cv::Scalar (255), cv::FILLED,
       cv::LINE_8, cv::noArray (), INT_MAX, -win.tl ());
-  cv::erode (sc.fill, sc.inner, k3, cv::Point (-1, -1), 2);
-  cv::dilate (sc.fill, sc.outer, k3, cv::Point (-1, -1), 2);
-  cv::dilate (sc.fill, sc.ring, k3, cv::Point (-1, -1), 5);
+  cv::erode (sc.fill, sc.inner, k3, cv::Point (-1, -1), 1);
+  cv::erode (sc.fill, sc.inner2, k3, cv::Point (-1, -1), 3);
+  cv::subtract (sc.inner, sc.inner2, sc.inner);
+  cv::dilate (sc.fill, sc.outer, k3, cv::Point (-1, -1), 1);
+  cv::dilate (sc.fill, sc.ring, k3, cv::Point (-1, -1), 3);
   cv::subtract (sc.ring, sc.outer, sc.ring);
   if (cv::countNonZero (sc.inner) < 4 || cv::countNonZero (sc.ring) < 4)
     return false;
@@ -379,7 +663,19 @@ bg_detect_reference (const BgPlane * plane, const BgDetectParams * params,
     int b = params->blur_size;
     cv::GaussianBlur (*src, sc.blurred, cv::Size (b, b), 0, 0,
         cv::BORDER_REPLICATE);
-    cv::Canny (sc.blurred, sc.edges, params->canny_low, params->canny_high);
+    /* Canny's thresholds are floors: on a textured plane they rise to
+     * the texture's own edges (the 99th percentile of the gradient, and
+     * half that), which an object's outline clears by far (measured on the
+     * generator's photo textures: texture p99 110-170, plate edges
+     * 270-590). Fewer texture edges also weld less to the outline, and
+     * cost less: Canny's hysteresis and the contour search grow with
+     * them. */
+    cv::Sobel (sc.blurred, sc.dx, CV_16S, 1, 0, 3);
+    cv::Sobel (sc.blurred, sc.dy, CV_16S, 0, 1, 3);
+    double p99 = gradient_percentile (sc.dx, sc.dy, 0.99);
+    double hi = std::max (params->canny_high, p99);
+    double lo = std::max (params->canny_low, 0.5 * p99);
+    cv::Canny (sc.dx, sc.dy, sc.edges, lo, hi);
     if (params->morph_iterations > 0) {
       static const cv::Mat k3 =
           cv::getStructuringElement (cv::MORPH_RECT, cv::Size (3, 3));
@@ -387,7 +683,9 @@ bg_detect_reference (const BgPlane * plane, const BgDetectParams * params,
           cv::Point (-1, -1), params->morph_iterations, cv::BORDER_CONSTANT,
           cv::Scalar (0));
     }
-    cv::findContours (sc.edges, sc.contours, cv::RETR_EXTERNAL,
+    /* holes too: an object whose outline closing welded to the texture
+     * around it still has a clean inside */
+    cv::findContours (sc.edges, sc.contours, sc.hierarchy, cv::RETR_CCOMP,
         cv::CHAIN_APPROX_SIMPLE);
 
     const cv::Size sz = sc.edges.size ();
@@ -403,45 +701,58 @@ bg_detect_reference (const BgPlane * plane, const BgDetectParams * params,
         [](const auto & a, const auto & b) {
           return a.first > b.first;
         });
+    /* The largest outline that passes, checked largest first; with
+     * refinement, the largest whose four sides refine (a straight,
+     * consistent edge all round): an outline welded to the texture beside
+     * it can still look compact, and then the next candidate, often the
+     * same object's clean inside, is the one to measure. */
+    const int max_tries = 3;
+    int tries = 0;
     double best_area = 0.0;
-    cv::RotatedRect best_box;
+    cv::Point2d coarse_best[4], refined_best[4];
+    bool have_refined = false;
+    const double search = 1.5 / std::min (kx, ky) + 1.5;
+    View v { plane->data, plane->width, plane->height, plane->stride };
     for (const auto & o:sc.order) {
       const auto & c = sc.contours[o.second];
       double area;
       cv::RotatedRect box;
-      if (candidate_ok (c, sz, min_area, area, box)
-          && contrast_ok (sc, *src, c)) {
+      if (!candidate_ok (c, sz, min_area, area, box)
+          || !contrast_ok (sc, *src, c))
+        continue;
+      /* to full-resolution pixel-centre coordinates */
+      cv::Point2f p4[4];
+      cv::Point2d corners[4], refined[4], sides[4];
+      box.points (p4);
+      for (int i = 0; i < 4; i++)
+        corners[i] = cv::Point2d (roi.x + (p4[i].x + 0.5) / kx - 0.5,
+            roi.y + (p4[i].y + 0.5) / ky - 0.5);
+      if (best_area <= 0.0) {
         best_area = area;
-        best_box = box;
-        break;
+        std::copy (corners, corners + 4, coarse_best);
       }
+      if (!params->refine)
+        break;
+      /* the coarse outline lies within about 1.5 coarse pixels of the
+       * edge; a refinement of the sides that moved a corner further than
+       * that could explain has locked onto something else */
+      if (refine_box (v, corners, search, sides, refined)) {
+        bool sane = true;
+        for (int i = 0; i < 4; i++)
+          sane = sane && cv::norm (sides[i] - corners[i]) < 2.5 * search;
+        if (sane) {
+          best_area = area;
+          std::copy (refined, refined + 4, refined_best);
+          have_refined = true;
+          break;
+        }
+      }
+      if (++tries >= max_tries)
+        break;
     }
     if (best_area <= 0.0)
       return BG_E_NOT_FOUND;
-
-    /* to full-resolution pixel-centre coordinates */
-    cv::Point2f p4[4];
-    cv::Point2d corners[4], refined[4];
-    best_box.points (p4);
-    for (int i = 0; i < 4; i++)
-      corners[i] = cv::Point2d (roi.x + (p4[i].x + 0.5) / kx - 0.5,
-          roi.y + (p4[i].y + 0.5) / ky - 0.5);
-
-    const cv::Point2d *q = corners;
-    if (params->refine) {
-      /* the coarse outline lies within about 1.5 coarse pixels of the edge */
-      double search = 1.5 / std::min (kx, ky) + 1.5;
-      View v { plane->data, plane->width, plane->height, plane->stride };
-      if (refine_box (v, corners, search, refined)) {
-        /* a refinement that moved a corner further than the coarse error
-         * could explain has locked onto something else */
-        bool sane = true;
-        for (int i = 0; i < 4; i++)
-          sane = sane && cv::norm (refined[i] - corners[i]) < 2.5 * search;
-        if (sane)
-          q = refined;
-      }
-    }
+    const cv::Point2d *q = have_refined ? refined_best : coarse_best;
 
     /* sides from edge midpoint to edge midpoint */
     cv::Point2d mid[4];
