@@ -122,6 +122,7 @@ print_result (const BgEstimate * e, const BgSession * session,
   add_number_or_null (b, "distance_m", e->distance_m);
   add_number_or_null (b, "distance_first_m", e->distance_first_m);
   add_number_or_null (b, "uncertainty_m", e->uncertainty_m);
+  add_number_or_null (b, "uncertainty_first_m", e->uncertainty_first_m);
   add_number_or_null (b, "ppm", e->ppm);
   add_number_or_null (b, "focal_px", e->focal_px);
   add_number_or_null (b, "object_mm", e->object_mm);
@@ -135,6 +136,8 @@ print_result (const BgEstimate * e, const BgSession * session,
   json_builder_add_boolean_value (b, e->short_travel);
   json_builder_set_member_name (b, "focal_calibrated");
   json_builder_add_boolean_value (b, e->focal_calibrated);
+  json_builder_set_member_name (b, "aligned_stations");
+  json_builder_add_int_value (b, e->aligned);
 
   json_builder_set_member_name (b, "images");
   json_builder_begin_array (b);
