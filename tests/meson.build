@@ -1,5 +1,6 @@
 subdir('lib')
 subdir('gst')
+subdir('tools')
 if get_option('examples').allowed()
   subdir('examples')
 endif

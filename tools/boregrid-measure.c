@@ -194,10 +194,15 @@ load_calibration (const char *path, int width, int height, double *focal)
   if (st == BG_OK)
     st = bg_calibration_check_size (&cal, width, height);
   if (st != BG_OK) {
-    int ret = usage_error ("%s", err ? err : bg_status_message (st));
+    int ret;
+
+    /* one line, naming the file and both sizes when they differ */
     if (st == BG_E_MISMATCH)
-      fprintf (stderr, "boregrid-measure: %s was made at %dx%d, the images "
-          "are %dx%d\n", path, cal.width, cal.height, width, height);
+      ret = usage_error ("%s was made for %dx%d images, these are %dx%d: "
+          "recalibrate with --reference-mm", path, cal.width, cal.height,
+          width, height);
+    else
+      ret = usage_error ("%s", err ? err : bg_status_message (st));
     bg_free (err);
     return ret;
   }
@@ -323,8 +328,11 @@ main (int argc, char **argv)
         "a distance of %.3f m; expect +-%.4f m\n", fabs (est.travel_m),
         est.distance_first_m, est.uncertainty_m);
 
-  if (est.valid && est.focal_calibrated && !opt_no_calibration)
-    ret = MAX (ret, save_calibration (cal_path, &est, width, height));
+  if (est.valid && est.focal_calibrated && !opt_no_calibration) {
+    /* not inside MAX (): the macro would save twice */
+    int saved = save_calibration (cal_path, &est, width, height);
+    ret = MAX (ret, saved);
+  }
 
   if (opt_overlay) {
     char *err = NULL;
