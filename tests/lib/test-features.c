@@ -292,6 +292,116 @@ START_TEST (test_textureless)
 
 END_TEST;
 
+/* --- direct alignment (bg_refine_scale) --- */
+
+/* Refines @sc (the seed) on @p and checks it, derived: the reported sigma
+ * is honest (the true error within 3 of them), it never claims better
+ * than its 3e-5 model floor, and the refinement is at least as precise as
+ * the seed it started from, which is its point (on a textured plane every
+ * pixel's gradient votes, against a few hundred keypoints). */
+static void
+check_refined (const Pair * p, const BgScale * seed, const char *what)
+{
+  BgScale r = *seed;
+  double want = truth (p), err;
+
+  ck_assert_int_eq (bg_refine_scale (&p->pa, &p->pb, NULL, &r), BG_OK);
+  err = r.scale - want;
+  ck_assert_int_eq (r.method, seed->method);
+  ck_assert_int_eq (r.inliers, seed->inliers);
+  ck_assert_msg (r.scale_sigma >= 3e-5 * r.scale
+      && r.scale_sigma <= seed->scale_sigma,
+      "%s: sigma %.2e (seed %.2e)", what, r.scale_sigma, seed->scale_sigma);
+  ck_assert_msg (fabs (err) <= 3.0 * r.scale_sigma,
+      "%s: scale %.7f, want %.7f: error %.2e is %.1f reported sigmas", what,
+      r.scale, want, err / want, err / r.scale_sigma);
+  ck_assert (r.confidence > 0.5 && r.confidence <= 1.0);
+}
+
+/* The Table 2 distances from the keypoint seed, incl. 12.5 -> 7.5 cm, the
+ * 1.67x change where keypoints alone err by up to 0.6 %. */
+START_TEST (test_align_table2)
+{
+  Pair p;
+  BgScale sc;
+
+  scene (&p.a, table2_m[_i], 1);
+  scene (&p.b, table2_m[_i] - 0.05, 2);
+  pair_render (&p);
+  ck_assert_int_eq (features_scale (&p.pa, &p.pb, &sc), BG_OK);
+  check_refined (&p, &sc, "table 2");
+  pair_clear (&p);
+}
+
+END_TEST;
+
+/* A plane tilted 5 degrees: a homography, not a similarity. The plane
+ * point at the centre of 'from' lies on the optical axis, at depth d1 and,
+ * after moving straight in, d2: its magnification is exactly d1 / d2. Also
+ * hand-held (shift and roll) and glare fixed in the image, masked. */
+START_TEST (test_align_tilt_glare)
+{
+  Pair p;
+  BgScale sc;
+  const BgSynthGlare g1 = { 900.0, 560.0, 45.0, 20.0 };
+
+  scene (&p.a, 0.30, 1);
+  scene (&p.b, 0.25, 2);
+  p.a.tilt_deg = p.b.tilt_deg = 5.0;
+  pair_render (&p);
+  ck_assert_int_eq (features_scale (&p.pa, &p.pb, &sc), BG_OK);
+  check_refined (&p, &sc, "tilt");
+  pair_clear (&p);
+
+  scene (&p.a, 0.30, 1);
+  scene (&p.b, 0.25, 2);
+  p.b.shift_x_mm = 3.0;
+  p.b.shift_y_mm = -2.0;
+  p.b.roll_deg = 4.0;
+  p.a.n_glare = p.b.n_glare = 1;
+  p.a.glare[0] = p.b.glare[0] = g1;
+  pair_render (&p);
+  ck_assert_int_eq (features_scale (&p.pa, &p.pb, &sc), BG_OK);
+  check_refined (&p, &sc, "shift, roll and glare");
+  pair_clear (&p);
+}
+
+END_TEST;
+
+/* Bad input is refused and leaves the seed untouched; so does a pair with
+ * nothing to align (flat frames). */
+START_TEST (test_align_invalid)
+{
+  const int w = 320, h = 240;
+  uint8_t *flat = g_malloc (w * h), *small = g_malloc (160 * 120);
+  BgPlane a = { flat, w, h, w }, b = a, c = { small, 160, 120, 160 };
+  BgScale seed = { 1.2, 1e-3, 0.0, -30.0, -20.0, 100, 80, 0.9,
+    BG_METHOD_FEATURES
+  }, sc;
+
+  memset (flat, 128, w * h);
+  memset (small, 128, 160 * 120);
+  sc = seed;
+  ck_assert_int_eq (bg_refine_scale (NULL, &b, NULL, &sc), BG_E_INVALID);
+  ck_assert_int_eq (bg_refine_scale (&a, NULL, NULL, &sc), BG_E_INVALID);
+  ck_assert_int_eq (bg_refine_scale (&a, &b, NULL, NULL), BG_E_INVALID);
+  ck_assert_int_eq (bg_refine_scale (&a, &c, NULL, &sc), BG_E_INVALID);
+  sc.scale = NAN;
+  ck_assert_int_eq (bg_refine_scale (&a, &b, NULL, &sc), BG_E_INVALID);
+  sc.scale = -1.0;
+  ck_assert_int_eq (bg_refine_scale (&a, &b, NULL, &sc), BG_E_INVALID);
+  sc = seed;
+  sc.tx = INFINITY;
+  ck_assert_int_eq (bg_refine_scale (&a, &b, NULL, &sc), BG_E_INVALID);
+  sc = seed;
+  ck_assert_int_eq (bg_refine_scale (&a, &b, NULL, &sc), BG_E_NOT_FOUND);
+  ck_assert (memcmp (&sc, &seed, sizeof (sc)) == 0);
+  g_free (flat);
+  g_free (small);
+}
+
+END_TEST;
+
 /* Rows padded to a larger stride give the features of the packed frame. */
 START_TEST (test_stride)
 {
@@ -436,10 +546,13 @@ features_suite (void)
   tcase_add_test (tc, test_clutter);
   tcase_add_test (tc, test_textureless);
   tcase_add_test (tc, test_stride);
+  tcase_add_loop_test (tc, test_align_table2, 0, G_N_ELEMENTS (table2_m));
+  tcase_add_test (tc, test_align_tilt_glare);
   suite_add_tcase (s, tc);
 
   tcase_add_test (te, test_method_nick);
   tcase_add_test (te, test_invalid);
+  tcase_add_test (te, test_align_invalid);
   suite_add_tcase (s, te);
   return s;
 }
