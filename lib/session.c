@@ -74,6 +74,7 @@ bg_session_config_init (BgSessionConfig * config)
   memset (config, 0, sizeof (*config));
   config->method = BG_METHOD_AUTO;
   config->size_sigma_px = 0.5;
+  config->target_accuracy = 0.01;
   bg_detect_params_init (&config->detect);
   bg_feature_params_init (&config->features);
 }
@@ -84,7 +85,9 @@ config_valid (const BgSessionConfig * c)
   return c->method >= BG_METHOD_AUTO && c->method <= BG_METHOD_FEATURES &&
       isfinite (c->focal_px) && c->focal_px >= 0 &&
       isfinite (c->reference_mm) && c->reference_mm >= 0 &&
-      isfinite (c->size_sigma_px) && c->size_sigma_px > 0;
+      isfinite (c->size_sigma_px) && c->size_sigma_px > 0 &&
+      isfinite (c->target_accuracy) && c->target_accuracy > 0 &&
+      c->target_accuracy < 1;
 }
 
 static void
@@ -655,7 +658,12 @@ fitted:
   e->uncertainty_m = fit.sigma_last_m;
   e->uncertainty_first_m = fit.sigma_first_m;
   e->travel_m = fit.travel_m;
-  e->short_travel = fit.short_travel;
+  /* Travel is short when it leaves the distance less precise than wanted:
+   * sigma_d / d grows as (d/m - 1) times the scale's error, so how short
+   * depends on the estimator (a contour's 0.5 px against an alignment's
+   * 1e-5), not on d/m alone. */
+  e->short_travel = fit.sigma_first_m > session->config.target_accuracy *
+      fit.distance_first_m;
   fill_scale (session, &fit, e);
   return BG_OK;
 }

@@ -17,6 +17,9 @@ typedef struct
   double size_sigma_px;         /* error of one contour size measurement, px */
   BgDetectParams detect;
   BgFeatureParams features;
+  double target_accuracy;       /* relative 1-sigma of the distance wanted
+                                 * (0.01 = 1 %, the default); a less precise
+                                 * estimate is flagged short_travel */
 } BgSessionConfig;
 
 BG_API void bg_session_config_init (BgSessionConfig * config);
@@ -73,7 +76,8 @@ typedef struct
   double focal_px;              /* given or calibrated (eq. 4), 0 = unknown */
   double object_mm;             /* reference long side (eq. 5), 0 = unknown */
   double reference_px;          /* reference long side at the last station */
-  int short_travel;             /* travel too short for the distance */
+  int short_travel;             /* travel too short for the distance: the
+                                 * 1-sigma exceeds target_accuracy */
   int focal_calibrated;         /* focal_px came from reference_mm now */
   int aligned;                  /* stations whose scale AUTO refined by direct
                                  * image alignment (bg_refine_scale) */

@@ -172,6 +172,72 @@ START_TEST (test_auto_picks_features)
 }
 
 END_TEST
+/* AUTO aligns the frames after matching keypoints: every pixel's gradient
+ * votes, so its sigma is far below the keypoints' (and still honest). On
+ * a plane tilted 5 degrees the alignment is a homography, and the scale
+ * at the centre of the first frame is that of the plane point on the
+ * optical axis: the distance along the axis. */
+START_TEST (test_auto_aligns)
+{
+  const double pos[] = { 0.0, 0.05 };
+  BgSession *s = session_with (BG_METHOD_AUTO, 0, 0);
+  BgSession *f = session_with (BG_METHOD_FEATURES, 0, 0);
+  BgEstimate e, ef;
+  int i;
+
+  for (i = 0; i < 2; i++) {
+    BgSynthScene sc;
+
+    scene_at (&sc, 0.30 - pos[i]);
+    sc.tilt_deg = 5.0;
+    sc.noise_seed = 10 + i;
+    add_render (s, &sc, pos[i], NULL);
+    add_render (f, &sc, pos[i], NULL);
+  }
+  ck_assert_int_eq (bg_session_estimate (s, &e), BG_OK);
+  ck_assert_int_eq (bg_session_estimate (f, &ef), BG_OK);
+  ck_assert_int_eq (e.method, BG_METHOD_FEATURES);
+  ck_assert_int_eq (e.aligned, 1);
+  ck_assert_int_eq (ef.aligned, 0);
+  ck_assert_msg (fabs (e.distance_first_m - 0.30) <= 3 * e.uncertainty_first_m,
+      "distance %.6f m +- %.6f", e.distance_first_m, e.uncertainty_first_m);
+  ck_assert_double_lt (e.uncertainty_first_m, ef.uncertainty_first_m);
+  /* cached: a second estimate over the same frames gives the same */
+  ck_assert_int_eq (bg_session_estimate (s, &ef), BG_OK);
+  ck_assert_double_eq (ef.distance_first_m, e.distance_first_m);
+  bg_session_free (s);
+  bg_session_free (f);
+}
+
+END_TEST
+/* Travel is short when the estimate is less precise than wanted: the
+ * contour's 0.5 px at 30 cm with 5 cm gives about 2.7 % (see
+ * test_contour_two_stations), beyond the default 1 % but within 5 %. */
+START_TEST (test_short_travel)
+{
+  const double pos[] = { 0.0, 0.05 };
+  BgSession *s = session_with (BG_METHOD_CONTOUR, 0, 0);
+  BgSessionConfig c;
+  BgEstimate e;
+
+  add_approach (s, 0.30, pos, 2, 1);
+  ck_assert_int_eq (bg_session_estimate (s, &e), BG_OK);
+  ck_assert_double_gt (e.uncertainty_first_m, 0.01 * e.distance_first_m);
+  ck_assert (e.short_travel);
+  bg_session_free (s);
+
+  bg_session_config_init (&c);
+  c.method = BG_METHOD_CONTOUR;
+  c.target_accuracy = 0.05;
+  s = bg_session_new (&c);
+  add_approach (s, 0.30, pos, 2, 1);
+  ck_assert_int_eq (bg_session_estimate (s, &e), BG_OK);
+  ck_assert_double_lt (e.uncertainty_first_m, 0.05 * e.distance_first_m);
+  ck_assert (!e.short_travel);
+  bg_session_free (s);
+}
+
+END_TEST
 /* AUTO falls back to the contour on a textureless plane. */
 START_TEST (test_auto_falls_back_to_contour)
 {
@@ -350,6 +416,13 @@ START_TEST (test_too_few_and_bad_input)
   bg_session_config_init (&c);
   c.focal_px = NAN;
   ck_assert_ptr_null (bg_session_new (&c));
+  bg_session_config_init (&c);
+  c.target_accuracy = 0;
+  ck_assert_ptr_null (bg_session_new (&c));
+  c.target_accuracy = 1;
+  ck_assert_ptr_null (bg_session_new (&c));
+  c.target_accuracy = NAN;
+  ck_assert_ptr_null (bg_session_new (&c));
   ck_assert_int_eq (bg_session_estimate (NULL, &e), BG_E_INVALID);
   bg_session_free (NULL);
 }
@@ -366,6 +439,8 @@ session_suite (void)
   tcase_add_test (tc, test_features_six_stations);
   tcase_add_test (tc, test_auto_picks_features);
   tcase_add_test (tc, test_auto_falls_back_to_contour);
+  tcase_add_test (tc, test_auto_aligns);
+  tcase_add_test (tc, test_short_travel);
   tcase_add_test (tc, test_reference_calibrates_focal);
   tcase_add_test (tc, test_object_size_from_focal);
   tcase_add_test (tc, test_no_reference);
