@@ -24,7 +24,11 @@
  *
  * The grid, its legend (spacing, distance and its 1-sigma uncertainty) and
  * the outline of the detected reference are drawn once with cairo and
- * redrawn only when they change. They are blended into the frame, or
+ * redrawn only when they change. The grid and legend are redrawn in a
+ * painter thread (only the first picture after the caps are set is drawn
+ * on the streaming thread, so the first frame has it): frames keep the
+ * previous grid until the new one is ready, a frame or two later. They are
+ * blended into the frame, or
  * attached as #GstVideoOverlayCompositionMeta when downstream says (in the
  * allocation query) it renders that meta.
  *

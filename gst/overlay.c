@@ -6,6 +6,14 @@
  * whole width of every row a rectangle spans, so each rectangle is blended
  * into a view of the frame cut to its own columns: the blend touches only
  * the pixels near what is drawn, never the whole frame.
+ *
+ * Drawing and planning the grid costs a frame period at 1600x1200, so only
+ * the first picture after the caps is drawn on the streaming thread (the
+ * first frame has its grid). Later changes go to a painter (a one-thread
+ * pool) with a copy of what to draw; the streaming thread keeps blending
+ * the picture it has until the new one is ready, then swaps it in. Requests
+ * coalesce: the painter draws the latest one asked for, and a result older
+ * than the picture shown, or asked for before a cancel, is dropped.
  * SPDX-License-Identifier: LGPL-2.1-or-later */
 #include "overlay.h"
 #include "blend.h"
@@ -24,21 +32,40 @@ typedef struct
   int w;
 } Piece;
 
+/* The grid and legend for one BgOverlayGrid, ready to blend. */
+typedef struct
+{
+  BgOverlayGrid grid;
+  GPtrArray *pieces;            /* Piece */
+  BgBlend *blend;               /* the pieces in the frame's format, if
+                                 * the format allows */
+  guint gen;
+} Picture;
+
 struct _BgOverlay
 {
-  int width;
-  int height;
-
-  gboolean have_grid;
-  BgOverlayGrid grid;
-  GPtrArray *grid_rects;        /* Piece */
-
+  /* Streaming thread (and set_info, which waits for the painter). */
+  Picture *current;             /* blended; NULL until the first get */
+  BgOverlayGrid wanted;         /* the grid last asked for */
   gboolean have_outline;
   BgOverlayOutline outline;
   Piece *outline_rect;
-
   GstVideoOverlayComposition *comp;
-  BgBlend *blend;               /* the grid in the frame's format, if possible */
+
+  /* Under lock: the painter's input and output. */
+  GMutex lock;
+  GCond idle_cond;
+  GThreadPool *painter;
+  GstVideoInfo info;
+  gboolean have_info;
+  gboolean busy;                /* a painter job is queued or running */
+  gboolean have_pending;
+  BgOverlayGrid pending;        /* the latest request, not started yet */
+  guint pending_gen;
+  guint gen;                    /* last generation handed out */
+  guint min_gen;                /* results older than this are dropped */
+  Picture *ready;               /* painted, not swapped in yet */
+  BgBlend *spare;               /* a retired picture's plan, for reuse */
   guint redraws;
 };
 
@@ -51,17 +78,18 @@ typedef struct
   cairo_t *cr;
 } Canvas;
 
-/* Intersects the box with the frame and starts a transparent canvas on it,
- * in frame coordinates. FALSE when nothing of it is inside the frame. */
+/* Intersects the box with the @width x @height frame and starts a
+ * transparent canvas on it, in frame coordinates. FALSE when nothing of it
+ * is inside the frame. */
 static gboolean
-canvas_begin (Canvas * c, const BgOverlay * ov, double x0, double y0,
+canvas_begin (Canvas * c, int width, int height, double x0, double y0,
     double x1, double y1)
 {
   /* Even columns, so that a view starting there keeps chroma pairs whole. */
   int ix0 = MAX (0, (int) floor (x0)) & ~1;
   int iy0 = MAX (0, (int) floor (y0));
-  int ix1 = MIN (ov->width, ((int) ceil (x1) + 1) & ~1);
-  int iy1 = MIN (ov->height, (int) ceil (y1));
+  int ix1 = MIN (width, ((int) ceil (x1) + 1) & ~1);
+  int iy1 = MIN (height, (int) ceil (y1));
 
   if (ix1 <= ix0 || iy1 <= iy0)
     return FALSE;
@@ -126,54 +154,6 @@ set_argb (cairo_t * cr, guint32 argb)
       ((argb >> 24) & 0xff) / 255.0);
 }
 
-BgOverlay *
-bg_overlay_new (void)
-{
-  BgOverlay *ov = g_new0 (BgOverlay, 1);
-
-  ov->grid_rects = g_ptr_array_new_with_free_func ((GDestroyNotify)
-      piece_free);
-  return ov;
-}
-
-static void
-forget (BgOverlay * ov)
-{
-  ov->have_grid = FALSE;
-  ov->have_outline = FALSE;
-  g_ptr_array_set_size (ov->grid_rects, 0);
-  g_clear_pointer (&ov->outline_rect, piece_free);
-  g_clear_pointer (&ov->comp, gst_video_overlay_composition_unref);
-}
-
-void
-bg_overlay_free (BgOverlay * ov)
-{
-  if (!ov)
-    return;
-  forget (ov);
-  bg_blend_free (ov->blend);
-  g_ptr_array_unref (ov->grid_rects);
-  g_free (ov);
-}
-
-void
-bg_overlay_set_info (BgOverlay * ov, const GstVideoInfo * info)
-{
-  forget (ov);
-  g_clear_pointer (&ov->blend, bg_blend_free);
-  ov->width = info ? GST_VIDEO_INFO_WIDTH (info) : 0;
-  ov->height = info ? GST_VIDEO_INFO_HEIGHT (info) : 0;
-  if (info)
-    ov->blend = bg_blend_new (info);
-}
-
-guint
-bg_overlay_redraws (const BgOverlay * ov)
-{
-  return ov->redraws;
-}
-
 static gboolean
 grid_equal (const BgOverlayGrid * a, const BgOverlayGrid * b)
 {
@@ -202,16 +182,20 @@ outline_equal (const BgOverlayOutline * a, const BgOverlayOutline * b)
   return TRUE;
 }
 
+/* Painting: on the painter, or for the first picture on the streaming
+ * thread; touches only the picture being made. */
+
 static void
-draw_lines (BgOverlay * ov, const BgOverlayGrid * g, double spacing)
+draw_lines (Picture * pic, int width, int height, double spacing)
 {
+  const BgOverlayGrid *g = &pic->grid;
   BgGridSpec spec = { 0, };
   BgGrid *grid = NULL;
   double pad = g->line_width / 2.0 + 1.5;
   int i, j;
 
-  spec.width = ov->width;
-  spec.height = ov->height;
+  spec.width = width;
+  spec.height = height;
   spec.spacing_px = spacing;
   spec.origin_x = -1;
   spec.origin_y = -1;
@@ -236,7 +220,8 @@ draw_lines (BgOverlay * ov, const BgOverlayGrid * g, double spacing)
       y0 = MIN (y0, y);
       y1 = MAX (y1, y);
     }
-    if (!canvas_begin (&c, ov, x0 - pad, y0 - pad, x1 + pad, y1 + pad))
+    if (!canvas_begin (&c, width, height, x0 - pad, y0 - pad, x1 + pad,
+            y1 + pad))
       continue;
     set_argb (c.cr, g->color);
     cairo_set_line_width (c.cr, g->line_width);
@@ -245,18 +230,19 @@ draw_lines (BgOverlay * ov, const BgOverlayGrid * g, double spacing)
     for (j = 1; j < line.n_points; j++)
       cairo_line_to (c.cr, line.points[2 * j], line.points[2 * j + 1]);
     cairo_stroke (c.cr);
-    g_ptr_array_add (ov->grid_rects, canvas_end (&c));
+    g_ptr_array_add (pic->pieces, canvas_end (&c));
   }
   bg_grid_free (grid);
 }
 
 static void
-draw_legend (BgOverlay * ov, const BgOverlayGrid * g, double spacing)
+draw_legend (Picture * pic, int width, int height, double spacing)
 {
+  const BgOverlayGrid *g = &pic->grid;
   gchar *lines[3] = { NULL, };
   int n = 0, i;
-  double fs = CLAMP (ov->height / 36.0, 9.0, 28.0);
-  double pad = fs * 0.4, margin = fs * 0.5, width = 0, height;
+  double fs = CLAMP (height / 36.0, 9.0, 28.0);
+  double pad = fs * 0.4, margin = fs * 0.5, text_w = 0, text_h;
   cairo_surface_t *scratch;
   cairo_t *cr;
   Canvas c;
@@ -282,19 +268,19 @@ draw_legend (BgOverlay * ov, const BgOverlayGrid * g, double spacing)
   for (i = 0; i < n; i++) {
     cairo_text_extents_t ext;
     cairo_text_extents (cr, lines[i], &ext);
-    width = MAX (width, ext.x_advance);
+    text_w = MAX (text_w, ext.x_advance);
   }
   cairo_destroy (cr);
   cairo_surface_destroy (scratch);
-  width += 2 * pad;
-  height = n * fs * 1.3 + 2 * pad;
+  text_w += 2 * pad;
+  text_h = n * fs * 1.3 + 2 * pad;
 
-  if (canvas_begin (&c, ov, margin, ov->height - margin - height,
-          margin + width, ov->height - margin)) {
-    double y = ov->height - margin - height + pad;
+  if (canvas_begin (&c, width, height, margin, height - margin - text_h,
+          margin + text_w, height - margin)) {
+    double y = height - margin - text_h + pad;
 
     cairo_set_source_rgba (c.cr, 0, 0, 0, 0.6);
-    cairo_rectangle (c.cr, margin, ov->height - margin - height, width, height);
+    cairo_rectangle (c.cr, margin, height - margin - text_h, text_w, text_h);
     cairo_fill (c.cr);
     cairo_select_font_face (c.cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL,
         CAIRO_FONT_WEIGHT_BOLD);
@@ -304,35 +290,166 @@ draw_legend (BgOverlay * ov, const BgOverlayGrid * g, double spacing)
       cairo_move_to (c.cr, margin + pad, y + fs * (1.3 * i + 1.0));
       cairo_show_text (c.cr, lines[i]);
     }
-    g_ptr_array_add (ov->grid_rects, canvas_end (&c));
+    g_ptr_array_add (pic->pieces, canvas_end (&c));
   }
   for (i = 0; i < n; i++)
     g_free (lines[i]);
 }
 
 static void
-draw_grid (BgOverlay * ov, const BgOverlayGrid * g)
+picture_free (Picture * pic)
 {
+  if (!pic)
+    return;
+  g_ptr_array_unref (pic->pieces);
+  bg_blend_free (pic->blend);
+  g_free (pic);
+}
+
+/* Draws @g for frames of @info and plans its blend into @blend (taken;
+ * NULL: a new one, if the format allows). */
+static Picture *
+paint (const GstVideoInfo * info, const BgOverlayGrid * g, BgBlend * blend,
+    guint gen)
+{
+  Picture *pic = g_new0 (Picture, 1);
+  int width = GST_VIDEO_INFO_WIDTH (info), height =
+      GST_VIDEO_INFO_HEIGHT (info);
   double spacing = g->ppm * g->grid_mm;
 
-  g_ptr_array_set_size (ov->grid_rects, 0);
+  pic->grid = *g;
+  pic->gen = gen;
+  pic->pieces = g_ptr_array_new_with_free_func ((GDestroyNotify) piece_free);
   if (g->ppm > 0 && spacing >= 2.0)
-    draw_lines (ov, g, spacing);
+    draw_lines (pic, width, height, spacing);
   if (g->show_labels)
-    draw_legend (ov, g, spacing);
-  if (ov->blend) {
-    GPtrArray *rects = g_ptr_array_new ();
+    draw_legend (pic, width, height, spacing);
+  pic->blend = blend ? blend : bg_blend_new (info);
+  if (pic->blend) {
+    GPtrArray *rects = g_ptr_array_sized_new (pic->pieces->len);
     guint i;
 
-    for (i = 0; i < ov->grid_rects->len; i++)
+    for (i = 0; i < pic->pieces->len; i++)
       g_ptr_array_add (rects,
-          ((Piece *) g_ptr_array_index (ov->grid_rects, i))->rect);
-    bg_blend_set (ov->blend, rects);
+          ((Piece *) g_ptr_array_index (pic->pieces, i))->rect);
+    bg_blend_set (pic->blend, rects);
     g_ptr_array_unref (rects);
   }
-  ov->grid = *g;
-  ov->have_grid = TRUE;
-  ov->redraws++;
+  return pic;
+}
+
+/* The painter: draws the latest request until none is left. A result
+ * replaces the one waiting to be swapped in only when it is newer, and is
+ * dropped when the streaming thread has something newer or cancelled it. */
+static void
+painter_job (gpointer data, gpointer user_data)
+{
+  BgOverlay *ov = user_data;
+
+  g_mutex_lock (&ov->lock);
+  while (ov->have_pending && ov->have_info) {
+    BgOverlayGrid grid = ov->pending;
+    GstVideoInfo info = ov->info;
+    guint gen = ov->pending_gen;
+    BgBlend *blend = ov->spare;
+    Picture *pic, *drop = NULL;
+
+    ov->have_pending = FALSE;
+    ov->spare = NULL;
+    g_mutex_unlock (&ov->lock);
+
+    pic = paint (&info, &grid, blend, gen);
+
+    g_mutex_lock (&ov->lock);
+    ov->redraws++;
+    if (gen >= ov->min_gen && (!ov->ready || ov->ready->gen < gen)) {
+      drop = ov->ready;
+      ov->ready = pic;
+    } else {
+      drop = pic;
+    }
+    if (drop && drop->blend && !ov->spare) {
+      ov->spare = drop->blend;
+      drop->blend = NULL;
+    }
+    g_mutex_unlock (&ov->lock);
+    picture_free (drop);
+    g_mutex_lock (&ov->lock);
+  }
+  ov->busy = FALSE;
+  g_cond_broadcast (&ov->idle_cond);
+  g_mutex_unlock (&ov->lock);
+}
+
+BgOverlay *
+bg_overlay_new (void)
+{
+  BgOverlay *ov = g_new0 (BgOverlay, 1);
+
+  g_mutex_init (&ov->lock);
+  g_cond_init (&ov->idle_cond);
+  /* One thread: requests are drawn in order, one at a time. */
+  ov->painter = g_thread_pool_new (painter_job, ov, 1, FALSE, NULL);
+  return ov;
+}
+
+/* Cancels what was asked and waits for the painter to finish. */
+static void
+wait_idle_locked (BgOverlay * ov)
+{
+  ov->have_pending = FALSE;
+  ov->min_gen = ++ov->gen;
+  while (ov->busy)
+    g_cond_wait (&ov->idle_cond, &ov->lock);
+}
+
+void
+bg_overlay_set_info (BgOverlay * ov, const GstVideoInfo * info)
+{
+  Picture *ready;
+  BgBlend *spare;
+
+  g_mutex_lock (&ov->lock);
+  wait_idle_locked (ov);
+  ready = ov->ready;
+  spare = ov->spare;
+  ov->ready = NULL;
+  ov->spare = NULL;
+  ov->have_info = info != NULL;
+  if (info)
+    ov->info = *info;
+  g_mutex_unlock (&ov->lock);
+
+  picture_free (ready);
+  bg_blend_free (spare);
+  g_clear_pointer (&ov->current, picture_free);
+  ov->have_outline = FALSE;
+  g_clear_pointer (&ov->outline_rect, piece_free);
+  g_clear_pointer (&ov->comp, gst_video_overlay_composition_unref);
+}
+
+void
+bg_overlay_free (BgOverlay * ov)
+{
+  if (!ov)
+    return;
+  bg_overlay_set_info (ov, NULL);
+  /* Idle now: returns at once. */
+  g_thread_pool_free (ov->painter, FALSE, TRUE);
+  g_mutex_clear (&ov->lock);
+  g_cond_clear (&ov->idle_cond);
+  g_free (ov);
+}
+
+guint
+bg_overlay_redraws (BgOverlay * ov)
+{
+  guint n;
+
+  g_mutex_lock (&ov->lock);
+  n = ov->redraws;
+  g_mutex_unlock (&ov->lock);
+  return n;
 }
 
 static void
@@ -341,6 +458,8 @@ draw_outline (BgOverlay * ov, const BgOverlayGrid * g,
 {
   double x0 = G_MAXDOUBLE, y0 = G_MAXDOUBLE, x1 = -G_MAXDOUBLE,
       y1 = -G_MAXDOUBLE, lw = g->line_width + 1.0, pad = lw / 2.0 + 1.5;
+  int width = GST_VIDEO_INFO_WIDTH (&ov->info);
+  int height = GST_VIDEO_INFO_HEIGHT (&ov->info);
   Canvas c;
   int i;
 
@@ -355,7 +474,7 @@ draw_outline (BgOverlay * ov, const BgOverlayGrid * g,
     y0 = MIN (y0, o->corners[2 * i + 1] + 0.5);
     y1 = MAX (y1, o->corners[2 * i + 1] + 0.5);
   }
-  if (!canvas_begin (&c, ov, x0 - pad, y0 - pad, x1 + pad, y1 + pad))
+  if (!canvas_begin (&c, width, height, x0 - pad, y0 - pad, x1 + pad, y1 + pad))
     return;
   /* The complement of the grid colour, so the outline reads apart. */
   set_argb (c.cr, (g->color & 0xff000000) | (~g->color & 0x00ffffff));
@@ -368,6 +487,49 @@ draw_outline (BgOverlay * ov, const BgOverlayGrid * g,
   ov->outline_rect = canvas_end (&c);
 }
 
+/* Swaps in a picture the painter finished, and asks for @grid when it is
+ * not what was last asked for. TRUE when the picture changed. */
+static gboolean
+update_picture (BgOverlay * ov, const BgOverlayGrid * grid)
+{
+  Picture *old = NULL;
+  gboolean push = FALSE;
+
+  g_mutex_lock (&ov->lock);
+  if (ov->ready && ov->ready->gen > ov->current->gen) {
+    old = ov->current;
+    ov->current = ov->ready;
+    ov->ready = NULL;
+    if (old->blend && !ov->spare) {
+      ov->spare = old->blend;
+      old->blend = NULL;
+    }
+  }
+  if (!grid_equal (&ov->wanted, grid)) {
+    ov->wanted = *grid;
+    if (grid_equal (&ov->current->grid, grid)) {
+      /* Back to what is shown: nothing to draw, drop what is on its way. */
+      ov->have_pending = FALSE;
+      ov->min_gen = ++ov->gen;
+      g_clear_pointer (&ov->ready, picture_free);
+    } else {
+      ov->pending = *grid;
+      ov->pending_gen = ++ov->gen;
+      ov->have_pending = TRUE;
+      if (!ov->busy)
+        push = ov->busy = TRUE;
+    }
+  }
+  g_mutex_unlock (&ov->lock);
+
+  if (push)
+    g_thread_pool_push (ov->painter, GINT_TO_POINTER (1), NULL);
+  if (!old)
+    return FALSE;
+  picture_free (old);
+  return TRUE;
+}
+
 GstVideoOverlayComposition *
 bg_overlay_get (BgOverlay * ov, const BgOverlayGrid * grid,
     const BgOverlayOutline * outline)
@@ -376,26 +538,38 @@ bg_overlay_get (BgOverlay * ov, const BgOverlayGrid * grid,
   gboolean changed = FALSE;
   guint i;
 
-  if (ov->width <= 0 || ov->height <= 0)
+  /* The info changes only in set_info, on this thread (or stopped). */
+  if (!ov->have_info || GST_VIDEO_INFO_WIDTH (&ov->info) <= 0
+      || GST_VIDEO_INFO_HEIGHT (&ov->info) <= 0)
     return NULL;
   if (!outline)
     outline = &none;
-  if (!ov->have_grid || !grid_equal (&ov->grid, grid)) {
-    draw_grid (ov, grid);
+  if (!ov->current) {
+    guint gen;
+
+    /* The first picture: here, so that the first frame has it. */
+    g_mutex_lock (&ov->lock);
+    gen = ++ov->gen;
+    ov->redraws++;
+    g_mutex_unlock (&ov->lock);
+    ov->current = paint (&ov->info, grid, NULL, gen);
+    ov->wanted = *grid;
     changed = TRUE;
+  } else {
+    changed = update_picture (ov, grid);
   }
   /* The outline colour follows the grid's. */
   if (!ov->have_outline || !outline_equal (&ov->outline, outline) || changed) {
-    draw_outline (ov, grid, outline);
+    draw_outline (ov, &ov->current->grid, outline);
     changed = TRUE;
   }
   if (!changed)
     return ov->comp;
 
   g_clear_pointer (&ov->comp, gst_video_overlay_composition_unref);
-  for (i = 0; i < ov->grid_rects->len; i++) {
+  for (i = 0; i < ov->current->pieces->len; i++) {
     GstVideoOverlayRectangle *r =
-        ((Piece *) g_ptr_array_index (ov->grid_rects, i))->rect;
+        ((Piece *) g_ptr_array_index (ov->current->pieces, i))->rect;
     if (!ov->comp)
       ov->comp = gst_video_overlay_composition_new (r);
     else
@@ -444,13 +618,16 @@ bg_overlay_blend (BgOverlay * ov, GstVideoFrame * frame)
 {
   guint i;
 
-  g_return_if_fail (GST_VIDEO_FRAME_WIDTH (frame) == ov->width
-      && GST_VIDEO_FRAME_HEIGHT (frame) == ov->height);
-  if (ov->blend)
-    bg_blend_apply (ov->blend, frame);
+  g_return_if_fail (ov->have_info
+      && GST_VIDEO_FRAME_WIDTH (frame) == GST_VIDEO_INFO_WIDTH (&ov->info)
+      && GST_VIDEO_FRAME_HEIGHT (frame) == GST_VIDEO_INFO_HEIGHT (&ov->info));
+  if (!ov->current)
+    return;
+  if (ov->current->blend)
+    bg_blend_apply (ov->current->blend, frame);
   else
-    for (i = 0; i < ov->grid_rects->len; i++)
-      blend_piece (g_ptr_array_index (ov->grid_rects, i), frame);
+    for (i = 0; i < ov->current->pieces->len; i++)
+      blend_piece (g_ptr_array_index (ov->current->pieces, i), frame);
   /* The outline moves with the detection: a small box, blended as is. */
   if (ov->outline_rect)
     blend_piece (ov->outline_rect, frame);

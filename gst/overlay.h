@@ -33,12 +33,15 @@ typedef struct _BgOverlay BgOverlay;
 
 BgOverlay *bg_overlay_new (void);
 void bg_overlay_free (BgOverlay * overlay);
-/* Forgets everything drawn; the next get redraws for frames of @info
- * (NULL: none). */
+/* Forgets everything drawn, after waiting for the painter; the next get
+ * draws for frames of @info (NULL: none). */
 void bg_overlay_set_info (BgOverlay * overlay, const GstVideoInfo * info);
 
-/* The composition for @grid and @outline (NULL: none), redrawn only where
- * they differ from the last call. Borrowed; NULL when nothing is drawn. */
+/* The composition for @grid and @outline (NULL: none). The first call
+ * after set_info draws the grid; later changes of @grid are drawn by a
+ * painter thread while the previous picture is returned, and swapped in at
+ * the first call after it is ready. The outline is redrawn here when it
+ * moves. Borrowed; NULL when nothing is drawn. */
 GstVideoOverlayComposition *bg_overlay_get (BgOverlay * overlay,
     const BgOverlayGrid * grid, const BgOverlayOutline * outline);
 
@@ -46,8 +49,8 @@ GstVideoOverlayComposition *bg_overlay_get (BgOverlay * overlay,
  * touching only the samples it covers. */
 void bg_overlay_blend (BgOverlay * overlay, GstVideoFrame * frame);
 
-/* Number of times the grid was redrawn (for tests of the cache). */
-guint bg_overlay_redraws (const BgOverlay * overlay);
+/* Number of times the grid was drawn (for tests of the cache). */
+guint bg_overlay_redraws (BgOverlay * overlay);
 
 G_END_DECLS
 #endif

@@ -129,18 +129,21 @@ grid_harness (const gchar * format, gint w, gint hh)
   return h;
 }
 
-/* Compares @out with @in: every pixel on a line's centre column/row (away
- * from crossings) changed, every pixel away from all lines identical. */
+/* Compares @out with @in for the grid at @spacing px: pixels on a line's
+ * centre column (away from crossings) that changed, and pixels away from
+ * all lines that changed. */
 static void
-check_grid_drawn (GstBuffer * in, GstBuffer * out, const GstVideoInfo * info,
-    gboolean drawn)
+grid_counts (GstBuffer * in, GstBuffer * out, const GstVideoInfo * info,
+    double spacing, gint * on, gint * on_changed, gint * away,
+    gint * away_changed)
 {
   GstVideoFrame fi, fo;
   Lines l;
   guint8 *ri = g_malloc (info->width * 4), *ro = g_malloc (info->width * 4);
-  gint x, y, on = 0, on_changed = 0, away = 0, away_changed = 0;
+  gint x, y;
 
-  expected_lines (&l, info->width, info->height, PPM * GRID_MM);
+  *on = *on_changed = *away = *away_changed = 0;
+  expected_lines (&l, info->width, info->height, spacing);
   fail_unless (gst_video_frame_map (&fi, info, in, GST_MAP_READ));
   fail_unless (gst_video_frame_map (&fo, info, out, GST_MAP_READ));
   for (y = 0; y < info->height; y++) {
@@ -155,11 +158,11 @@ check_grid_drawn (GstBuffer * in, GstBuffer * out, const GstVideoInfo * info,
       /* On a vertical line's centre column, away from horizontal lines
        * and from the frame edges. */
       if (dx <= 0.5 && dy > AWAY_PX && y > 2 && y < info->height - 3) {
-        on++;
-        on_changed += changed;
+        (*on)++;
+        *on_changed += changed;
       } else if (dx > AWAY_PX && dy > AWAY_PX) {
-        away++;
-        away_changed += changed;
+        (*away)++;
+        *away_changed += changed;
       }
     }
   }
@@ -169,15 +172,37 @@ check_grid_drawn (GstBuffer * in, GstBuffer * out, const GstVideoInfo * info,
   g_free (ro);
   g_array_unref (l.xs);
   g_array_unref (l.ys);
+  fail_unless (*on > 100, "%d line pixels", *on);
+  fail_unless (*away > 1000, "%d pixels away from lines", *away);
+}
 
-  fail_unless (on > 100, "%d line pixels", on);
-  fail_unless (away > 1000, "%d pixels away from lines", away);
+/* Every pixel on a line's centre column changed, every pixel away from all
+ * lines identical (drawn), or nothing changed anywhere near (not drawn). */
+static void
+check_grid_drawn (GstBuffer * in, GstBuffer * out, const GstVideoInfo * info,
+    gboolean drawn)
+{
+  gint on, on_changed, away, away_changed;
+
+  grid_counts (in, out, info, PPM * GRID_MM, &on, &on_changed, &away,
+      &away_changed);
   fail_unless_equals_int (away_changed, 0);
   if (drawn) {
     fail_unless_equals_int (on_changed, on);
   } else {
     fail_unless_equals_int (on_changed, 0);
   }
+}
+
+/* Whether @out is @in with exactly the grid at @spacing px. */
+static gboolean
+has_grid (GstBuffer * in, GstBuffer * out, const GstVideoInfo * info,
+    double spacing)
+{
+  gint on, on_changed, away, away_changed;
+
+  grid_counts (in, out, info, spacing, &on, &on_changed, &away, &away_changed);
+  return on_changed == on && away_changed == 0;
 }
 
 GST_START_TEST (test_blend_every_format)
@@ -202,6 +227,34 @@ GST_START_TEST (test_blend_every_format)
 }
 
 GST_END_TEST;
+
+/* Redraws are done beside the streaming thread: a bound on how long one
+ * may take to show, far above the ~25 ms a redraw of a full HD grid costs,
+ * for a loaded machine or a sanitizer build. */
+#define REDRAW_WAIT_US (2 * G_USEC_PER_SEC)
+
+/* Pushes @in until the attached composition is not @old; every frame on
+ * the way carries one. */
+static GstBuffer *
+push_until_composition_changes (GstHarness * h, GstBuffer * in,
+    GstVideoOverlayComposition * old)
+{
+  gint64 end = g_get_monotonic_time () + REDRAW_WAIT_US;
+
+  for (;;) {
+    GstBuffer *out = gst_harness_push_and_pull (h, gst_buffer_ref (in));
+    GstVideoOverlayCompositionMeta *meta;
+
+    fail_unless (out != NULL);
+    meta = gst_buffer_get_video_overlay_composition_meta (out);
+    fail_unless (meta != NULL);
+    if (meta->overlay != old)
+      return out;
+    gst_buffer_unref (out);
+    fail_unless (g_get_monotonic_time () < end, "no redraw within 2 s");
+    g_usleep (G_USEC_PER_SEC / 200);
+  }
+}
 
 GST_START_TEST (test_meta_every_format)
 {
@@ -246,11 +299,10 @@ GST_START_TEST (test_meta_every_format)
       == meta->overlay);
   gst_buffer_unref (out2);
 
-  /* A new spacing redraws. */
+  /* A new spacing redraws (beside the streaming thread: the old picture
+   * stays attached until the new one is ready). */
   g_object_set (h->element, "grid-mm", 2.0, NULL);
-  out2 = gst_harness_push_and_pull (h, gst_buffer_ref (in));
-  fail_unless (gst_buffer_get_video_overlay_composition_meta (out2)->overlay
-      != meta->overlay);
+  out2 = push_until_composition_changes (h, in, meta->overlay);
   fail_unless (gst_video_overlay_composition_n_rectangles
       (gst_buffer_get_video_overlay_composition_meta (out2)->overlay) > n);
   gst_buffer_unref (out2);
@@ -344,6 +396,85 @@ GST_START_TEST (test_blend_matches_gstreamer)
   gst_buffer_unref (theirs);
   gst_harness_teardown (hb);
   gst_harness_teardown (hm);
+}
+
+GST_END_TEST;
+
+/* A scale set while streaming: every frame keeps a whole grid (the old
+ * one until the new one is ready, never none and never a mix), and the
+ * grid at the last scale set shows within REDRAW_WAIT_US. Requests made
+ * faster than the painter draws coalesce: only scales that were set show.
+ * The frame that asks for a redraw still has the old grid: the streaming
+ * thread does not draw it. New caps draw the latest scale on their first frame. */
+GST_START_TEST (test_redraw_while_streaming)
+{
+  static const double ppms[] = { PPM, 5.0, 5.5, 6.0 };
+  GstHarness *h = grid_harness ("I420", W, H);
+  GstVideoInfo info;
+  GstBuffer *in, *out;
+  gint64 end;
+  guint i, k, frames = 0;
+  gboolean done = FALSE;
+
+  gst_video_info_set_format (&info, GST_VIDEO_FORMAT_I420, W, H);
+  in = make_frame (&info, 11);
+  out = gst_harness_push_and_pull (h, gst_buffer_ref (in));
+  fail_unless (has_grid (in, out, &info, PPM * GRID_MM));
+  gst_buffer_unref (out);
+
+  /* Three scales in three frames, then frames until the last one shows. */
+  end = g_get_monotonic_time () + REDRAW_WAIT_US;
+  for (i = 1; !done; i++) {
+    gint shown = -1;
+
+    if (i < G_N_ELEMENTS (ppms))
+      g_object_set (h->element, "ppm", ppms[i], NULL);
+    out = gst_harness_push_and_pull (h, gst_buffer_ref (in));
+    fail_unless (out != NULL);
+    frames++;
+    for (k = 0; k < G_N_ELEMENTS (ppms) && shown < 0; k++)
+      if (has_grid (in, out, &info, ppms[k] * GRID_MM))
+        shown = k;
+    fail_unless (shown >= 0, "frame %u has no whole grid", frames);
+    /* The frame that asks for a redraw is not held up by it: it gets the
+     * picture there was (a swap happens at a later frame). */
+    if (i == 1)
+      fail_unless_equals_int (shown, 0);
+    gst_buffer_unref (out);
+    done = shown == G_N_ELEMENTS (ppms) - 1;
+    if (!done) {
+      fail_unless (g_get_monotonic_time () < end,
+          "grid at %.1f px/mm not shown after %u frames", ppms[3], frames);
+      g_usleep (G_USEC_PER_SEC / 200);
+    }
+  }
+  GST_INFO ("new grid after %u frames", frames);
+  /* It stays. */
+  for (i = 0; i < 3; i++) {
+    out = gst_harness_push_and_pull (h, gst_buffer_ref (in));
+    fail_unless (has_grid (in, out, &info, ppms[3] * GRID_MM));
+    gst_buffer_unref (out);
+  }
+  gst_buffer_unref (in);
+
+  /* New caps while a redraw may be on its way: the first frame at the new
+   * size has the grid at the scale set last. */
+  g_object_set (h->element, "ppm", PPM, NULL);
+  {
+    gchar *caps = caps_str ("I420", W - 50, H - 40);
+
+    gst_harness_set_src_caps_str (h, caps);
+    gst_harness_set_sink_caps_str (h, caps);
+    g_free (caps);
+  }
+  gst_video_info_set_format (&info, GST_VIDEO_FORMAT_I420, W - 50, H - 40);
+  in = make_frame (&info, 12);
+  out = gst_harness_push_and_pull (h, gst_buffer_ref (in));
+  fail_unless (out != NULL);
+  fail_unless (has_grid (in, out, &info, PPM * GRID_MM));
+  gst_buffer_unref (out);
+  gst_buffer_unref (in);
+  gst_harness_teardown (h);
 }
 
 GST_END_TEST;
@@ -696,6 +827,7 @@ boregrid_element_suite (void)
   tcase_add_loop_test (tc, test_meta_every_format, 0, G_N_ELEMENTS (formats));
   tcase_add_loop_test (tc, test_blend_matches_gstreamer, 0,
       G_N_ELEMENTS (formats));
+  tcase_add_test (tc, test_redraw_while_streaming);
   tcase_add_test (tc, test_no_scale_label);
   tcase_add_test (tc, test_negotiate_convert);
   tcase_add_test (tc, test_negotiate_passthrough_format);

@@ -315,12 +315,22 @@ GST_START_TEST (test_two_stations)
   fail_unless (g_atomic_int_get (&notified_distance) >= 1);
   gst_message_unref (m);
 
-  /* The next frame has the grid. */
+  /* The grid follows: drawn beside the streaming thread, it shows within
+   * 2 s (a redraw at this size takes a few ms; the bound is for a loaded
+   * machine or a sanitizer build). */
   if (!travel_formats[__i__][1]) {
-    out = push_station (&r, D0 - TRAVEL, 1);
-    fail_unless (centre_column_changed (out, D0 - TRAVEL, r.index - 1,
-            out_format));
-    gst_buffer_unref (out);
+    gint64 end = g_get_monotonic_time () + 2 * G_USEC_PER_SEC;
+    gboolean shown = FALSE;
+
+    while (!shown) {
+      out = push_station (&r, D0 - TRAVEL, 1);
+      shown = centre_column_changed (out, D0 - TRAVEL, r.index - 1, out_format);
+      gst_buffer_unref (out);
+      fail_unless (shown || g_get_monotonic_time () < end,
+          "no grid 2 s after the estimate");
+      if (!shown)
+        g_usleep (G_USEC_PER_SEC / 200);
+    }
   }
   run_stop (&r);
 }
