@@ -36,6 +36,7 @@ struct _BgEstimator
   int height;
   guint station_frames;
   BgEstimateFunc func;
+  BgStationDoneFunc done;
   gpointer user_data;
 
   guint8 *pool;                 /* every frame buffer, in one block */
@@ -70,6 +71,17 @@ job_release (BgEstimator * est, Job * job)
     g_async_queue_push (est->free_frames, job->frames[i]);
   g_free (job->frames);
   g_free (job);
+}
+
+/* Releases a queued job that will not run. */
+static void
+job_drop (BgEstimator * est, Job * job)
+{
+  JobKind kind = job->kind;
+
+  job_release (est, job);
+  if (kind == JOB_STATION)
+    est->done (est->user_data);
 }
 
 static void
@@ -126,9 +138,10 @@ worker (gpointer data)
     Job *job = g_async_queue_pop (est->jobs);
     JobKind kind = job->kind;
 
-    if (kind == JOB_STATION)
+    if (kind == JOB_STATION) {
       run_station (est, job);
-    else if (kind == JOB_RESET)
+      est->done (est->user_data);
+    } else if (kind == JOB_RESET)
       bg_session_reset (est->session);
     job_release (est, job);
     if (kind == JOB_QUIT)
@@ -140,7 +153,7 @@ worker (gpointer data)
 BgEstimator *
 bg_estimator_new (const BgEstimatorSettings * settings, int width, int height,
     guint station_frames, guint max_queued, BgEstimateFunc func,
-    gpointer user_data)
+    BgStationDoneFunc done, gpointer user_data)
 {
   BgEstimator *est;
   BgSessionConfig config;
@@ -165,6 +178,7 @@ bg_estimator_new (const BgEstimatorSettings * settings, int width, int height,
   est->height = height;
   est->station_frames = station_frames;
   est->func = func;
+  est->done = done;
   est->user_data = user_data;
 
   /* One station being built, plus those queued or in the worker. */
@@ -188,7 +202,7 @@ bg_estimator_free (BgEstimator * est)
   bg_estimator_discard (est);
   /* Stations not started yet are dropped; the running one completes. */
   while ((job = g_async_queue_try_pop (est->jobs)))
-    job_release (est, job);
+    job_drop (est, job);
   g_async_queue_push (est->jobs, job_new (JOB_QUIT, 0));
   g_thread_join (est->thread);
   g_async_queue_unref (est->jobs);
@@ -240,22 +254,23 @@ bg_estimator_n_frames (const BgEstimator * est)
   return est->building ? est->building->n_frames : 0;
 }
 
-void
+gboolean
 bg_estimator_commit (BgEstimator * est, const BgEstimatorSettings * settings,
     const BgFrameTimes * times)
 {
   Job *job = est->building;
 
   if (!job)
-    return;
+    return FALSE;
   est->building = NULL;
   if (job->n_frames == 0) {
     job_release (est, job);
-    return;
+    return FALSE;
   }
   job->settings = *settings;
   job->times = *times;
   g_async_queue_push (est->jobs, job);
+  return TRUE;
 }
 
 void
@@ -269,7 +284,7 @@ bg_estimator_reset (BgEstimator * est)
       g_async_queue_push (est->jobs, job);
       break;
     }
-    job_release (est, job);
+    job_drop (est, job);
   }
   g_async_queue_push (est->jobs, job_new (JOB_RESET, 0));
 }

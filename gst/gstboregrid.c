@@ -37,6 +37,10 @@
  * a downscaled luma plane to outline it; set it to %FALSE for the overlay
  * alone. The travel estimate runs in a worker thread: the streaming thread
  * never waits for it, and drops a station with a warning when it is behind.
+ * At EOS the station in progress is committed (with the frames it has) and
+ * EOS is held back until the worker has posted the estimates still due (at
+ * most 30 s; a flush or a state change to READY ends the wait), so that an
+ * application that stops at EOS gets the last `boregrid-distance` message.
  *
  * Frames are modified in place. When upstream and downstream have no raw
  * format in common (a YUY2-only camera into x264enc), the element converts
@@ -97,6 +101,8 @@ GST_DEBUG_CATEGORY (gst_boregrid_debug);
 #define DEFAULT_SETTLE_FRAMES 5
 /* Stations that may wait for the worker before new ones are dropped. */
 #define MAX_QUEUED_STATIONS 2
+/* At EOS, how long to wait for the worker's last estimates. */
+#define DRAIN_TIMEOUT_S 30
 /* Per-frame detection, for the outline, on a plane downscaled to this. */
 #define DETECT_MAX_SIDE 480
 
@@ -252,6 +258,36 @@ on_estimate (const BgEstimate * est, const BgFrameTimes * t, gpointer data)
   if (s)
     gst_element_post_message (GST_ELEMENT (self),
         gst_message_new_element (GST_OBJECT (self), s));
+}
+
+/* Worker thread (or the caller of reset/free): a committed station is
+ * done, its message (if any) posted. */
+static void
+on_station_done (gpointer data)
+{
+  GstBoregrid *self = data;
+
+  GST_OBJECT_LOCK (self);
+  if (self->queued_stations > 0)
+    self->queued_stations--;
+  g_cond_broadcast (&self->drain_cond);
+  GST_OBJECT_UNLOCK (self);
+}
+
+/* Hands the station being built to the worker, counted for the drain at
+ * EOS (counted first: the worker may be done with it at once). */
+static void
+commit_station (GstBoregrid * self, const BgEstimatorSettings * settings,
+    const BgFrameTimes * times)
+{
+  GST_OBJECT_LOCK (self);
+  self->queued_stations++;
+  GST_OBJECT_UNLOCK (self);
+  if (!bg_estimator_commit (self->estimator, settings, times)) {
+    GST_OBJECT_LOCK (self);
+    self->queued_stations--;
+    GST_OBJECT_UNLOCK (self);
+  }
 }
 
 /* Loads @path and applies it whole, or warns and applies nothing. */
@@ -557,7 +593,7 @@ gst_boregrid_set_info (GstVideoFilter * filter, GstCaps * incaps,
     /* A new size is a new session: the stations cannot be compared. */
     g_clear_pointer (&self->estimator, bg_estimator_free);
     self->estimator = bg_estimator_new (&settings, width, height, settle,
-        MAX_QUEUED_STATIONS, on_estimate, self);
+        MAX_QUEUED_STATIONS, on_estimate, on_station_done, self);
     self->station_frames = settle;
     if (!self->estimator) {
       GST_ELEMENT_ERROR (self, LIBRARY, INIT,
@@ -598,18 +634,84 @@ gst_boregrid_stop (GstBaseTransform * trans)
   return TRUE;
 }
 
+static void
+set_flushing (GstBoregrid * self, gboolean flushing)
+{
+  GST_OBJECT_LOCK (self);
+  self->flushing = flushing;
+  g_cond_broadcast (&self->drain_cond);
+  GST_OBJECT_UNLOCK (self);
+}
+
+/* At EOS: the station in progress is committed, and EOS waits (bounded)
+ * for the worker to post the estimates still due, so that an application
+ * that stops at EOS gets them. A flush or a stop ends the wait: it holds
+ * the object lock only inside the wait, never against a flush. */
+static void
+drain (GstBoregrid * self)
+{
+  gint64 end = g_get_monotonic_time () + DRAIN_TIMEOUT_S * G_TIME_SPAN_SECOND;
+  gboolean timed_out = FALSE;
+  guint left;
+
+  if (!self->estimator)
+    return;
+  if (self->have_station && !self->station_closed) {
+    GST_DEBUG_OBJECT (self, "EOS: committing the station at %.4f m (%u "
+        "frames)", self->station_m, bg_estimator_n_frames (self->estimator));
+    commit_station (self, &self->last_settings, &self->last_times);
+    self->station_closed = TRUE;
+  }
+  GST_OBJECT_LOCK (self);
+  while (self->queued_stations > 0 && !self->flushing && !timed_out)
+    timed_out = !g_cond_wait_until (&self->drain_cond,
+        GST_OBJECT_GET_LOCK (self), end);
+  left = self->queued_stations;
+  GST_OBJECT_UNLOCK (self);
+  if (left > 0 && timed_out)
+    GST_WARNING_OBJECT (self, "EOS: %u stations still being estimated after "
+        "%d s; forwarding EOS without them", left, DRAIN_TIMEOUT_S);
+  else if (left > 0)
+    GST_DEBUG_OBJECT (self, "EOS: flushing, %u stations not waited for", left);
+}
+
 static gboolean
 gst_boregrid_sink_event (GstBaseTransform * trans, GstEvent * event)
 {
   GstBoregrid *self = GST_BOREGRID (trans);
 
-  /* After a flush the frames come from elsewhere: start a new session. */
-  if (GST_EVENT_TYPE (event) == GST_EVENT_FLUSH_STOP) {
-    if (self->estimator)
-      bg_estimator_reset (self->estimator);
-    reset_station (self);
+  switch (GST_EVENT_TYPE (event)) {
+    case GST_EVENT_FLUSH_START:
+      set_flushing (self, TRUE);
+      break;
+    case GST_EVENT_FLUSH_STOP:
+      /* The frames come from elsewhere now: start a new session. */
+      set_flushing (self, FALSE);
+      if (self->estimator)
+        bg_estimator_reset (self->estimator);
+      reset_station (self);
+      break;
+    case GST_EVENT_EOS:
+      drain (self);
+      break;
+    default:
+      break;
   }
   return GST_BASE_TRANSFORM_CLASS (parent_class)->sink_event (trans, event);
+}
+
+static GstStateChangeReturn
+gst_boregrid_change_state (GstElement * element, GstStateChange transition)
+{
+  GstBoregrid *self = GST_BOREGRID (element);
+
+  /* Before the pads are deactivated (which takes the stream lock that a
+   * draining EOS holds): end the wait. */
+  if (transition == GST_STATE_CHANGE_PAUSED_TO_READY)
+    set_flushing (self, TRUE);
+  else if (transition == GST_STATE_CHANGE_READY_TO_PAUSED)
+    set_flushing (self, FALSE);
+  return GST_ELEMENT_CLASS (parent_class)->change_state (element, transition);
 }
 
 static void
@@ -656,7 +758,7 @@ track_station (GstBoregrid * self, const Snapshot * s,
 
   if (!self->have_station || s->travel_m != self->station_m) {
     if (self->have_station && !self->station_closed)
-      bg_estimator_commit (est, &self->last_settings, &self->last_times);
+      commit_station (self, &self->last_settings, &self->last_times);
     bg_estimator_begin (est, s->travel_m);
     self->have_station = TRUE;
     self->station_m = s->travel_m;
@@ -679,7 +781,7 @@ track_station (GstBoregrid * self, const Snapshot * s,
   self->last_times = *times;
   self->last_settings = s->settings;
   if (bg_estimator_n_frames (est) >= self->station_frames) {
-    bg_estimator_commit (est, &s->settings, times);
+    commit_station (self, &s->settings, times);
     self->station_closed = TRUE;
   }
 }
@@ -768,6 +870,7 @@ gst_boregrid_finalize (GObject * object)
   bg_luma_clear (&self->luma);
   bg_overlay_free (self->overlay);
   g_free (self->calibration_file);
+  g_cond_clear (&self->drain_cond);
   G_OBJECT_CLASS (parent_class)->finalize (object);
 }
 
@@ -782,6 +885,7 @@ gst_boregrid_init (GstBoregrid * self)
   self->method = BG_METHOD_AUTO;
   self->post_messages = TRUE;
   self->settle_frames = DEFAULT_SETTLE_FRAMES;
+  g_cond_init (&self->drain_cond);
   bg_luma_init (&self->luma);
   self->overlay = bg_overlay_new ();
   bg_detect_params_init (&self->detect);
@@ -887,6 +991,7 @@ gst_boregrid_class_init (GstBoregridClass * klass)
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
 
+  element_class->change_state = GST_DEBUG_FUNCPTR (gst_boregrid_change_state);
   trans_class->transform_caps = GST_DEBUG_FUNCPTR (gst_boregrid_transform_caps);
   trans_class->fixate_caps = GST_DEBUG_FUNCPTR (gst_boregrid_fixate_caps);
   trans_class->start = GST_DEBUG_FUNCPTR (gst_boregrid_start);

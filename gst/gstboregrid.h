@@ -43,6 +43,9 @@ G_DECLARE_FINAL_TYPE (GstBoregrid, gst_boregrid, GST, BOREGRID, GstVideoFilter)
        BgLens lens;
        gint width;              /* negotiated size, 0 before caps */
        gint height;
+       guint queued_stations;   /* committed, not done by the worker */
+       gboolean flushing;       /* flush or stop: EOS waits no longer */
+       GCond drain_cond;        /* with the object lock: a station done */
 
        /* Streaming thread only. */
        GstVideoConverter *convert;      /* input to output format, when they differ */

@@ -540,6 +540,121 @@ GST_START_TEST (test_worker_behind_drops)
 
 GST_END_TEST;
 
+static GstBusSyncReply
+count_distance (GstBus * bus, GstMessage * m, gpointer data)
+{
+  if (GST_MESSAGE_TYPE (m) == GST_MESSAGE_ELEMENT
+      && gst_message_has_name (m, "boregrid-distance"))
+    g_atomic_int_inc ((gint *) data);
+  return GST_BUS_PASS;
+}
+
+static GstPadProbeReturn
+on_eos_out (GstPad * pad, GstPadProbeInfo * info, gpointer data)
+{
+  gint *counts = data;
+
+  /* counts[0]: messages posted; counts[1]: that count when EOS left. */
+  if (GST_EVENT_TYPE (GST_PAD_PROBE_INFO_EVENT (info)) == GST_EVENT_EOS)
+    g_atomic_int_set (&counts[1], g_atomic_int_get (&counts[0]));
+  return GST_PAD_PROBE_OK;
+}
+
+/* EOS right after a travel change, the new station not yet full: the
+ * station is committed with the frames it has, and EOS leaves the element
+ * only after the worker posted the estimate (about a second of CPU), so an
+ * application that stops at EOS sees it. */
+GST_START_TEST (test_eos_waits_for_estimate)
+{
+  Run r;
+  GstEvent *ev;
+  GstMessage *m;
+  GstPad *src;
+  gint counts[2] = { 0, -1 };
+  gboolean eos = FALSE;
+  const guint partial = SETTLE - 2;
+
+  run_start (&r, "GRAY8", NULL);
+  g_object_set (r.h->element, "reference-mm", 27.0, "show-labels", FALSE, NULL);
+  gst_bus_set_sync_handler (r.bus, count_distance, counts, NULL);
+  src = gst_element_get_static_pad (r.h->element, "src");
+  gst_pad_add_probe (src, GST_PAD_PROBE_TYPE_EVENT_DOWNSTREAM, on_eos_out,
+      counts, NULL);
+  gst_object_unref (src);
+
+  gst_buffer_unref (push_station (&r, D0, SETTLE));
+  g_object_set (r.h->element, "travel-m", TRAVEL, NULL);
+  gst_buffer_unref (push_station (&r, D0 - TRAVEL, partial));
+  fail_unless (gst_harness_push_event (r.h, gst_event_new_eos ()));
+
+  /* EOS went out after the message... */
+  fail_unless_equals_int (g_atomic_int_get (&counts[1]), 1);
+  /* ...and reached the harness; the message is on the bus already. */
+  while ((ev = gst_harness_try_pull_event (r.h))) {
+    eos |= GST_EVENT_TYPE (ev) == GST_EVENT_EOS;
+    gst_event_unref (ev);
+  }
+  fail_unless (eos);
+  m = gst_bus_pop_filtered (r.bus, GST_MESSAGE_ELEMENT);
+  fail_unless (m != NULL && gst_message_has_name (m, "boregrid-distance"));
+  /* The partial station is measured like a full one (a median over fewer
+   * frames: the same tolerance, derived for one frame's error). */
+  check_valid_estimate (gst_message_get_structure (m), D0 - TRAVEL, TRAVEL,
+      2, TRUE);
+  check_times (gst_message_get_structure (m), SETTLE + partial - 1);
+  gst_message_unref (m);
+  gst_bus_set_sync_handler (r.bus, NULL, NULL, NULL);
+  run_stop (&r);
+}
+
+GST_END_TEST;
+
+static gpointer
+push_eos (gpointer data)
+{
+  return GINT_TO_POINTER (gst_harness_push_event (data, gst_event_new_eos ()));
+}
+
+/* A flush, or a stop, while EOS waits for the worker ends the wait: no
+ * deadlock (stopping deactivates the pads, which takes the stream lock the
+ * waiting EOS holds), and after a flush the element streams again. */
+GST_START_TEST (test_eos_wait_ends_on_flush_or_stop)
+{
+  guint round;
+
+  for (round = 0; round < 2; round++) {
+    Run r;
+    GThread *t;
+    GstSegment seg;
+
+    run_start (&r, "GRAY8", NULL);
+    g_object_set (r.h->element, "reference-mm", 27.0, NULL);
+    gst_buffer_unref (push_station (&r, D0, SETTLE));
+    g_object_set (r.h->element, "travel-m", TRAVEL, NULL);
+    gst_buffer_unref (push_station (&r, D0 - TRAVEL, SETTLE));
+    t = g_thread_new ("eos", push_eos, r.h);
+    /* Let EOS reach the wait (the estimate takes far longer). */
+    g_usleep (G_USEC_PER_SEC / 20);
+    if (round == 0) {
+      fail_unless (gst_harness_push_event (r.h, gst_event_new_flush_start ()));
+      g_thread_join (t);
+      fail_unless (gst_harness_push_event (r.h,
+              gst_event_new_flush_stop (TRUE)));
+      gst_segment_init (&seg, GST_FORMAT_TIME);
+      fail_unless (gst_harness_push_event (r.h, gst_event_new_segment (&seg)));
+      gst_buffer_unref (push_station (&r, D0 - TRAVEL, 1));
+      run_stop (&r);
+    } else {
+      fail_unless_equals_int (gst_element_set_state (r.h->element,
+              GST_STATE_NULL), GST_STATE_CHANGE_SUCCESS);
+      g_thread_join (t);
+      run_stop (&r);
+    }
+  }
+}
+
+GST_END_TEST;
+
 static gchar *
 write_calibration (const gchar * dir, const gchar * name, int w, int h)
 {
@@ -739,6 +854,8 @@ boregrid_travel_suite (void)
   tcase_add_test (tc, test_contradictory_direction);
   tcase_add_test (tc, test_controller_travel);
   tcase_add_test (tc, test_worker_behind_drops);
+  tcase_add_test (tc, test_eos_waits_for_estimate);
+  tcase_add_test (tc, test_eos_wait_ends_on_flush_or_stop);
   tcase_add_test (tc, test_calibration_file);
   tcase_add_loop_test (tc, test_reference_outline, 0,
       G_N_ELEMENTS (outline_formats));
