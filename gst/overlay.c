@@ -17,6 +17,7 @@
  * SPDX-License-Identifier: LGPL-2.1-or-later */
 #include "overlay.h"
 #include "blend.h"
+#include "legend.h"
 
 #include <math.h>
 #include <string.h>
@@ -236,7 +237,7 @@ draw_lines (Picture * pic, int width, int height, double spacing)
 }
 
 static void
-draw_legend (Picture * pic, int width, int height, double spacing)
+draw_legend (Picture * pic, int width, int height)
 {
   const BgOverlayGrid *g = &pic->grid;
   gchar *lines[3] = { NULL, };
@@ -247,17 +248,12 @@ draw_legend (Picture * pic, int width, int height, double spacing)
   cairo_t *cr;
   Canvas c;
 
-  if (g->ppm <= 0)
-    lines[n++] = g_strdup ("no scale");
-  else if (spacing < 2.0)
-    lines[n++] = g_strdup_printf ("grid %g mm: under 2 px, not drawn",
-        g->grid_mm);
-  else
-    lines[n++] = g_strdup_printf ("grid %g mm = %.1f px", g->grid_mm, spacing);
+  lines[n++] = bg_legend_grid (g->grid_mm, g->ppm);
   if (g->distance_m > 0)
-    lines[n++] = g_strdup_printf ("d %.1f \xc2\xb1 %.1f mm%s",
-        g->distance_m * 1000.0, g->uncertainty_m * 1000.0,
-        g->short_travel ? " (short travel)" : "");
+    lines[n] = bg_legend_distance (g->distance_m, g->uncertainty_m,
+        g->short_travel);
+  if (lines[n])
+    n++;
 
   /* Measure on a scratch surface, then draw only the box. */
   scratch = cairo_image_surface_create (CAIRO_FORMAT_ARGB32, 1, 1);
@@ -323,7 +319,7 @@ paint (const GstVideoInfo * info, const BgOverlayGrid * g, BgBlend * blend,
   if (g->ppm > 0 && spacing >= 2.0)
     draw_lines (pic, width, height, spacing);
   if (g->show_labels)
-    draw_legend (pic, width, height, spacing);
+    draw_legend (pic, width, height);
   pic->blend = blend ? blend : bg_blend_new (info);
   if (pic->blend) {
     GPtrArray *rects = g_ptr_array_sized_new (pic->pieces->len);

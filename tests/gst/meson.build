@@ -15,6 +15,7 @@ gst_tests = {
   'test-element' : [],
   'test-travel' : [synth_lib],
   'test-pipeline' : [],
+  'test-legend' : [legend_lib],
 }
 
 foreach t, link : gst_tests
@@ -22,7 +23,7 @@ foreach t, link : gst_tests
     link_with : link,
     dependencies : [boregrid_dep, gstcheck_dep, gst_dep, gstbase_dep,
       gstvideo_dep, gstcontroller_dep, glib_dep, math_dep],
-    include_directories : include_directories('../lib'))
+    include_directories : include_directories('../lib', '../../gst'))
   test(t, exe, suite : 'gst', env : gst_test_env, timeout : 300,
     depends : gstboregrid)
 endforeach

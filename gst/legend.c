@@ -1,0 +1,77 @@
+/* boregrid element: the legend's lines of text.
+ *
+ * Numbers are formatted with g_ascii_formatd(): a decimal point whatever
+ * the application's locale.
+ * SPDX-License-Identifier: LGPL-2.1-or-later */
+#include "legend.h"
+
+#include <math.h>
+
+/* @v with @decimals decimals, locale-independent, into @buf. */
+static const gchar *
+fixed (gchar * buf, gsize len, double v, int decimals)
+{
+  gchar format[16];
+
+  g_snprintf (format, sizeof (format), "%%.%df", decimals);
+  return g_ascii_formatd (buf, len, format, v);
+}
+
+gchar *
+bg_legend_grid (double grid_mm, double ppm)
+{
+  gchar mm[G_ASCII_DTOSTR_BUF_SIZE], px[G_ASCII_DTOSTR_BUF_SIZE];
+  double spacing = ppm * grid_mm;
+
+  if (!(ppm > 0) || !isfinite (spacing))
+    return g_strdup ("no scale");
+  g_ascii_formatd (mm, sizeof (mm), "%g", grid_mm);
+  if (spacing < 2.0)
+    return g_strdup_printf ("grid %s mm: under 2 px, not drawn", mm);
+  return g_strdup_printf ("grid %s mm = %s px", mm,
+      fixed (px, sizeof (px), spacing, 1));
+}
+
+/* The power of ten of the last digit shown of @sigma (> 0): its second
+ * significant digit, or its first when the second is a zero after the
+ * point (0.040 shows as 0.04, 8.0 as 8, but 120 keeps its tens). */
+static int
+last_place (double sigma)
+{
+  int e = (int) floor (log10 (sigma));
+  double digits = round (sigma / pow (10.0, e - 1));
+
+  /* 0.0996 rounds to 0.10: one more digit before the point. */
+  if (digits >= 100) {
+    e++;
+    digits = 10;
+  }
+  if (fmod (digits, 10.0) == 0 && e - 1 < 0)
+    return e;
+  return e - 1;
+}
+
+gchar *
+bg_legend_distance (double distance_m, double sigma_m, gboolean short_travel)
+{
+  gchar d[G_ASCII_DTOSTR_BUF_SIZE], s[G_ASCII_DTOSTR_BUF_SIZE];
+  const gchar *suffix = short_travel ? " (short travel)" : "";
+  double dmm = distance_m * 1000.0, smm = sigma_m * 1000.0;
+  int place, decimals;
+
+  if (!isfinite (dmm) || !(dmm > 0))
+    return NULL;
+  if (!isfinite (smm) || !(smm > 0))
+    return g_strdup_printf ("d %s mm%s", fixed (d, sizeof (d), dmm, 1), suffix);
+  place = last_place (smm);
+  decimals = MAX (0, -place);
+  if (place > 0) {
+    /* Rounded to tens or more: printf rounds only after the point. */
+    double unit = pow (10.0, place);
+    dmm = round (dmm / unit) * unit;
+    smm = round (smm / unit) * unit;
+  }
+  return g_strdup_printf ("d %s \xc2\xb1 %s mm%s",
+      fixed (d, sizeof (d), dmm, decimals),
+      fixed (s, sizeof (s), smm, decimals), suffix);
+}

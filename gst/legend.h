@@ -1,0 +1,23 @@
+/* boregrid element: the legend's lines of text.
+ * SPDX-License-Identifier: LGPL-2.1-or-later */
+#ifndef BG_LEGEND_H
+#define BG_LEGEND_H
+
+#include <glib.h>
+
+G_BEGIN_DECLS
+/* The grid line: "grid 5 mm = 40.0 px", "no scale" when @ppm <= 0, or
+ * "grid 0.1 mm: under 2 px, not drawn". Free with g_free(). */
+    gchar * bg_legend_grid (double grid_mm, double ppm);
+
+/* The distance line: the 1-sigma uncertainty to 2 significant digits (a
+ * trailing zero after the point not shown) and the distance rounded to
+ * the same place: "d 60.00 ± 0.04 mm", "d 60.000 ± 0.043 mm",
+ * "d 312 ± 8 mm"; "d 60.0 mm" when the uncertainty is unknown (0 or not
+ * finite); " (short travel)" appended when @short_travel. NULL when
+ * @distance_m is not a positive finite number. Free with g_free(). */
+gchar *bg_legend_distance (double distance_m, double sigma_m,
+    gboolean short_travel);
+
+G_END_DECLS
+#endif
