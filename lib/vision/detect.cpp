@@ -16,10 +16,12 @@ bg_detect_params_init (BgDetectParams * params)
 {
   if (!params)
     return;
-  /* 800: the integer factor 2 at 1600x1200 keeps a plate of 34 px (the
-   * paper's 94 cm) 17 coarse pixels long, with its inside still open after
-   * closing; the reduction already averages 2x2, so a 3x3 blur does. */
-  params->max_side = 800;
+  /* 640: the integer factor 3 at 1600x1200 keeps the contour search at
+   * about 2.5 ms a frame on a textured plane (factor 2 costs twice that,
+   * most of it tracing texture contours); the price is a plate under
+   * ~40 px (the paper's 94 cm) that closing fills in. The reduction
+   * already averages 3x3, so a 3x3 blur does. */
+  params->max_side = 640;
   params->blur_size = 3;
   params->canny_low = 50.0;
   params->canny_high = 150.0;

@@ -125,8 +125,8 @@ END_TEST;
 /* Without refinement the paper's method stands: the box around the closed
  * edge outline (or the inside of it, for a hole), which sits up to about
  * 1.5 coarse pixels from each edge (Canny's peak +- 0.5, closing +- 1). At
- * 1600 px wide with max_side 800, the plane is reduced by the integer
- * factor 2, so the size is off by up to 2 x 1.5 x 2 px. */
+ * 1600 px wide with max_side 640, the plane is reduced by the integer
+ * factor 3, so the size is off by up to 2 x 1.5 x 3 px. */
 START_TEST (test_coarse)
 {
   BgSynthScene s;
@@ -141,8 +141,8 @@ START_TEST (test_coarse)
   bg_detect_params_init (&dp);
   dp.refine = 0;
   ck_assert_int_eq (bg_detect_reference (&p, &dp, &r), BG_OK);
-  ck_assert_double_le (fabs (r.long_px - bg_synth_plate_long_px (&s)), 6.0);
-  ck_assert_double_le (fabs (r.short_px - bg_synth_plate_short_px (&s)), 6.0);
+  ck_assert_double_le (fabs (r.long_px - bg_synth_plate_long_px (&s)), 9.0);
+  ck_assert_double_le (fabs (r.short_px - bg_synth_plate_short_px (&s)), 9.0);
   g_free (data);
 }
 
