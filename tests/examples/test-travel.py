@@ -128,7 +128,12 @@ def test_calibrate():
               % (st["index"], m["ppm"], ppm_true, m["focal-px"], f_true))
         assert abs(m["ppm"] - ppm_true) <= 3 * math.hypot(rel_p, rel_f) * \
             ppm_true, ("ppm", m["ppm"], ppm_true)
-        assert abs(m["object-mm"] - TRUTH["plate"]["long_mm"]) < 1e-6, m
+        # f combines every station that saw the plate, so eq. 5 at the last
+        # station (h = a d / f) differs from 27 mm by that station's size
+        # error and f's: within the same 3 sigma as ppm.
+        h_true = TRUTH["plate"]["long_mm"]
+        assert abs(m["object-mm"] - h_true) <= \
+            3 * math.hypot(rel_p, rel_f) * h_true, ("object-mm", m)
 
 
 def test_input():
