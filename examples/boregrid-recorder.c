@@ -384,8 +384,8 @@ usage_error (GOptionContext * ctx, const gchar * message)
 int
 main (int argc, char *argv[])
 {
-  gchar *output = NULL, *sidecar = NULL, *source = g_strdup ("sample");
-  gchar *clip = g_strdup (BG_SAMPLE_CLIP), *positions = NULL;
+  gchar *output = NULL, *sidecar = NULL, *source = NULL;
+  gchar *clip = NULL, *positions = NULL;
   gchar *calibration = NULL, *snapshot_base = NULL;
   gdouble duration = 0, grid_mm = NAN, reference_mm = NAN, ppm = NAN;
   gdouble focal_px = NAN;
@@ -418,7 +418,7 @@ main (int argc, char *argv[])
         "BASE"},
     {NULL}
   };
-  GOptionContext *ctx;
+  GOptionContext *ctx = NULL;
   GError *error = NULL;
   Recorder rec = { 0 };
   gchar *desc, *src_desc, *err_text = NULL;
@@ -442,18 +442,26 @@ main (int argc, char *argv[])
   g_option_context_add_group (ctx, gst_init_get_option_group ());
   if (!g_option_context_parse (ctx, &argc, &argv, &error)) {
     usage_error (ctx, error->message);
-    return 2;
+    rec.status = 2;
+    goto out;
   }
+  /* Defaults after parsing: GOption does not free a value it replaces. */
+  if (!source)
+    source = g_strdup ("sample");
+  if (!clip)
+    clip = g_strdup (BG_SAMPLE_CLIP);
   if (argc > 1 || !output) {
     usage_error (ctx, argc > 1 ? "unexpected arguments" : "--output is "
         "required");
-    return 2;
+    rec.status = 2;
+    goto out;
   }
   if (!(duration >= 0 && duration < 1e6)) {
     usage_error (ctx, "--duration takes seconds >= 0");
-    return 2;
+    rec.status = 2;
+    goto out;
   }
-  g_option_context_free (ctx);
+  g_clear_pointer (&ctx, g_option_context_free);
 
   rec.status = 0;
   if (calibration) {
@@ -582,6 +590,7 @@ main (int argc, char *argv[])
     rec.status = 1;
 
 out:
+  g_clear_pointer (&ctx, g_option_context_free);
   if (rec.pipeline) {
     gst_element_set_state (rec.pipeline, GST_STATE_NULL);
     gst_object_unref (rec.pipeline);

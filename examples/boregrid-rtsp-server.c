@@ -541,9 +541,9 @@ usage_error (GOptionContext * ctx, const gchar * message)
 int
 main (int argc, char *argv[])
 {
-  gchar *port = g_strdup ("8554"), *mount = g_strdup ("/boregrid");
-  gchar *address = g_strdup ("127.0.0.1"), *device = NULL;
-  gchar *sample = g_strdup (BG_SAMPLE_CLIP), *socket_path = NULL;
+  gchar *port = NULL, *mount = NULL;
+  gchar *address = NULL, *device = NULL;
+  gchar *sample = NULL, *socket_path = NULL;
   const gchar *initial_props[] = { "grid-mm", "reference-mm", "focal-px" };
   gdouble initial[] = { NAN, NAN, NAN };
   GOptionEntry entries[] = {
@@ -567,7 +567,7 @@ main (int argc, char *argv[])
         "Known focal length of the camera", "PX"},
     {NULL}
   };
-  GOptionContext *ctx;
+  GOptionContext *ctx = NULL;
   GError *error = NULL;
   App app = { 0 };
   GstRTSPServer *server;
@@ -587,26 +587,40 @@ main (int argc, char *argv[])
   g_option_context_add_group (ctx, gst_init_get_option_group ());
   if (!g_option_context_parse (ctx, &argc, &argv, &error)) {
     usage_error (ctx, error->message);
-    return 2;
+    ret = 2;
+    goto out;
   }
+  /* Defaults after parsing: GOption does not free a value it replaces. */
+  if (!port)
+    port = g_strdup ("8554");
+  if (!mount)
+    mount = g_strdup ("/boregrid");
+  if (!address)
+    address = g_strdup ("127.0.0.1");
+  if (!sample)
+    sample = g_strdup (BG_SAMPLE_CLIP);
   port_num = g_ascii_strtoull (port, &end, 10);
   if (argc > 1) {
     usage_error (ctx, "unexpected arguments");
-    return 2;
+    ret = 2;
+    goto out;
   }
   if (!*port || *end || port_num > 65535) {
     usage_error (ctx, "--port takes a number from 0 to 65535");
-    return 2;
+    ret = 2;
+    goto out;
   }
   if (mount[0] != '/' || mount[1] == '\0') {
     usage_error (ctx, "--mount takes a path such as /boregrid");
-    return 2;
+    ret = 2;
+    goto out;
   }
   if (!g_hostname_is_ip_address (address)) {
     usage_error (ctx, "--address takes an IP address such as 127.0.0.1");
-    return 2;
+    ret = 2;
+    goto out;
   }
-  g_option_context_free (ctx);
+  g_clear_pointer (&ctx, g_option_context_free);
 
   app.loop = g_main_loop_new (NULL, FALSE);
   app.settings = gst_structure_new_empty ("settings");
@@ -711,6 +725,8 @@ main (int argc, char *argv[])
   g_object_unref (server);
 
 out:
+  g_clear_pointer (&ctx, g_option_context_free);
+  g_clear_error (&error);
   if (app.producer) {
     gst_element_set_state (app.producer, GST_STATE_NULL);
     gst_object_unref (app.producer);

@@ -15,6 +15,10 @@ import traceback
 
 _live = []
 
+# Deadlines for work that waits on the element's estimates (about 2 s of CPU
+# each) stretch by this factor under the sanitizers, which run it 3-5x slower.
+SLOW = float(os.environ.get("BG_TIMEOUT_SCALE", "1"))
+
 
 class Proc:
     """A child whose stdout and stderr are read by threads, line by line,
@@ -49,6 +53,7 @@ class Proc:
 
     def expect(self, pred, timeout, what):
         """The next stdout line for which pred(line) is true."""
+        timeout *= SLOW
         deadline = time.monotonic() + timeout
         while True:
             left = deadline - time.monotonic()
@@ -134,8 +139,12 @@ def main(tests):
     """Runs each test function, prints ok/FAIL per test, exit 1 on any
     failure (meson reads the exit code)."""
     failed = 0
+    skip = os.environ.get("BG_SKIP_TESTS", "").split()
     warm_registry()
     for t in tests:
+        if t.__name__ in skip:
+            print("SKIP %s (BG_SKIP_TESTS)" % t.__name__, flush=True)
+            continue
         t0 = time.monotonic()
         try:
             t()
@@ -149,5 +158,6 @@ def main(tests):
             # Servers and clients never outlive their test.
             while _live:
                 _live.pop().kill()
-    print("%d/%d passed" % (len(tests) - failed, len(tests)))
+    ran = len([t for t in tests if t.__name__ not in skip])
+    print("%d/%d passed, %d skipped" % (ran - failed, ran, len(tests) - ran))
     sys.exit(1 if failed else 0)

@@ -19,10 +19,11 @@ import tempfile
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import exutil  # noqa: E402
 from exutil import Proc, free_port, main, run  # noqa: E402
 
 SERVER = os.path.abspath(sys.argv[1])
-CLIENT_TIMEOUT = 45
+CLIENT_TIMEOUT = 45 * exutil.SLOW
 # The sample is 640x480 at 30 fps (data/sample/approach.json).
 WIDTH, HEIGHT, FPS = 640, 480, 30
 
@@ -112,6 +113,7 @@ def distance_lines(srv):
 
 
 def wait_for(cond, timeout, what):
+    timeout *= exutil.SLOW
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         if cond():
@@ -204,7 +206,7 @@ def test_clients_and_travel():
         # the socket, and other clients come and go, one killed mid-stream.
         # It outlasts the estimates (they die with the media when the last
         # client leaves), even on a slow sanitizer build.
-        watcher = ffprobe(url, 20, "udp")
+        watcher = ffprobe(url, int(20 * exutil.SLOW), "udp")
         wait_for(lambda: "media=playing" in control(sock, "status"), 15,
                  "the shared media to play")
         srv.send("travel 0.02")
