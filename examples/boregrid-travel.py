@@ -141,8 +141,12 @@ class Travel:
         if self.bg.find_property("travel-m"):
             self.bg.set_property("travel-m", a.start)
         if a.output:
+            # zerolatency: an encoder that holds a second of frames lets a
+            # file run that far ahead of the clock, and the estimates land
+            # after the frames they should scale; a camera never runs ahead.
             tail = Gst.parse_bin_from_description(
-                "videoconvert ! x264enc speed-preset=ultrafast ! h264parse ! "
+                "videoconvert ! x264enc speed-preset=ultrafast tune=zerolatency "
+                "! h264parse ! "
                 "mp4mux ! filesink name=out", True)
             out = tail.get_by_name("out")
             out.set_property("location", a.output)
