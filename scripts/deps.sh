@@ -20,7 +20,7 @@ BG_PACKAGES=(
 bg_install_deps () {
   local missing=() p
   for p in "${BG_PACKAGES[@]}"; do
-    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' ||
+    [ "$(dpkg-query -W -f='${Status}' "$p" 2>/dev/null)" = "install ok installed" ] ||
       missing+=("$p")
   done
   [ ${#missing[@]} -eq 0 ] && return 0

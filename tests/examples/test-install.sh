@@ -47,14 +47,18 @@ mkdir "$tmp/app"
 cp "$src"/examples/boregrid-recorder.c "$src"/examples/control.[ch] \
   "$src"/examples/message-json.[ch] "$tmp/app/"
 export PKG_CONFIG_PATH=$pcdir
-pkg-config --cflags boregrid | grep -q -- "-I$prefix/include" || fail "pkg-config cflags: $(pkg-config --cflags boregrid)"
+# (grep -q reads from a variable, never a pipe: under pipefail an early exit
+# of grep would fail the writer with SIGPIPE.)
+cflags=$(pkg-config --cflags boregrid)
+grep -q -- "-I$prefix/include" <<<"$cflags" || fail "pkg-config cflags: $cflags"
 libdir=$(pkg-config --variable=libdir boregrid)
 # shellcheck disable=SC2046
 cc -std=c11 -Wall -Wextra -Werror -Wno-unused-parameter -o "$tmp/app/recorder" \
   "$tmp"/app/*.c $(pkg-config --cflags --libs boregrid gstreamer-1.0 \
   gstreamer-video-1.0 gstreamer-controller-1.0 json-glib-1.0) -lm \
   -Wl,-rpath,"$libdir" || fail "out-of-tree build"
-ldd "$tmp/app/recorder" | grep -q "libboregrid.so.0 => $libdir/" || fail "not linked to the installed library: $(ldd "$tmp/app/recorder" | grep boregrid)"
+deps=$(ldd "$tmp/app/recorder")
+grep -q "libboregrid.so.0 => $libdir/" <<<"$deps" || fail "not linked to the installed library: $(grep boregrid <<<"$deps")"
 
 "$tmp/app/recorder" --output "$tmp/rec.mp4" --source test --duration 1 \
   --grid-mm 2 --ppm 4 </dev/null >"$tmp/rec.log" 2>&1 || { cat "$tmp/rec.log"; fail "recorder run"; }
