@@ -434,6 +434,19 @@ auto_scale (BgSession * s, Station * s0, Station * st, double *scale,
   return c->status;
 }
 
+/* Scales relative to station 0 carry the error of a ratio, which belongs to
+ * both of its frames: split it so that two stations give
+ * sigma_d/d = (d/m - 1) sigma_s/s, as in the GUIDE. */
+static void
+split_ratio_sigmas (BgStation * fit_in, guint n)
+{
+  guint i;
+
+  fit_in[0].size_sigma = fit_in[1].size_sigma / G_SQRT2;
+  for (i = 1; i < n; i++)
+    fit_in[i].size_sigma /= G_SQRT2;
+}
+
 /* AUTO over every station against station 0. A station that neither
  * keypoints nor references link to station 0 fails the whole estimate
  * (the contour sizes are tried next). Sets *@all_features when every pair
@@ -467,10 +480,7 @@ fill_auto_stations (BgSession * s, BgStation * fit_in, int *all_features,
     fit_in[i].size_sigma = sig;
     st->scale = sc;
   }
-  /* as for features: a ratio's error belongs to both of its frames */
-  fit_in[0].size_sigma = fit_in[1].size_sigma / G_SQRT2;
-  for (i = 1; i < s->stations->len; i++)
-    fit_in[i].size_sigma /= G_SQRT2;
+  split_ratio_sigmas (fit_in, s->stations->len);
   return BG_OK;
 }
 
@@ -510,11 +520,7 @@ fill_feature_stations (BgSession * s, BgStation * fit_in, int *min_inliers)
     st->scale = sc;
     *min_inliers = MIN (*min_inliers, inl);
   }
-  /* A ratio's error belongs to both of its frames: split it so that two
-   * stations give sigma_d/d = (d/m - 1) sigma_s/s, as in the GUIDE. */
-  fit_in[0].size_sigma = fit_in[1].size_sigma / G_SQRT2;
-  for (i = 1; i < s->stations->len; i++)
-    fit_in[i].size_sigma /= G_SQRT2;
+  split_ratio_sigmas (fit_in, s->stations->len);
   return BG_OK;
 }
 
