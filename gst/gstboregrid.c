@@ -73,8 +73,9 @@
  *   reference or detail seen), "no-change" (no size change beyond the
  *   noise), "direction" (the size change contradicts the travel),
  *   "no-travel", "too-few" or "invalid".
- * * `short-travel` (#gboolean): %TRUE when the travel is short against the
- *   distance, so that each pixel of error is much amplified.
+ * * `short-travel` (#gboolean): %TRUE when the travel is too short for the
+ *   distance: the 1-sigma uncertainty exceeds 1 % of it (each pixel of
+ *   error is amplified by d/m - 1); push the scope further.
  *
  * ## Example launch line
  * |[
