@@ -274,6 +274,19 @@ emit (BgBlend * b, gint x, gint len, gboolean copy)
   g_array_append_val (b->row_ops, op);
 }
 
+/* A blend of 3 or 5-7 bytes (a YUY2 line's 7) is widened to 4 or 8 within
+ * the row's @n bytes, sizes whose loops unroll: the added bytes get alpha 0
+ * (unchanged). They reach no later op but a copy not merged (a long run),
+ * which runs after and writes them anyway: a blend is more than MERGE_GAP
+ * away. */
+static void
+emit_padded (BgBlend * b, gint x, gint len, gboolean copy, gint n)
+{
+  gint wide = len == 3 ? 4 : len > 4 && len < 8 ? 8 : len;
+
+  emit (b, x, !copy && x + wide <= n ? wide : len, copy);
+}
+
 /* Appends to b->row_ops and b->row_data the ops of bytes [0, n) of the row
  * being planned, data offsets relative to the row's. */
 static void
@@ -303,7 +316,7 @@ plan_row (BgBlend * b, gint n)
       x1 = j;
     } else {
       if (x0 >= 0)
-        emit (b, x0, x1 - x0, group_copy);
+        emit_padded (b, x0, x1 - x0, group_copy, n);
       x0 = i;
       x1 = j;
       group_copy = run_copy;
@@ -311,7 +324,7 @@ plan_row (BgBlend * b, gint n)
     i = j;
   }
   if (x0 >= 0)
-    emit (b, x0, x1 - x0, group_copy);
+    emit_padded (b, x0, x1 - x0, group_copy, n);
 }
 
 /* Adds the planned row to @pl as @row, sharing an identical earlier row's
@@ -529,6 +542,80 @@ blend_n (guint8 * v, const guint8 * t, const guint8 * a, guint n)
     v[k] = div255 (t[k] * a[k] + v[k] * (255 - a[k]));
 }
 
+/* Rows sharing one program run it op by op over a block of this many rows:
+ * each op is decoded once and its target and alphas stay in registers;
+ * the block's rows stay in the cache. */
+#define ROW_BLOCK 16
+
+/* Blends targets @t with alphas @a into @n bytes (a constant: unrolled)
+ * of @rows rows from @v: blend_n's arithmetic, bit for bit, with t a + 128
+ * and 255 - a computed once (t a + v (255 - a) + 128 fits 16 bits). */
+static inline void
+blend_rows_n (guint8 * v, gint stride, gint rows, const guint8 * t,
+    const guint8 * a, const guint n)
+{
+  guint16 ta[8], ia[8];
+  guint k;
+  gint r;
+
+  for (k = 0; k < n; k++) {
+    ta[k] = t[k] * a[k] + 128;
+    ia[k] = 255 - a[k];
+  }
+  for (r = 0; r < rows; r++, v += stride)
+    for (k = 0; k < n; k++) {
+      guint16 x = ta[k] + v[k] * ia[k];
+
+      v[k] = (x + (x >> 8)) >> 8;
+    }
+}
+
+/* @op over @rows rows from @d, which all have it. */
+static void
+op_rows (guint8 * d, gint stride, gint rows, const Op * op, const guint8 * data)
+{
+  guint8 *v = d + op->x;
+  const guint8 *t = data + op->data;
+  const guint8 *a = t + op->len;
+  guint n = op->len;
+  gint r;
+
+  if (op->kind == OP_COPY) {
+    guint16 w2;
+    guint32 w4;
+
+    switch (n) {
+      case 1:
+        for (r = 0; r < rows; r++, v += stride)
+          v[0] = t[0];
+        break;
+      case 2:
+        memcpy (&w2, t, 2);
+        for (r = 0; r < rows; r++, v += stride)
+          memcpy (v, &w2, 2);
+        break;
+      case 4:
+        memcpy (&w4, t, 4);
+        for (r = 0; r < rows; r++, v += stride)
+          memcpy (v, &w4, 4);
+        break;
+      default:
+        for (r = 0; r < rows; r++, v += stride)
+          memcpy (v, t, n);
+        break;
+    }
+  } else if (n == 2) {
+    blend_rows_n (v, stride, rows, t, a, 2);
+  } else if (n == 4) {
+    blend_rows_n (v, stride, rows, t, a, 4);
+  } else if (n == 8) {
+    blend_rows_n (v, stride, rows, t, a, 8);
+  } else {
+    for (r = 0; r < rows; r++, v += stride)
+      blend_n (v, t, a, n);
+  }
+}
+
 void
 bg_blend_apply (const BgBlend * b, GstVideoFrame * frame)
 {
@@ -545,48 +632,18 @@ bg_blend_apply (const BgBlend * b, GstVideoFrame * frame)
     const guint8 *data = pl->data->data;
     guint8 *base = GST_VIDEO_FRAME_PLANE_DATA (frame, p);
     gint stride = GST_VIDEO_FRAME_PLANE_STRIDE (frame, p);
-    gint row;
+    gint row, next;
 
-    for (row = 0; row < pl->rows; row++) {
-      const Op *op = ops + pl->row_first[row];
-      const Op *end = op + pl->row_n[row];
+    for (row = 0; row < pl->rows; row = next) {
+      guint32 first = pl->row_first[row], n_ops = pl->row_n[row];
+      const Op *op = ops + first;
+      const Op *end = op + n_ops;
       guint8 *d = base + (gsize) row * stride;
 
-      for (; op < end; op++) {
-        guint8 *v = d + op->x;
-        const guint8 *t = data + op->data;
-        const guint8 *a = t + op->len;
-        guint n = op->len;
-
-        /* Most ops are a thin line's few bytes: fixed sizes unroll. */
-        if (op->kind == OP_COPY) {
-          switch (n) {
-            case 1:
-              v[0] = t[0];
-              break;
-            case 2:
-              memcpy (v, t, 2);
-              break;
-            case 3:
-              memcpy (v, t, 3);
-              break;
-            case 4:
-              memcpy (v, t, 4);
-              break;
-            default:
-              memcpy (v, t, n);
-              break;
-          }
-        } else if (n == 2) {
-          blend_n (v, t, a, 2);
-        } else if (n == 4) {
-          blend_n (v, t, a, 4);
-        } else if (n == 8) {
-          blend_n (v, t, a, 8);
-        } else {
-          blend_n (v, t, a, n);
-        }
-      }
+      for (next = row + 1; next < pl->rows && next - row < ROW_BLOCK
+          && pl->row_first[next] == first && pl->row_n[next] == n_ops; next++);
+      for (; op < end; op++)
+        op_rows (d, stride, next - row, op, data);
     }
   }
 }
