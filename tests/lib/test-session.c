@@ -328,8 +328,10 @@ START_TEST (test_no_reference)
 }
 
 END_TEST
-/* The same view at two positions: the scope did not really move. */
-START_TEST (test_no_change)
+/* Two views of the plane, at @d0 then @d1 metres, taken 5 cm of travel
+ * apart: each estimator must refuse them with @expect. */
+    static void
+check_refused (double d0, double d1, guint32 second_seed, BgStatus expect)
 {
   BgMethod methods[] = { BG_METHOD_CONTOUR, BG_METHOD_FEATURES };
   int i;
@@ -339,36 +341,29 @@ START_TEST (test_no_change)
     BgSynthScene sc;
     BgEstimate e;
 
-    scene_at (&sc, 0.30);
+    scene_at (&sc, d0);
     add_render (s, &sc, 0.0, NULL);
-    sc.noise_seed = 77;
+    sc.distance_m = d1;
+    if (second_seed)
+      sc.noise_seed = second_seed;
     add_render (s, &sc, 0.05, NULL);
-    ck_assert_int_eq (bg_session_estimate (s, &e), BG_E_NO_CHANGE);
+    ck_assert_int_eq (bg_session_estimate (s, &e), expect);
     ck_assert (!e.valid);
     bg_session_free (s);
   }
+}
+
+/* The same view at two positions (new noise): the scope did not move. */
+START_TEST (test_no_change)
+{
+  check_refused (0.30, 0.30, 77, BG_E_NO_CHANGE);
 }
 
 END_TEST
 /* Travel says "toward", the view says "away". */
 START_TEST (test_wrong_direction)
 {
-  BgMethod methods[] = { BG_METHOD_CONTOUR, BG_METHOD_FEATURES };
-  int i;
-
-  for (i = 0; i < 2; i++) {
-    BgSession *s = session_with (methods[i], 0, 0);
-    BgSynthScene sc;
-    BgEstimate e;
-
-    scene_at (&sc, 0.25);
-    add_render (s, &sc, 0.0, NULL);
-    sc.distance_m = 0.30;
-    add_render (s, &sc, 0.05, NULL);
-    ck_assert_int_eq (bg_session_estimate (s, &e), BG_E_DIRECTION);
-    ck_assert (!e.valid);
-    bg_session_free (s);
-  }
+  check_refused (0.25, 0.30, 0, BG_E_DIRECTION);
 }
 
 END_TEST
