@@ -63,6 +63,7 @@ typedef struct
   guint clients_served;         /* connected since start */
   guint messages;
   guint medias;                 /* media pipelines made since start */
+  gint frames;                  /* through boregrid in this media (atomic) */
 } App;
 
 static GMutex print_lock;
@@ -291,6 +292,52 @@ on_media_unprepared (GstRTSPMedia * media, gpointer user_data)
   g_mutex_unlock (&app->lock);
 }
 
+/* Counts the frames boregrid has passed: a media is configured well before
+ * its first frame, and a travel set before that frame is the position the
+ * first station is taken at, not a move from it. */
+static GstPadProbeReturn
+on_measured_frame (GstPad * pad, GstPadProbeInfo * info, gpointer user_data)
+{
+  App *app = user_data;
+
+  g_atomic_int_inc (&app->frames);
+  return GST_PAD_PROBE_OK;
+}
+
+/* gst-rtsp-server 1.22 sends to TCP clients from two appsinks (RTP, RTCP)
+ * that hold one sample each and block when full, drained by one thread that
+ * takes one sample per wake-up and takes RTCP first. An RTCP sample that
+ * arrives with an RTP one is taken, the RTP one is left in its full
+ * appsink, and no further wake-up comes: that appsink blocks the tee, and
+ * with it every client of the media, UDP ones too (seen here 15-20 s after
+ * a TCP client had joined, in about one run in three). Without RTCP in that
+ * path the RTP handshake cannot lose a wake-up; TCP clients go without the
+ * server's sender reports, which a single video stream does not need. */
+static GstPadProbeReturn
+on_tcp_sender_data (GstPad * pad, GstPadProbeInfo * info, gpointer user_data)
+{
+  GstCaps *caps = gst_pad_get_current_caps (pad);
+  gboolean rtcp = caps && gst_structure_has_name (gst_caps_get_structure (caps,
+          0), "application/x-rtcp");
+
+  gst_clear_caps (&caps);
+  return rtcp ? GST_PAD_PROBE_DROP : GST_PAD_PROBE_OK;
+}
+
+static void
+on_media_element_added (GstBin * bin, GstBin * sub_bin, GstElement * element,
+    gpointer user_data)
+{
+  GstPad *pad;
+
+  if (!GST_IS_APP_SINK (element))
+    return;
+  pad = gst_element_get_static_pad (element, "sink");
+  gst_pad_add_probe (pad, GST_PAD_PROBE_TYPE_BUFFER |
+      GST_PAD_PROBE_TYPE_BUFFER_LIST, on_tcp_sender_data, NULL, NULL);
+  gst_object_unref (pad);
+}
+
 static void
 on_media_configure (GstRTSPMediaFactory * factory, GstRTSPMedia * media,
     gpointer user_data)
@@ -299,6 +346,8 @@ on_media_configure (GstRTSPMediaFactory * factory, GstRTSPMedia * media,
   GstElement *bin = gst_rtsp_media_get_element (media);
   GstElement *bg = gst_bin_get_by_name (GST_BIN (bin), "bg");
   GstElement *src = gst_bin_get_by_name (GST_BIN (bin), "src");
+  GstPad *pad = gst_element_get_static_pad (bg, "src");
+  GstObject *pipeline;
 
   if (GST_IS_APP_SRC (src)) {
     gst_app_src_set_caps (GST_APP_SRC (src), app->sample_caps);
@@ -311,6 +360,7 @@ on_media_configure (GstRTSPMediaFactory * factory, GstRTSPMedia * media,
   gst_structure_foreach (app->settings, apply_setting, bg);
   app->media = media;
   app->medias++;
+  g_atomic_int_set (&app->frames, 0);
   gst_object_replace ((GstObject **) & app->bg, GST_OBJECT (bg));
   gst_clear_object (&app->appsrc);
   if (GST_IS_APP_SRC (src))
@@ -322,7 +372,17 @@ on_media_configure (GstRTSPMediaFactory * factory, GstRTSPMedia * media,
   g_signal_connect (media, "handle-message::warning",
       G_CALLBACK (on_media_warning), app);
   g_signal_connect (media, "unprepared", G_CALLBACK (on_media_unprepared), app);
+  gst_pad_add_probe (pad, GST_PAD_PROBE_TYPE_BUFFER, on_measured_frame, app,
+      NULL);
+  /* The stream's senders go in the media's pipeline, the bin's parent. */
+  pipeline = gst_object_get_parent (GST_OBJECT (bin));
+  if (pipeline) {
+    g_signal_connect (pipeline, "deep-element-added",
+        G_CALLBACK (on_media_element_added), NULL);
+    gst_object_unref (pipeline);
+  }
 
+  gst_object_unref (pad);
   gst_clear_object (&src);
   gst_object_unref (bg);
   gst_object_unref (bin);
@@ -381,6 +441,7 @@ app_command (App * app, const gchar * line)
   const gchar *prop;
   gdouble value;
   gchar *err = NULL, *reply, *props;
+  gint frames;
   gchar *cmd = g_strstrip (g_strdup (line));
 
   if (!*cmd) {
@@ -389,10 +450,12 @@ app_command (App * app, const gchar * line)
     g_mutex_lock (&app->lock);
     props = app->bg ? bg_control_status (app->bg) :
         settings_string (app->settings);
+    frames = g_atomic_int_get (&app->frames);
     reply = g_strdup_printf ("ok source=%s media=%s medias=%u clients=%u "
-        "served=%u messages=%u %s", app->source,
-        app->media ? "playing" : "none", app->medias, app->clients,
-        app->clients_served, app->messages, props);
+        "served=%u messages=%u frames=%d %s", app->source,
+        !app->media ? "none" : frames ? "playing" : "starting", app->medias,
+        app->clients, app->clients_served, app->messages,
+        app->media ? frames : 0, props);
     g_mutex_unlock (&app->lock);
     g_free (props);
   } else if (g_str_equal (cmd, "quit")) {

@@ -12,12 +12,6 @@ if get_option('b_sanitize').contains('address')
   examples_test_env.set('BG_ASAN_RUNTIME', run_command(cc,
     '-print-file-name=libasan.so', check : true).stdout().strip())
 endif
-# Rounds 2 and 3 of the multi-client test (travel set while clients come
-# and go, one killed without TEARDOWN) fail about one run in three here: a
-# client's teardown answered with EOF, or a UDP watcher stalled, after the
-# kill. Not understood yet; skipped (printed as SKIP) until it is, while
-# test_clients (round 1: four real clients at once) runs everywhere.
-examples_test_env.set('BG_SKIP_TESTS', 'test_clients_and_travel')
 examples_sample = meson.project_source_root() / 'data' / 'sample'
 # examples/ is configured after tests/, so its programs are named by path;
 # `meson test` builds everything before it runs them.

@@ -81,9 +81,25 @@ def gst(url, buffers=30, protocols=None):
                 + sink.split(), stdin=None)
 
 
+def shutdown_race(p):
+    """True when gst-launch failed only in rtspsrc's own shutdown, after
+    the stream ended: on EOS gst-launch goes PAUSED (rtspsrc sends PAUSE
+    from its task) and at once READY, whose close cancels that PAUSE
+    mid-write ("Operation was cancelled" in the client, posted as "Could not
+    send message"). The server never sees it; every frame had arrived."""
+    errors = [l for l in p.err if l.startswith("ERROR: ")]
+    return (any(l.startswith('Got EOS from element "pipeline0"')
+                for l in p.out) and errors
+            and all("GstRTSPSrc:" in l and "Could not write to resource" in l
+                    for l in errors)
+            and all("Could not send message" in l for l in p.err
+                    if l.startswith("Could not")))
+
+
 def gst_frames(p):
     rc = p.wait(CLIENT_TIMEOUT)
-    assert rc == 0, "gst-launch rc %d: %s" % (rc, p.err[-5:])
+    assert rc == 0 or (rc == 1 and shutdown_race(p)), \
+        "gst-launch rc %d: %s" % (rc, p.err[-5:])
     return sum(1 for l in p.out if "last-message = chain" in l)
 
 
@@ -112,6 +128,13 @@ def distance_lines(srv):
             if d.get("message") == "boregrid-distance":
                 out.append(d)
     return out
+
+
+def frames(status):
+    """Frames boregrid has measured in the current media, from `status`."""
+    m = re.search(r" frames=(\d+) ", status)
+    assert m and "media=" in status, status
+    return int(m.group(1))
 
 
 def wait_for(cond, timeout, what):
@@ -218,19 +241,29 @@ def clients_rounds(rounds):
             assert srv.wait(15) == 0, srv.err[-5:]
             return
 
+        # The last client gone, the media goes with it (round 2's first
+        # client gets a new one, its first station at the travel then).
+        wait_for(lambda: "media=none" in control(sock, "status"), 15,
+                 lambda: "round 1's media torn down: %s" % control(sock,
+                                                                   "status"))
+
         # Round 2: a watcher plays while travel is set, from stdin and from
         # the socket, and other clients come and go, one killed mid-stream.
         # It outlasts the estimates (they die with the media when the last
         # client leaves), even on a slow sanitizer build.
         watcher = ffprobe(url, int(20 * exutil.SLOW), "udp")
-        wait_for(lambda: "media=playing" in control(sock, "status"), 15,
-                 "the shared media to play")
+        # The first station is taken at the travel in force when frames
+        # start: set travel only once this new media has measured a few.
+        wait_for(lambda: (lambda r: " medias=2 " in r and frames(r) >= 10)(
+            control(sock, "status")), 15, "the watcher's media to play")
         srv.send("travel 0.02")
         srv.expect(lambda l: l.startswith("ok travel-m=0.02"), 5,
                    "the reply to travel on stdin")
-        # Plays until killed. Over TCP: a UDP peer killed without TEARDOWN
-        # was seen to upset the other clients of the shared media (one run in
-        # three or so); left for a test of its own.
+        # Plays until killed, over TCP: its session dies with its connection
+        # (a UDP peer's would live on to the session timeout, 60 s, and keep
+        # the media for round 3). TCP clients are also the ones that used to
+        # stall the whole media (examples/README.md): the watcher, on UDP,
+        # plays on for 20 s after the TCP clients have come and gone.
         rude = gst(url, buffers=0, protocols="tcp")
         e = ffmpeg(url, "udp")
         time.sleep(1.5)
