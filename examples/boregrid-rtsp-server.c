@@ -3,6 +3,7 @@
  *
  *   boregrid-rtsp-server [--device /dev/video0] [--port 8554]
  *       [--mount /boregrid] [--address 127.0.0.1] [--socket PATH]
+ *       [--session-timeout 60]
  *       [--grid-mm MM] [--reference-mm MM] [--focal-px PX]
  *
  * Without a camera (no --device, or it cannot be opened) it serves the
@@ -46,6 +47,8 @@ typedef struct
 {
   GMainLoop *loop;
   GObjectClass *bg_class;
+  GstRTSPSessionPool *pool;
+  guint session_timeout;        /* seconds */
   const gchar *source;          /* device path or "sample" */
   gchar *socket_path;
 
@@ -398,11 +401,33 @@ on_client_closed (GstRTSPClient * client, gpointer user_data)
   g_mutex_unlock (&app->lock);
 }
 
+/* A client that dies without TEARDOWN leaves its session in the pool, and
+ * one that hangs with its connection open keeps its place in the media;
+ * nothing in gst-rtsp-server drops either but the pool's expiry watch. */
+static void
+on_new_session (GstRTSPClient * client, GstRTSPSession * session,
+    gpointer user_data)
+{
+  gst_rtsp_session_set_timeout (session, ((App *) user_data)->session_timeout);
+}
+
+static gboolean
+on_sessions_expired (GstRTSPSessionPool * pool, gpointer user_data)
+{
+  guint n = gst_rtsp_session_pool_cleanup (pool);
+
+  if (n)
+    g_printerr ("%u client session%s timed out\n", n, n > 1 ? "s" : "");
+  return G_SOURCE_CONTINUE;
+}
+
 static void
 on_client_connected (GstRTSPServer * server, GstRTSPClient * client,
     gpointer user_data)
 {
   App *app = user_data;
+
+  g_signal_connect (client, "new-session", G_CALLBACK (on_new_session), app);
 
   g_mutex_lock (&app->lock);
   app->clients++;
@@ -452,10 +477,10 @@ app_command (App * app, const gchar * line)
         settings_string (app->settings);
     frames = g_atomic_int_get (&app->frames);
     reply = g_strdup_printf ("ok source=%s media=%s medias=%u clients=%u "
-        "served=%u messages=%u frames=%d %s", app->source,
+        "sessions=%u served=%u messages=%u frames=%d %s", app->source,
         !app->media ? "none" : frames ? "playing" : "starting", app->medias,
-        app->clients, app->clients_served, app->messages,
-        app->media ? frames : 0, props);
+        app->clients, gst_rtsp_session_pool_get_n_sessions (app->pool),
+        app->clients_served, app->messages, app->media ? frames : 0, props);
     g_mutex_unlock (&app->lock);
     g_free (props);
   } else if (g_str_equal (cmd, "quit")) {
@@ -607,6 +632,7 @@ main (int argc, char *argv[])
   gchar *port = NULL, *mount = NULL;
   gchar *address = NULL, *device = NULL;
   gchar *sample = NULL, *socket_path = NULL;
+  gint session_timeout = 60;
   const gchar *initial_props[] = { "grid-mm", "reference-mm", "focal-px" };
   gdouble initial[] = { NAN, NAN, NAN };
   GOptionEntry entries[] = {
@@ -622,6 +648,9 @@ main (int argc, char *argv[])
         "Clip served when there is no camera", "FILE"},
     {"socket", 's', 0, G_OPTION_ARG_FILENAME, &socket_path,
         "Also take commands on this unix socket", "PATH"},
+    {"session-timeout", 0, 0, G_OPTION_ARG_INT, &session_timeout,
+        "Seconds a client may go silent before its session is dropped "
+          "(default: 60)", "S"},
     {"grid-mm", 0, 0, G_OPTION_ARG_DOUBLE, &initial[0],
         "Grid spacing at the object plane", "MM"},
     {"reference-mm", 0, 0, G_OPTION_ARG_DOUBLE, &initial[1],
@@ -637,7 +666,7 @@ main (int argc, char *argv[])
   GstRTSPMountPoints *mounts;
   GstRTSPMediaFactory *factory;
   GSocketService *control = NULL;
-  GSource *listen;
+  GSource *listen, *expiry;
   GIOChannel *in;
   gchar *launch, *end, *reason = NULL;
   guint64 port_num;
@@ -680,6 +709,11 @@ main (int argc, char *argv[])
   }
   if (!g_hostname_is_ip_address (address)) {
     usage_error (ctx, "--address takes an IP address such as 127.0.0.1");
+    ret = 2;
+    goto out;
+  }
+  if (session_timeout < 1 || session_timeout > 3600) {
+    usage_error (ctx, "--session-timeout takes seconds from 1 to 3600");
     ret = 2;
     goto out;
   }
@@ -729,6 +763,8 @@ main (int argc, char *argv[])
   gst_rtsp_server_set_service (server, port);
   g_signal_connect (server, "client-connected",
       G_CALLBACK (on_client_connected), &app);
+  app.session_timeout = session_timeout;
+  app.pool = gst_rtsp_server_get_session_pool (server);
 
   factory = gst_rtsp_media_factory_new ();
   gst_rtsp_media_factory_set_launch (factory, launch);
@@ -768,6 +804,11 @@ main (int argc, char *argv[])
   g_io_channel_unref (in);
   g_unix_signal_add (SIGINT, on_signal, &app);
   g_unix_signal_add (SIGTERM, on_signal, &app);
+  /* Dispatched when the next session is due to expire. */
+  expiry = gst_rtsp_session_pool_create_watch (app.pool);
+  g_source_set_callback (expiry, G_SOURCE_FUNC (on_sessions_expired), NULL,
+      NULL);
+  g_source_attach (expiry, NULL);
 
   launch = g_strdup_printf ("stream ready at rtsp://%s%s%s:%d%s (source: %s%s)",
       strchr (address, ':') ? "[" : "", address,
@@ -778,6 +819,8 @@ main (int argc, char *argv[])
   g_free (launch);
   g_main_loop_run (app.loop);
   ret = 0;
+  g_source_destroy (expiry);
+  g_source_unref (expiry);
 
   if (control) {
     g_socket_service_stop (control);
@@ -790,6 +833,7 @@ main (int argc, char *argv[])
 out:
   g_clear_pointer (&ctx, g_option_context_free);
   g_clear_error (&error);
+  g_clear_object (&app.pool);
   if (app.producer) {
     gst_element_set_state (app.producer, GST_STATE_NULL);
     gst_object_unref (app.producer);

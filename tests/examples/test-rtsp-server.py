@@ -154,7 +154,8 @@ def test_bad_arguments():
     cases = [["--port", "x"], ["--port", "70000"], ["--port", ""],
              ["--mount", "boregrid"], ["--mount", "/"], ["--bogus"],
              ["stray"], ["--address", "not-an-address"],
-             ["--grid-mm", "0"], ["--reference-mm", "-3"]]
+             ["--grid-mm", "0"], ["--reference-mm", "-3"],
+             ["--session-timeout", "0"], ["--session-timeout", "x"]]
     for args in cases:
         r = run([SERVER] + args, 20, stdin=subprocess.DEVNULL)
         assert r.returncode == 2, (args, r.returncode, r.stderr)
@@ -209,10 +210,16 @@ def test_clients_and_travel():
     clients_rounds(3)
 
 
+# Short, so that a dead UDP peer's session goes within the test; the live
+# clients' keep-alives (RTCP, GET_PARAMETER) come well inside it.
+SESSION_TIMEOUT = 8
+
+
 def clients_rounds(rounds):
     sock = os.path.join(tempfile.mkdtemp(prefix="bg-rtsp-"), "control")
     srv, url = start_server("--socket", sock, "--reference-mm", "27",
-                            "--grid-mm", "2")
+                            "--grid-mm", "2", "--session-timeout",
+                            str(SESSION_TIMEOUT))
     served = 0
     try:
         assert url.startswith("rtsp://127.0.0.1:"), url
@@ -259,15 +266,17 @@ def clients_rounds(rounds):
         srv.send("travel 0.02")
         srv.expect(lambda l: l.startswith("ok travel-m=0.02"), 5,
                    "the reply to travel on stdin")
-        # Plays until killed, over TCP: its session dies with its connection
-        # (a UDP peer's would live on to the session timeout, 60 s, and keep
-        # the media for round 3). TCP clients are also the ones that used to
-        # stall the whole media (examples/README.md): the watcher, on UDP,
-        # plays on for 20 s after the TCP clients have come and gone.
+        # Two play until killed, no TEARDOWN, over TCP and over UDP: their
+        # connections close, their sessions stay until the timeout drops
+        # them. TCP clients are also the ones that used to stall the whole
+        # media (examples/README.md): the watcher, on UDP, plays on for 20 s
+        # after they have gone.
         rude = gst(url, buffers=0, protocols="tcp")
+        dead = gst(url, buffers=0, protocols="udp")
         e = ffmpeg(url, "udp")
         time.sleep(1.5)
-        rude.kill()                          # no TEARDOWN: a dead peer
+        rude.kill()
+        dead.kill()
         assert control(sock, "travel 0.04") == "ok travel-m=0.04"
         f, g = gst(url), ffmpeg(url, "tcp")
         assert ffmpeg_frames(e) == 30
@@ -278,7 +287,7 @@ def clients_rounds(rounds):
                  "server stdout %s, stderr %s, status %s" % (
                      srv.out[-6:], srv.err[-6:], control(sock, "status")))
         assert ffprobe_result(watcher) >= 18 * FPS
-        served += 5
+        served += 6
         assert srv.alive()
 
         # Every travel change printed one estimate: stations counted up,
@@ -308,8 +317,13 @@ def clients_rounds(rounds):
 
         # Round 3: everyone has left; every disconnect was noticed, and a
         # new client gets a new media with the settings carried over.
-        wait_for(lambda: " clients=0 " in control(sock, "status"), 20,
-                 "all clients gone")
+        wait_for(lambda: (lambda r: " clients=0 " in r and " sessions=0 " in r)(
+            control(sock, "status")), 20 + SESSION_TIMEOUT,
+            lambda: "all clients and sessions gone: %s" % control(sock,
+                                                                  "status"))
+        # The dead peers' went by their timeout.
+        assert any(re.match(r"\d+ client sessions? timed out$", l)
+                   for l in srv.err), srv.err[-5:]
         medias = int(re.search(r"medias=(\d+)", control(sock, "status"))
                      .group(1))
         h = ffmpeg(url, "tcp")
