@@ -17,6 +17,7 @@
  * SPDX-License-Identifier: LGPL-2.1-or-later */
 #include <gst/gst.h>
 #include <gst/app/gstappsink.h>
+#include <gst/video/video.h>
 #include <gst/app/gstappsrc.h>
 #include <gst/rtsp-server/rtsp-server.h>
 #include <gio/gio.h>
@@ -67,6 +68,8 @@ typedef struct
   guint messages;
   guint medias;                 /* media pipelines made since start */
   gint frames;                  /* through boregrid in this media (atomic) */
+  gint pushed;                  /* sample frames into it (atomic) */
+  gint dropped;                 /* by the last media, when it went */
 } App;
 
 static GMutex print_lock;
@@ -102,6 +105,7 @@ on_sample_frame (GstAppSink * sink, gpointer user_data)
      * media's running time, continuous across loops of the clip. */
     buf = gst_buffer_copy (gst_sample_get_buffer (sample));
     GST_BUFFER_PTS (buf) = GST_BUFFER_DTS (buf) = GST_CLOCK_TIME_NONE;
+    g_atomic_int_inc (&app->pushed);
     gst_app_src_push_buffer (src, buf);
     gst_object_unref (src);
   }
@@ -281,6 +285,21 @@ on_media_warning (GstRTSPMedia * media, GstMessage * msg, gpointer user_data)
   return TRUE;
 }
 
+/* Sample frames the media's leaky appsrc let go (it was behind): pushed,
+ * less measured, less those still queued. Locked. */
+static gint
+sample_dropped (App * app, gint measured)
+{
+  GstVideoInfo info;
+  guint64 queued = 0;
+
+  if (!app->appsrc || !gst_video_info_from_caps (&info, app->sample_caps))
+    return 0;
+  g_object_get (app->appsrc, "current-level-bytes", &queued, NULL);
+  return MAX (0, g_atomic_int_get (&app->pushed) - measured -
+      (gint) (queued / MAX (info.size, 1)));
+}
+
 static void
 on_media_unprepared (GstRTSPMedia * media, gpointer user_data)
 {
@@ -288,6 +307,7 @@ on_media_unprepared (GstRTSPMedia * media, gpointer user_data)
 
   g_mutex_lock (&app->lock);
   if (app->media == media) {
+    app->dropped = sample_dropped (app, g_atomic_int_get (&app->frames));
     app->media = NULL;
     gst_clear_object (&app->bg);
     gst_clear_object (&app->appsrc);
@@ -364,6 +384,7 @@ on_media_configure (GstRTSPMediaFactory * factory, GstRTSPMedia * media,
   app->media = media;
   app->medias++;
   g_atomic_int_set (&app->frames, 0);
+  g_atomic_int_set (&app->pushed, 0);
   gst_object_replace ((GstObject **) & app->bg, GST_OBJECT (bg));
   gst_clear_object (&app->appsrc);
   if (GST_IS_APP_SRC (src))
@@ -475,12 +496,14 @@ app_command (App * app, const gchar * line)
     g_mutex_lock (&app->lock);
     props = app->bg ? bg_control_status (app->bg) :
         settings_string (app->settings);
-    frames = g_atomic_int_get (&app->frames);
+    frames = app->media ? g_atomic_int_get (&app->frames) : 0;
     reply = g_strdup_printf ("ok source=%s media=%s medias=%u clients=%u "
-        "sessions=%u served=%u messages=%u frames=%d %s", app->source,
-        !app->media ? "none" : frames ? "playing" : "starting", app->medias,
-        app->clients, gst_rtsp_session_pool_get_n_sessions (app->pool),
-        app->clients_served, app->messages, app->media ? frames : 0, props);
+        "sessions=%u served=%u messages=%u frames=%d dropped=%d %s",
+        app->source, !app->media ? "none" : frames ? "playing" : "starting",
+        app->medias, app->clients,
+        gst_rtsp_session_pool_get_n_sessions (app->pool), app->clients_served,
+        app->messages, frames,
+        app->media ? sample_dropped (app, frames) : app->dropped, props);
     g_mutex_unlock (&app->lock);
     g_free (props);
   } else if (g_str_equal (cmd, "quit")) {
@@ -754,8 +777,11 @@ main (int argc, char *argv[])
       g_printerr ("error: %s\n", error->message);
       goto out;
     }
+    /* Live: a media that falls behind drops the oldest frames rather than
+     * lag. The slack covers its start (first grid drawn, encoder set up,
+     * clients joining: ~0.1 s), when two frames' worth dropped up to five. */
     launch = g_strdup ("( appsrc name=src is-live=true do-timestamp=true "
-        "format=time max-buffers=2 leaky-type=downstream ! " ENCODE " )");
+        "format=time max-buffers=8 leaky-type=downstream ! " ENCODE " )");
   }
 
   server = gst_rtsp_server_new ();

@@ -234,28 +234,31 @@ def clients_rounds(rounds):
         assert ffmpeg_frames(a) == 30, a.err[-5:]
         assert ffmpeg_frames(b) == 30, b.err[-5:]
         assert gst_frames(c) == 30, c.err[-5:]
-        # 3 s at 30 fps, less up to one second waiting for the first IDR.
         n = ffprobe_result(d)
-        assert n >= 2 * FPS, n
         served += 4
         assert srv.alive()
         # The clients overlapped (ffprobe played through the others): one
         # shared media served them all, so they saw one measurement state.
         r = control(sock, "status")
         assert " medias=1 " in r, r
-        if rounds == 1:
-            srv.send("quit")
-            assert srv.wait(15) == 0, srv.err[-5:]
-            return
-
         # The last client gone, the media goes with it (round 2's first
         # client gets a new one, its first station at the travel then).
         wait_for(lambda: "media=none" in control(sock, "status"), 15,
                  lambda: "round 1's media torn down: %s" % control(sock,
                                                                    "status"))
+        # 3 s at 30 fps, less up to one second waiting for the first IDR,
+        # less the frames the server's live source let go while it was
+        # behind (four clients decode on the same two cores).
+        dropped = int(re.search(r" dropped=(\d+) ",
+                                control(sock, "status")).group(1))
+        assert n >= 2 * FPS - dropped, (n, dropped)
+        if rounds == 1:
+            srv.send("quit")
+            assert srv.wait(15) == 0, srv.err[-5:]
+            return
 
         # Round 2: a watcher plays while travel is set, from stdin and from
-        # the socket, and other clients come and go, one killed mid-stream.
+        # the socket, and other clients come and go, two killed mid-stream.
         # It outlasts the estimates (they die with the media when the last
         # client leaves), even on a slow sanitizer build.
         watcher = ffprobe(url, int(20 * exutil.SLOW), "udp")
