@@ -94,12 +94,24 @@ on_sample_frame (GstAppSink * sink, gpointer user_data)
   GstSample *sample = gst_app_sink_pull_sample (sink);
   GstAppSrc *src;
   GstBuffer *buf;
+  gboolean playing;
 
   if (!sample)
     return GST_FLOW_EOS;
   g_mutex_lock (&app->lock);
   src = app->appsrc ? gst_object_ref (app->appsrc) : NULL;
   g_mutex_unlock (&app->lock);
+  /* The appsrc stamps a frame with its running time as it is pushed: before
+   * the media plays it has no base time, the stamp is the clock's absolute
+   * time, and every sink then waits hours for that frame (seen at about one
+   * media start in 100). A live source drops what comes before. */
+  if (src) {
+    GST_OBJECT_LOCK (src);
+    playing = GST_STATE (src) == GST_STATE_PLAYING;
+    GST_OBJECT_UNLOCK (src);
+    if (!playing)
+      gst_clear_object (&src);
+  }
   if (src) {
     /* Same memory, no timestamps: the live appsrc stamps it with the
      * media's running time, continuous across loops of the clip. */
