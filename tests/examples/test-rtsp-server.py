@@ -130,10 +130,10 @@ def distance_lines(srv):
     return out
 
 
-def frames(status):
-    """Frames boregrid has measured in the current media, from `status`."""
-    m = re.search(r" frames=(\d+) ", status)
-    assert m and "media=" in status, status
+def count(status, name):
+    """A count from a `status` reply: frames, dropped, medias, served..."""
+    m = re.search(r" %s=(\d+) " % name, status)
+    assert m and status.startswith("ok "), (name, status)
     return int(m.group(1))
 
 
@@ -206,7 +206,7 @@ def test_clients():
 
 
 def test_clients_and_travel():
-    """All rounds: travel set while clients come and go, one killed."""
+    """All rounds: travel set while clients come and go, two killed."""
     clients_rounds(3)
 
 
@@ -240,7 +240,7 @@ def clients_rounds(rounds):
         # The clients overlapped (ffprobe played through the others): one
         # shared media served them all, so they saw one measurement state.
         r = control(sock, "status")
-        assert " medias=1 " in r, r
+        assert count(r, "medias") == 1, r
         # The last client gone, the media goes with it (round 2's first
         # client gets a new one, its first station at the travel then).
         wait_for(lambda: "media=none" in control(sock, "status"), 15,
@@ -249,8 +249,7 @@ def clients_rounds(rounds):
         # 3 s at 30 fps, less up to one second waiting for the first IDR,
         # less the frames the server's live source let go while it was
         # behind (four clients decode on the same two cores).
-        dropped = int(re.search(r" dropped=(\d+) ",
-                                control(sock, "status")).group(1))
+        dropped = count(control(sock, "status"), "dropped")
         assert n >= 2 * FPS - dropped, (n, dropped)
         if rounds == 1:
             srv.send("quit")
@@ -264,8 +263,10 @@ def clients_rounds(rounds):
         watcher = ffprobe(url, int(20 * exutil.SLOW), "udp")
         # The first station is taken at the travel in force when frames
         # start: set travel only once this new media has measured a few.
-        wait_for(lambda: (lambda r: " medias=2 " in r and frames(r) >= 10)(
-            control(sock, "status")), 15, "the watcher's media to play")
+        def watcher_media_plays():
+            r = control(sock, "status")
+            return count(r, "medias") == 2 and count(r, "frames") >= 10
+        wait_for(watcher_media_plays, 15, "the watcher's media to play")
         srv.send("travel 0.02")
         srv.expect(lambda l: l.startswith("ok travel-m=0.02"), 5,
                    "the reply to travel on stdin")
@@ -320,24 +321,24 @@ def clients_rounds(rounds):
 
         # Round 3: everyone has left; every disconnect was noticed, and a
         # new client gets a new media with the settings carried over.
-        wait_for(lambda: (lambda r: " clients=0 " in r and " sessions=0 " in r)(
-            control(sock, "status")), 20 + SESSION_TIMEOUT,
-            lambda: "all clients and sessions gone: %s" % control(sock,
-                                                                  "status"))
+        def all_gone():
+            r = control(sock, "status")
+            return count(r, "clients") == 0 and count(r, "sessions") == 0
+        wait_for(all_gone, 20 + SESSION_TIMEOUT,
+                 lambda: "all clients and sessions gone: %s" % control(
+                     sock, "status"))
         # The dead peers' went by their timeout.
         assert any(re.match(r"\d+ client sessions? timed out$", l)
                    for l in srv.err), srv.err[-5:]
-        medias = int(re.search(r"medias=(\d+)", control(sock, "status"))
-                     .group(1))
+        medias = count(control(sock, "status"), "medias")
         h = ffmpeg(url, "tcp")
         wait_for(lambda: "grid-mm=3 " in control(sock, "status"), 15,
                  "the new media with grid 3")
         assert ffmpeg_frames(h) == 30
         served += 1
-        assert " medias=%d " % (medias + 1) in control(sock, "status")
         r = control(sock, "status")
-        m = re.search(r"served=(\d+)", r)
-        assert m and int(m.group(1)) == served, (r, served)
+        assert count(r, "medias") == medias + 1, r
+        assert count(r, "served") == served, (r, served)
         print("served %d clients, %d distance lines" %
               (served, len(distance_lines(srv))))
 
