@@ -10,6 +10,8 @@ bg_headers = files(
   'boregrid/bg-session.h',
   'boregrid/bg-grid.h',
   'boregrid/bg-calibration.h',
+  'boregrid/bg-lens.h',
+  'boregrid/bg-track.h',
 )
 
 bg_sources = files(

@@ -65,6 +65,7 @@ struct BgSession
   int width;
   int height;
   double calibrated_focal_px;
+  gint cancelled;               /* atomic: bg_session_cancel() */
 };
 
 void
@@ -623,6 +624,10 @@ bg_session_estimate (BgSession * session, BgEstimate * e)
     e->reason = BG_E_TOO_FEW;
     return e->reason;
   }
+  if (g_atomic_int_get (&session->cancelled)) {
+    e->reason = BG_E_CANCELLED;
+    return e->reason;
+  }
 
   fit_in = g_new0 (BgStation, n);
   if (method == BG_METHOD_AUTO) {
@@ -672,4 +677,18 @@ fitted:
       fit.distance_first_m;
   fill_scale (session, &fit, e);
   return BG_OK;
+}
+
+void
+bg_session_cancel (BgSession * session)
+{
+  if (session)
+    g_atomic_int_set (&session->cancelled, 1);
+}
+
+void
+bg_session_uncancel (BgSession * session)
+{
+  if (session)
+    g_atomic_int_set (&session->cancelled, 0);
 }

@@ -23,6 +23,7 @@ static const struct
   [BG_E_IO] = {"io", "file missing or unreadable"},
   [BG_E_CORRUPT] = {"corrupt", "file is malformed"},
   [BG_E_MISMATCH] = {"mismatch", "file was made for another image size"},
+  [BG_E_CANCELLED] = {"cancelled", "the estimate was cancelled"},
 };
 
 const char *

@@ -88,5 +88,11 @@ typedef struct
  * real-time caller runs this beside its streaming thread. */
 BG_API BgStatus bg_session_estimate (BgSession * session, BgEstimate * estimate);
 
+/* From any thread: makes a bg_session_estimate() running in another thread
+ * return BG_E_CANCELLED promptly (@estimate then not valid), and every later
+ * one until bg_session_uncancel(). */
+BG_API void bg_session_cancel (BgSession * session);
+BG_API void bg_session_uncancel (BgSession * session);
+
 BG_END_DECLS
 #endif

@@ -24,6 +24,7 @@ typedef enum
   BG_E_IO,                      /* file missing or unreadable */
   BG_E_CORRUPT,                 /* file present but malformed */
   BG_E_MISMATCH,                /* file valid but for another image size */
+  BG_E_CANCELLED,               /* stopped by bg_session_cancel() */
 } BgStatus;
 
 /* A short, human-readable sentence for @status; never NULL, static storage. */

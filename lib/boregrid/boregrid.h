@@ -14,5 +14,7 @@
 #include <boregrid/bg-session.h>
 #include <boregrid/bg-grid.h>
 #include <boregrid/bg-calibration.h>
+#include <boregrid/bg-lens.h>
+#include <boregrid/bg-track.h>
 
 #endif

@@ -1,0 +1,69 @@
+/* boregrid: following the image scale between stations, frame by frame,
+ * and the distance from a continuous approach.
+ * Not thread-safe: one thread owns a tracker (or an approach) at a time.
+ * SPDX-License-Identifier: LGPL-2.1-or-later */
+#ifndef BG_TRACK_H
+#define BG_TRACK_H
+
+#include <boregrid/bg-image.h>
+
+BG_BEGIN_DECLS
+
+typedef struct
+{
+  int max_side;                 /* align on planes downscaled to this, px (~200) */
+  double rekey_scale;           /* take a new keyframe once |s/s_key - 1| exceeds this (0.08) */
+  double min_correlation;       /* below this the frame is not aligned: lost */
+} BgTrackParams;
+
+BG_API void bg_track_params_init (BgTrackParams * params);
+
+typedef struct
+{
+  int locked;                   /* 1: this frame was aligned */
+  double scale;                 /* size in this frame / size at the anchor */
+  double scale_sigma;           /* 1-sigma of scale (keyframe chain included) */
+  double rotation_deg;          /* roll, this frame against the anchor */
+  double tx;                    /* shift, pixels of this frame */
+  double ty;
+  double correlation;           /* of the last alignment, 0..1 */
+  int rekeyed;                  /* this frame became the keyframe */
+} BgTrackResult;
+
+typedef struct BgTracker BgTracker;
+
+/* @params may be NULL for defaults; NULL on invalid params. */
+BG_API BgTracker *bg_tracker_new (const BgTrackParams * params);
+BG_API void bg_tracker_free (BgTracker * tracker);
+/* Makes @plane the anchor (scale 1) and the keyframe: call at a station. */
+BG_API BgStatus bg_tracker_anchor (BgTracker * tracker, const BgPlane * plane);
+/* Aligns @plane (any size; the same size every call) against the keyframe
+ * with a similarity model. BG_OK with @result filled when aligned;
+ * BG_E_NOT_FOUND when not (cut, occlusion, blur, no anchor yet): then
+ * result->locked = 0 and the last good scale is kept in result->scale.
+ * After a loss the tracker re-locks on the next frame that aligns. */
+BG_API BgStatus bg_tracker_update (BgTracker * tracker, const BgPlane * plane,
+    BgTrackResult * result);
+/* Forgets the anchor. */
+BG_API void bg_tracker_reset (BgTracker * tracker);
+
+/* A continuous approach: (position, scale) samples, scale relative to any
+ * common anchor, fitted by the weighted least-squares line of 1/scale
+ * against position (1/s = (D - x) / (D - x_anchor)). */
+typedef struct BgApproach BgApproach;
+
+/* Keeps at most @max_samples (older ones are merged, never unbounded). */
+BG_API BgApproach *bg_approach_new (int max_samples);
+BG_API void bg_approach_free (BgApproach * approach);
+BG_API void bg_approach_reset (BgApproach * approach);
+BG_API BgStatus bg_approach_add (BgApproach * approach, double position_m,
+    double scale, double scale_sigma);
+BG_API int bg_approach_n_samples (const BgApproach * approach);
+/* Distance at the last sample's position and its 1-sigma. BG_E_TOO_FEW,
+ * BG_E_NO_TRAVEL, BG_E_NO_CHANGE (scale change not significant) or
+ * BG_E_DIRECTION when no estimate is possible; outputs untouched then. */
+BG_API BgStatus bg_approach_estimate (const BgApproach * approach,
+    double *distance_m, double *sigma_m);
+
+BG_END_DECLS
+#endif
