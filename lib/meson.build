@@ -12,10 +12,12 @@ bg_headers = files(
   'boregrid/bg-calibration.h',
   'boregrid/bg-lens.h',
   'boregrid/bg-track.h',
+  'boregrid/bg-text.h',
 )
 
 bg_sources = files(
   'status.c',
+  'text.c',
   'optics.c',
   'stations.c',
   'grid.c',

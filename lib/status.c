@@ -20,8 +20,8 @@ static const struct
   [BG_E_TOO_FEW] = {"too-few", "fewer than two usable stations"},
   [BG_E_NOT_FOUND] =
       {"not-found", "no reference or usable detail found in the frame"},
-  [BG_E_IO] = {"io", "file missing or unreadable"},
-  [BG_E_CORRUPT] = {"corrupt", "file is malformed"},
+  [BG_E_IO] = {"io", "file missing, unreadable or not a regular file"},
+  [BG_E_CORRUPT] = {"corrupt", "file is malformed or truncated"},
   [BG_E_MISMATCH] = {"mismatch", "file was made for another image size"},
   [BG_E_CANCELLED] = {"cancelled", "the estimate was cancelled"},
 };

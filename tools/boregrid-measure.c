@@ -6,7 +6,6 @@
  *
  * Prints one JSON object; exit 0 on a valid estimate, 1 when no estimate is
  * possible, 2 on bad arguments or unreadable files. */
-#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -16,6 +15,7 @@
 
 #include <boregrid/boregrid.h>
 
+#include "json-out.h"
 #include "overlay-png.h"
 
 enum
@@ -78,13 +78,10 @@ static gboolean
 parse_shot (const char *arg, Shot * shot)
 {
   const char *at = strrchr (arg, '@');
-  char *end;
 
-  if (at == NULL || at == arg || at[1] == '\0')
-    return FALSE;
-  errno = 0;
-  shot->travel_m = g_ascii_strtod (at + 1, &end);
-  if (errno != 0 || *end != '\0' || !isfinite (shot->travel_m))
+  if (at == NULL || at == arg || bg_parse_double (at + 1,
+          &shot->travel_m) != BG_OK
+      || fabs (shot->travel_m) > BG_POSITION_MAX_M)
     return FALSE;
   shot->path = g_strndup (arg, at - arg);
   return TRUE;
@@ -105,7 +102,6 @@ print_result (const BgEstimate * e, const BgSession * session,
     const Shot * shots, int n_shots)
 {
   JsonBuilder *b = json_builder_new ();
-  JsonGenerator *gen;
   JsonNode *root;
   char *text;
   int i;
@@ -167,14 +163,10 @@ print_result (const BgEstimate * e, const BgSession * session,
   json_builder_end_object (b);
 
   root = json_builder_get_root (b);
-  gen = json_generator_new ();
-  json_generator_set_root (gen, root);
-  json_generator_set_pretty (gen, TRUE);
-  text = json_generator_to_data (gen, NULL);
+  text = bg_json_to_text (root);
   puts (text);
   g_free (text);
   json_node_unref (root);
-  g_object_unref (gen);
   g_object_unref (b);
 }
 
@@ -264,17 +256,30 @@ main (int argc, char **argv)
         opt_method);
     goto out;
   }
-  if (!isfinite (opt_focal) || opt_focal < 0 || !isfinite (opt_reference)
-      || opt_reference < 0 || !isfinite (opt_grid) || opt_grid <= 0) {
-    ret = usage_error ("--focal-px and --reference-mm must be >= 0, "
-        "--grid-mm > 0");
+  /* 0 means "not given"; anything else must be physical. */
+  if (!(opt_focal == 0 || (opt_focal >= BG_FOCAL_MIN_PX
+              && opt_focal <= BG_FOCAL_MAX_PX))) {
+    ret = usage_error ("--focal-px must lie in [%g, %g] pixels",
+        BG_FOCAL_MIN_PX, BG_FOCAL_MAX_PX);
+    goto out;
+  }
+  if (!(opt_reference == 0 || (opt_reference >= BG_SIZE_MIN_MM
+              && opt_reference <= BG_SIZE_MAX_MM))) {
+    ret = usage_error ("--reference-mm must lie in [%g, %g] mm",
+        BG_SIZE_MIN_MM, BG_SIZE_MAX_MM);
+    goto out;
+  }
+  if (!(opt_grid >= BG_SIZE_MIN_MM && opt_grid <= BG_SIZE_MAX_MM)) {
+    ret = usage_error ("--grid-mm must lie in [%g, %g] mm", BG_SIZE_MIN_MM,
+        BG_SIZE_MAX_MM);
     goto out;
   }
 
   shots = g_new0 (Shot, n_shots);
   for (i = 0; i < n_shots; i++) {
     if (!parse_shot (argv[i + 1], &shots[i])) {
-      ret = usage_error ("'%s' is not IMAGE@TRAVEL_M", argv[i + 1]);
+      ret = usage_error ("'%s' is not IMAGE@TRAVEL_M (travel in metres, "
+          "at most %g in magnitude)", argv[i + 1], BG_POSITION_MAX_M);
       goto out;
     }
   }

@@ -1,5 +1,5 @@
 boregrid_measure = executable('boregrid-measure',
-  'boregrid-measure.c', 'overlay-png.c',
+  'boregrid-measure.c', 'overlay-png.c', 'json-out.c',
   dependencies : [boregrid_dep, glib_dep, json_dep, cairo_dep, math_dep],
   install : true,
 )

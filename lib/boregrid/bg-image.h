@@ -34,7 +34,8 @@ BG_API BgStatus bg_plane_check (const BgPlane * plane);
 typedef struct BgImage BgImage;
 
 /* Loads @path as 8-bit grey. Returns NULL and sets *@status (if non-NULL)
- * to BG_E_IO or BG_E_CORRUPT on failure. */
+ * to BG_E_IO (missing, not a regular file, over 256 MiB) or BG_E_CORRUPT
+ * (does not decode, or a JPEG or PNG cut short) on failure. */
 BG_API BgImage *bg_image_load_gray (const char *path, BgStatus * status);
 BG_API void bg_image_free (BgImage * image);
 /* The image as a plane; valid while the image lives. */

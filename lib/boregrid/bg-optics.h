@@ -9,6 +9,15 @@
 
 BG_BEGIN_DECLS
 
+/* Physical ranges: an insertion position beyond a kilometre, a focal
+ * length under a pixel or over a million, or a real size under 10 um or
+ * over 10 m is a typo or a corrupt value, never a measurement. */
+#define BG_POSITION_MAX_M 1000.0
+#define BG_FOCAL_MIN_PX 1.0
+#define BG_FOCAL_MAX_PX 1.0e6
+#define BG_SIZE_MIN_MM 0.01
+#define BG_SIZE_MAX_MM 10000.0
+
 /* Eq. 3: working distance at the first station, d = m / (1 - a/b), from the
  * image size @a_px before and @b_px after moving @travel_m toward the plane.
  * A negative travel (moving away) is allowed: then b < a is expected.

@@ -6,6 +6,7 @@
 
 #include <boregrid/bg-version.h>
 #include <boregrid/bg-status.h>
+#include <boregrid/bg-text.h>
 #include <boregrid/bg-optics.h>
 #include <boregrid/bg-stations.h>
 #include <boregrid/bg-image.h>

@@ -1,6 +1,8 @@
 /* boregrid: planes and grey stills (OpenCV imread behind the C API).
  * SPDX-License-Identifier: LGPL-2.1-or-later */
+#include <algorithm>
 #include <cstdio>
+#include <vector>
 #include <exception>
 #include <new>
 
@@ -33,25 +35,70 @@ fail (BgStatus * status, BgStatus s)
   return nullptr;
 }
 
-/* imread with the status the API promises: BG_E_IO when the file cannot
- * be opened, BG_E_CORRUPT when it opens but does not decode. */
+/* Stills larger than this are refused before they are read. */
+static const off_t MAX_FILE_BYTES = 256 << 20;
+
+/* A JPEG cut short still decodes (libjpeg pads the missing rows with grey
+ * and only warns on stderr), so a damaged frame would be measured as if
+ * whole: its end-of-image marker must follow its last scan. The last
+ * EOI, since an EXIF thumbnail carries an SOI..EOI of its own earlier on. */
+static bool
+jpeg_complete (const std::vector < uchar > &buf)
+{
+  ptrdiff_t last_sos = -1, last_eoi = -1;
+
+  for (size_t i = 0; i + 1 < buf.size (); i++) {
+    if (buf[i] != 0xff)
+      continue;
+    if (buf[i + 1] == 0xda)
+      last_sos = (ptrdiff_t) i;
+    else if (buf[i + 1] == 0xd9)
+      last_eoi = (ptrdiff_t) i;
+  }
+  return last_sos >= 0 && last_eoi > last_sos;
+}
+
+/* A PNG's last chunk is IEND; libpng may hand back the rows it had. */
+static bool
+png_complete (const std::vector < uchar > &buf)
+{
+  static const uchar iend[] = { 'I', 'E', 'N', 'D' };
+  return buf.size () >= 12
+      && std::equal (iend, iend + 4, buf.end () - 8);
+}
+
+/* Reads @path whole (bounded), then decodes from memory, so what is checked
+ * is what is decoded. BG_E_IO when the file cannot be opened or is not a
+ * regular file of sane size, BG_E_CORRUPT when it does not decode or is
+ * truncated. */
 static BgImage *
 load (const char *path, bool color, BgStatus * status)
 {
   if (!path || !*path)
     return fail (status, BG_E_IO);
 
-  /* imread cannot tell "missing" from "not an image": look first. */
+  /* Not a FIFO or a device: those would block or never end. */
   struct stat st;
-  if (stat (path, &st) != 0 || !S_ISREG (st.st_mode))
+  if (stat (path, &st) != 0 || !S_ISREG (st.st_mode)
+      || st.st_size > MAX_FILE_BYTES)
     return fail (status, BG_E_IO);
   FILE *f = std::fopen (path, "rb");
   if (!f)
     return fail (status, BG_E_IO);
-  std::fclose (f);
 
   try {
-    cv::Mat m = cv::imread (path, color ? cv::IMREAD_COLOR :
+    std::vector < uchar > buf ((size_t) st.st_size);
+    size_t got = buf.empty ()? 0 : std::fread (buf.data (), 1, buf.size (), f);
+    std::fclose (f);
+    f = nullptr;
+    if (got != buf.size ())
+      return fail (status, BG_E_IO);
+    bool is_jpeg = buf.size () >= 3 && buf[0] == 0xff && buf[1] == 0xd8;
+    bool is_png = buf.size () >= 8 && buf[0] == 0x89 && buf[1] == 'P';
+    if ((is_jpeg && !jpeg_complete (buf)) || (is_png && !png_complete (buf)))
+      return fail (status, BG_E_CORRUPT);
+
+    cv::Mat m = cv::imdecode (buf, color ? cv::IMREAD_COLOR :
         cv::IMREAD_GRAYSCALE);
     if (m.empty () || m.cols <= 0 || m.rows <= 0
         || m.type () != (color ? CV_8UC3 : CV_8UC1))
@@ -65,9 +112,13 @@ load (const char *path, bool color, BgStatus * status)
       *status = BG_OK;
     return image;
   } catch (const std::bad_alloc &) {
+    if (f)
+      std::fclose (f);
     return fail (status, BG_E_IO);
   } catch (const std::exception &) {
     /* cv::Exception from a decoder choking on a malformed file */
+    if (f)
+      std::fclose (f);
     return fail (status, BG_E_CORRUPT);
   }
 }

@@ -7,3 +7,10 @@ test('tool-calibration', python3,
   args : [files('test-calibration-workflow.py'), boregrid_measure,
     meson.project_source_root() / 'data' / 'sample'],
   suite : 'tools', timeout : 120)
+
+# Bad input to boregrid-measure (issue 14 items 6 and 7): truncated stills,
+# FIFOs, unphysical numbers refused; its JSON always parses.
+test('tool-bad-input', python3,
+  args : [files('test-bad-input.py'), boregrid_measure,
+    meson.project_source_root() / 'data' / 'sample'],
+  suite : 'tools', timeout : 120)
