@@ -3,6 +3,7 @@
 #ifndef BG_IMAGE_H
 #define BG_IMAGE_H
 
+#include <stddef.h>
 #include <stdint.h>
 #include <boregrid/bg-status.h>
 
@@ -38,6 +39,10 @@ typedef struct BgImage BgImage;
  * (does not decode, or a JPEG or PNG cut short) on failure. */
 BG_API BgImage *bg_image_load_gray (const char *path, BgStatus * status);
 BG_API void bg_image_free (BgImage * image);
+/* Decodes @size bytes of an encoded still at @data as 8-bit grey; the
+ * errors of bg_image_load_gray() (BG_E_CORRUPT for empty input). */
+BG_API BgImage *bg_image_decode_gray (const uint8_t * data, size_t size,
+    BgStatus * status);
 /* The image as a plane; valid while the image lives. */
 BG_API BgPlane bg_image_plane (const BgImage * image);
 

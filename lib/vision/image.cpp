@@ -67,32 +67,11 @@ png_complete (const std::vector < uchar > &buf)
       && std::equal (iend, iend + 4, buf.end () - 8);
 }
 
-/* Reads @path whole (bounded), then decodes from memory, so what is checked
- * is what is decoded. BG_E_IO when the file cannot be opened or is not a
- * regular file of sane size, BG_E_CORRUPT when it does not decode or is
- * truncated. */
+/* Decodes @buf, refusing stills cut short. */
 static BgImage *
-load (const char *path, bool color, BgStatus * status)
+decode (const std::vector < uchar > &buf, bool color, BgStatus * status)
 {
-  if (!path || !*path)
-    return fail (status, BG_E_IO);
-
-  /* Not a FIFO or a device: those would block or never end. */
-  struct stat st;
-  if (stat (path, &st) != 0 || !S_ISREG (st.st_mode)
-      || st.st_size > MAX_FILE_BYTES)
-    return fail (status, BG_E_IO);
-  FILE *f = std::fopen (path, "rb");
-  if (!f)
-    return fail (status, BG_E_IO);
-
   try {
-    std::vector < uchar > buf ((size_t) st.st_size);
-    size_t got = buf.empty ()? 0 : std::fread (buf.data (), 1, buf.size (), f);
-    std::fclose (f);
-    f = nullptr;
-    if (got != buf.size ())
-      return fail (status, BG_E_IO);
     bool is_jpeg = buf.size () >= 3 && buf[0] == 0xff && buf[1] == 0xd8;
     bool is_png = buf.size () >= 8 && buf[0] == 0x89 && buf[1] == 'P';
     if ((is_jpeg && !jpeg_complete (buf)) || (is_png && !png_complete (buf)))
@@ -112,14 +91,54 @@ load (const char *path, bool color, BgStatus * status)
       *status = BG_OK;
     return image;
   } catch (const std::bad_alloc &) {
-    if (f)
-      std::fclose (f);
     return fail (status, BG_E_IO);
   } catch (const std::exception &) {
     /* cv::Exception from a decoder choking on a malformed file */
-    if (f)
-      std::fclose (f);
     return fail (status, BG_E_CORRUPT);
+  }
+}
+
+/* Reads @path whole (bounded), then decodes from memory, so what is checked
+ * is what is decoded. BG_E_IO when the file cannot be opened or is not a
+ * regular file of sane size. */
+static BgImage *
+load (const char *path, bool color, BgStatus * status)
+{
+  if (!path || !*path)
+    return fail (status, BG_E_IO);
+
+  /* Not a FIFO or a device: those would block or never end. */
+  struct stat st;
+  if (stat (path, &st) != 0 || !S_ISREG (st.st_mode)
+      || st.st_size > MAX_FILE_BYTES)
+    return fail (status, BG_E_IO);
+  FILE *f = std::fopen (path, "rb");
+  if (!f)
+    return fail (status, BG_E_IO);
+
+  std::vector < uchar > buf;
+  try {
+    buf.resize ((size_t) st.st_size);
+  } catch (const std::bad_alloc &) {
+    std::fclose (f);
+    return fail (status, BG_E_IO);
+  }
+  size_t got = buf.empty ()? 0 : std::fread (buf.data (), 1, buf.size (), f);
+  std::fclose (f);
+  if (got != buf.size ())
+    return fail (status, BG_E_IO);
+  return decode (buf, color, status);
+}
+
+BgImage *
+bg_image_decode_gray (const uint8_t * data, size_t size, BgStatus * status)
+{
+  if (!data || size == 0 || size > (size_t) MAX_FILE_BYTES)
+    return fail (status, BG_E_CORRUPT);
+  try {
+    return decode (std::vector < uchar > (data, data + size), false, status);
+  } catch (const std::bad_alloc &) {
+    return fail (status, BG_E_IO);
   }
 }
 

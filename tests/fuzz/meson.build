@@ -1,0 +1,30 @@
+# Fuzz targets for what a user can feed boregrid: stills, calibration files,
+# typed numbers. Without libFuzzer each target is linked with driver.c, which
+# replays the seed corpus in corpus/TARGET and runs a bounded number of
+# deterministic mutations; the suite runs them (under ASan and UBSan in
+# ./run-tests --sanitize). With clang, -Dfuzzing=enabled builds libFuzzer
+# binaries instead: build/tests/fuzz/fuzz-image tests/fuzz/corpus/image.
+fuzz_iterations = {
+  'fuzz-image' : '20000',
+  'fuzz-calibration' : '5000',
+  'fuzz-numbers' : '50000',
+}
+cc = meson.get_compiler('c')
+libfuzzer = get_option('fuzzing').require(cc.get_id() == 'clang',
+  error_message : 'libFuzzer needs clang').allowed()
+
+foreach t, iterations : fuzz_iterations
+  corpus = meson.current_source_dir() / 'corpus' / t.substring(5)
+  if libfuzzer
+    executable(t, t + '.c',
+      c_args : ['-fsanitize=fuzzer'], link_args : ['-fsanitize=fuzzer'],
+      dependencies : [boregrid_dep, glib_dep, math_dep])
+  else
+    exe = executable(t, [t + '.c', 'driver.c'],
+      dependencies : [boregrid_dep, glib_dep, math_dep])
+    test(t, exe, args : ['--iterations', iterations, corpus],
+      # OpenCV refuses stills over this many pixels before allocating them
+      env : ['CV_IO_MAX_IMAGE_PIXELS=16777216'],
+      suite : 'fuzz', timeout : 600)
+  endif
+endforeach
