@@ -1,6 +1,5 @@
 bg_headers = files(
   'boregrid/boregrid.h',
-  'boregrid/bg-version.h',
   'boregrid/bg-status.h',
   'boregrid/bg-optics.h',
   'boregrid/bg-stations.h',
@@ -16,6 +15,7 @@ bg_headers = files(
 )
 
 bg_sources = files(
+  'version.c',
   'status.c',
   'text.c',
   'optics.c',
@@ -32,6 +32,8 @@ bg_vision_sources = files(
   'vision/features.cpp',
   'vision/align.cpp',
 )
+
+subdir('boregrid')  # the generated bg-version.h
 
 bg_inc = include_directories('.')
 

@@ -7,6 +7,7 @@ synth_dep = declare_dependency(link_with : synth_lib, dependencies : [boregrid_d
 lib_tests = [
   'test-optics',
   'test-text',
+  'test-version',
   'test-stations',
   'test-grid',
   'test-calibration',
