@@ -27,6 +27,7 @@ bg_synth_scene_init (BgSynthScene * s)
   s->plate_level = 220.0;
   s->noise_seed = 1;
   s->supersample = 4;
+  s->gain = 1.0;
 }
 
 int
@@ -389,7 +390,9 @@ scene_check (const BgSynthScene * s)
       || s->n_glare < 0 || s->n_glare > BG_SYNTH_MAX_SHAPES
       || fabs (s->tilt_deg) >= 80.0 || s->texture_octaves < 0
       || (s->texture != 0.0 && !(s->texture_scale_mm > 0.0))
-      || s->noise_sigma < 0.0)
+      || s->noise_sigma < 0.0 || !isfinite (s->gain) || s->gain < 0.0
+      || !isfinite (s->offset) || !(s->vignetting >= 0.0
+          && s->vignetting <= 1.0))
     g_error ("bg_synth_render: nonsensical scene");
 }
 
@@ -406,6 +409,8 @@ bg_synth_render (const BgSynthScene * s)
   GRand *rnd = NULL;
   double spare = 0.0;
   gboolean have_spare = FALSE;
+  double r2_corner = 0.25 * ((double) s->width * s->width
+      + (double) s->height * s->height);
 
   scene_check (s);
   stride = bg_synth_stride (s);
@@ -463,6 +468,11 @@ bg_synth_render (const BgSynthScene * s)
       }
       for (k = 0; k < s->n_glare; k++)
         val = glare_apply (&s->glare[k], val, u, v, ss);
+      if (s->vignetting > 0.0) {
+        double dx = u + 0.5 - 0.5 * w, dy = v + 0.5 - 0.5 * h;
+        val *= 1.0 - s->vignetting * (dx * dx + dy * dy) / r2_corner;
+      }
+      val = s->gain * val + s->offset;
 
       if (rnd) {
         double g;

@@ -105,12 +105,20 @@ typedef struct
   int supersample;              /* samples per axis at a plate's corners and on
                                  * glare rims, 1..16 (straight edges and disc
                                  * rims get their exact pixel coverage) */
+
+  /* Light and exposure, fixed in the image: each pixel's level v becomes
+   * gain * v * (1 - vignetting * (r / r_corner)^2) + offset before the
+   * noise, r from the image centre (defaults 1, 0, 0: unchanged). */
+  double gain;
+  double offset;
+  double vignetting;            /* 0..1: light lost at the corners */
 } BgSynthScene;
 
 /* Defaults: a 1600x1200 frame, focal 1400 px, plane at 0.3 m with medium
  * texture (background 110, amplitude 40, 8 mm cells, 7 octaves), a
  * 27 x 13 mm plate (the paper's reference) at the centre, level 220,
- * no clutter, glare, noise, shift, roll or tilt; supersample 4. */
+ * no clutter, glare, noise, shift, roll or tilt; supersample 4; gain 1,
+ * no offset or vignetting. */
 void bg_synth_scene_init (BgSynthScene * s);
 
 /* Renders @s into a g_malloc'd buffer of stride x height bytes (free with
