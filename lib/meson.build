@@ -21,6 +21,7 @@ bg_sources = files(
   'grid.c',
   'calibration.c',
   'session.c',
+  'approach.c',
 )
 
 # OpenCV stays here, behind the C API of bg-image.h, bg-detect.h and bg-scale.h.

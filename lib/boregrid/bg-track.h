@@ -6,6 +6,7 @@
 #define BG_TRACK_H
 
 #include <boregrid/bg-image.h>
+#include <boregrid/bg-stations.h>
 
 BG_BEGIN_DECLS
 
@@ -24,8 +25,8 @@ typedef struct
   double scale;                 /* size in this frame / size at the anchor */
   double scale_sigma;           /* 1-sigma of scale (keyframe chain included) */
   double rotation_deg;          /* roll, this frame against the anchor */
-  double tx;                    /* shift, pixels of this frame */
-  double ty;
+  double tx;                    /* shift, pixels of this frame: where the */
+  double ty;                    /*   anchor's image centre is, minus the centre */
   double correlation;           /* of the last alignment, 0..1 */
   int rekeyed;                  /* this frame became the keyframe */
 } BgTrackResult;
@@ -35,13 +36,18 @@ typedef struct BgTracker BgTracker;
 /* @params may be NULL for defaults; NULL on invalid params. */
 BG_API BgTracker *bg_tracker_new (const BgTrackParams * params);
 BG_API void bg_tracker_free (BgTracker * tracker);
-/* Makes @plane the anchor (scale 1) and the keyframe: call at a station. */
+/* Makes @plane the anchor (scale 1) and the keyframe: call at a station.
+ * BG_E_INVALID for a bad plane or one under 32 px once downscaled;
+ * BG_E_NOT_FOUND for a plane without detail to align on (flat, black):
+ * then no anchor is set. */
 BG_API BgStatus bg_tracker_anchor (BgTracker * tracker, const BgPlane * plane);
 /* Aligns @plane (any size; the same size every call) against the keyframe
  * with a similarity model. BG_OK with @result filled when aligned;
  * BG_E_NOT_FOUND when not (cut, occlusion, blur, no anchor yet): then
  * result->locked = 0 and the last good scale is kept in result->scale.
- * After a loss the tracker re-locks on the next frame that aligns. */
+ * After a loss the tracker re-locks on the next frame that aligns.
+ * BG_E_INVALID (NULL or unusable plane) and BG_E_MISMATCH (a plane of
+ * another size than the anchor's: anchor again) leave @result untouched. */
 BG_API BgStatus bg_tracker_update (BgTracker * tracker, const BgPlane * plane,
     BgTrackResult * result);
 /* Forgets the anchor. */
@@ -64,6 +70,13 @@ BG_API int bg_approach_n_samples (const BgApproach * approach);
  * BG_E_DIRECTION when no estimate is possible; outputs untouched then. */
 BG_API BgStatus bg_approach_estimate (const BgApproach * approach,
     double *distance_m, double *sigma_m);
+/* The whole fit (distances at the first and last samples, chi2,
+ * short_travel, ...) of the samples so far; same errors. */
+BG_API BgStatus bg_approach_fit (const BgApproach * approach, BgFit * fit);
+/* Re-expresses every sample relative to a new anchor whose scale was
+ * @factor relative to the old one (s -> s / factor, sigma likewise): call
+ * it when the tracker is re-anchored at a station, to keep the samples. */
+BG_API BgStatus bg_approach_rebase (BgApproach * approach, double factor);
 
 BG_END_DECLS
 #endif
