@@ -435,6 +435,9 @@ row_span (const Level & L, const cv::Matx33d & W, int y, int *i0, int *i1)
     lo = std::max (lo, u + eps);
     hi = std::min (hi, v - eps);
   }
+  /* lo >= m and hi <= w - 1 - m when they meet: no overflow below */
+  if (!(lo <= hi))
+    return false;
   *i0 = (int) std::ceil (lo);
   *i1 = (int) std::floor (hi);
   return *i0 <= *i1;
