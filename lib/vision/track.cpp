@@ -36,6 +36,7 @@
  * (level pixels), or after MAX_ITER steps. */
 #define STEP_DONE 0.005
 #define MAX_ITER 12
+#define FWD_ITER 3
 /* A last step larger than this (level-0 px) did not converge. */
 #define STEP_FAIL 0.1
 /* Of the keyframe's region, at least this fraction must overlap. */
@@ -45,8 +46,9 @@
 #define REKEY_OVERLAP 0.75
 #define REKEY_ROLL_DEG 10.0
 #define REKEY_SHIFT 0.12
-/* Relative 1-sigma floor of one alignment: bilinear resampling of a
- * 200 px plane (measured bias on synthetic frames, see tests). */
+/* Relative 1-sigma floor of one alignment: the sandwich sees only the
+ * noise; on noiseless synthetic frames what remains of the resampling
+ * bias of a 160-200 px plane is within 8e-5 (see forward_refine). */
 #define REL_FLOOR 4e-5
 /* A frame whose scale moves more than this from the last one is a false
  * lock (scopes do not travel 10 % of the distance in a frame). */
@@ -242,7 +244,7 @@ setup (BgTracker * t, int w, int h)
   t->pc_out.create (t->dft_size, CV_32F);
   t->bw = (w0 + BLOCK - 1) / BLOCK;
   t->bh = (h0 + BLOCK - 1) / BLOCK;
-  t->blk.assign ((size_t) t->bw * t->bh * 3, 0.0);
+  t->blk.assign ((size_t) t->bw * t->bh * 6, 0.0);
   t->spans.assign ((size_t) 2 * h0, 0);
   t->scratch.create (h0, w0, CV_32F);
   return true;
@@ -443,15 +445,11 @@ row_span (const Level & L, const cv::Matx33d & W, int y, int *i0, int *i1)
   return *i0 <= *i1;
 }
 
-/* One Gauss-Newton pass over level @L with the warp @W (level units):
- * the normal equations of the overlap from the prefix sums, then one
- * bilinear pass for the sums that need the frame. With @sigma (level 0),
- * also the per-block sums for the sandwich sigma of the scale, along
- * v = H^-1 c (c picks the scale, -(p0 + p4) / 2, of an increment); the
- * Hessian is known before the pixels, so this costs no second pass. */
+/* One inverse compositional pass over level @L with the warp @W (level
+ * units): the normal equations of the overlap from the prefix sums, then
+ * one bilinear pass for the sums that need the frame. */
 static bool
-gn_pass (BgTracker * t, const Level & L, const cv::Matx33d & W, Pass & P,
-    bool sigma)
+gn_pass (BgTracker * t, const Level & L, const cv::Matx33d & W, Pass & P)
 {
   P.n = P.si = P.sii = P.sit = P.st = P.stt = 0;
   P.H = Mat6::zeros ();
@@ -530,14 +528,6 @@ gn_pass (BgTracker * t, const Level & L, const cv::Matx33d & W, Pass & P,
     for (int j = 0; j < i; j++)
       H (i, j) = H (j, i);
 
-  Vec6 v = Vec6::all (0);
-  if (sigma) {
-    Vec6 c (0.5, 0, 0, 0, 0.5, 0);
-    if (!cv::solve (H, c, v, cv::DECOMP_CHOLESKY))
-      return false;
-    std::fill (t->blk.begin (), t->blk.end (), 0.0);
-  }
-
   const float *F = L.F.ptr < float >(0);
   size_t fs = L.F.step1 ();
   for (int y = L.m; y < L.h - L.m; y++) {
@@ -553,12 +543,6 @@ gn_pass (BgTracker * t, const Level & L, const cv::Matx33d & W, Pass & P,
     float dxx = (float) W (0, 0), dyx = (float) W (1, 0);
     float fx = (float) px, fy = (float) py;
     float si = 0, sii = 0, sit = 0, p1 = 0, p2 = 0, p3 = 0, p4 = 0;
-    /* vJ = gx (v0 X + v1 Y + v2) + gy (v3 X + v4 Y + v5) */
-    float ux = (float) v[0], uc = (float) (v[1] * Y + v[2]);
-    float wx = (float) v[3], wc = (float) (v[4] * Y + v[5]);
-    double *brow = sigma ? &t->blk[(size_t) (y / BLOCK) * t->bw * 3] : nullptr;
-    float bs[3] = { 0, 0, 0 };
-    int bnext = (i0 / BLOCK + 1) * BLOCK;
     for (int i = i0; i <= i1; i++) {
       int ix = (int) fx, iy = (int) fy;
       float ax = fx - ix, ay = fy - iy;
@@ -577,20 +561,6 @@ gn_pass (BgTracker * t, const Level & L, const cv::Matx33d & W, Pass & P,
       p4 += hI;
       fx += dxx;
       fy += dyx;
-      if (sigma) {
-        float vj = gx[i] * (ux * X + uc) + gy[i] * (wx * X + wc);
-        bs[0] += vj * I;
-        bs[1] += vj;
-        bs[2] += vj * T[i];
-        if (i + 1 == bnext || i == i1) {
-          double *b = brow + (i / BLOCK) * 3;
-          b[0] += bs[0];
-          b[1] += bs[1];
-          b[2] += bs[2];
-          bs[0] = bs[1] = bs[2] = 0;
-          bnext += BLOCK;
-        }
-      }
     }
     P.si += si;
     P.sii += sii;
@@ -621,6 +591,7 @@ from_level (const cv::Matx33d & W, const Level & L)
 
 struct Fit
 {
+  double alpha, beta;           /* photometric fit of the last pass */
   double corr;
   double rel_var;               /* of the scale of this alignment */
   double overlap;
@@ -636,12 +607,11 @@ align_level (BgTracker * t, int l, cv::Matx33d & W, Fit & fit)
   cv::Matx33d Wl = to_level (W, L);
   double rx = L.w / 2.0 - L.m, ry = L.h / 2.0 - L.m;
   Pass P;
-  bool sig = l == 0;
 
   fit.ok = false;
   fit.last_step = INFINITY;
   for (int it = 0; it < MAX_ITER; it++) {
-    if (!gn_pass (t, L, Wl, P, sig))
+    if (!gn_pass (t, L, Wl, P))
       return false;
     if (P.n < MIN_OVERLAP * L.n_region)
       return false;
@@ -650,6 +620,8 @@ align_level (BgTracker * t, int l, cv::Matx33d & W, Fit & fit)
     if (!(vi > 0 && vt > 0))
       return false;
     double alpha = cov / vi, beta = (P.st - alpha * P.si) / P.n;
+    fit.alpha = alpha;
+    fit.beta = beta;
     fit.corr = cov / std::sqrt (vi * vt);
     fit.overlap = P.n / L.n_region;
     if (!(fit.corr > 0))
@@ -658,14 +630,6 @@ align_level (BgTracker * t, int l, cv::Matx33d & W, Fit & fit)
     Vec6 dp;
     if (!cv::solve (P.H, b, dp, cv::DECOMP_CHOLESKY))
       return false;
-    if (sig) {
-      double var = 0;
-      for (size_t q = 0; q < t->blk.size (); q += 3) {
-        double e = alpha * t->blk[q] + beta * t->blk[q + 1] - t->blk[q + 2];
-        var += e * e;
-      }
-      fit.rel_var = var;
-    }
     cv::Matx33d D (1 + dp[0], dp[1], dp[2], dp[3], 1 + dp[4], dp[5], 0, 0,
         1);
     cv::Matx33d Di;
@@ -688,6 +652,182 @@ align_level (BgTracker * t, int l, cv::Matx33d & W, Fit & fit)
   }
   W = from_level (Wl, L);
   fit.ok = true;
+  return true;
+}
+
+/* Forward-additive Gauss-Newton steps on level 0 from the inverse
+ * compositional solution @W. The inverse compositional fixed point uses
+ * the keyframe's gradient, which on a 200 px plane is biased by up to
+ * 5e-4 in scale within about 1 px of displacement at the region's edge
+ * (that is, within 1.3 % of scale of each keyframe: measured on
+ * synthetic frames, it behaves like a cubic interpolant of the frame);
+ * the minimum of the bilinear residual itself is not (< 7e-5). Its
+ * Jacobian needs the frame's gradient at the warped points, so its
+ * Hessian is summed per pass: dearer, hence only the last steps. The
+ * last pass also gives the sandwich sigma of the scale. */
+static bool
+forward_refine (BgTracker * t, cv::Matx33d & W, Fit & fit)
+{
+  const Level & L = t->lv[0];
+  double rx = L.w / 2.0 - L.m, ry = L.h / 2.0 - L.m;
+  const float *F = L.F.ptr < float >(0);
+  size_t fs = L.F.step1 ();
+
+  for (int it = 0; it < FWD_ITER; it++) {
+    double alpha = fit.alpha, beta = fit.beta;
+    Mat6 H = Mat6::zeros ();
+    Vec6 b = Vec6::all (0);
+    double n = 0, si = 0, sii = 0, sit = 0, st = 0, stt = 0;
+    std::fill (t->blk.begin (), t->blk.end (), 0.0);
+    for (int y = L.m; y < L.h - L.m; y++) {
+      int i0, i1;
+      if (!row_span (L, W, y, &i0, &i1))
+        continue;
+      double Y = y - L.cy;
+      const float *T = L.T.ptr < float >(y);
+      double X0 = i0 - L.cx;
+      float fx = (float) (W (0, 0) * X0 + W (0, 1) * Y + W (0, 2) + L.cx);
+      float fy = (float) (W (1, 0) * X0 + W (1, 1) * Y + W (1, 2) + L.cy);
+      float dxx = (float) W (0, 0), dyx = (float) W (1, 0);
+      float fa = (float) alpha, fb = (float) beta;
+      /* per row: Ix^2, Ix Iy, Iy^2 times X^2, X, 1; Ix e, Iy e times X, 1 */
+      float h[9] = { 0 }, g[4] = { 0 }, gb[4] = { 0 };
+      float ssi = 0, ssii = 0, ssit = 0, sst = 0, sstt = 0;
+      double *brow = &t->blk[(size_t) (y / BLOCK) * t->bw * 6];
+      int bnext = (i0 / BLOCK + 1) * BLOCK;
+      for (int i = i0; i <= i1; i++) {
+        int ix = (int) fx, iy = (int) fy;
+        float ax = fx - ix, ay = fy - iy;
+        const float *f0 = F + iy * fs + ix, *f1 = f0 + fs;
+        float d0 = f0[1] - f0[0], d1 = f1[1] - f1[0];
+        float top = f0[0] + ax * d0, bot = f1[0] + ax * d1;
+        float I = top + ay * (bot - top);
+        float Ix = d0 + ay * (d1 - d0), Iy = bot - top;
+        float X = (float) (i - L.cx), X2 = X * X;
+        float e = fa * I + fb - T[i];
+        float xx = Ix * Ix, xy = Ix * Iy, yy = Iy * Iy;
+        h[0] += xx * X2;
+        h[1] += xx * X;
+        h[2] += xx;
+        h[3] += xy * X2;
+        h[4] += xy * X;
+        h[5] += xy;
+        h[6] += yy * X2;
+        h[7] += yy * X;
+        h[8] += yy;
+        float ge = Ix * e, he = Iy * e;
+        gb[0] += ge * X;
+        gb[1] += ge;
+        gb[2] += he * X;
+        gb[3] += he;
+        ssi += I;
+        ssii += I * I;
+        ssit += I * T[i];
+        sst += T[i];
+        sstt += T[i] * T[i];
+        if (i + 1 == bnext || i == i1) {
+          double *bk = brow + (i / BLOCK) * 6;
+          bk[0] += gb[0];
+          bk[1] += Y * gb[1];
+          bk[2] += gb[1];
+          bk[3] += gb[2];
+          bk[4] += Y * gb[3];
+          bk[5] += gb[3];
+          for (int q = 0; q < 4; q++) {
+            g[q] += gb[q];
+            gb[q] = 0;
+          }
+          bnext += BLOCK;
+        }
+        fx += dxx;
+        fy += dyx;
+      }
+      /* J = [Ix X, Ix Y, Ix, Iy X, Iy Y, Iy] */
+      double Y2 = Y * Y;
+      H (0, 0) += h[0];
+      H (0, 1) += Y * h[1];
+      H (0, 2) += h[1];
+      H (0, 3) += h[3];
+      H (0, 4) += Y * h[4];
+      H (0, 5) += h[4];
+      H (1, 1) += Y2 * h[2];
+      H (1, 2) += Y * h[2];
+      H (1, 3) += Y * h[4];
+      H (1, 4) += Y2 * h[5];
+      H (1, 5) += Y * h[5];
+      H (2, 2) += h[2];
+      H (2, 3) += h[4];
+      H (2, 4) += Y * h[5];
+      H (2, 5) += h[5];
+      H (3, 3) += h[6];
+      H (3, 4) += Y * h[7];
+      H (3, 5) += h[7];
+      H (4, 4) += Y2 * h[8];
+      H (4, 5) += Y * h[8];
+      H (5, 5) += h[8];
+      b += Vec6 (g[0], Y * g[1], g[1], g[2], Y * g[3], g[3]);
+      n += i1 - i0 + 1;
+      si += ssi;
+      sii += ssii;
+      sit += ssit;
+      st += sst;
+      stt += sstt;
+    }
+    if (n < MIN_OVERLAP * L.n_region)
+      return false;
+    for (int i = 0; i < 6; i++)
+      for (int j = 0; j < i; j++)
+        H (i, j) = H (j, i);
+    double vi = sii - si * si / n, vt = stt - st * st / n;
+    double cov = sit - si * st / n;
+    if (!(vi > 0 && vt > 0) || !(cov > 0))
+      return false;
+    fit.corr = cov / std::sqrt (vi * vt);
+    fit.overlap = n / L.n_region;
+
+    /* min |alpha (I + J dp) + beta - T|^2: dp = -H^-1 b / alpha */
+    Vec6 dp;
+    if (!cv::solve (H, b, dp, cv::DECOMP_CHOLESKY))
+      return false;
+    dp *= -1.0 / alpha;
+    /* sandwich sigma of the scale, sqrt det A: along c = d (s / s0) / dA */
+    double det = W (0, 0) * W (1, 1) - W (0, 1) * W (1, 0);
+    Vec6 c (W (1, 1), -W (1, 0), 0, -W (0, 1), W (0, 0), 0);
+    c *= 0.5 / det;
+    Vec6 v;
+    if (!cv::solve (H, c, v, cv::DECOMP_CHOLESKY))
+      return false;
+    double var = 0;
+    for (size_t q = 0; q < t->blk.size (); q += 6) {
+      double e = 0;
+      for (int k = 0; k < 6; k++)
+        e += v[k] * t->blk[q + k];
+      var += e * e;
+    }
+    fit.rel_var = var / (alpha * alpha);
+
+    W (0, 0) += dp[0];
+    W (0, 1) += dp[1];
+    W (0, 2) += dp[2];
+    W (1, 0) += dp[3];
+    W (1, 1) += dp[4];
+    W (1, 2) += dp[5];
+    double step = (std::fabs (dp[0]) + std::fabs (dp[3])) * rx
+        + (std::fabs (dp[1]) + std::fabs (dp[4])) * ry
+        + std::fabs (dp[2]) + std::fabs (dp[5]);
+    fit.last_step = step;
+    if (!std::isfinite (step))
+      return false;
+    /* refit gain and offset for the next pass */
+    fit.alpha = cov / vi;
+    fit.beta = (st - fit.alpha * si) / n;
+#ifdef BG_TRACK_DEBUG
+    fprintf (stderr, "  FWD it %d step %.5f corr %.4f s %.6f sig %.2e\n", it,
+        step, fit.corr, warp_scale (W), std::sqrt (fit.rel_var));
+#endif
+    if (step < STEP_DONE)
+      break;
+  }
   return true;
 }
 
@@ -772,6 +912,8 @@ align (BgTracker * t, cv::Matx33d & W, Fit & fit)
   }
   if (!align_level (t, 0, W, fit))
     return false;
+  if (!forward_refine (t, W, fit))
+    return false;
   return fit.last_step <= STEP_FAIL;
 }
 
@@ -841,7 +983,7 @@ bg_tracker_update (BgTracker * t, const BgPlane * plane,
       return lost (t, result, 0.0);
     frame_levels (t, t->sigma_hp * s_pred);
 
-    Fit fit = { 0, 0, 0, 0, false };
+    Fit fit = Fit ();
     bool ok = align (t, W, fit) && fit.corr >= t->p.min_correlation;
     if (!ok && t->n_good == 0) {
       /* after a loss: also from the keyframe itself */
@@ -849,7 +991,7 @@ bg_tracker_update (BgTracker * t, const BgPlane * plane,
       if (std::fabs (s_pred - 1.0) > 1e-3) {
         frame_levels (t, t->sigma_hp);
       }
-      Fit f2 = { 0, 0, 0, 0, false };
+      Fit f2 = Fit ();
       if (align (t, W2, f2) && f2.corr >= t->p.min_correlation) {
         W = W2;
         fit = f2;
