@@ -23,6 +23,7 @@ bg_sources = files(
   'grid.c',
   'calibration.c',
   'session.c',
+  'approach.c',
 )
 
 # OpenCV stays here, behind the C API of bg-image.h, bg-detect.h and bg-scale.h.
@@ -31,6 +32,7 @@ bg_vision_sources = files(
   'vision/detect.cpp',
   'vision/features.cpp',
   'vision/align.cpp',
+  'vision/track.cpp',
 )
 
 subdir('boregrid')  # the generated bg-version.h
