@@ -65,6 +65,7 @@ subdir('tools')
 subdir('data')
 if get_option('tests').allowed()
   subdir('tests')
+  subdir('bench')
 endif
 if get_option('examples').allowed()
   subdir('examples')

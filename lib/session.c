@@ -2,37 +2,52 @@
  * SPDX-License-Identifier: LGPL-2.1-or-later
  *
  * A station is the scope at one insertion position. Each keeps the contour
- * sizes of its frames (combined by the median) and copies of its last few
- * frames for the feature estimator, whose features are extracted lazily at
- * estimate time and cached: adding a frame stays as cheap as one contour
- * detection plus a copy. */
+ * sizes of its frames (combined by the median) and one frame, its last,
+ * reduced to the plane the feature estimator works on; its features are
+ * extracted lazily at estimate time, and its scale against station 0 is
+ * cached, so each estimate measures only the stations new since the last
+ * one. Stations and frames held are bounded (MAX_STATIONS,
+ * MAX_FRAMES_HELD): memory stays flat over any number of frames. */
 #include <math.h>
 #include <string.h>
 #include <glib.h>
 
 #include "boregrid/boregrid.h"
 
-/* Frames per station kept for feature matching: several pairs give a median
- * scale robust to one bad match, and bound the memory. */
-#define STATION_FRAMES 3
+/* A station keeps one frame, its last (the most settled), reduced by an
+ * integer factor to at most this long side: the plane both the keypoints
+ * (BgFeatureParams.max_side, 800 by default) and the finest alignment level
+ * work on, so nothing is lost, at a quarter of a full frame's memory. */
+#define KEPT_SIDE 800
 /* Feature matches with fewer inliers than this are not trusted in AUTO. */
 #define AUTO_MIN_INLIERS 20
 /* Relative sigma floor of an alignment seeded by references (see auto_pair). */
 #define CONTOUR_ALIGN_FLOOR 1e-3
 /* Positions closer than this (1 um) are the same station. */
 #define SAME_POSITION_M 1e-6
+/* Stations kept: beyond, the middle station whose neighbours are closest
+ * is dropped (the first and the last, which carry the fit's lever arm,
+ * always stay), so a session over any number of stations has a bounded
+ * size and a bounded estimate time. */
+#define MAX_STATIONS 64
+/* Stations that may hold a frame at once: the first (every scale is taken
+ * against it), the last two (the FEATURES estimator chains through the
+ * previous one) and any not yet measured by an estimate. Beyond, the
+ * oldest unmeasured one gives its frame up and is left out of the feature
+ * estimates (its contour sizes still count). */
+#define MAX_FRAMES_HELD 8
+/* Contour sizes kept per station (the last ones): the median of more adds
+ * nothing but time and memory at a station held for hours. */
+#define MAX_SIZES 256
+/* A distance whose 1-sigma exceeds 1/NO_CHANGE_SIGMAS of itself comes from
+ * a scale change within that many sigma of none: a static scene (#14).
+ * At 5 an honest sigma lets one static pair in a million through, and one
+ * underestimated twofold still is refused; a distance refused here would
+ * have been 20 times less precise than the 1 % target anyway. */
+#define NO_CHANGE_SIGMAS 5.0
 
-typedef struct
-{
-  guint8 *data;                 /* packed, stride = width */
-  BgFeatures *features;         /* lazily extracted */
-  BgReference ref;              /* this frame's reference, if has_ref */
-  int has_ref;
-} Frame;
-
-/* A station's scale against station 0 by AUTO (features or contour, then
- * direct alignment), kept while neither station's frames change: the
- * alignment costs a fraction of a second per pair. */
+/* A station's scale against station 0 by one estimator, kept while neither
+ * station's frame changes: the alignment costs tens of ms per pair. */
 typedef struct
 {
   guint gen;                    /* this station's generation it was made at */
@@ -49,22 +64,32 @@ typedef struct
 {
   double position_m;
   int frames;
-  GArray *sizes;                /* long_px of every frame with a reference */
-  Frame kept[STATION_FRAMES];   /* ring of the last frames */
-  int n_kept;
-  int next_kept;
+  GArray *sizes;                /* long_px of the last frames with a reference */
+  guint next_size;              /* ring position once sizes is full */
+  int reference_frames;
+  /* the kept frame, reduced (KEPT_SIDE); NULL once given up */
+  guint8 *plane;
+  BgFeatures *features;         /* of plane, lazily extracted */
+  BgReference ref;              /* the kept frame's reference, full-frame
+                                 * coordinates, if has_ref */
+  int has_ref;
   double scale;                 /* vs station 0, as last estimated; 0 unknown */
-  guint gen;                    /* bumped whenever a kept frame changes */
-  ScaleCache cache;
+  guint gen;                    /* bumped whenever the kept frame changes */
+  ScaleCache auto_cache;
+  ScaleCache feature_cache;
 } Station;
 
 struct BgSession
 {
   BgSessionConfig config;
   GPtrArray *stations;
-  int width;
+  int width;                    /* of the frames given */
   int height;
+  int reduce;                   /* integer reduction of the kept planes */
+  int kept_width;
+  int kept_height;
   double calibrated_focal_px;
+  guint64 stations_dropped;
   gint cancelled;               /* atomic: bg_session_cancel() */
 };
 
@@ -92,16 +117,18 @@ config_valid (const BgSessionConfig * c)
 }
 
 static void
+station_release_frame (Station * st)
+{
+  g_clear_pointer (&st->plane, g_free);
+  g_clear_pointer (&st->features, bg_features_free);
+}
+
+static void
 station_free (gpointer p)
 {
   Station *st = p;
-  int i;
 
-  for (i = 0; i < STATION_FRAMES; i++) {
-    g_free (st->kept[i].data);
-    if (st->kept[i].features)
-      bg_features_free (st->kept[i].features);
-  }
+  station_release_frame (st);
   g_array_unref (st->sizes);
   g_free (st);
 }
@@ -140,6 +167,7 @@ bg_session_reset (BgSession * session)
   g_return_if_fail (session != NULL);
   g_ptr_array_set_size (session->stations, 0);
   session->width = session->height = 0;
+  session->stations_dropped = 0;
 }
 
 BgStatus
@@ -179,28 +207,99 @@ station_new (double position_m)
   return st;
 }
 
+/* The one place a frame enters the session's memory: reduced by the
+ * session's integer factor, each output pixel the rounded mean of its
+ * k x k block (as INTER_AREA does). A lens model would undistort here. */
 static void
-station_keep_frame (Station * st, const BgPlane * plane,
+take_plane (const BgSession * s, const BgPlane * plane, guint8 * out)
+{
+  int k = s->reduce, w = s->kept_width, h = s->kept_height, x, y, i, j;
+  guint sum, half = (guint) (k * k) / 2;
+
+  if (k == 1) {
+    for (y = 0; y < h; y++)
+      memcpy (out + (gsize) y * w, plane->data + (gsize) y * plane->stride, w);
+    return;
+  }
+  for (y = 0; y < h; y++) {
+    const guint8 *row = plane->data + (gsize) y * k * plane->stride;
+    guint8 *o = out + (gsize) y * w;
+
+    for (x = 0; x < w; x++) {
+      sum = 0;
+      for (j = 0; j < k; j++) {
+        const guint8 *p = row + (gsize) j * plane->stride + (gsize) x * k;
+        for (i = 0; i < k; i++)
+          sum += p[i];
+      }
+      o[x] = (sum + half) / (k * k);
+    }
+  }
+}
+
+static void
+station_keep_frame (BgSession * s, Station * st, const BgPlane * plane,
     const BgReference * ref)
 {
-  Frame *f = &st->kept[st->next_kept];
-  int y;
-
-  if (f->data == NULL)
-    f->data = g_malloc ((gsize) plane->width * plane->height);
-  for (y = 0; y < plane->height; y++)
-    memcpy (f->data + (gsize) y * plane->width,
-        plane->data + (gsize) y * plane->stride, plane->width);
-  if (f->features) {
-    bg_features_free (f->features);
-    f->features = NULL;
-  }
-  f->has_ref = ref != NULL;
+  if (st->plane == NULL)
+    st->plane = g_malloc ((gsize) s->kept_width * s->kept_height);
+  take_plane (s, plane, st->plane);
+  g_clear_pointer (&st->features, bg_features_free);
+  st->has_ref = ref != NULL;
   if (ref)
-    f->ref = *ref;
+    st->ref = *ref;
   st->gen++;
-  st->next_kept = (st->next_kept + 1) % STATION_FRAMES;
-  st->n_kept = MIN (st->n_kept + 1, STATION_FRAMES);
+}
+
+static void
+station_add_size (Station * st, double long_px)
+{
+  if (st->sizes->len < MAX_SIZES)
+    g_array_append_val (st->sizes, long_px);
+  else {
+    g_array_index (st->sizes, double, st->next_size) = long_px;
+    st->next_size = (st->next_size + 1) % MAX_SIZES;
+  }
+  st->reference_frames++;
+}
+
+static int
+frames_held (const BgSession * s)
+{
+  guint i;
+  int n = 0;
+
+  for (i = 0; i < s->stations->len; i++)
+    n += ((Station *) g_ptr_array_index (s->stations, i))->plane != NULL;
+  return n;
+}
+
+/* Bounds what the session holds before a new station joins: see
+ * MAX_STATIONS and MAX_FRAMES_HELD. */
+static void
+make_room (BgSession * s)
+{
+  guint n = s->stations->len, i, drop = 0;
+  double best = INFINITY;
+
+  if (n >= MAX_STATIONS) {
+    for (i = 1; i + 1 < n; i++) {
+      Station *l = g_ptr_array_index (s->stations, i - 1);
+      Station *r = g_ptr_array_index (s->stations, i + 1);
+      double gap = fabs (r->position_m - l->position_m);
+
+      if (gap < best) {
+        best = gap;
+        drop = i;
+      }
+    }
+    g_ptr_array_remove_index (s->stations, drop);
+    s->stations_dropped++;
+    n--;
+  }
+  /* the newcomer will hold one more */
+  for (i = 1; i + 1 < n && frames_held (s) >= MAX_FRAMES_HELD; i++)
+    station_release_frame (g_ptr_array_index (s->stations, i));
 }
 
 BgStatus
@@ -224,21 +323,29 @@ bg_session_add_frame (BgSession * session, const BgPlane * plane,
     if (fabs (st->position_m - position_m) > SAME_POSITION_M)
       st = NULL;
   }
+  if (session->stations->len == 0) {
+    int side = MAX (plane->width, plane->height);
+
+    session->width = plane->width;
+    session->height = plane->height;
+    session->reduce = MAX (1, (side + KEPT_SIDE - 1) / KEPT_SIDE);
+    session->kept_width = MAX (1, plane->width / session->reduce);
+    session->kept_height = MAX (1, plane->height / session->reduce);
+  }
   if (st == NULL) {
+    make_room (session);
     st = station_new (position_m);
     g_ptr_array_add (session->stations, st);
   }
-  session->width = plane->width;
-  session->height = plane->height;
 
   status = bg_detect_reference (plane, &session->config.detect, &found);
   if (status == BG_OK) {
-    g_array_append_val (st->sizes, found.long_px);
+    station_add_size (st, found.long_px);
     if (ref)
       *ref = found;
   }
   st->frames++;
-  station_keep_frame (st, plane, status == BG_OK ? &found : NULL);
+  station_keep_frame (session, st, plane, status == BG_OK ? &found : NULL);
   return status;
 }
 
@@ -246,6 +353,30 @@ int
 bg_session_n_stations (const BgSession * session)
 {
   return session ? (int) session->stations->len : 0;
+}
+
+BgStatus
+bg_session_stats (const BgSession * session, BgSessionStats * stats)
+{
+  guint i;
+
+  if (session == NULL || stats == NULL)
+    return BG_E_INVALID;
+  memset (stats, 0, sizeof (*stats));
+  stats->stations = session->stations->len;
+  stats->stations_dropped = session->stations_dropped;
+  stats->bytes = sizeof (*session) + session->stations->len * sizeof (gpointer);
+  for (i = 0; i < session->stations->len; i++) {
+    const Station *st = g_ptr_array_index (session->stations, i);
+
+    stats->bytes += sizeof (*st) + st->sizes->len * sizeof (double) +
+        bg_features_bytes (st->features);
+    if (st->plane) {
+      stats->frames_held++;
+      stats->bytes += (size_t) session->kept_width * session->kept_height;
+    }
+  }
+  return BG_OK;
 }
 
 static int
@@ -303,135 +434,173 @@ bg_session_station (const BgSession * session, int index, BgStationInfo * info)
   st = g_ptr_array_index (session->stations, index);
   info->position_m = st->position_m;
   info->frames = st->frames;
-  info->reference_frames = st->sizes->len;
+  info->reference_frames = st->reference_frames;
   station_reference (session, st, &info->reference_px,
       &info->reference_sigma_px);
   info->scale = st->scale;
   return BG_OK;
 }
 
-static BgFeatures *
-frame_features (BgSession * s, Frame * f)
+static gboolean
+is_cancelled (BgSession * s)
 {
-  if (f->features == NULL) {
-    BgPlane p = { f->data, s->width, s->height, s->width };
-    f->features = bg_features_extract (&p, &s->config.features);
-  }
-  return f->features;
+  return g_atomic_int_get (&s->cancelled) != 0;
 }
 
-/* AUTO on one pair of kept frames: a similarity from keypoints where the
+static BgPlane
+kept_plane (const BgSession * s, const Station * st)
+{
+  BgPlane p = { st->plane, s->kept_width, s->kept_height, s->kept_width };
+  return p;
+}
+
+static BgFeatures *
+station_features (BgSession * s, Station * st)
+{
+  if (st->features == NULL && st->plane != NULL) {
+    BgPlane p = kept_plane (s, st);
+
+    st->features = bg_features_extract (&p, &s->config.features);
+  }
+  return st->features;
+}
+
+/* Keypoint scale from station a to b, on their kept planes. */
+static BgStatus
+features_pair (BgSession * s, Station * a, Station * b, BgScale * sc)
+{
+  BgFeatures *xa, *xb;
+
+  if (is_cancelled (s))
+    return BG_E_CANCELLED;
+  xa = station_features (s, a);
+  if (is_cancelled (s))
+    return BG_E_CANCELLED;
+  xb = station_features (s, b);
+  if (is_cancelled (s))
+    return BG_E_CANCELLED;
+  if (xa == NULL || xb == NULL)
+    return BG_E_NOT_FOUND;
+  return bg_features_scale (xa, xb, sc);
+}
+
+/* The contour scale of two full-frame references, its translation moved to
+ * kept-plane coordinates: x_full = k x_kept + o, o = (k - 1) / 2, so
+ * t_kept = (t + s R o - o) / k. */
+static BgStatus
+contour_seed (const BgSession * s, const Station * a, const Station * b,
+    BgScale * sc)
+{
+  double k = s->reduce, o = 0.5 * (k - 1), th, c, sn;
+
+  if (!a->has_ref || !b->has_ref
+      || bg_contour_scale (&a->ref, &b->ref, sc) != BG_OK)
+    return BG_E_NOT_FOUND;
+  th = sc->rotation_deg * G_PI / 180.0;
+  c = sc->scale * cos (th);
+  sn = sc->scale * sin (th);
+  sc->tx = (sc->tx + (c - sn) * o - o) / k;
+  sc->ty = (sc->ty + (sn + c) * o - o) / k;
+  return BG_OK;
+}
+
+/* AUTO on one pair of stations: a similarity from keypoints where the
  * plane has detail enough, else from the two frames' references; then
- * refined by direct alignment of the whole frames (bg_refine_scale), which
+ * refined by direct alignment of the kept planes (bg_refine_scale), which
  * also turns the similarity into the homography a tilted plane needs. If
  * the alignment fails the seed stands. */
 static BgStatus
-auto_pair (BgSession * s, Frame * fa, Frame * fb, BgScale * out,
-    int *by_features, int *aligned)
+auto_pair (BgSession * s, Station * a, Station * b, ScaleCache * out)
 {
-  BgFeatures *xa = frame_features (s, fa), *xb = frame_features (s, fb);
-  BgPlane pa = { fa->data, s->width, s->height, s->width };
-  BgPlane pb = { fb->data, s->width, s->height, s->width };
+  BgPlane pa = kept_plane (s, a), pb = kept_plane (s, b);
   BgScale sc, r;
+  BgStatus status = features_pair (s, a, b, &sc);
 
-  *by_features = *aligned = 0;
-  if (xa && xb && bg_features_scale (xa, xb, &sc) == BG_OK
-      && sc.inliers >= AUTO_MIN_INLIERS)
-    *by_features = 1;
-  else if (!(fa->has_ref && fb->has_ref
-          && bg_contour_scale (&fa->ref, &fb->ref, &sc) == BG_OK))
+  out->seeded_by_features = out->aligned = 0;
+  if (status == BG_E_CANCELLED)
+    return status;
+  if (status == BG_OK && sc.inliers >= AUTO_MIN_INLIERS)
+    out->seeded_by_features = 1;
+  else if (contour_seed (s, a, b, &sc) != BG_OK)
     return BG_E_NOT_FOUND;
   r = sc;
-  if (bg_refine_scale (&pa, &pb, &s->config.features, &r) == BG_OK) {
+  status = bg_refine_scale_cancellable (&pa, &pb, &s->config.features, &r,
+      &s->cancelled);
+  if (status == BG_E_CANCELLED)
+    return status;
+  if (status == BG_OK) {
     /* On a textureless plane one object carries the alignment, and the
      * pixel-sized kernels (reduction, smoothing, the optics' own blur)
      * that do not scale with it leave up to ~8e-4 of relative bias
      * (measured on a lone plate over a flat ground, exact truth): a
      * floor the residuals cannot see. */
-    if (!*by_features)
+    if (!out->seeded_by_features)
       r.scale_sigma = hypot (r.scale_sigma, CONTOUR_ALIGN_FLOOR * r.scale);
     sc = r;
-    *aligned = 1;
+    out->aligned = 1;
   }
-  *out = sc;
+  out->scale = sc.scale;
+  out->sigma = sc.scale_sigma;
+  out->inliers = sc.inliers;
   return BG_OK;
 }
 
-/* Scale from station a to station b: the median over pairs of kept frames
- * (features alone, or AUTO when @use_auto). Its sigma is the larger of the
- * estimator's own (averaged over the pairs) and the scatter of the pairs.
- * @by_features and @aligned (may be NULL) count the pairs seeded by
- * keypoints and refined by alignment. */
-static BgStatus
-pair_scales (BgSession * s, Station * a, Station * b, gboolean use_auto,
-    double *scale, double *sigma, int *min_inliers, int *by_features,
-    int *aligned)
+static gboolean
+cache_fresh (const ScaleCache * c, const Station * s0, const Station * st)
 {
-  double scales[STATION_FRAMES], sigmas[STATION_FRAMES];
-  int n = 0, i, pairs = MIN (a->n_kept, b->n_kept), nf = 0, na = 0;
-  double spread, sig;
+  return c->gen != 0 && c->gen == st->gen && c->gen0 == s0->gen;
+}
 
-  *min_inliers = G_MAXINT;
-  for (i = 0; i < pairs; i++) {
+/* The scale of @st against station 0 @s0 by AUTO or by keypoints alone
+ * (chained through @prev, the station before, where a direct match fails:
+ * large scale changes over many stations), cached while their frames stay
+ * the same. *@skip when @st gave its frame up unmeasured. */
+static BgStatus
+station_scale (BgSession * s, Station * s0, Station * prev, Station * st,
+    gboolean use_auto, const ScaleCache ** out, gboolean * skip)
+{
+  ScaleCache *c = use_auto ? &st->auto_cache : &st->feature_cache;
+  ScaleCache fresh = { 0 };
+  BgStatus status;
+
+  *out = c;
+  *skip = FALSE;
+  if (cache_fresh (c, s0, st))
+    return c->status;
+  if (st->plane == NULL || s0->plane == NULL) {
+    *skip = TRUE;
+    return BG_E_NOT_FOUND;
+  }
+  if (use_auto)
+    status = auto_pair (s, s0, st, &fresh);
+  else {
     BgScale sc;
 
-    if (use_auto) {
-      int f, al;
+    status = features_pair (s, s0, st, &sc);
+    if (status == BG_OK) {
+      fresh.scale = sc.scale;
+      fresh.sigma = sc.scale_sigma;
+      fresh.inliers = sc.inliers;
+    } else if (status != BG_E_CANCELLED && prev != NULL && prev != s0
+        && cache_fresh (&prev->feature_cache, s0, prev)
+        && prev->feature_cache.status == BG_OK && prev->plane != NULL) {
+      const ScaleCache *pc = &prev->feature_cache;
 
-      if (auto_pair (s, &a->kept[i], &b->kept[i], &sc, &f, &al) != BG_OK)
-        continue;
-      nf += f;
-      na += al;
-    } else {
-      BgFeatures *fa = frame_features (s, &a->kept[i]);
-      BgFeatures *fb = frame_features (s, &b->kept[i]);
-
-      if (fa == NULL || fb == NULL || bg_features_scale (fa, fb, &sc) != BG_OK)
-        continue;
+      status = features_pair (s, prev, st, &sc);
+      if (status == BG_OK) {
+        fresh.scale = pc->scale * sc.scale;
+        fresh.sigma = hypot (pc->sigma * sc.scale, pc->scale * sc.scale_sigma);
+        fresh.inliers = sc.inliers;
+      }
     }
-    scales[n] = sc.scale;
-    sigmas[n] = sc.scale_sigma;
-    *min_inliers = MIN (*min_inliers, sc.inliers);
-    n++;
   }
-  if (by_features)
-    *by_features = nf;
-  if (aligned)
-    *aligned = na;
-  if (n == 0)
-    return BG_E_NOT_FOUND;
-  *scale = median_of (scales, n, &spread);
-  sig = median_of (sigmas, n, NULL) / sqrt (n);
-  *sigma = MAX (sig, spread);
-  return BG_OK;
-}
-
-static BgStatus
-features_scale (BgSession * s, Station * a, Station * b, double *scale,
-    double *sigma, int *min_inliers)
-{
-  return pair_scales (s, a, b, FALSE, scale, sigma, min_inliers, NULL, NULL);
-}
-
-/* AUTO's scale of @st against station 0 @s0, cached while their frames
- * stay the same. */
-static BgStatus
-auto_scale (BgSession * s, Station * s0, Station * st, double *scale,
-    double *sigma, int *inliers, int *by_features, int *aligned)
-{
-  ScaleCache *c = &st->cache;
-
-  if (c->gen != st->gen || c->gen0 != s0->gen || c->gen == 0) {
-    c->status = pair_scales (s, s0, st, TRUE, &c->scale, &c->sigma,
-        &c->inliers, &c->seeded_by_features, &c->aligned);
-    c->gen = st->gen;
-    c->gen0 = s0->gen;
-  }
-  *scale = c->scale;
-  *sigma = c->sigma;
-  *inliers = c->inliers;
-  *by_features = c->seeded_by_features;
-  *aligned = c->aligned;
+  /* a cancelled pair is not a result */
+  if (status == BG_E_CANCELLED)
+    return status;
+  *c = fresh;
+  c->status = status == BG_OK ? BG_OK : BG_E_NOT_FOUND;
+  c->gen = st->gen;
+  c->gen0 = s0->gen;
   return c->status;
 }
 
@@ -448,81 +617,72 @@ split_ratio_sigmas (BgStation * fit_in, guint n)
     fit_in[i].size_sigma /= G_SQRT2;
 }
 
-/* AUTO over every station against station 0. A station that neither
- * keypoints nor references link to station 0 fails the whole estimate
- * (the contour sizes are tried next). Sets *@all_features when every pair
- * was seeded by keypoints, and *@aligned to the stations refined by
- * alignment. */
+/* Every station's scale against station 0, by AUTO or by keypoints alone,
+ * into @fit_in (*@n_fit entries: stations that gave their frame up
+ * unmeasured are left out). A station that neither keypoints nor
+ * references link to station 0 fails the whole estimate (the contour
+ * sizes are tried next). Sets *@all_features when every pair was seeded
+ * by keypoints, *@aligned to the stations refined by alignment and
+ * *@min_inliers. */
 static BgStatus
-fill_auto_stations (BgSession * s, BgStation * fit_in, int *all_features,
-    int *aligned)
+fill_scale_stations (BgSession * s, gboolean use_auto, BgStation * fit_in,
+    guint * n_fit, int *all_features, int *aligned, int *min_inliers)
 {
   Station *s0 = g_ptr_array_index (s->stations, 0);
-  guint i;
+  guint i, n = 1;
 
   *all_features = 1;
   *aligned = 0;
-  fit_in[0].position_m = s0->position_m;
-  fit_in[0].size = 1.0;
-  s0->scale = 1.0;
-  for (i = 1; i < s->stations->len; i++) {
-    Station *st = g_ptr_array_index (s->stations, i);
-    double sc, sig;
-    int inl, nf, na;
-
-    if (auto_scale (s, s0, st, &sc, &sig, &inl, &nf, &na) != BG_OK)
-      return BG_E_NOT_FOUND;
-    if (nf == 0)
-      *all_features = 0;
-    if (na > 0)
-      (*aligned)++;
-    fit_in[i].position_m = st->position_m;
-    fit_in[i].size = sc;
-    fit_in[i].size_sigma = sig;
-    st->scale = sc;
-  }
-  split_ratio_sigmas (fit_in, s->stations->len);
-  return BG_OK;
-}
-
-/* Fills @st (n entries) with the feature scale of each station relative to
- * station 0, chaining through the previous station where a direct match
- * fails (large scale changes over many stations). */
-static BgStatus
-fill_feature_stations (BgSession * s, BgStation * fit_in, int *min_inliers)
-{
-  Station *s0 = g_ptr_array_index (s->stations, 0);
-  guint i;
-
   *min_inliers = G_MAXINT;
   fit_in[0].position_m = s0->position_m;
   fit_in[0].size = 1.0;
   s0->scale = 1.0;
-
   for (i = 1; i < s->stations->len; i++) {
     Station *st = g_ptr_array_index (s->stations, i);
     Station *prev = g_ptr_array_index (s->stations, i - 1);
-    double sc, sig;
-    int inl;
+    const ScaleCache *c;
+    gboolean skip;
+    BgStatus status;
 
-    if (features_scale (s, s0, st, &sc, &sig, &inl) != BG_OK) {
-      double step, step_sig;
-
-      if (i == 1 || features_scale (s, prev, st, &step, &step_sig,
-              &inl) != BG_OK)
-        return BG_E_NOT_FOUND;
-      sc = fit_in[i - 1].size * step;
-      sig = hypot (fit_in[i - 1].size_sigma * step,
-          fit_in[i - 1].size * step_sig);
-    }
-    fit_in[i].position_m = st->position_m;
-    fit_in[i].size = sc;
-    fit_in[i].size_sigma = sig;
-    st->scale = sc;
-    *min_inliers = MIN (*min_inliers, inl);
+    if (is_cancelled (s))
+      return BG_E_CANCELLED;
+    status = station_scale (s, s0, prev, st, use_auto, &c, &skip);
+    if (skip)
+      continue;
+    if (status != BG_OK)
+      return status == BG_E_CANCELLED ? status : BG_E_NOT_FOUND;
+    if (use_auto && !c->seeded_by_features)
+      *all_features = 0;
+    if (c->aligned)
+      (*aligned)++;
+    *min_inliers = MIN (*min_inliers, c->inliers);
+    fit_in[n].position_m = st->position_m;
+    fit_in[n].size = c->scale;
+    fit_in[n].size_sigma = c->sigma;
+    st->scale = c->scale;
+    n++;
   }
-  split_ratio_sigmas (fit_in, s->stations->len);
+  if (n < 2)
+    return BG_E_NOT_FOUND;
+  split_ratio_sigmas (fit_in, n);
+  *n_fit = n;
   return BG_OK;
+}
+
+/* After an estimate: a middle station measured against station 0 needs
+ * its frame no more (the last two stay for the next station's chain). */
+static void
+release_measured (BgSession * s, gboolean use_auto)
+{
+  Station *s0 = g_ptr_array_index (s->stations, 0);
+  guint i;
+
+  for (i = 1; i + 2 < s->stations->len; i++) {
+    Station *st = g_ptr_array_index (s->stations, i);
+
+    if (cache_fresh (use_auto ? &st->auto_cache : &st->feature_cache, s0, st))
+      station_release_frame (st);
+  }
 }
 
 static BgStatus
@@ -630,33 +790,36 @@ bg_session_estimate (BgSession * session, BgEstimate * e)
   }
 
   fit_in = g_new0 (BgStation, n);
-  if (method == BG_METHOD_AUTO) {
+  if (method == BG_METHOD_AUTO || method == BG_METHOD_FEATURES) {
+    gboolean use_auto = method == BG_METHOD_AUTO;
     int all_features, aligned;
+    guint n_fit = 0;
 
-    status = fill_auto_stations (session, fit_in, &all_features, &aligned);
+    status = fill_scale_stations (session, use_auto, fit_in, &n_fit,
+        &all_features, &aligned, &inliers);
+    release_measured (session, use_auto);
+    if (status == BG_E_CANCELLED)
+      goto done;
     if (status == BG_OK) {
       e->method = all_features ? BG_METHOD_FEATURES : BG_METHOD_CONTOUR;
-      e->aligned = aligned;
-      status = bg_fit_stations (fit_in, n, &fit);
+      e->aligned = use_auto ? aligned : 0;
+      status = bg_fit_stations (fit_in, n_fit, &fit);
     }
-    if (status == BG_OK)
+    if (status == BG_OK || method == BG_METHOD_FEATURES)
       goto fitted;
     e->aligned = 0;
   }
-  if (method == BG_METHOD_FEATURES) {
-    status = fill_feature_stations (session, fit_in, &inliers);
-    if (status == BG_OK) {
-      e->method = BG_METHOD_FEATURES;
-      status = bg_fit_stations (fit_in, n, &fit);
-    }
-  }
-  if (method == BG_METHOD_CONTOUR || method == BG_METHOD_AUTO) {
-    e->method = BG_METHOD_CONTOUR;
-    status = fill_contour_stations (session, fit_in);
-    if (status == BG_OK)
-      status = bg_fit_stations (fit_in, n, &fit);
-  }
+  e->method = BG_METHOD_CONTOUR;
+  status = fill_contour_stations (session, fit_in);
+  if (status == BG_OK)
+    status = bg_fit_stations (fit_in, n, &fit);
 fitted:
+  /* The fit refuses a slope within 2 sigma of zero; a distance is not a
+   * measurement until the scale change is well beyond its noise. */
+  if (status == BG_OK
+      && !(NO_CHANGE_SIGMAS * fit.sigma_first_m < fit.distance_first_m))
+    status = BG_E_NO_CHANGE;
+done:
   g_free (fit_in);
 
   e->reason = status;

@@ -3,6 +3,7 @@
 #ifndef BG_SCALE_H
 #define BG_SCALE_H
 
+#include <stddef.h>
 #include <boregrid/bg-detect.h>
 
 BG_BEGIN_DECLS
@@ -49,6 +50,8 @@ typedef struct BgFeatures BgFeatures;
 BG_API BgFeatures *bg_features_extract (const BgPlane * plane,
     const BgFeatureParams * params);
 BG_API int bg_features_count (const BgFeatures * features);
+/* Bytes the set holds (keypoints and descriptors), for memory accounting. */
+BG_API size_t bg_features_bytes (const BgFeatures * features);
 BG_API void bg_features_free (BgFeatures * features);
 
 /* Scale from @from to @to by matching (ratio test), RANSAC similarity
@@ -74,6 +77,14 @@ BG_API BgStatus bg_contour_scale (const BgReference * from,
  * 5 %. The planes must have the same size. Costs ~0.3 s at 1600x1200. */
 BG_API BgStatus bg_refine_scale (const BgPlane * from, const BgPlane * to,
     const BgFeatureParams * params, BgScale * scale);
+
+/* As bg_refine_scale(), but returns BG_E_CANCELLED (@scale untouched) once
+ * *@cancel is non-zero (read atomically from another thread; checked
+ * between the alignment's stages, each some tens of ms). @cancel may be
+ * NULL. */
+BG_API BgStatus bg_refine_scale_cancellable (const BgPlane * from,
+    const BgPlane * to, const BgFeatureParams * params, BgScale * scale,
+    const int *cancel);
 
 /* Convenience over two planes with @method; AUTO tries features and falls
  * back to contours on textureless frames. */

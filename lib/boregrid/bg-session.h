@@ -38,14 +38,30 @@ BG_API BgStatus bg_session_set_method (BgSession * session, BgMethod method);
 /* Adds a frame seen at insertion position @position_m. Frames at the same
  * position form one station (their sizes are combined robustly); a
  * different position opens a new station. Runs the contour detection on
- * the frame and keeps a copy of it for the feature estimator.
+ * the frame and keeps a copy of it, reduced to at most 800 px, for the
+ * feature estimator: each station keeps one, its last; a station measured
+ * by an estimate (other than the first and the last two) gives it up.
  * @ref (may be NULL) receives this frame's reference; the return value is
  * that detection's status (BG_E_NOT_FOUND is not fatal: the frame still
  * counts for the feature estimator). */
 BG_API BgStatus bg_session_add_frame (BgSession * session,
     const BgPlane * plane, double position_m, BgReference * ref);
 
+/* Stations kept: at most 64. Beyond, a middle station is dropped (the one
+ * whose neighbours are closest, never the first or the last), so memory
+ * and estimate time stay bounded however long a session runs. */
 BG_API int bg_session_n_stations (const BgSession * session);
+
+typedef struct
+{
+  int stations;                 /* kept (bg_session_n_stations) */
+  uint64_t stations_dropped;    /* dropped to keep within the bound */
+  int frames_held;              /* stations holding a (reduced) frame */
+  size_t bytes;                 /* memory the session holds, about */
+} BgSessionStats;
+
+BG_API BgStatus bg_session_stats (const BgSession * session,
+    BgSessionStats * stats);
 
 typedef struct
 {
@@ -85,7 +101,10 @@ typedef struct
 
 /* Estimates the distance over all stations so far. Always fills @estimate;
  * returns its reason. The costly part (feature matching) runs here, so a
- * real-time caller runs this beside its streaming thread. */
+ * real-time caller runs this beside its streaming thread; each station's
+ * scale is kept, so an estimate after a new station measures that one
+ * only. A distance whose 1-sigma exceeds a fifth of itself is no
+ * measurement: BG_E_NO_CHANGE (a static scene). */
 BG_API BgStatus bg_session_estimate (BgSession * session, BgEstimate * estimate);
 
 /* From any thread: makes a bg_session_estimate() running in another thread

@@ -303,9 +303,22 @@ run_ecc (const Level & from, const Level & to, cv::Matx33d & H, int iters)
   return true;
 }
 
+static bool
+cancelled (const int *cancel)
+{
+  return cancel && __atomic_load_n (cancel, __ATOMIC_RELAXED);
+}
+
 BgStatus
 bg_refine_scale (const BgPlane * from, const BgPlane * to,
     const BgFeatureParams * params, BgScale * scale)
+{
+  return bg_refine_scale_cancellable (from, to, params, scale, nullptr);
+}
+
+BgStatus
+bg_refine_scale_cancellable (const BgPlane * from, const BgPlane * to,
+    const BgFeatureParams * params, BgScale * scale, const int *cancel)
 {
   BgFeatureParams defaults;
 
@@ -344,8 +357,12 @@ bg_refine_scale (const BgPlane * from, const BgPlane * to,
     const int iters[2] = { 40, 15 };
     for (int l = 0; l < 2; l++) {
       double cut = std::max (1.0, s0.scale);
+      if (cancelled (cancel))
+        return BG_E_CANCELLED;
       make_level (fa, ks[l], 1.0, cut, *params, la);
       make_level (fb, ks[l], s0.scale, cut, *params, lb);
+      if (cancelled (cancel))
+        return BG_E_CANCELLED;
       cv::Matx33d D = level_to_full (la);
       cv::Matx33d Hl = D.inv () * H * D;
       if (!run_ecc (la, lb, Hl, iters[l]))
@@ -361,6 +378,8 @@ bg_refine_scale (const BgPlane * from, const BgPlane * to,
     if (!std::isfinite (s) || std::fabs (s / s0.scale - 1.0) > MAX_JUMP)
       return BG_E_NOT_FOUND;
 
+    if (cancelled (cancel))
+      return BG_E_CANCELLED;
     /* sigma on the fine level (la, lb hold it) */
     cv::Matx33d D = level_to_full (la);
     cv::Matx33d Hl = D.inv () * H * D;

@@ -173,6 +173,16 @@ bg_features_count (const BgFeatures * features)
   return features ? (int) features->keypoints.size () : 0;
 }
 
+size_t
+bg_features_bytes (const BgFeatures * features)
+{
+  if (!features)
+    return 0;
+  return sizeof (*features) +
+      features->keypoints.capacity () * sizeof (cv::KeyPoint) +
+      features->descriptors.total () * features->descriptors.elemSize ();
+}
+
 void
 bg_features_free (BgFeatures * features)
 {

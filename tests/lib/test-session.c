@@ -333,10 +333,12 @@ END_TEST
     static void
 check_refused (double d0, double d1, guint32 second_seed, BgStatus expect)
 {
-  BgMethod methods[] = { BG_METHOD_CONTOUR, BG_METHOD_FEATURES };
+  BgMethod methods[] = { BG_METHOD_CONTOUR, BG_METHOD_FEATURES,
+    BG_METHOD_AUTO
+  };
   int i;
 
-  for (i = 0; i < 2; i++) {
+  for (i = 0; i < 3; i++) {
     BgSession *s = session_with (methods[i], 0, 0);
     BgSynthScene sc;
     BgEstimate e;
@@ -422,6 +424,175 @@ START_TEST (test_too_few_and_bad_input)
   bg_session_free (NULL);
 }
 
+END_TEST
+/* A static scene whose only change is its noise, by AUTO over several
+ * noise draws: the alignment's scale is 1 within its sigma, so no draw
+ * may give a distance (issue 14, item 8). */
+START_TEST (test_static_scene)
+{
+  int k;
+
+  for (k = 0; k < 3; k++) {
+    BgSession *s = session_with (BG_METHOD_AUTO, 0, 0);
+    BgSynthScene sc;
+    BgEstimate e;
+
+    scene_at (&sc, 0.30);
+    sc.noise_seed = 100 + 2 * k;
+    add_render (s, &sc, 0.0, NULL);
+    sc.noise_seed = 101 + 2 * k;
+    add_render (s, &sc, 0.05, NULL);
+    ck_assert_int_eq (bg_session_estimate (s, &e), BG_E_NO_CHANGE);
+    ck_assert (!e.valid);
+    ck_assert_double_eq (e.distance_m, 0);
+    bg_session_free (s);
+  }
+}
+
+END_TEST
+/* A scale change between 2 and 5 of its sigmas is no distance either: by
+ * contour at 0.30 m the scale's 1-sigma is about hypot (0.5 / 126,
+ * 0.5 / 128) = 5.6e-3, and 5 mm of travel changes it by 1.7 %, some 3
+ * sigma (the distance would be 0.30 m +- 30 %); 15 mm changes it by 5.3 %,
+ * some 9 sigma, and is a distance. */
+START_TEST (test_insignificant_change)
+{
+  const double short_pos[] = { 0.0, 0.005 }, long_pos[] = { 0.0, 0.015 };
+  BgSession *s = session_with (BG_METHOD_CONTOUR, 0, 0);
+  BgEstimate e;
+
+  add_approach (s, 0.30, short_pos, 2, 1);
+  ck_assert_int_eq (bg_session_estimate (s, &e), BG_E_NO_CHANGE);
+  ck_assert (!e.valid);
+  bg_session_free (s);
+
+  s = session_with (BG_METHOD_CONTOUR, 0, 0);
+  add_approach (s, 0.30, long_pos, 2, 1);
+  ck_assert_int_eq (bg_session_estimate (s, &e), BG_OK);
+  ck_assert_double_le (fabs (e.distance_first_m - 0.30),
+      3 * e.uncertainty_first_m);
+  bg_session_free (s);
+}
+
+END_TEST typedef struct
+{
+  BgSession *session;
+  BgEstimate estimate;
+  BgStatus status;
+} EstimateJob;
+
+static gpointer
+estimate_thread (gpointer data)
+{
+  EstimateJob *job = data;
+
+  job->status = bg_session_estimate (job->session, &job->estimate);
+  return NULL;
+}
+
+/* bg_session_cancel() from another thread stops an estimate under way
+ * (six stations: five pairs to match and align, far longer than the
+ * 20 ms before the cancel); after bg_session_uncancel() the same session
+ * estimates again, and takes a new station. */
+START_TEST (test_cancel_from_thread)
+{
+  const double pos[] = { 0.0, 0.02, 0.04, 0.06, 0.08, 0.10 };
+  EstimateJob job = { 0 };
+  GThread *t;
+  BgSynthScene sc;
+
+  job.session = session_with (BG_METHOD_AUTO, 0, 0);
+  add_approach (job.session, 0.30, pos, 6, 1);
+  t = g_thread_new ("estimate", estimate_thread, &job);
+  g_usleep (20000);
+  bg_session_cancel (job.session);
+  g_thread_join (t);
+  ck_assert_int_eq (job.status, BG_E_CANCELLED);
+  ck_assert_int_eq (job.estimate.reason, BG_E_CANCELLED);
+  ck_assert (!job.estimate.valid);
+  /* still cancelled: refused at once */
+  ck_assert_int_eq (bg_session_estimate (job.session, &job.estimate),
+      BG_E_CANCELLED);
+
+  bg_session_uncancel (job.session);
+  ck_assert_int_eq (bg_session_estimate (job.session, &job.estimate), BG_OK);
+  ck_assert_int_eq (job.estimate.stations, 6);
+  ck_assert_double_le (fabs (job.estimate.distance_first_m - 0.30),
+      3 * job.estimate.uncertainty_first_m);
+  scene_at (&sc, 0.18);
+  add_render (job.session, &sc, 0.12, NULL);
+  ck_assert_int_eq (bg_session_estimate (job.session, &job.estimate), BG_OK);
+  ck_assert_int_eq (job.estimate.stations, 7);
+  ck_assert_double_le (fabs (job.estimate.distance_m - 0.18),
+      3 * job.estimate.uncertainty_m);
+  bg_session_free (job.session);
+}
+
+END_TEST
+/* A small camera (320x240, f = 280 px) so that hundreds of stations
+ * render quickly; the plate is 25 px at 0.30 m. */
+    static void
+small_scene_at (BgSynthScene * s, double distance_m, guint32 seed)
+{
+  scene_at (s, distance_m);
+  s->width = 320;
+  s->height = 240;
+  s->focal_px = 280;
+  s->noise_seed = seed;
+}
+
+/* Memory stays bounded however many stations come (issue 14, item 3):
+ * 300 stations of 3 frames, 0.3 mm apart, with an estimate after each:
+ * at most 64 stations are kept (the first and the last among them), at
+ * most 8 hold a frame, and the bytes held do not grow from station 100 to
+ * 300. Without estimates too, at most 8 frames are held. The estimate
+ * still sees the whole travel. */
+START_TEST (test_memory_bounded)
+{
+  BgSession *s = session_with (BG_METHOD_AUTO, 0, 0);
+  BgSession *quiet = session_with (BG_METHOD_AUTO, 0, 0);
+  BgSessionStats st;
+  BgEstimate e;
+  size_t bytes_at_100 = 0;
+  int i, k;
+
+  for (i = 0; i < 300; i++) {
+    for (k = 0; k < 3; k++) {
+      BgSynthScene sc;
+
+      small_scene_at (&sc, 0.30 - 0.0003 * i, 1000 * i + k + 1);
+      add_render (s, &sc, 0.0003 * i, NULL);
+      add_render (quiet, &sc, 0.0003 * i, NULL);
+    }
+    if (i > 0)
+      bg_session_estimate (s, &e);
+    ck_assert_int_eq (bg_session_stats (s, &st), BG_OK);
+    ck_assert_int_le (st.stations, 64);
+    ck_assert_int_le (st.frames_held, 8);
+    ck_assert_int_eq (bg_session_stats (quiet, &st), BG_OK);
+    ck_assert_int_le (st.frames_held, 8);
+    if (i == 100) {
+      ck_assert_int_eq (bg_session_stats (s, &st), BG_OK);
+      bytes_at_100 = st.bytes;
+    }
+  }
+  ck_assert_int_eq (bg_session_stats (s, &st), BG_OK);
+  ck_assert_int_eq (st.stations, 64);
+  ck_assert_int_eq (st.stations_dropped, 300 - 64);
+  ck_assert_int_eq (st.stations, bg_session_n_stations (s));
+  ck_assert_uint_le (st.bytes, bytes_at_100 + bytes_at_100 / 10);
+  ck_assert_int_eq (bg_session_estimate (s, &e), BG_OK);
+  ck_assert_double_eq_tol (e.travel_m, 0.0003 * 299, 1e-9);
+  ck_assert_double_le (fabs (e.distance_first_m - 0.30),
+      3 * e.uncertainty_first_m);
+  ck_assert_double_le (fabs (e.distance_m - (0.30 - 0.0003 * 299)),
+      3 * e.uncertainty_m);
+  ck_assert_int_eq (bg_session_stats (NULL, &st), BG_E_INVALID);
+  ck_assert_int_eq (bg_session_stats (s, NULL), BG_E_INVALID);
+  bg_session_free (s);
+  bg_session_free (quiet);
+}
+
 END_TEST static Suite *
 session_suite (void)
 {
@@ -442,6 +613,10 @@ session_suite (void)
   tcase_add_test (tc, test_no_change);
   tcase_add_test (tc, test_wrong_direction);
   tcase_add_test (tc, test_too_few_and_bad_input);
+  tcase_add_test (tc, test_static_scene);
+  tcase_add_test (tc, test_insignificant_change);
+  tcase_add_test (tc, test_cancel_from_thread);
+  tcase_add_test (tc, test_memory_bounded);
   suite_add_tcase (s, tc);
   return s;
 }

@@ -1,0 +1,4 @@
+# Benchmarks built with the tests (they render frames with tests/lib/synth.c).
+executable('bench-station-time', 'station-time.c',
+  include_directories : include_directories('../tests/lib'),
+  dependencies : [synth_dep, glib_dep, math_dep])

@@ -1,0 +1,238 @@
+/* boregrid benchmark: the cost of one station, from its frames to the
+ * estimate that includes it, at 1600x1200 on synthetic frames (the test
+ * renderer: textured plane, the 27 x 13 mm plate, sensor noise).
+ *
+ *   OPENCV_FOR_THREADS_NUM=1 taskset -c 0 build/bench/bench-station-time \
+ *       [--stations N] [--frames N] [--step-m M] [--method auto|contour|features]
+ *
+ * Frames are rendered first (not timed). Per station it times adding the
+ * station's frames (bg_session_add_frame: contour detection plus what the
+ * session keeps) and the bg_session_estimate() that follows, and prints
+ * each and the medians over stations 2..N (station 1 alone has no
+ * estimate). The sum is what a worker spends from a station's travel
+ * change to its estimate. Times are CPU time of the process (the machine
+ * may be shared); run with OpenCV on one thread so that they are one
+ * core's.
+ * SPDX-License-Identifier: LGPL-2.1-or-later */
+#define _POSIX_C_SOURCE 200809L
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <glib.h>
+
+#include "synth.h"
+
+/* CPU time of the process, us: on a shared machine wall time measures the
+ * neighbours; with OpenCV on one thread this is the one core's work. */
+static gint64
+cpu_us (void)
+{
+  struct timespec ts;
+
+  clock_gettime (CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return (gint64) ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
+
+static int
+cmp_double (const void *a, const void *b)
+{
+  double x = *(const double *) a, y = *(const double *) b;
+  return (x > y) - (x < y);
+}
+
+static double
+median (double *v, int n)
+{
+  qsort (v, n, sizeof (double), cmp_double);
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+/* A 2x2 block mean, as the session keeps a 1600x1200 frame. */
+static uint8_t *
+halve (const uint8_t * in, int w, int h)
+{
+  uint8_t *out = g_malloc ((gsize) (w / 2) * (h / 2));
+  int x, y;
+
+  for (y = 0; y < h / 2; y++)
+    for (x = 0; x < w / 2; x++) {
+      const uint8_t *p = in + (gsize) 2 * y * w + 2 * x;
+      out[(gsize) y * (w / 2) + x] = (p[0] + p[1] + p[w] + p[w + 1] + 2) / 4;
+    }
+  return out;
+}
+
+/* --parts: the median cost of each stage of one pair on the kept planes. */
+static void
+time_parts (int repeats)
+{
+  BgSynthScene s;
+  uint8_t *fa, *fb, *ha, *hb;
+  BgPlane pa, pb;
+  double *te = g_new0 (double, repeats), *tm = g_new0 (double, repeats);
+  double *tr = g_new0 (double, repeats);
+  BgScale sc = { 0 };
+  int r;
+
+  bg_synth_scene_init (&s);
+  s.noise_sigma = 2.0;
+  s.noise_seed = 1;
+  fa = bg_synth_render (&s);
+  s.distance_m = 0.28;
+  s.noise_seed = 2;
+  fb = bg_synth_render (&s);
+  ha = halve (fa, s.width, s.height);
+  hb = halve (fb, s.width, s.height);
+  pa = (BgPlane) {
+  ha, s.width / 2, s.height / 2, s.width / 2};
+  pb = (BgPlane) {
+  hb, s.width / 2, s.height / 2, s.width / 2};
+  for (r = 0; r < repeats; r++) {
+    gint64 t0 = cpu_us (), t1, t2, t3;
+    BgFeatures *xa = bg_features_extract (&pa, NULL);
+    BgFeatures *xb;
+    BgScale rs;
+
+    t1 = cpu_us ();
+    xb = bg_features_extract (&pb, NULL);
+    t2 = cpu_us ();
+    bg_features_scale (xa, xb, &sc);
+    t3 = cpu_us ();
+    rs = sc;
+    bg_refine_scale (&pa, &pb, NULL, &rs);
+    te[r] = (t1 - t0) / 1e3;
+    tm[r] = (t3 - t2) / 1e3;
+    tr[r] = (cpu_us () - t3) / 1e3;
+    bg_features_free (xa);
+    bg_features_free (xb);
+    if (r == 0)
+      printf ("pair 0.30 -> 0.28 m: features %.6f (%d inliers), aligned %.6f "
+          "+- %.1e, truth %.6f\n", sc.scale, sc.inliers, rs.scale,
+          rs.scale_sigma, 0.30 / 0.28);
+  }
+  printf ("median of %d, 800x600 kept planes: extract %.1f ms/frame, match "
+      "%.1f ms, align %.1f ms\n", repeats, median (te, repeats),
+      median (tm, repeats), median (tr, repeats));
+  g_free (fa);
+  g_free (fb);
+  g_free (ha);
+  g_free (hb);
+  g_free (te);
+  g_free (tm);
+  g_free (tr);
+}
+
+int
+main (int argc, char **argv)
+{
+  int n_stations = 6, n_frames = 5;
+  double step_m = 0.02, d0 = 0.30;
+  gchar *method_nick = NULL;
+  int parts = 0;
+  GOptionEntry entries[] = {
+    {"stations", 0, 0, G_OPTION_ARG_INT, &n_stations, "stations (2..50)",
+        "N"},
+    {"frames", 0, 0, G_OPTION_ARG_INT, &n_frames, "frames per station",
+        "N"},
+    {"step-m", 0, 0, G_OPTION_ARG_DOUBLE, &step_m, "travel per station, m",
+        "M"},
+    {"parts", 0, 0, G_OPTION_ARG_INT, &parts,
+        "time the stages of one pair N times instead", "N"},
+    {"method", 0, 0, G_OPTION_ARG_STRING, &method_nick,
+        "auto, contour or features", "NAME"},
+    {NULL}
+  };
+  GOptionContext *ctx = g_option_context_new ("- time station estimates");
+  GError *err = NULL;
+  BgSessionConfig config;
+  BgSession *session;
+  uint8_t ***frames;
+  double *t_add, *t_est, *t_sum;
+  int i, k, n_est = 0;
+
+  g_option_context_add_main_entries (ctx, entries, NULL);
+  if (!g_option_context_parse (ctx, &argc, &argv, &err)) {
+    fprintf (stderr, "%s\n", err->message);
+    return 2;
+  }
+  g_option_context_free (ctx);
+  if (parts > 0) {
+    time_parts (parts);
+    return 0;
+  }
+  if (n_stations < 2 || n_stations > 50 || n_frames < 1 || n_frames > 100
+      || !(step_m > 0) || d0 - step_m * (n_stations - 1) < 0.05) {
+    fprintf (stderr, "bad arguments\n");
+    return 2;
+  }
+  bg_session_config_init (&config);
+  if (method_nick && bg_method_from_nick (method_nick, &config.method) != BG_OK) {
+    fprintf (stderr, "unknown method %s\n", method_nick);
+    return 2;
+  }
+  session = bg_session_new (&config);
+
+  frames = g_new0 (uint8_t **, n_stations);
+  for (i = 0; i < n_stations; i++) {
+    frames[i] = g_new0 (uint8_t *, n_frames);
+    for (k = 0; k < n_frames; k++) {
+      BgSynthScene s;
+
+      bg_synth_scene_init (&s);
+      s.distance_m = d0 - i * step_m;
+      s.noise_sigma = 2.0;
+      s.noise_seed = 1000 * i + k + 1;
+      frames[i][k] = bg_synth_render (&s);
+    }
+  }
+
+  t_add = g_new0 (double, n_stations);
+  t_est = g_new0 (double, n_stations);
+  t_sum = g_new0 (double, n_stations);
+  printf
+      ("station  add-frames ms  estimate ms  sum ms  d (m)  sigma (m)  status\n");
+  for (i = 0; i < n_stations; i++) {
+    BgSynthScene s;
+    BgEstimate e;
+    gint64 t0, t1, t2;
+
+    bg_synth_scene_init (&s);
+    t0 = cpu_us ();
+    for (k = 0; k < n_frames; k++) {
+      BgPlane p = bg_synth_plane (&s, frames[i][k]);
+      bg_session_add_frame (session, &p, i * step_m, NULL);
+    }
+    t1 = cpu_us ();
+    memset (&e, 0, sizeof (e));
+    if (i > 0)
+      bg_session_estimate (session, &e);
+    t2 = cpu_us ();
+    printf ("%7d  %13.1f  %11.1f  %6.1f  %.5f  %.2e  %s\n", i + 1,
+        (t1 - t0) / 1e3, (t2 - t1) / 1e3, (t2 - t0) / 1e3, e.distance_first_m,
+        e.uncertainty_first_m, i > 0 ? bg_status_nick (e.reason) : "-");
+    if (i > 0) {
+      t_add[n_est] = (t1 - t0) / 1e3;
+      t_est[n_est] = (t2 - t1) / 1e3;
+      t_sum[n_est] = (t2 - t0) / 1e3;
+      n_est++;
+    }
+  }
+  printf ("median over %d stations of %d frames: add-frames %.1f ms, "
+      "estimate %.1f ms, sum %.1f ms\n", n_est, n_frames,
+      median (t_add, n_est), median (t_est, n_est), median (t_sum, n_est));
+
+  for (i = 0; i < n_stations; i++) {
+    for (k = 0; k < n_frames; k++)
+      g_free (frames[i][k]);
+    g_free (frames[i]);
+  }
+  g_free (frames);
+  g_free (t_add);
+  g_free (t_est);
+  g_free (t_sum);
+  g_free (method_nick);
+  bg_session_free (session);
+  return 0;
+}
