@@ -20,6 +20,7 @@ bg_sources = files(
   'stations.c',
   'grid.c',
   'calibration.c',
+  'camera.c',
   'session.c',
 )
 
@@ -29,6 +30,7 @@ bg_vision_sources = files(
   'vision/detect.cpp',
   'vision/features.cpp',
   'vision/align.cpp',
+  'vision/calib-io.cpp',
 )
 
 bg_inc = include_directories('.')

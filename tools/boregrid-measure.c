@@ -2,7 +2,12 @@
  * SPDX-License-Identifier: LGPL-2.1-or-later
  *
  *   boregrid-measure [--focal-px F] [--reference-mm L] [--method M]
- *                    [--grid-mm G] [--overlay OUT.png] IMAGE@TRAVEL_M ...
+ *                    [--grid-mm G] [--overlay OUT.png]
+ *                    [--calibration FILE | --camera NAME] IMAGE@TRAVEL_M ...
+ *
+ * A calibration made at another size of the same aspect ratio is scaled;
+ * one for another aspect ratio is not used (a warning, and the JSON's
+ * "calibration" says why): the distance needs no focal length.
  *
  * Prints one JSON object; exit 0 on a valid estimate, 1 when no estimate is
  * possible, 2 on bad arguments or unreadable files. */
@@ -33,8 +38,19 @@ typedef struct
   BgReference ref;
 } Shot;
 
+/* What became of the calibration file, for the JSON. */
+typedef struct
+{
+  char *file;                   /* NULL: none looked at */
+  gboolean used;
+  int width, height;            /* the size it was made at */
+  BgCalibration fitted;         /* for these frames, when used */
+  char *note;                   /* why it was not used, or that it was scaled */
+} CalibrationUse;
+
 static double opt_focal = 0, opt_reference = 0, opt_grid = 5;
 static char *opt_method = NULL, *opt_overlay = NULL, *opt_calibration = NULL;
+static char *opt_camera = NULL;
 static gboolean opt_no_calibration = FALSE;
 
 static GOptionEntry entries[] = {
@@ -54,6 +70,11 @@ static GOptionEntry entries[] = {
         "Calibration file to load the focal length from, or to save it to "
         "with --reference-mm (default: the user's config directory)",
       "FILE"},
+  {"camera", 0, 0, G_OPTION_ARG_STRING, &opt_camera,
+        "Camera name: its calibration is kept per size in the user's config "
+        "directory as NAME-WIDTHxHEIGHT.ini (another size of the same aspect "
+        "ratio is scaled)",
+      "NAME"},
   {"no-calibration", 0, 0, G_OPTION_ARG_NONE, &opt_no_calibration,
       "Neither load nor save a calibration file", NULL},
   {NULL}
@@ -101,8 +122,41 @@ add_number_or_null (JsonBuilder * b, const char *name, double v)
 }
 
 static void
+add_calibration (JsonBuilder * b, const CalibrationUse * cu)
+{
+  json_builder_set_member_name (b, "calibration");
+  if (!cu->file) {
+    json_builder_add_null_value (b);
+    return;
+  }
+  json_builder_begin_object (b);
+  json_builder_set_member_name (b, "file");
+  json_builder_add_string_value (b, cu->file);
+  json_builder_set_member_name (b, "used");
+  json_builder_add_boolean_value (b, cu->used);
+  if (cu->width > 0) {
+    json_builder_set_member_name (b, "made_at");
+    json_builder_begin_array (b);
+    json_builder_add_int_value (b, cu->width);
+    json_builder_add_int_value (b, cu->height);
+    json_builder_end_array (b);
+  }
+  if (cu->used) {
+    json_builder_set_member_name (b, "model");
+    json_builder_add_string_value (b,
+        bg_lens_model_nick (cu->fitted.camera.model));
+  }
+  json_builder_set_member_name (b, "note");
+  if (cu->note)
+    json_builder_add_string_value (b, cu->note);
+  else
+    json_builder_add_null_value (b);
+  json_builder_end_object (b);
+}
+
+static void
 print_result (const BgEstimate * e, const BgSession * session,
-    const Shot * shots, int n_shots)
+    const Shot * shots, int n_shots, const CalibrationUse * cu)
 {
   JsonBuilder *b = json_builder_new ();
   JsonGenerator *gen;
@@ -138,6 +192,7 @@ print_result (const BgEstimate * e, const BgSession * session,
   json_builder_add_boolean_value (b, e->focal_calibrated);
   json_builder_set_member_name (b, "aligned_stations");
   json_builder_add_int_value (b, e->aligned);
+  add_calibration (b, cu);
 
   json_builder_set_member_name (b, "images");
   json_builder_begin_array (b);
@@ -178,35 +233,53 @@ print_result (const BgEstimate * e, const BgSession * session,
   g_object_unref (b);
 }
 
-/* Focal length from a calibration file, when none was given. A file that is
- * not there is fine; one that is there but wrong is an error. */
+/* The calibration for these frames, when none was given on the command
+ * line. A default file that is not there is fine; one named that is not
+ * there, or one that is there but unreadable or corrupt, is an error. One
+ * made for another aspect ratio is not used, and the measurement goes on
+ * with the distance only (it needs no focal length). */
 static int
-load_calibration (const char *path, int width, int height, double *focal)
+load_calibration (const char *path, gboolean named, int width, int height,
+    CalibrationUse * cu)
 {
   BgCalibration cal;
   char *err = NULL;
   BgStatus st;
 
   if (!g_file_test (path, G_FILE_TEST_EXISTS))
-    return opt_calibration ? usage_error ("%s: no such calibration file",
-        path) : EXIT_VALID;
+    return named ? usage_error ("%s: no such calibration file", path) :
+        EXIT_VALID;
   st = bg_calibration_load (path, &cal, &err);
-  if (st == BG_OK)
-    st = bg_calibration_check_size (&cal, width, height);
   if (st != BG_OK) {
-    int ret;
+    int ret = usage_error ("%s", err ? err : bg_status_message (st));
 
-    /* one line, naming the file and both sizes when they differ */
-    if (st == BG_E_MISMATCH)
-      ret = usage_error ("%s was made for %dx%d images, these are %dx%d: "
-          "recalibrate with --reference-mm", path, cal.width, cal.height,
-          width, height);
-    else
-      ret = usage_error ("%s", err ? err : bg_status_message (st));
     bg_free (err);
     return ret;
   }
-  *focal = cal.focal_px;
+  cu->file = g_strdup (path);
+  cu->width = cal.width;
+  cu->height = cal.height;
+  st = bg_calibration_fit (&cal, width, height, &cu->fitted);
+  if (st == BG_E_MISMATCH) {
+    cu->note = g_strdup_printf ("made for %dx%d images, these are %dx%d "
+        "(another aspect ratio): its focal length and lens were not used, "
+        "the distance was measured without them", cal.width, cal.height,
+        width, height);
+    fprintf (stderr, "boregrid-measure: warning: %s was %s\n", path, cu->note);
+    return EXIT_VALID;
+  }
+  if (st != BG_OK)
+    return usage_error ("%s: cannot be applied to %dx%d images", path,
+        width, height);
+  cu->used = TRUE;
+  if (cal.width == 0)
+    cu->note = g_strdup_printf ("no image size recorded: taken to be "
+        "%dx%d", width, height);
+  else if (cal.width != width || cal.height != height)
+    cu->note = g_strdup_printf ("scaled from %dx%d to %dx%d", cal.width,
+        cal.height, width, height);
+  if (cu->note)
+    fprintf (stderr, "boregrid-measure: %s: %s\n", path, cu->note);
   return EXIT_VALID;
 }
 
@@ -240,6 +313,7 @@ main (int argc, char **argv)
   BgEstimate est;
   BgMethod method = BG_METHOD_AUTO;
   Shot *shots = NULL;
+  CalibrationUse cu = { 0 };
   char *cal_path = NULL;
   int n_shots, i, ret = EXIT_USAGE, width = 0, height = 0;
 
@@ -308,17 +382,41 @@ main (int argc, char **argv)
     bg_image_free (img);
   }
 
-  cal_path = opt_calibration ? g_strdup (opt_calibration) :
-      bg_calibration_default_path ();
+  /* Saved to: the file named, this camera's file for this size, or the
+   * default file. Loaded from: the same, or for a camera the file of
+   * another size of the same aspect ratio. */
+  if (opt_calibration)
+    cal_path = g_strdup (opt_calibration);
+  else if (opt_camera)
+    cal_path = bg_calibration_camera_path (opt_camera, width, height);
+  else
+    cal_path = bg_calibration_default_path ();
+  if (!cal_path) {
+    ret = usage_error ("--camera needs a name");
+    goto out;
+  }
   if (!opt_no_calibration && opt_focal == 0 && opt_reference == 0) {
-    ret = load_calibration (cal_path, width, height, &config.focal_px);
+    char *found = !opt_calibration && opt_camera ?
+        bg_calibration_find (opt_camera, width, height) : NULL;
+
+    ret = load_calibration (found ? found : cal_path, opt_calibration != NULL,
+        width, height, &cu);
+    if (!found && opt_camera && !opt_calibration)
+      fprintf (stderr, "boregrid-measure: no calibration kept for camera "
+          "'%s' at %dx%d (nor another size of that aspect ratio): the "
+          "distance is measured without a focal length\n", opt_camera,
+          width, height);
+    g_free (found);
     if (ret != EXIT_VALID)
       goto out;
-    bg_session_set_focal (session, config.focal_px);
+    if (cu.used) {
+      config.focal_px = cu.fitted.focal_px;
+      bg_session_set_focal (session, config.focal_px);
+    }
   }
 
   bg_session_estimate (session, &est);
-  print_result (&est, session, shots, n_shots);
+  print_result (&est, session, shots, n_shots, &cu);
   ret = est.valid ? EXIT_VALID : EXIT_NO_ESTIMATE;
   if (!est.valid)
     fprintf (stderr, "boregrid-measure: no estimate: %s\n",
@@ -351,6 +449,8 @@ out:
       g_free (shots[i].path);
   g_free (shots);
   g_free (cal_path);
+  g_free (cu.file);
+  g_free (cu.note);
   bg_session_free (session);
   g_option_context_free (ctx);
   return ret;

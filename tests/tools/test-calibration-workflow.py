@@ -8,9 +8,14 @@
    (a temporary directory here), with the image size.
 2. A run without --focal-px or --reference-mm loads it: ppm = f / d.
 3. An explicit --calibration FILE works the same way.
-4. A corrupt file, and a file made at another image size, are refused: exit
-   2, a one-line message on stderr, no JSON on stdout (nothing half-applied),
-   and the file is left as it was.
+4. A corrupt file is refused: exit 2, a one-line message on stderr, no JSON
+   on stdout (nothing half-applied), and the file is left as it was. So is a
+   path that is not a regular file or is too large (a FIFO, /dev/zero, a
+   directory, a sparse 1 GB file), at once, without reading it.
+5. A file made at another size of the same aspect ratio is scaled; one made
+   for another aspect ratio is not used: a warning, and the distance is
+   measured all the same (exit 0), the JSON saying why (issue 10 item 4).
+6. --camera NAME keeps one file per camera and size.
 
 Tolerances, derived: f = a d / h (eq. 4), so its relative error is that of
 d combined with that of the reference size a. The tool reports sigma_d; a
@@ -45,7 +50,9 @@ def check(cond, what):
 
 def run(args, home):
     env = dict(os.environ, XDG_CONFIG_HOME=home)
-    p = subprocess.run([tool] + args, capture_output=True, text=True, env=env)
+    # a hang (a FIFO read) fails the test rather than the suite's timeout
+    p = subprocess.run([tool] + args, capture_output=True, text=True, env=env,
+                       timeout=60)
     return p.returncode, p.stdout, p.stderr
 
 
@@ -132,9 +139,66 @@ with tempfile.TemporaryDirectory() as home:
     refused("this is not a key file\n\x00\x01", [path], "corrupt file")
     refused("[boregrid-calibration]\nversion=1\nfocal-px=-5\n"
             "image-width=1600\nimage-height=1200\n", [path], "negative focal length")
-    mismatched = saved_bytes.decode().replace("image-width=1600", "image-width=640") \
+
+    # not regular files, or too large: refused before reading
+    fifo = os.path.join(home, "f.ini")
+    os.mkfifo(fifo)
+    sparse = os.path.join(home, "sparse.ini")
+    with open(sparse, "wb") as fh:
+        fh.truncate(1 << 30)
+    for bad, words in ((fifo, ["FIFO"]), ("/dev/zero", ["device"]),
+                       (home, ["directory"]), (sparse, ["bytes"])):
+        rc, out, err = run(["--calibration", bad] + frames[:2], home)
+        msg = err.strip()
+        check(rc == 2 and out == "" and bad in msg and "refused" in msg and
+              all(w in msg for w in words) and "\n" not in msg,
+              f"--calibration {os.path.basename(bad)}: refused at once, exit 2 "
+              f"({rc}, {msg!r})")
+
+    # 5. another size: same aspect ratio scaled, another one not used
+    scaled = saved_bytes.decode().replace("image-width=1600", "image-width=640") \
         .replace("image-height=1200", "image-height=480")
-    refused(mismatched, ["640x480", "1600x1200"], "file for another image size")
+    with open(path, "w") as fh:
+        fh.write(scaled)
+    rc, out, err = run(frames[:2], home)
+    j5 = json.loads(out) if rc == 0 else {}
+    check(rc == 0 and abs(j5["focal_px"] - 2.5 * f_saved) <= 1e-9 * f_saved and
+          j5["calibration"]["used"] is True and
+          "scaled from 640x480" in j5["calibration"]["note"] and
+          "scaled" in err,
+          f"a 640x480 file is scaled to 1600x1200 frames ({rc}, {err.strip()!r})")
+    other_aspect = scaled.replace("image-width=640", "image-width=1600") \
+        .replace("image-height=480", "image-height=900")
+    with open(path, "w") as fh:
+        fh.write(other_aspect)
+    rc, out, err = run(frames[:2], home)
+    j6 = json.loads(out) if out else {}
+    check(rc == 0 and j6["valid"] is True and j6["ppm"] is None and
+          j6["focal_px"] is None and j6["calibration"]["used"] is False and
+          "1600x900" in j6["calibration"]["note"] and
+          "not used" in j6["calibration"]["note"],
+          f"a 1600x900 file: distance only, exit 0, the JSON says why ({rc})")
+    check(abs(j6.get("distance_m", 0) / j2["distance_m"] - 1) < 1e-9,
+          "the distance is the one measured with the calibration")
+    check("warning" in err and "1600x900" in err and "1600x1200" in err,
+          f"a 1600x900 file: a warning on stderr ({err.strip()!r})")
+    with open(path) as fh:
+        check(fh.read() == other_aspect, "the 1600x900 file is left as it was")
+    os.unlink(path)
+
+    # 6. --camera NAME: one file per camera and size
+    cam = os.path.join(home, "boregrid", "scope_A-1600x1200.ini")
+    rc, out, err = run(["--camera", "scope A", "--reference-mm", "27"] + frames,
+                       home)
+    check(rc == 0 and os.path.isfile(cam) and not os.path.exists(path),
+          f"--camera 'scope A' saves to {cam}")
+    rc, out, err = run(["--camera", "scope A"] + frames[:2], home)
+    check(rc == 0 and json.loads(out)["calibration"]["file"] == cam and
+          json.loads(out)["focal_px"] is not None,
+          "--camera 'scope A' loads its file")
+    rc, out, err = run(["--camera", "scope B"] + frames[:2], home)
+    check(rc == 0 and json.loads(out)["ppm"] is None and "scope B" in err,
+          "--camera with no file measures the distance only, and says so")
 
 print(f"{len(failures)} failure(s)")
 sys.exit(1 if failures else 0)
