@@ -291,37 +291,62 @@ commit_station (GstBoregrid * self, const BgEstimatorSettings * settings,
   }
 }
 
-/* Loads @path and applies it whole, or warns and applies nothing. */
-static void
-apply_calibration (GstBoregrid * self, const gchar * path, gint width,
-    gint height)
+/* Reads @path on the application thread (set_property), never on the
+ * streaming thread: a FIFO, a device or a huge file is refused there before
+ * anything is read. */
+static BgStatus
+read_calibration (const gchar * path, BgCalibration * cal, gchar ** error)
 {
-  BgCalibration cal;
-  char *error = NULL;
+  char *msg = NULL;
+  BgStatus status = bg_calibration_load (path, cal, &msg);
+
+  *error = msg ? g_strdup (msg) : NULL;
+  bg_free (msg);
+  return status;
+}
+
+/* Applies the calibration read at set_property to @width x @height, whole
+ * (scaled from another size of the same aspect ratio), or warns and
+ * applies nothing. No file is read here. */
+static void
+apply_calibration (GstBoregrid * self, gint width, gint height)
+{
+  BgCalibration cal, fitted;
+  gchar *path, *error;
   BgStatus status;
 
-  status = bg_calibration_load (path, &cal, &error);
+  GST_OBJECT_LOCK (self);
+  path = g_strdup (self->calibration_file);
+  cal = self->calibration;
+  status = self->calibration_status;
+  error = g_strdup (self->calibration_error);
+  GST_OBJECT_UNLOCK (self);
+
   if (status != BG_OK) {
     GST_ELEMENT_WARNING (self, RESOURCE, READ,
         ("Calibration file \"%s\" not applied: %s", path,
             error ? error : bg_status_message (status)), (NULL));
-    bg_free (error);
-    return;
+    goto out;
   }
-  status = bg_calibration_check_size (&cal, width, height);
+  status = bg_calibration_fit (&cal, width, height, &fitted);
   if (status != BG_OK) {
     GST_ELEMENT_WARNING (self, RESOURCE, SETTINGS,
         ("Calibration file \"%s\" not applied: it was made at %dx%d, "
-            "the video is %dx%d", path, cal.width, cal.height, width,
-            height), (NULL));
-    return;
+            "the video is %dx%d (another aspect ratio); the distance is "
+            "measured without its focal length and lens", path, cal.width,
+            cal.height, width, height), (NULL));
+    goto out;
   }
-  GST_INFO_OBJECT (self, "calibration %s: focal %.2f px", path, cal.focal_px);
+  GST_INFO_OBJECT (self, "calibration %s (made at %dx%d): focal %.2f px at "
+      "%dx%d", path, cal.width, cal.height, fitted.focal_px, width, height);
   GST_OBJECT_LOCK (self);
-  self->focal_px = cal.focal_px;
-  self->lens = cal.lens;
+  self->focal_px = fitted.focal_px;
+  self->lens = fitted.lens;
   GST_OBJECT_UNLOCK (self);
   g_object_notify (G_OBJECT (self), "focal-px");
+out:
+  g_free (path);
+  g_free (error);
 }
 
 static void
@@ -329,8 +354,17 @@ gst_boregrid_set_property (GObject * object, guint prop_id,
     const GValue * value, GParamSpec * pspec)
 {
   GstBoregrid *self = GST_BOREGRID (object);
-  gchar *load = NULL;
+  gboolean apply = FALSE;
   gint width = 0, height = 0;
+  BgCalibration cal = { 0, };
+  BgStatus cal_status = BG_E_IO;
+  gchar *cal_error = NULL;
+
+  /* The file is read here, outside the lock, on the caller's thread. */
+  if (prop_id == PROP_CALIBRATION_FILE && g_value_get_string (value)
+      && g_value_get_string (value)[0])
+    cal_status = read_calibration (g_value_get_string (value), &cal,
+        &cal_error);
 
   GST_OBJECT_LOCK (self);
   switch (prop_id) {
@@ -373,14 +407,17 @@ gst_boregrid_set_property (GObject * object, guint prop_id,
     case PROP_CALIBRATION_FILE:
       g_free (self->calibration_file);
       self->calibration_file = g_value_dup_string (value);
+      self->calibration = cal;
+      self->calibration_status = cal_status;
+      g_free (self->calibration_error);
+      self->calibration_error = cal_error;
+      cal_error = NULL;
       if (self->calibration_file && self->calibration_file[0]) {
         /* The size is checked against the caps: now, or at negotiation. */
         self->calibration_pending = self->width == 0;
-        if (self->width > 0) {
-          load = g_strdup (self->calibration_file);
-          width = self->width;
-          height = self->height;
-        }
+        apply = self->width > 0;
+        width = self->width;
+        height = self->height;
       } else {
         self->calibration_pending = FALSE;
       }
@@ -390,11 +427,10 @@ gst_boregrid_set_property (GObject * object, guint prop_id,
       break;
   }
   GST_OBJECT_UNLOCK (self);
+  g_free (cal_error);
 
-  if (load) {
-    apply_calibration (self, load, width, height);
-    g_free (load);
-  }
+  if (apply)
+    apply_calibration (self, width, height);
 }
 
 static void
@@ -535,8 +571,7 @@ gst_boregrid_set_info (GstVideoFilter * filter, GstCaps * incaps,
       GST_VIDEO_INFO_FORMAT (out_info);
   gint width = GST_VIDEO_INFO_WIDTH (in_info);
   gint height = GST_VIDEO_INFO_HEIGHT (in_info);
-  gboolean resized;
-  gchar *calibration = NULL;
+  gboolean resized, calibration;
   BgEstimatorSettings settings;
   guint settle;
 
@@ -571,16 +606,13 @@ gst_boregrid_set_info (GstVideoFilter * filter, GstCaps * incaps,
   resized = width != self->width || height != self->height;
   self->width = width;
   self->height = height;
-  if (self->calibration_file && self->calibration_file[0]
-      && (self->calibration_pending || resized))
-    calibration = g_strdup (self->calibration_file);
+  calibration = self->calibration_file && self->calibration_file[0]
+      && (self->calibration_pending || resized);
   self->calibration_pending = FALSE;
   GST_OBJECT_UNLOCK (self);
 
-  if (calibration) {
-    apply_calibration (self, calibration, width, height);
-    g_free (calibration);
-  }
+  if (calibration)
+    apply_calibration (self, width, height);
 
   bg_overlay_set_info (self->overlay, out_info);
   if (resized || !self->estimator) {
@@ -871,6 +903,7 @@ gst_boregrid_finalize (GObject * object)
   bg_luma_clear (&self->luma);
   bg_overlay_free (self->overlay);
   g_free (self->calibration_file);
+  g_free (self->calibration_error);
   g_cond_clear (&self->drain_cond);
   G_OBJECT_CLASS (parent_class)->finalize (object);
 }
@@ -981,9 +1014,11 @@ gst_boregrid_class_init (GstBoregridClass * klass)
           GST_PARAM_MUTABLE_READY));
   g_object_class_install_property (gobject_class, PROP_CALIBRATION_FILE,
       g_param_spec_string ("calibration-file", "Calibration file",
-          "Focal-length calibration file (key file) written by "
-          "boregrid-measure; refused with a warning when corrupt or made at "
-          "another image size", NULL, RW_FLAGS));
+          "Calibration file: the key file boregrid-measure writes, OpenCV's "
+          "calibration YAML/XML or cameracalibrate's settings; read when set "
+          "(a regular file of at most 1 MiB), scaled to another video size "
+          "of the same aspect ratio, refused with a warning when corrupt or "
+          "made for another aspect ratio", NULL, RW_FLAGS));
 
   gst_element_class_set_static_metadata (element_class,
       "Borescope measuring grid", "Filter/Effect/Video/Analyzer",

@@ -39,7 +39,10 @@ G_DECLARE_FINAL_TYPE (GstBoregrid, gst_boregrid, GST, BOREGRID, GstVideoFilter)
        gboolean post_messages;
        guint settle_frames;
        gchar *calibration_file;
-       gboolean calibration_pending;    /* load at the next set_info */
+       gboolean calibration_pending;    /* apply at the next set_info */
+       BgCalibration calibration;       /* read when calibration-file is set */
+       BgStatus calibration_status;     /* of that read */
+       gchar *calibration_error;
        BgLens lens;
        gint width;              /* negotiated size, 0 before caps */
        gint height;

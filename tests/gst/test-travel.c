@@ -3,6 +3,7 @@
  * SPDX-License-Identifier: LGPL-2.1-or-later */
 #include <math.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <glib/gstdio.h>
 #include <gst/check/gstcheck.h>
 #include <gst/check/gstharness.h>
@@ -727,18 +728,39 @@ GST_START_TEST (test_calibration_file)
 {
   gchar *dir = g_dir_make_tmp ("boregrid-cal-XXXXXX", NULL);
   gchar *good = write_calibration (dir, "good.ini", W, H);
-  gchar *other = write_calibration (dir, "other.ini", 1600, 1200);
+  /* another aspect ratio: refused (the same one would be scaled) */
+  gchar *other = write_calibration (dir, "other.ini", 1600, 900);
   gchar *corrupt = g_build_filename (dir, "corrupt.ini", NULL);
   gchar *missing = g_build_filename (dir, "missing.ini", NULL);
+  /* not a regular file: refused when set, never read (it would block) */
+  gchar *fifo = g_build_filename (dir, "fifo.ini", NULL);
+
+  /* twice the size in OpenCV's layout: scaled to FOCAL at W x H */
+  gchar *scaled = g_build_filename (dir, "scaled.yml", NULL);
+  BgCalibration big = { 0, };
+
+  big.focal_px = 2 * FOCAL;
+  big.width = 2 * W;
+  big.height = 2 * H;
+  fail_unless_equals_int (bg_calibration_save (scaled, &big, NULL), BG_OK);
+  calibration_case (scaled, TRUE, NULL, FALSE);
+  calibration_case (scaled, TRUE, NULL, TRUE);
+  g_unlink (scaled);
+  g_free (scaled);
+  fail_unless (mkfifo (fifo, 0600) == 0);
 
   fail_unless (g_file_set_contents (corrupt, "[boregrid\nfocal=\x01\x02",
           -1, NULL));
   calibration_case (good, TRUE, NULL, FALSE);
   calibration_case (good, TRUE, NULL, TRUE);
-  calibration_case (other, FALSE, "1600x1200", FALSE);
-  calibration_case (other, FALSE, "1600x1200", TRUE);
+  calibration_case (other, FALSE, "1600x900", FALSE);
+  calibration_case (other, FALSE, "1600x900", TRUE);
   calibration_case (corrupt, FALSE, "corrupt.ini", FALSE);
   calibration_case (missing, FALSE, "missing.ini", TRUE);
+  calibration_case (fifo, FALSE, "FIFO", FALSE);
+  calibration_case (fifo, FALSE, "FIFO", TRUE);
+  g_unlink (fifo);
+  g_free (fifo);
 
   g_unlink (good);
   g_unlink (other);
