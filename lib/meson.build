@@ -12,6 +12,7 @@ bg_headers = files(
   'boregrid/bg-calibration.h',
   'boregrid/bg-lens.h',
   'boregrid/bg-track.h',
+  'boregrid/bg-chessboard.h',
 )
 
 bg_sources = files(
@@ -31,6 +32,7 @@ bg_vision_sources = files(
   'vision/features.cpp',
   'vision/align.cpp',
   'vision/calib-io.cpp',
+  'vision/chessboard.cpp',
 )
 
 bg_inc = include_directories('.')

@@ -15,6 +15,8 @@ BG_PACKAGES=(
   # tests, sample generator and scripts
   ffmpeg python3 python3-gi python3-gst-1.0 python3-opencv python3-numpy
   python3-skimage
+  # OpenCV's sample chessboard views (left01..14.jpg) for tool-calibrate
+  opencv-doc
 )
 
 bg_install_deps () {

@@ -3,3 +3,9 @@ boregrid_measure = executable('boregrid-measure',
   dependencies : [boregrid_dep, glib_dep, json_dep, cairo_dep, math_dep],
   install : true,
 )
+
+boregrid_calibrate = executable('boregrid-calibrate',
+  'boregrid-calibrate.c',
+  dependencies : [boregrid_dep, glib_dep, json_dep, math_dep],
+  install : true,
+)

@@ -16,5 +16,6 @@
 #include <boregrid/bg-calibration.h>
 #include <boregrid/bg-lens.h>
 #include <boregrid/bg-track.h>
+#include <boregrid/bg-chessboard.h>
 
 #endif

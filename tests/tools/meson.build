@@ -7,3 +7,11 @@ test('tool-calibration', python3,
   args : [files('test-calibration-workflow.py'), boregrid_measure,
     meson.project_source_root() / 'data' / 'sample'],
   suite : 'tools', timeout : 120)
+
+# boregrid-calibrate (issue 10 item 3): OpenCV's left*.jpg from Debian's
+# opencv-doc, views rendered through known pinhole and fisheye lenses, a
+# video, and bad input.
+test('tool-calibrate', python3,
+  args : [files('test-calibrate.py'), boregrid_calibrate,
+    '/usr/share/doc/opencv-doc/examples/data'],
+  suite : 'tools', timeout : 600)
