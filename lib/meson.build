@@ -12,6 +12,7 @@ bg_headers = files(
   'boregrid/bg-lens.h',
   'boregrid/bg-track.h',
   'boregrid/bg-text.h',
+  'boregrid/bg-chessboard.h',
 )
 
 bg_sources = files(
@@ -22,6 +23,7 @@ bg_sources = files(
   'stations.c',
   'grid.c',
   'calibration.c',
+  'camera.c',
   'session.c',
   'approach.c',
 )
@@ -33,6 +35,8 @@ bg_vision_sources = files(
   'vision/features.cpp',
   'vision/align.cpp',
   'vision/track.cpp',
+  'vision/calib-io.cpp',
+  'vision/chessboard.cpp',
 )
 
 subdir('boregrid')  # the generated bg-version.h
