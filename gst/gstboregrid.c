@@ -127,8 +127,12 @@ enum
   PROP_CALIBRATION_FILE,
 };
 
-#define FORMATS "{ I420, YV12, NV12, NV21, YUY2, UYVY, GRAY8, BGRx, RGBx, " \
-    "xRGB, xBGR, BGRA, RGBA, ARGB, ABGR }"
+/* What decoders and cameras give, taken in place: 4:2:2 JPEG from a UVC
+ * camera's MJPEG decodes to Y42B, 4:4:4 to Y444; 10-bit decoders give
+ * I420_10LE (blended by GStreamer's own blend, not our 8-bit planner). */
+#define FORMATS "{ I420, YV12, NV12, NV21, Y42B, NV16, NV61, Y444, YUY2, " \
+    "UYVY, YVYU, GRAY8, BGRx, RGBx, xRGB, xBGR, BGRA, RGBA, ARGB, ABGR, " \
+    "I420_10LE }"
 
 static GstStaticCaps boregrid_caps =
 GST_STATIC_CAPS (GST_VIDEO_CAPS_MAKE (FORMATS));

@@ -7,9 +7,12 @@
 #include <gst/video/video.h>
 #include <boregrid/boregrid.h>
 
+/* What cameras and decoders give: Y42B is a UVC camera's 4:2:2 MJPEG
+ * through jpegdec, Y444 a 4:4:4 JPEG, I420_10LE a 10-bit decoder's. */
 static const gchar *formats[] = {
-  "I420", "YV12", "NV12", "NV21", "YUY2", "UYVY", "GRAY8", "BGRx", "RGBx",
-  "xRGB", "xBGR", "BGRA", "RGBA", "ARGB", "ABGR",
+  "I420", "YV12", "NV12", "NV21", "Y42B", "NV16", "NV61", "Y444", "YUY2",
+  "UYVY", "YVYU", "GRAY8", "BGRx", "RGBx", "xRGB", "xBGR", "BGRA", "RGBA",
+  "ARGB", "ABGR", "I420_10LE",
 };
 
 /* Odd sizes catch chroma rounding and padded strides. */
@@ -37,12 +40,27 @@ make_caps (const gchar * format, gint w, gint h)
       "framerate", GST_TYPE_FRACTION, 30, 1, NULL);
 }
 
-/* Pseudo-random bytes under 0x80 everywhere: the default yellow line
- * (luma ~210, R = G = 255) differs from every input pixel. */
+/* Unpacked pixels: AYUV/ARGB, or AYUV64/ARGB64 for deeper formats. */
+static gint
+px_size (const GstVideoInfo * info)
+{
+  return GST_VIDEO_INFO_COMP_DEPTH (info, 0) > 8 ? 8 : 4;
+}
+
+/* Component @c (0 = alpha) of pixel @x of an unpacked row, on 8 bits. */
+static gint
+px_comp (const guint8 * row, gint size, gint x, gint c)
+{
+  return size == 8 ? row[8 * x + 2 * c + 1] : row[4 * x + c];
+}
+
+/* Pseudo-random samples under half their range everywhere: the default
+ * yellow line (luma ~210, R = G = 255) differs from every input pixel. */
 static GstBuffer *
 make_frame (const GstVideoInfo * info, guint32 seed)
 {
   GstBuffer *buf = gst_buffer_new_allocate (NULL, info->size, NULL);
+  gboolean deep = GST_VIDEO_INFO_COMP_DEPTH (info, 0) > 8;
   GstMapInfo map;
   guint32 x = seed * 2654435761u + 1;
   gsize i;
@@ -52,7 +70,8 @@ make_frame (const GstVideoInfo * info, guint32 seed)
     x ^= x << 13;
     x ^= x >> 17;
     x ^= x << 5;
-    map.data[i] = x & 0x7f;
+    /* 16-bit little-endian words of 10-bit samples: under 0x200. */
+    map.data[i] = deep ? (i & 1 ? x & 0x01 : x & 0xff) : x & 0x7f;
   }
   gst_buffer_unmap (buf, &map);
   GST_BUFFER_PTS (buf) = 0;
@@ -139,7 +158,8 @@ grid_counts (GstBuffer * in, GstBuffer * out, const GstVideoInfo * info,
 {
   GstVideoFrame fi, fo;
   Lines l;
-  guint8 *ri = g_malloc (info->width * 4), *ro = g_malloc (info->width * 4);
+  gint size = px_size (info);
+  guint8 *ri = g_malloc (info->width * 8), *ro = g_malloc (info->width * 8);
   gint x, y;
 
   *on = *on_changed = *away = *away_changed = 0;
@@ -153,7 +173,7 @@ grid_counts (GstBuffer * in, GstBuffer * out, const GstVideoInfo * info,
     unpack_row (&fo, y, ro);
     for (x = 0; x < info->width; x++) {
       double dx = nearest (l.xs, x + 0.5);
-      gboolean changed = memcmp (ri + 4 * x, ro + 4 * x, 4) != 0;
+      gboolean changed = memcmp (ri + size * x, ro + size * x, size) != 0;
 
       /* On a vertical line's centre column, away from horizontal lines
        * and from the frame edges. */
@@ -338,8 +358,8 @@ GST_START_TEST (test_blend_matches_gstreamer)
   GstVideoFrame fo, ft;
   GstCaps *caps;
   Lines l;
-  guint8 *ro = g_malloc (W * 4), *rt = g_malloc (W * 4);
-  gint x, y, c, n = 0, worst = 0;
+  guint8 *ro = g_malloc (W * 8), *rt = g_malloc (W * 8);
+  gint x, y, c, n = 0, worst = 0, size;
   gboolean rgb;
 
   g_object_set (hb->element, "ppm", PPM, "grid-mm", GRID_MM, "line-width",
@@ -355,6 +375,7 @@ GST_START_TEST (test_blend_matches_gstreamer)
   gst_caps_unref (caps);
   g_free (caps_s);
   rgb = GST_VIDEO_INFO_IS_RGB (&info);
+  size = px_size (&info);
   in = make_frame (&info, 200 + __i__);
   ours = gst_harness_push_and_pull (hb, gst_buffer_ref (in));
   meta_out = gst_harness_push_and_pull (hm, gst_buffer_ref (in));
@@ -376,7 +397,8 @@ GST_START_TEST (test_blend_matches_gstreamer)
       for (c = 1; c < 4; c++) {
         if (!rgb && c > 1)
           break;
-        worst = MAX (worst, ABS (ro[4 * x + c] - rt[4 * x + c]));
+        worst = MAX (worst, ABS (px_comp (ro, size, x, c) - px_comp (rt,
+                    size, x, c)));
       }
       n++;
     }
@@ -597,7 +619,7 @@ GST_END_TEST;
 static const gchar *bad_caps[] = {
   "video/x-bayer,format=bggr,width=64,height=48,framerate=30/1",
   "video/x-raw,format=GRAY16_LE,width=64,height=48,framerate=30/1",
-  "video/x-raw,format=I420_10LE,width=64,height=48,framerate=30/1",
+  "video/x-raw,format=v210,width=64,height=48,framerate=30/1",
   "audio/x-raw,format=S16LE,rate=48000,channels=2,layout=interleaved",
   "image/jpeg,width=64,height=48,framerate=30/1",
 };

@@ -34,13 +34,17 @@ teardown (void)
   g_clear_pointer (&tmpdir, g_free);
 }
 
-static void
+/* Runs @launch to EOS; returns the format at the sink pad of the element
+ * named "bg", if there is one (g_free), else NULL. */
+static gchar *
 run_to_eos (const gchar * launch)
 {
   GError *err = NULL;
   GstElement *p = gst_parse_launch (launch, &err);
   GstBus *bus;
   GstMessage *m;
+  GstElement *bg;
+  gchar *format = NULL;
 
   fail_unless (p != NULL && err == NULL, "%s: %s", launch,
       err ? err->message : "");
@@ -57,9 +61,22 @@ run_to_eos (const gchar * launch)
     fail ("%s: %s (%s)", launch, e->message, dbg);
   }
   gst_message_unref (m);
+  bg = gst_bin_get_by_name (GST_BIN (p), "bg");
+  if (bg) {
+    GstPad *pad = gst_element_get_static_pad (bg, "sink");
+    GstCaps *caps = gst_pad_get_current_caps (pad);
+
+    fail_unless (caps != NULL);
+    format = g_strdup (gst_structure_get_string (gst_caps_get_structure (caps,
+                0), "format"));
+    gst_caps_unref (caps);
+    gst_object_unref (pad);
+    gst_object_unref (bg);
+  }
   gst_element_set_state (p, GST_STATE_NULL);
   gst_object_unref (bus);
   gst_object_unref (p);
+  return format;
 }
 
 /* Frames the file decodes to, as ffprobe counts them. */
@@ -94,7 +111,7 @@ card_line (gint width, gint height, gboolean mp4)
       "boregrid grid-mm=5 ! x264enc ! %s filesink location=\"%s\"",
       N_FRAMES, width, height, mp4 ? "h264parse ! mp4mux !" : "", file);
 
-  run_to_eos (launch);
+  g_free (run_to_eos (launch));
   fail_unless_equals_int (ffprobe_frames (file), N_FRAMES);
   g_free (launch);
   g_free (file);
@@ -146,7 +163,7 @@ GST_START_TEST (test_grid_in_encoded_file)
   gsize len = 0;
   gint status, y, bright = 0, dark = 0, n = 0;
 
-  run_to_eos (launch);
+  g_free (run_to_eos (launch));
   fail_unless (g_spawn_sync (NULL, (gchar **) argv, NULL,
           G_SPAWN_SEARCH_PATH, NULL, NULL, NULL, NULL, &status, NULL));
   fail_unless (g_spawn_check_wait_status (status, NULL));
@@ -173,21 +190,105 @@ GST_START_TEST (test_grid_in_encoded_file)
 
 GST_END_TEST;
 
+/* An MJPEG-only UVC camera sends 4:2:2 JPEG: avdec_mjpeg decodes it to
+ * Y42B, taken in place (no conversion: the sink pad is Y42B); jpegdec
+ * gives I420. jpegenc of Y42B frames makes such a JPEG. */
+static const gchar *mjpeg_decoders[][2] = {
+  {"jpegparse ! avdec_mjpeg", "Y42B"},
+  {"jpegdec", "I420"},
+};
+
+GST_START_TEST (test_mjpeg_422)
+{
+  const gchar *dec = mjpeg_decoders[__i__][0];
+  gchar *launch = g_strdup_printf ("videotestsrc num-buffers=5 ! "
+      "video/x-raw,format=Y42B,width=320,height=240,framerate=30/1 ! "
+      "jpegenc ! image/jpeg ! %s ! boregrid name=bg ppm=4 ! fakesink", dec);
+  gchar *format = run_to_eos (launch);
+
+  fail_unless_equals_string (format, mjpeg_decoders[__i__][1]);
+  g_free (format);
+  g_free (launch);
+}
+
+GST_END_TEST;
+
+static gboolean
+have_elements (const gchar * launch)
+{
+  gchar **names = g_strsplit (launch, " ! ", -1);
+  gboolean all = TRUE;
+  guint i;
+
+  for (i = 0; names[i] && all; i++) {
+    GstElementFactory *f = gst_element_factory_find (names[i]);
+
+    all = f != NULL;
+    if (f)
+      gst_object_unref (f);
+  }
+  g_strfreev (names);
+  return all;
+}
+
+/* Tests whose tools are missing are skipped, said on stderr; when none
+ * is left the binary exits 77 (meson's skip). */
 static Suite *
-boregrid_pipeline_suite (void)
+boregrid_pipeline_suite (guint * n_tests)
 {
   Suite *s = suite_create ("boregrid-pipeline");
   TCase *tc = tcase_create ("card");
+  gchar *ffprobe = g_find_program_in_path ("ffprobe");
+  gchar *ffmpeg = g_find_program_in_path ("ffmpeg");
+  gboolean card = ffprobe && have_elements ("x264enc ! h264parse ! mp4mux");
+  guint i;
 
   tcase_set_timeout (tc, 240);
   tcase_add_checked_fixture (tc, setup, teardown);
   suite_add_tcase (s, tc);
-  tcase_add_test (tc, test_card_line_720p_mp4);
-  tcase_add_test (tc, test_card_line_720p_raw);
-  tcase_add_test (tc, test_card_line_480p_mp4);
-  tcase_add_test (tc, test_card_line_480p_raw);
-  tcase_add_test (tc, test_grid_in_encoded_file);
+  *n_tests = 0;
+  if (card) {
+    tcase_add_test (tc, test_card_line_720p_mp4);
+    tcase_add_test (tc, test_card_line_720p_raw);
+    tcase_add_test (tc, test_card_line_480p_mp4);
+    tcase_add_test (tc, test_card_line_480p_raw);
+    *n_tests += 4;
+  } else {
+    g_printerr ("SKIP card-line tests: need ffprobe, x264enc, h264parse, "
+        "mp4mux\n");
+  }
+  if (card && ffmpeg) {
+    tcase_add_test (tc, test_grid_in_encoded_file);
+    (*n_tests)++;
+  } else {
+    g_printerr ("SKIP test_grid_in_encoded_file: need ffmpeg too\n");
+  }
+  for (i = 0; i < G_N_ELEMENTS (mjpeg_decoders); i++) {
+    gchar *launch = g_strconcat ("jpegenc ! ", mjpeg_decoders[i][0], NULL);
+
+    if (have_elements (launch)) {
+      tcase_add_loop_test (tc, test_mjpeg_422, i, i + 1);
+      (*n_tests)++;
+    } else {
+      g_printerr ("SKIP test_mjpeg_422: no %s\n", launch);
+    }
+    g_free (launch);
+  }
+  g_free (ffprobe);
+  g_free (ffmpeg);
   return s;
 }
 
-GST_CHECK_MAIN (boregrid_pipeline);
+int
+main (int argc, char **argv)
+{
+  Suite *s;
+  guint n;
+
+  gst_check_init (&argc, &argv);
+  s = boregrid_pipeline_suite (&n);
+  /* The suite holds only static data: nothing to free before leaving. */
+  if (n == 0)
+    return 77;
+  return gst_check_run_suite (s, "boregrid_pipeline", __FILE__);
+}
