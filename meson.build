@@ -60,6 +60,7 @@ python3 = find_program('/usr/bin/python3', 'python3')
 plugins_install_dir = get_option('libdir') / 'gstreamer-1.0'
 
 subdir('lib')
+subdir('render')
 subdir('gst')
 subdir('tools')
 subdir('data')

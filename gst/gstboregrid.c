@@ -562,6 +562,8 @@ gst_boregrid_set_info (GstVideoFilter * filter, GstCaps * incaps,
         gst_video_format_to_string (GST_VIDEO_INFO_FORMAT (out_info)));
   }
   gst_base_transform_set_in_place (GST_BASE_TRANSFORM (self), in_place);
+  if (!in_place)
+    gst_base_transform_set_passthrough (GST_BASE_TRANSFORM (self), FALSE);
 
   if (!bg_luma_configure (&self->luma, in_info, DETECT_MAX_SIDE)) {
     GST_ELEMENT_ERROR (self, CORE, NEGOTIATION,
@@ -618,6 +620,7 @@ gst_boregrid_start (GstBaseTransform * trans)
 
   reset_station (self);
   self->attach_meta = FALSE;
+  self->grid_state = BG_RENDER_GRID_DRAWN;
   return TRUE;
 }
 
@@ -719,6 +722,42 @@ gst_boregrid_change_state (GstElement * element, GstStateChange transition)
   return GST_ELEMENT_CLASS (parent_class)->change_state (element, transition);
 }
 
+/* Passthrough (the buffer is not made writable, so a shared one is not
+ * copied) while nothing is drawn: no grid, no legend, no outline. Frames
+ * are still seen, read-only, so that stations keep their frames. Never
+ * while converting. */
+static void
+update_passthrough (GstBoregrid * self)
+{
+  GstBaseTransform *trans = GST_BASE_TRANSFORM (self);
+  gboolean idle = FALSE;
+  BgRenderGrid state;
+  Snapshot s;
+
+  snapshot (self, &s);
+  state = bg_overlay_grid_state (self->overlay, &s.grid);
+  if ((gint) state != self->grid_state) {
+    self->grid_state = state;
+    /* A grid asked for and refused: the legend says so too. */
+    if (state >= BG_RENDER_GRID_FILL) {
+      gchar *why = bg_render_grid_text (state, s.grid.ppm, s.grid.grid_mm,
+          s.grid.line_width);
+      GST_ELEMENT_WARNING (self, STREAM, FAILED, ("%s", why),
+          ("frame %dx%d; the grid is drawn at a spacing of at least 2 line "
+              "widths + 2 px, on frames up to %d pixels",
+              self->width, self->height, BG_RENDER_MAX_PIXELS));
+      g_free (why);
+    }
+  }
+  if (!self->convert)
+    idle = !s.show_reference && !s.grid.show_labels
+        && state != BG_RENDER_GRID_DRAWN;
+  if (idle != gst_base_transform_is_passthrough (trans)) {
+    GST_DEBUG_OBJECT (self, "%s passthrough", idle ? "entering" : "leaving");
+    gst_base_transform_set_passthrough (trans, idle);
+  }
+}
+
 static void
 gst_boregrid_before_transform (GstBaseTransform * trans, GstBuffer * buf)
 {
@@ -729,6 +768,8 @@ gst_boregrid_before_transform (GstBaseTransform * trans, GstBuffer * buf)
   /* Controlled properties (travel-m) take their value at this frame. */
   if (GST_CLOCK_TIME_IS_VALID (st))
     gst_object_sync_values (GST_OBJECT (trans), st);
+  /* Before the buffer is made writable (or not) for this frame. */
+  update_passthrough (GST_BOREGRID (trans));
 }
 
 static gboolean
@@ -839,6 +880,9 @@ process (GstBoregrid * self, const GstVideoFrame * src, GstVideoFrame * dst)
     }
   }
 
+  /* Read-only then, and nothing to draw. */
+  if (gst_base_transform_is_passthrough (trans))
+    return GST_FLOW_OK;
   comp = bg_overlay_get (self->overlay, &s.grid, &outline);
   if (!comp)
     return GST_FLOW_OK;

@@ -59,6 +59,7 @@ G_DECLARE_FINAL_TYPE (GstBoregrid, gst_boregrid, GST, BOREGRID, GstVideoFilter)
        gboolean have_station;
        gdouble station_m;
        gboolean station_closed; /* committed or dropped */
+       gint grid_state;         /* BgRenderGrid of the last frame */
        BgFrameTimes last_times;
        BgEstimatorSettings last_settings;
      };

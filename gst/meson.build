@@ -1,9 +1,4 @@
 # The boregrid element (issue 3): a GstVideoFilter over libboregrid.
-# The legend's text, apart so that its unit test links it alone.
-legend_lib = static_library('bglegend', 'legend.c',
-  dependencies : [glib_dep, math_dep],
-  pic : true)
-
 gst_sources = files(
   'plugin.c',
   'gstboregrid.c',
@@ -21,7 +16,8 @@ gstboregrid = library('gstboregrid', gst_sources,
     '-DGST_PACKAGE_ORIGIN="https://example.invalid/boregrid"',
     '-DG_LOG_DOMAIN="GStreamer-boregrid"',
   ],
-  link_with : legend_lib,
+  link_with : render_lib,
+  include_directories : render_inc,
   dependencies : [boregrid_dep, gst_dep, gstbase_dep, gstvideo_dep,
     gstcontroller_dep, cairo_dep, math_dep],
   install : true,

@@ -18,6 +18,7 @@
 #include "overlay.h"
 #include "blend.h"
 #include "legend.h"
+#include "render.h"
 
 #include <math.h>
 #include <string.h>
@@ -147,14 +148,6 @@ canvas_end (Canvas * c)
   return p;
 }
 
-static void
-set_argb (cairo_t * cr, guint32 argb)
-{
-  cairo_set_source_rgba (cr, ((argb >> 16) & 0xff) / 255.0,
-      ((argb >> 8) & 0xff) / 255.0, (argb & 0xff) / 255.0,
-      ((argb >> 24) & 0xff) / 255.0);
-}
-
 static gboolean
 grid_equal (const BgOverlayGrid * a, const BgOverlayGrid * b)
 {
@@ -190,21 +183,12 @@ static void
 draw_lines (Picture * pic, int width, int height, double spacing)
 {
   const BgOverlayGrid *g = &pic->grid;
-  BgGridSpec spec = { 0, };
-  BgGrid *grid = NULL;
+  BgGrid *grid = bg_render_grid_lines (spacing, width, height, &g->lens);
   double pad = g->line_width / 2.0 + 1.5;
   int i, j;
 
-  spec.width = width;
-  spec.height = height;
-  spec.spacing_px = spacing;
-  spec.origin_x = -1;
-  spec.origin_y = -1;
-  spec.lens = g->lens;
-  spec.samples = 32;
-  if (bg_grid_new (&spec, &grid) != BG_OK)
+  if (!grid)
     return;
-
   for (i = 0; i < bg_grid_n_lines (grid); i++) {
     BgGridLine line;
     double x0 = G_MAXDOUBLE, y0 = G_MAXDOUBLE, x1 = -G_MAXDOUBLE,
@@ -213,7 +197,6 @@ draw_lines (Picture * pic, int width, int height, double spacing)
 
     if (bg_grid_line (grid, i, &line) != BG_OK || line.n_points < 2)
       continue;
-    /* Grid points are continuous image coordinates, as cairo's. */
     for (j = 0; j < line.n_points; j++) {
       double x = line.points[2 * j], y = line.points[2 * j + 1];
       x0 = MIN (x0, x);
@@ -221,71 +204,35 @@ draw_lines (Picture * pic, int width, int height, double spacing)
       y0 = MIN (y0, y);
       y1 = MAX (y1, y);
     }
+    /* One strip per line: the blend touches only its columns. */
     if (!canvas_begin (&c, width, height, x0 - pad, y0 - pad, x1 + pad,
             y1 + pad))
       continue;
-    set_argb (c.cr, g->color);
-    cairo_set_line_width (c.cr, g->line_width);
-    cairo_set_line_cap (c.cr, CAIRO_LINE_CAP_BUTT);
-    cairo_move_to (c.cr, line.points[0], line.points[1]);
-    for (j = 1; j < line.n_points; j++)
-      cairo_line_to (c.cr, line.points[2 * j], line.points[2 * j + 1]);
-    cairo_stroke (c.cr);
+    bg_render_line (c.cr, &line, g->color, g->line_width);
     g_ptr_array_add (pic->pieces, canvas_end (&c));
   }
   bg_grid_free (grid);
 }
 
 static void
-draw_legend (Picture * pic, int width, int height)
+draw_legend (Picture * pic, int width, int height, BgRenderGrid state)
 {
   const BgOverlayGrid *g = &pic->grid;
   gchar *lines[3] = { NULL, };
   int n = 0, i;
-  double fs = CLAMP (height / 36.0, 9.0, 28.0);
-  double pad = fs * 0.4, margin = fs * 0.5, text_w = 0, text_h;
-  cairo_surface_t *scratch;
-  cairo_t *cr;
+  double box[4];
   Canvas c;
 
-  lines[n++] = bg_legend_grid (g->grid_mm, g->ppm);
+  lines[n++] = bg_render_grid_text (state, g->ppm, g->grid_mm, g->line_width);
   if (g->distance_m > 0)
     lines[n] = bg_legend_distance (g->distance_m, g->uncertainty_m,
         g->short_travel);
   if (lines[n])
     n++;
-
-  /* Measure on a scratch surface, then draw only the box. */
-  scratch = cairo_image_surface_create (CAIRO_FORMAT_ARGB32, 1, 1);
-  cr = cairo_create (scratch);
-  cairo_select_font_face (cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL,
-      CAIRO_FONT_WEIGHT_BOLD);
-  cairo_set_font_size (cr, fs);
-  for (i = 0; i < n; i++) {
-    cairo_text_extents_t ext;
-    cairo_text_extents (cr, lines[i], &ext);
-    text_w = MAX (text_w, ext.x_advance);
-  }
-  cairo_destroy (cr);
-  cairo_surface_destroy (scratch);
-  text_w += 2 * pad;
-  text_h = n * fs * 1.3 + 2 * pad;
-
-  if (canvas_begin (&c, width, height, margin, height - margin - text_h,
-          margin + text_w, height - margin)) {
-    double y = height - margin - text_h + pad;
-
-    cairo_set_source_rgba (c.cr, 0, 0, 0, 0.6);
-    cairo_rectangle (c.cr, margin, height - margin - text_h, text_w, text_h);
-    cairo_fill (c.cr);
-    cairo_select_font_face (c.cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL,
-        CAIRO_FONT_WEIGHT_BOLD);
-    cairo_set_font_size (c.cr, fs);
-    set_argb (c.cr, g->color | 0xff000000);
-    for (i = 0; i < n; i++) {
-      cairo_move_to (c.cr, margin + pad, y + fs * (1.3 * i + 1.0));
-      cairo_show_text (c.cr, lines[i]);
-    }
+  bg_render_legend_box (width, height, lines, n, box);
+  if (canvas_begin (&c, width, height, box[0], box[1], box[0] + box[2],
+          box[1] + box[3])) {
+    bg_render_legend (c.cr, height, lines, n, g->color, box);
     g_ptr_array_add (pic->pieces, canvas_end (&c));
   }
   for (i = 0; i < n; i++)
@@ -311,16 +258,22 @@ paint (const GstVideoInfo * info, const BgOverlayGrid * g, BgBlend * blend,
   Picture *pic = g_new0 (Picture, 1);
   int width = GST_VIDEO_INFO_WIDTH (info), height =
       GST_VIDEO_INFO_HEIGHT (info);
-  double spacing = g->ppm * g->grid_mm;
+  BgRenderGrid state = bg_render_grid_state (g->ppm, g->grid_mm,
+      g->line_width, width, height);
 
   pic->grid = *g;
   pic->gen = gen;
   pic->pieces = g_ptr_array_new_with_free_func ((GDestroyNotify) piece_free);
-  if (g->ppm > 0 && spacing >= 2.0)
-    draw_lines (pic, width, height, spacing);
+  if (state == BG_RENDER_GRID_DRAWN)
+    draw_lines (pic, width, height, g->ppm * g->grid_mm);
   if (g->show_labels)
-    draw_legend (pic, width, height);
-  pic->blend = blend ? blend : bg_blend_new (info);
+    draw_legend (pic, width, height, state);
+  /* The planner keeps several full-frame buffers: for frames above the
+   * renderer's bound only the legend is drawn, by GStreamer's blend. */
+  if ((double) width * height <= BG_RENDER_MAX_PIXELS)
+    pic->blend = blend ? blend : bg_blend_new (info);
+  else
+    bg_blend_free (blend);
   if (pic->blend) {
     GPtrArray *rects = g_ptr_array_sized_new (pic->pieces->len);
     guint i;
@@ -473,7 +426,7 @@ draw_outline (BgOverlay * ov, const BgOverlayGrid * g,
   if (!canvas_begin (&c, width, height, x0 - pad, y0 - pad, x1 + pad, y1 + pad))
     return;
   /* The complement of the grid colour, so the outline reads apart. */
-  set_argb (c.cr, (g->color & 0xff000000) | (~g->color & 0x00ffffff));
+  bg_render_set_argb (c.cr, (g->color & 0xff000000) | (~g->color & 0x00ffffff));
   cairo_set_line_width (c.cr, lw);
   cairo_set_line_join (c.cr, CAIRO_LINE_JOIN_MITER);
   for (i = 0; i < 4; i++)
@@ -627,4 +580,13 @@ bg_overlay_blend (BgOverlay * ov, GstVideoFrame * frame)
   /* The outline moves with the detection: a small box, blended as is. */
   if (ov->outline_rect)
     blend_piece (ov->outline_rect, frame);
+}
+
+BgRenderGrid
+bg_overlay_grid_state (BgOverlay * ov, const BgOverlayGrid * g)
+{
+  /* The info changes only in set_info, on the streaming thread. */
+  return bg_render_grid_state (g->ppm, g->grid_mm, g->line_width,
+      ov->have_info ? GST_VIDEO_INFO_WIDTH (&ov->info) : 0,
+      ov->have_info ? GST_VIDEO_INFO_HEIGHT (&ov->info) : 0);
 }

@@ -6,6 +6,7 @@
 
 #include <gst/video/video.h>
 #include <boregrid/boregrid.h>
+#include "render.h"
 
 G_BEGIN_DECLS
 /* What the grid and the legend show; a change redraws them. */
@@ -30,6 +31,11 @@ typedef struct
 } BgOverlayOutline;
 
 typedef struct _BgOverlay BgOverlay;
+
+/* Whether the grid lines of @grid are drawn on the frames set, and why
+ * not (render.h). Streaming thread. */
+BgRenderGrid bg_overlay_grid_state (BgOverlay * overlay,
+    const BgOverlayGrid * grid);
 
 BgOverlay *bg_overlay_new (void);
 void bg_overlay_free (BgOverlay * overlay);

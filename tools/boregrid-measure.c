@@ -17,6 +17,7 @@
 #include <boregrid/boregrid.h>
 
 #include "overlay-png.h"
+#include "render.h"
 
 enum
 {
@@ -336,12 +337,26 @@ main (int argc, char **argv)
 
   if (opt_overlay) {
     char *err = NULL;
+    BgCalibration cal;
+    BgLens lens = { 0 };
+    gboolean drawn = FALSE;
 
+    /* The grid through the calibrated lens, when there is one. */
+    if (!opt_no_calibration && bg_calibration_load (cal_path, &cal,
+            NULL) == BG_OK
+        && bg_calibration_check_size (&cal, width, height) == BG_OK)
+      lens = cal.lens;
     if (bg_overlay_png_write (shots[n_shots - 1].path, opt_overlay,
-            est.ppm, opt_grid, &est, &err) != 0) {
+            est.ppm, opt_grid, &lens, &est, &drawn, &err) != 0) {
       fprintf (stderr, "boregrid-measure: %s\n", err);
       g_free (err);
       ret = EXIT_USAGE;
+    } else if (!drawn && est.ppm > 0) {
+      gchar *why = bg_render_grid_text (bg_render_grid_state (est.ppm,
+              opt_grid, 2.0, width, height), est.ppm, opt_grid, 2.0);
+
+      fprintf (stderr, "boregrid-measure: warning: %s\n", why);
+      g_free (why);
     }
   }
 

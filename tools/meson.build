@@ -1,5 +1,7 @@
 boregrid_measure = executable('boregrid-measure',
   'boregrid-measure.c', 'overlay-png.c',
+  link_with : render_lib,
+  include_directories : render_inc,
   dependencies : [boregrid_dep, glib_dep, json_dep, cairo_dep, math_dep],
   install : true,
 )

@@ -3,12 +3,16 @@
 #ifndef OVERLAY_PNG_H
 #define OVERLAY_PNG_H
 
+#include <glib.h>
 #include <boregrid/boregrid.h>
 
-/* Draws the grid (@grid_mm at @ppm; none, with a "no scale" label, when
- * ppm is 0) and a legend from @est over @in, writes @out. 0 on success;
- * otherwise *@error gets a message (g_free). */
+/* Draws the grid (@grid_mm at @ppm, through @lens: NULL or all zero for
+ * a pinhole) and the legend from @est over @in, writes @out, as the
+ * element draws them; *@drawn tells whether the grid lines were drawn
+ * (no scale, under 2 px, or lines that would fill it: not). 0 on
+ * success; otherwise *@error gets a message (g_free). */
 int bg_overlay_png_write (const char *in, const char *out, double ppm,
-    double grid_mm, const BgEstimate * est, char **error);
+    double grid_mm, const BgLens * lens, const BgEstimate * est,
+    gboolean * drawn, char **error);
 
 #endif

@@ -15,15 +15,15 @@ gst_tests = {
   'test-element' : [],
   'test-travel' : [synth_lib],
   'test-pipeline' : [],
-  'test-legend' : [legend_lib],
+  'test-legend' : [render_lib],
 }
 
 foreach t, link : gst_tests
   exe = executable(t, t + '.c',
     link_with : link,
     dependencies : [boregrid_dep, gstcheck_dep, gst_dep, gstbase_dep,
-      gstvideo_dep, gstcontroller_dep, glib_dep, math_dep],
-    include_directories : include_directories('../lib', '../../gst'))
+      gstvideo_dep, gstcontroller_dep, glib_dep, cairo_dep, math_dep],
+    include_directories : include_directories('../lib', '../../gst', '../../render'))
   test(t, exe, suite : 'gst', env : gst_test_env, timeout : 300,
     depends : gstboregrid)
 endforeach

@@ -5,6 +5,7 @@
 #include <gst/check/gstcheck.h>
 
 #include "legend.h"
+#include "render.h"
 
 #define PM "\xc2\xb1"
 
@@ -86,6 +87,49 @@ GST_START_TEST (test_grid_line)
 
 GST_END_TEST;
 
+static void
+check_state (double ppm, double grid_mm, double lw, int w, int h,
+    BgRenderGrid expect, const gchar * text)
+{
+  BgRenderGrid got = bg_render_grid_state (ppm, grid_mm, lw, w, h);
+  gchar *t = bg_render_grid_text (got, ppm, grid_mm, lw);
+
+  fail_unless_equals_int (got, expect);
+  fail_unless_equals_string (t, text);
+  g_free (t);
+}
+
+/* When the grid is not drawn, and the legend says why: under 2 px; lines
+ * wider than half their gap (spacing < 2 line widths + 2 px); a frame
+ * above 4096x2304; strips that would cover the frame over 3 times. The
+ * element and boregrid-measure --overlay both go by this. */
+GST_START_TEST (test_grid_refused)
+{
+  check_state (8.0, 5.0, 2.0, 1600, 1200, BG_RENDER_GRID_DRAWN,
+      "grid 5 mm = 40.0 px");
+  check_state (12.0, 0.1, 2.0, 1600, 1200, BG_RENDER_GRID_TOO_FINE,
+      "grid 0.1 mm: under 2 px, not drawn");
+  check_state (0.0, 5.0, 2.0, 1600, 1200, BG_RENDER_GRID_NO_SCALE,
+      "no scale");
+  /* The red team's 8K line: 2 px spacing, 32 px lines. */
+  check_state (0.4, 5.0, 32.0, 7680, 4320, BG_RENDER_GRID_FILL,
+      "grid 5 mm = 2.0 px: lines 32 px wide fill it, not drawn");
+  /* 2 lw + 2 = 66: 65.9 px refused, 66 px drawn. */
+  check_state (13.18, 5.0, 32.0, 1600, 1200, BG_RENDER_GRID_FILL,
+      "grid 5 mm = 65.9 px: lines 32 px wide fill it, not drawn");
+  check_state (13.2, 5.0, 32.0, 1600, 1200, BG_RENDER_GRID_DRAWN,
+      "grid 5 mm = 66.0 px");
+  check_state (8.0, 5.0, 2.0, 7680, 4320, BG_RENDER_GRID_TOO_LARGE,
+      "grid 5 mm = 40.0 px: frame too large, not drawn");
+  check_state (8.0, 5.0, 2.0, 4096, 2304, BG_RENDER_GRID_DRAWN,
+      "grid 5 mm = 40.0 px");
+  /* 0.5 px lines 3 px apart: strips of 5.5 px every 3 px, 3.7 times. */
+  check_state (0.6, 5.0, 0.5, 1600, 1200, BG_RENDER_GRID_TOO_DENSE,
+      "grid 5 mm = 3.0 px: too dense, not drawn");
+}
+
+GST_END_TEST;
+
 /* A decimal point whatever the locale (when a comma locale is installed:
  * this machine may have only C). */
 GST_START_TEST (test_locale)
@@ -118,6 +162,7 @@ boregrid_legend_suite (void)
   tcase_add_test (tc, test_distance_digits);
   tcase_add_test (tc, test_distance_bad_values);
   tcase_add_test (tc, test_grid_line);
+  tcase_add_test (tc, test_grid_refused);
   tcase_add_test (tc, test_locale);
   return s;
 }

@@ -1,4 +1,4 @@
-/* boregrid element: the legend's lines of text.
+/* boregrid: the legend's lines of text.
  * SPDX-License-Identifier: LGPL-2.1-or-later */
 #ifndef BG_LEGEND_H
 #define BG_LEGEND_H

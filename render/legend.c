@@ -1,4 +1,4 @@
-/* boregrid element: the legend's lines of text.
+/* boregrid: the legend's lines of text.
  *
  * Numbers are formatted with g_ascii_formatd(): a decimal point whatever
  * the application's locale.
