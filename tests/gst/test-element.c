@@ -2,9 +2,11 @@
  * SPDX-License-Identifier: LGPL-2.1-or-later */
 #include <math.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <gst/check/gstcheck.h>
 #include <gst/check/gstharness.h>
 #include <gst/video/video.h>
+#include <gst/base/gstbasetransform.h>
 #include <boregrid/boregrid.h>
 
 /* What cameras and decoders give: Y42B is a UVC camera's 4:2:2 MJPEG
@@ -838,6 +840,119 @@ GST_START_TEST (test_flush)
 
 GST_END_TEST;
 
+/* Nothing to draw (no scale, no legend, no outline): passthrough, so a
+ * shared buffer leaves as it came, not copied; a scale set later draws the
+ * grid again on the next frame (into a writable copy). */
+GST_START_TEST (test_passthrough_when_idle)
+{
+  GstHarness *h = grid_harness ("I420", W, H);
+  GstVideoInfo info;
+  GstBuffer *in, *out;
+  gint i;
+
+  g_object_set (h->element, "ppm", 0.0, NULL);
+  gst_video_info_set_format (&info, GST_VIDEO_FORMAT_I420, W, H);
+  in = make_frame (&info, 21);
+  for (i = 0; i < 3; i++) {
+    /* Our reference keeps it shared: in place would copy it. */
+    out = gst_harness_push_and_pull (h, gst_buffer_ref (in));
+    fail_unless (out == in, "frame %d copied", i);
+    fail_unless (gst_base_transform_is_passthrough (GST_BASE_TRANSFORM
+            (h->element)));
+    gst_buffer_unref (out);
+  }
+  /* A travel change still opens a station: frames are read, not copied. */
+  g_object_set (h->element, "travel-m", 0.01, NULL);
+  out = gst_harness_push_and_pull (h, gst_buffer_ref (in));
+  fail_unless (out == in);
+  gst_buffer_unref (out);
+
+  g_object_set (h->element, "ppm", PPM, NULL);
+  out = gst_harness_push_and_pull (h, gst_buffer_ref (in));
+  fail_unless (out != in);
+  fail_if (gst_base_transform_is_passthrough (GST_BASE_TRANSFORM
+          (h->element)));
+  check_grid_drawn (in, out, &info, TRUE);
+  gst_buffer_unref (out);
+
+  /* The legend alone is something to draw, too. */
+  g_object_set (h->element, "ppm", 0.0, "show-labels", TRUE, NULL);
+  out = gst_harness_push_and_pull (h, gst_buffer_ref (in));
+  fail_unless (out != in);
+  gst_buffer_unref (out);
+  g_object_set (h->element, "show-labels", FALSE, NULL);
+  out = gst_harness_push_and_pull (h, gst_buffer_ref (in));
+  fail_unless (out == in);
+  gst_buffer_unref (out);
+
+  gst_buffer_unref (in);
+  gst_harness_teardown (h);
+}
+
+GST_END_TEST;
+
+static glong
+max_rss_kb (void)
+{
+  struct rusage ru;
+
+  getrusage (RUSAGE_SELF, &ru);
+  return ru.ru_maxrss;
+}
+
+/* The red team's line: 8K frames, 2 px spacing, 32 px lines. The grid is
+ * a fill: not drawn (the frame passes through untouched, no overlay is
+ * planned: the peak RSS grows by the frames alone, two of 50 MB, not
+ * the 5 GB it took); with the legend on, the legend says so and only its
+ * box changes. The same at 1600x1200 with lines that fill the spacing. */
+GST_START_TEST (test_grid_refused_bounded)
+{
+  GstHarness *h = gst_harness_new ("boregrid");
+  GstVideoInfo info;
+  GstBuffer *in, *out;
+  GstVideoFrame fi, fo;
+  glong before;
+  gint y, changed_rows = 0;
+
+  g_object_set (h->element, "ppm", 0.4, "grid-mm", 5.0, "line-width", 32.0,
+      "show-labels", FALSE, "show-reference", FALSE, NULL);
+  gst_harness_set_src_caps_str (h, "video/x-raw,format=I420,width=7680,"
+      "height=4320,framerate=30/1");
+  gst_video_info_set_format (&info, GST_VIDEO_FORMAT_I420, 7680, 4320);
+  in = make_frame (&info, 5);
+  before = max_rss_kb ();
+  out = gst_harness_push_and_pull (h, gst_buffer_ref (in));
+  fail_unless (out == in);
+  gst_buffer_unref (out);
+
+  g_object_set (h->element, "show-labels", TRUE, NULL);
+  out = gst_harness_push_and_pull (h, gst_buffer_ref (in));
+  fail_unless (out != in);
+  /* Only the legend's rows, at the bottom, changed. */
+  fail_unless (gst_video_frame_map (&fi, &info, in, GST_MAP_READ));
+  fail_unless (gst_video_frame_map (&fo, &info, out, GST_MAP_READ));
+  for (y = 0; y < 4320; y++)
+    if (memcmp ((guint8 *) GST_VIDEO_FRAME_PLANE_DATA (&fi, 0) +
+            (gsize) y * GST_VIDEO_FRAME_PLANE_STRIDE (&fi, 0),
+            (guint8 *) GST_VIDEO_FRAME_PLANE_DATA (&fo, 0) +
+            (gsize) y * GST_VIDEO_FRAME_PLANE_STRIDE (&fo, 0), 7680)) {
+      fail_unless (y > 4320 - 200, "row %d changed", y);
+      changed_rows++;
+    }
+  fail_unless (changed_rows > 20, "legend: %d rows", changed_rows);
+  gst_video_frame_unmap (&fi);
+  gst_video_frame_unmap (&fo);
+  gst_buffer_unref (out);
+  /* A copy of the frame (50 MB) and the harness' own: 300 MB is far below
+   * what drawing the fill took, far above the frames. */
+  fail_unless (max_rss_kb () - before < 300 * 1024, "RSS grew %ld kB",
+      max_rss_kb () - before);
+  gst_buffer_unref (in);
+  gst_harness_teardown (h);
+}
+
+GST_END_TEST;
+
 static Suite *
 boregrid_element_suite (void)
 {
@@ -858,6 +973,8 @@ boregrid_element_suite (void)
   tcase_add_test (tc, test_property_ranges);
   tcase_add_test (tc, test_state_cycles);
   tcase_add_test (tc, test_flush);
+  tcase_add_test (tc, test_passthrough_when_idle);
+  tcase_add_test (tc, test_grid_refused_bounded);
   return s;
 }
 
