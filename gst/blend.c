@@ -9,11 +9,35 @@
  * block; uncovered bytes are not touched. Rows with the same ops (all rows
  * between two horizontal lines) share them, so each frame runs a few
  * cached programs over the rows.
+ *
+ * Planning (a redraw, on every frame where the scale changes) touches
+ * only what the rectangles cover: the picture is cleared and composited
+ * rectangle by rectangle, and planned block of rows by block of rows (as
+ * many rows as the chroma subsampling groups), over the columns the
+ * rectangles cover in that block only. A block whose covered pixels equal
+ * the block above's (every block between two horizontal lines) reuses its
+ * ops without converting anything. The colour is converted per covered
+ * pixel with the frame's own matrix and range and packed with the
+ * format's pack function: no full-frame conversion.
  * SPDX-License-Identifier: LGPL-2.1-or-later */
 #include "blend.h"
 
 #include <string.h>
+#include <time.h>
 #include <cairo.h>
+
+GST_DEBUG_CATEGORY_EXTERN (gst_boregrid_debug);
+#define GST_CAT_DEFAULT gst_boregrid_debug
+
+/* This thread's CPU time: what a redraw costs, whatever else runs. */
+static gint64
+thread_cpu_us (void)
+{
+  struct timespec ts;
+
+  clock_gettime (CLOCK_THREAD_CPUTIME_ID, &ts);
+  return (gint64) ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
 
 /* What one op does to a run of bytes of a plane row. */
 typedef enum
@@ -42,21 +66,53 @@ typedef struct
   guint32 *row_first;           /* index into ops, per plane row */
   guint32 *row_n;               /* ops in the row; 0: untouched */
   gint rows;
+  gint n;                       /* bytes of a row that hold samples */
+  gint hs;                      /* vertical subsampling of the plane */
+  GHashTable *programs;         /* GBytes of a row's ops and data -> first op + 1 */
 } Plane;
+
+/* Columns [x0, x1) covered in a block of rows. */
+typedef struct
+{
+  gint x0, x1;
+} Span;
+
+/* A rectangle being planned: its area in the frame, its pixels mapped,
+ * and which of its rows repeat the row above. */
+typedef struct
+{
+  gint x, y, w, h;
+  GstBuffer *pix;
+  GstMapInfo map;
+  const guint8 *data;           /* the area's first pixel */
+  gint stride;
+  guint8 *same;                 /* per row: equals the row above */
+} Rect;
 
 struct _BgBlend
 {
   GstVideoInfo info;
   gint n_comps;
   gboolean alpha_comp[GST_VIDEO_MAX_COMPONENTS];
+  gboolean rgb;
+  /* RGB to the frame's YUV, 16.16 fixed point, and offsets. */
+  gint32 m[3][3];
+  gint32 off[3];
 
-  cairo_surface_t *picture;     /* premultiplied, the whole frame */
-  GstVideoInfo straight_info;   /* BGRA, straight alpha */
-  GstBuffer *straight;
-  GstBuffer *colour;            /* the picture in the frame's format */
-  GstVideoConverter *convert;
+  GArray *rects;                /* Rect, while planning */
+  GArray *active, *prev_active; /* guint: indices of the rects in a block */
+  gint bw, bh;                  /* block: pixels one chroma sample spans */
 
-  guint8 *alpha[GST_VIDEO_MAX_COMPONENTS];      /* per component sample */
+  /* One block of rows, while planning. */
+  guint8 *pic;                  /* composited, premultiplied BGRA */
+  gint pic_stride;
+  guint8 *straight;             /* unpacked (AYUV or ARGB), straight alpha */
+  gint straight_stride;
+  GstVideoInfo block_info;      /* the frame's format, bh rows */
+  guint8 *colour;               /* the block in the frame's format */
+  guint8 *alpha[GST_VIDEO_MAX_COMPONENTS];      /* per sample, block rows */
+  GArray *spans, *prev_spans;   /* Span */
+
   gint n_planes;
   Plane planes[GST_VIDEO_MAX_PLANES];
   /* One row's bytes, while planning: alpha, target, OpKind + 1 (0: none). */
@@ -65,7 +121,6 @@ struct _BgBlend
   guint8 *row_kind;
   GArray *row_ops;
   GByteArray *row_data;
-  GHashTable *programs;         /* GBytes of a row's ops and data -> first op + 1 */
 };
 
 /* The first component stored in @plane. */
@@ -80,67 +135,110 @@ plane_comp (const GstVideoFormatInfo * finfo, gint plane)
   return 0;
 }
 
+/* The frame's matrix and range, as GstVideoConverter would use them. */
+static void
+set_matrix (BgBlend * b)
+{
+  const GstVideoInfo *info = &b->info;
+  gdouble kr = 0.299, kb = 0.114, kg;
+  gint offset[GST_VIDEO_MAX_COMPONENTS], scale[GST_VIDEO_MAX_COMPONENTS];
+  gdouble f[3][3];
+  gint i, j;
+
+  if (!gst_video_color_matrix_get_Kr_Kb (info->colorimetry.matrix, &kr, &kb)) {
+    kr = 0.299;
+    kb = 0.114;
+  }
+  kg = 1.0 - kr - kb;
+  gst_video_color_range_offsets (info->colorimetry.range, info->finfo, offset,
+      scale);
+  f[0][0] = kr;
+  f[0][1] = kg;
+  f[0][2] = kb;
+  f[1][0] = -kr / (2 * (1 - kb));
+  f[1][1] = -kg / (2 * (1 - kb));
+  f[1][2] = 0.5;
+  f[2][0] = 0.5;
+  f[2][1] = -kg / (2 * (1 - kr));
+  f[2][2] = -kb / (2 * (1 - kr));
+  for (i = 0; i < 3; i++) {
+    for (j = 0; j < 3; j++)
+      b->m[i][j] = (gint32) (f[i][j] * scale[i] / 255.0 * 65536.0 +
+          (f[i][j] >= 0 ? 0.5 : -0.5));
+    b->off[i] = offset[i] * 65536 + 32768;
+  }
+}
+
 BgBlend *
 bg_blend_new (const GstVideoInfo * info)
 {
   const GstVideoFormatInfo *finfo = info->finfo;
   BgBlend *b;
-  gint c, p, max_stride = 0;
+  gint c, p, max_stride = 0, ws = 0, hs = 0;
 
   if (GST_VIDEO_FORMAT_INFO_BITS (finfo) != 8
       || GST_VIDEO_FORMAT_INFO_IS_COMPLEX (finfo)
-      || GST_VIDEO_INFO_IS_INTERLACED (info))
+      || GST_VIDEO_INFO_IS_INTERLACED (info)
+      || finfo->pack_lines != 1)
     return NULL;
 
   b = g_new0 (BgBlend, 1);
   b->info = *info;
   b->n_comps = GST_VIDEO_FORMAT_INFO_N_COMPONENTS (finfo);
+  b->rgb = GST_VIDEO_FORMAT_INFO_IS_RGB (finfo);
+  for (c = 0; c < b->n_comps; c++) {
+    ws = MAX (ws, (gint) GST_VIDEO_FORMAT_INFO_W_SUB (finfo, c));
+    hs = MAX (hs, (gint) GST_VIDEO_FORMAT_INFO_H_SUB (finfo, c));
+  }
+  /* At least 2x2, as the old full-frame pass: the fill of uncovered
+   * pixels works on such blocks. */
+  b->bw = 1 << MAX (ws, 1);
+  b->bh = 1 << MAX (hs, 1);
+  set_matrix (b);
+
+  gst_video_info_set_format (&b->block_info, GST_VIDEO_INFO_FORMAT (info),
+      info->width, b->bh);
+  b->colour = g_malloc0 (b->block_info.size);
+  b->straight_stride = 4 * info->width;
+  b->straight = g_malloc0 ((gsize) b->straight_stride * b->bh);
   for (c = 0; c < b->n_comps; c++) {
     b->alpha_comp[c] = GST_VIDEO_FORMAT_INFO_HAS_ALPHA (finfo)
         && c == GST_VIDEO_COMP_A;
     b->alpha[c] = g_malloc0 ((gsize) GST_VIDEO_INFO_COMP_WIDTH (info, c) *
-        GST_VIDEO_INFO_COMP_HEIGHT (info, c));
+        b->bh);
   }
   b->n_planes = GST_VIDEO_INFO_N_PLANES (info);
   for (p = 0; p < b->n_planes; p++) {
     Plane *pl = &b->planes[p];
+    gint pc = plane_comp (finfo, p);
 
-    pl->rows = GST_VIDEO_INFO_COMP_HEIGHT (info, plane_comp (finfo, p));
+    pl->rows = GST_VIDEO_INFO_COMP_HEIGHT (info, pc);
+    pl->hs = GST_VIDEO_FORMAT_INFO_H_SUB (finfo, pc);
     pl->ops = g_array_new (FALSE, FALSE, sizeof (Op));
     pl->data = g_byte_array_new ();
     pl->row_first = g_new0 (guint32, pl->rows);
     pl->row_n = g_new0 (guint32, pl->rows);
+    pl->programs = g_hash_table_new_full (g_bytes_hash, g_bytes_equal,
+        (GDestroyNotify) g_bytes_unref, NULL);
+    for (c = 0; c < b->n_comps; c++)
+      if ((gint) GST_VIDEO_FORMAT_INFO_PLANE (finfo, c) == p)
+        pl->n = MAX (pl->n, (gint) GST_VIDEO_FORMAT_INFO_POFFSET (finfo, c) +
+            (GST_VIDEO_INFO_COMP_WIDTH (info, c) - 1) *
+            GST_VIDEO_FORMAT_INFO_PSTRIDE (finfo, c) + 1);
     max_stride = MAX (max_stride, GST_VIDEO_INFO_PLANE_STRIDE (info, p));
   }
   b->row_alpha = g_malloc (max_stride);
   b->row_target = g_malloc (max_stride);
-  b->row_kind = g_malloc (max_stride);
+  b->row_kind = g_malloc0 (max_stride);
   b->row_ops = g_array_new (FALSE, FALSE, sizeof (Op));
   b->row_data = g_byte_array_new ();
-  b->programs = g_hash_table_new_full (g_bytes_hash, g_bytes_equal,
-      (GDestroyNotify) g_bytes_unref, NULL);
-  b->picture = cairo_image_surface_create (CAIRO_FORMAT_ARGB32,
-      info->width, info->height);
-
-  gst_video_info_set_format (&b->straight_info, GST_VIDEO_FORMAT_BGRA,
-      info->width, info->height);
-  GST_VIDEO_INFO_FPS_N (&b->straight_info) = GST_VIDEO_INFO_FPS_N (info);
-  GST_VIDEO_INFO_FPS_D (&b->straight_info) = GST_VIDEO_INFO_FPS_D (info);
-  GST_VIDEO_INFO_PAR_N (&b->straight_info) = GST_VIDEO_INFO_PAR_N (info);
-  GST_VIDEO_INFO_PAR_D (&b->straight_info) = GST_VIDEO_INFO_PAR_D (info);
-  b->straight = gst_buffer_new_allocate (NULL, b->straight_info.size, NULL);
-  b->colour = gst_buffer_new_allocate (NULL, info->size, NULL);
-  b->convert = gst_video_converter_new (&b->straight_info,
-      (GstVideoInfo *) info, gst_structure_new ("options",
-          GST_VIDEO_CONVERTER_OPT_DITHER_METHOD, GST_TYPE_VIDEO_DITHER_METHOD,
-          GST_VIDEO_DITHER_NONE,
-          GST_VIDEO_CONVERTER_OPT_CHROMA_RESAMPLER_METHOD,
-          GST_TYPE_VIDEO_RESAMPLER_METHOD, GST_VIDEO_RESAMPLER_METHOD_NEAREST,
-          GST_VIDEO_CONVERTER_OPT_THREADS, G_TYPE_UINT, 1, NULL));
-  if (!b->convert || cairo_surface_status (b->picture) != CAIRO_STATUS_SUCCESS) {
-    bg_blend_free (b);
-    return NULL;
-  }
+  b->spans = g_array_new (FALSE, FALSE, sizeof (Span));
+  b->prev_spans = g_array_new (FALSE, FALSE, sizeof (Span));
+  b->rects = g_array_new (FALSE, FALSE, sizeof (Rect));
+  b->active = g_array_new (FALSE, FALSE, sizeof (guint));
+  b->prev_active = g_array_new (FALSE, FALSE, sizeof (guint));
+  b->pic_stride = 4 * info->width;
+  b->pic = g_malloc0 ((gsize) b->pic_stride * b->bh);
   return b;
 }
 
@@ -158,88 +256,207 @@ bg_blend_free (BgBlend * b)
     g_byte_array_unref (b->planes[c].data);
     g_free (b->planes[c].row_first);
     g_free (b->planes[c].row_n);
+    g_hash_table_unref (b->planes[c].programs);
   }
   g_free (b->row_alpha);
   g_free (b->row_target);
   g_free (b->row_kind);
+  g_free (b->straight);
+  g_free (b->colour);
   if (b->row_ops)
     g_array_unref (b->row_ops);
   if (b->row_data)
     g_byte_array_unref (b->row_data);
-  if (b->programs)
-    g_hash_table_unref (b->programs);
-  if (b->picture)
-    cairo_surface_destroy (b->picture);
-  gst_clear_buffer (&b->straight);
-  gst_clear_buffer (&b->colour);
-  g_clear_pointer (&b->convert, gst_video_converter_free);
+  if (b->spans)
+    g_array_unref (b->spans);
+  if (b->prev_spans)
+    g_array_unref (b->prev_spans);
+  if (b->rects)
+    g_array_unref (b->rects);
+  if (b->active)
+    g_array_unref (b->active);
+  if (b->prev_active)
+    g_array_unref (b->prev_active);
+  g_free (b->pic);
   g_free (b);
 }
 
-/* Composites @rects over transparency, exactly as a sink would. */
-static void
-composite (BgBlend * b, GPtrArray * rects)
+/* Rounded v / 255 for v in 0..255 * 255, exact at both ends. */
+static inline guint
+div255 (guint v)
 {
-  cairo_t *cr = cairo_create (b->picture);
-  guint i;
-
-  cairo_set_operator (cr, CAIRO_OPERATOR_CLEAR);
-  cairo_paint (cr);
-  cairo_set_operator (cr, CAIRO_OPERATOR_OVER);
-  for (i = 0; i < rects->len; i++) {
-    GstVideoOverlayRectangle *r = g_ptr_array_index (rects, i);
-    GstBuffer *pix = gst_video_overlay_rectangle_get_pixels_unscaled_argb (r,
-        GST_VIDEO_OVERLAY_FORMAT_FLAG_PREMULTIPLIED_ALPHA);
-    GstVideoMeta *meta = gst_buffer_get_video_meta (pix);
-    cairo_surface_t *s;
-    GstMapInfo map;
-    gint x, y;
-    guint w, h;
-
-    if (!meta || !gst_buffer_map (pix, &map, GST_MAP_READ))
-      continue;
-    gst_video_overlay_rectangle_get_render_rectangle (r, &x, &y, &w, &h);
-    s = cairo_image_surface_create_for_data (map.data + meta->offset[0],
-        CAIRO_FORMAT_ARGB32, meta->width, meta->height, meta->stride[0]);
-    cairo_set_source_surface (cr, s, x, y);
-    cairo_paint (cr);
-    cairo_surface_destroy (s);
-    gst_buffer_unmap (pix, &map);
-  }
-  cairo_destroy (cr);
-  cairo_surface_flush (b->picture);
+  v += 128;
+  return (v + (v >> 8)) >> 8;
 }
 
 static void
-fill_blocks (GstVideoFrame * f)
+rects_begin (BgBlend * b, GPtrArray * rects)
 {
-  gint w = GST_VIDEO_FRAME_WIDTH (f), h = GST_VIDEO_FRAME_HEIGHT (f);
-  gint stride = GST_VIDEO_FRAME_PLANE_STRIDE (f, 0);
-  guint8 *base = GST_VIDEO_FRAME_PLANE_DATA (f, 0);
-  gint x, y, i;
+  guint i;
+  gint r;
 
-  for (y = 0; y < h; y += 2)
-    for (x = 0; x < w; x += 2) {
-      guint8 *px[4] = { NULL, };
-      const guint8 *covered = NULL;
-      gint n = 0;
+  g_array_set_size (b->rects, 0);
+  for (i = 0; i < rects->len; i++) {
+    GstVideoOverlayRectangle *or = g_ptr_array_index (rects, i);
+    GstBuffer *pix = gst_video_overlay_rectangle_get_pixels_unscaled_argb (or,
+        GST_VIDEO_OVERLAY_FORMAT_FLAG_PREMULTIPLIED_ALPHA);
+    GstVideoMeta *meta = gst_buffer_get_video_meta (pix);
+    Rect rc = { 0, };
+    gint x, y;
+    guint w, h;
 
-      px[n++] = base + (gsize) y *stride + 4 * x;
-      if (x + 1 < w)
-        px[n++] = base + (gsize) y *stride + 4 * (x + 1);
-      if (y + 1 < h) {
-        px[n++] = base + (gsize) (y + 1) * stride + 4 * x;
-        if (x + 1 < w)
-          px[n++] = base + (gsize) (y + 1) * stride + 4 * (x + 1);
-      }
-      for (i = 0; i < n && !covered; i++)
-        if (px[i][3])
-          covered = px[i];
-      if (covered)
-        for (i = 0; i < n; i++)
-          if (!px[i][3])
-            memcpy (px[i], covered, 3);
+    if (!meta || !gst_buffer_map (pix, &rc.map, GST_MAP_READ))
+      continue;
+    gst_video_overlay_rectangle_get_render_rectangle (or, &x, &y, &w, &h);
+    rc.x = CLAMP (x, 0, b->info.width);
+    rc.y = CLAMP (y, 0, b->info.height);
+    rc.w = CLAMP (x + (gint) meta->width, 0, b->info.width) - rc.x;
+    rc.h = CLAMP (y + (gint) meta->height, 0, b->info.height) - rc.y;
+    if (rc.w <= 0 || rc.h <= 0) {
+      gst_buffer_unmap (pix, &rc.map);
+      continue;
     }
+    rc.pix = gst_buffer_ref (pix);
+    rc.stride = meta->stride[0];
+    rc.data = rc.map.data + meta->offset[0] + (gsize) (rc.y - y) * rc.stride +
+        4 * (rc.x - x);
+    rc.same = g_malloc0 (rc.h);
+    for (r = 1; r < rc.h; r++)
+      rc.same[r] = !memcmp (rc.data + (gsize) r * rc.stride,
+          rc.data + (gsize) (r - 1) * rc.stride, 4 * rc.w);
+    g_array_append_val (b->rects, rc);
+  }
+}
+
+static void
+rects_end (BgBlend * b)
+{
+  guint i;
+
+  for (i = 0; i < b->rects->len; i++) {
+    Rect *rc = &g_array_index (b->rects, Rect, i);
+
+    gst_buffer_unmap (rc->pix, &rc->map);
+    gst_buffer_unref (rc->pix);
+    g_free (rc->same);
+  }
+  g_array_set_size (b->rects, 0);
+}
+
+/* Composites the rectangles' rows [y0, y0 + n) over transparency into the
+ * block picture, exactly as a sink would (premultiplied OVER, as cairo's:
+ * d = s + d (1 - s_a)), on the block's spans only. */
+static void
+composite_block (BgBlend * b, gint y0, gint n)
+{
+  guint i;
+  gint r, px;
+
+  for (r = 0; r < n; r++)
+    for (i = 0; i < b->spans->len; i++) {
+      const Span *sp = &g_array_index (b->spans, Span, i);
+
+      memset (b->pic + (gsize) r * b->pic_stride + 4 * sp->x0, 0,
+          4 * (sp->x1 - sp->x0));
+    }
+  for (i = 0; i < b->active->len; i++) {
+    const Rect *rc = &g_array_index (b->rects, Rect,
+        g_array_index (b->active, guint, i));
+    gint ra = MAX (y0, rc->y), rb = MIN (y0 + n, rc->y + rc->h);
+
+    for (r = ra; r < rb; r++) {
+      const guint8 *sr = rc->data + (gsize) (r - rc->y) * rc->stride;
+      guint8 *dr = b->pic + (gsize) (r - y0) * b->pic_stride + 4 * rc->x;
+
+      for (px = 0; px < rc->w; px++, sr += 4, dr += 4) {
+        guint sa = sr[3];
+
+        if (!sa)
+          continue;
+        if (sa == 255 || !dr[3]) {
+          memcpy (dr, sr, 4);
+        } else {
+          dr[0] = sr[0] + div255 (dr[0] * (255 - sa));
+          dr[1] = sr[1] + div255 (dr[1] * (255 - sa));
+          dr[2] = sr[2] + div255 (dr[2] * (255 - sa));
+          dr[3] = sr[3] + div255 (dr[3] * (255 - sa));
+        }
+      }
+    }
+  }
+}
+
+static gint
+span_cmp (gconstpointer a, gconstpointer b)
+{
+  return ((const Span *) a)->x0 - ((const Span *) b)->x0;
+}
+
+/* The rectangles meeting rows [y0, y1) (into b->active) and the merged
+ * columns they cover, widened to whole blocks (into b->spans). */
+static void
+block_spans (BgBlend * b, gint y0, gint y1)
+{
+  GArray *spans = b->spans;
+  guint i, j = 0;
+
+  g_array_set_size (spans, 0);
+  g_array_set_size (b->active, 0);
+  for (i = 0; i < b->rects->len; i++) {
+    const Rect *r = &g_array_index (b->rects, Rect, i);
+    Span s;
+
+    if (r->y >= y1 || r->y + r->h <= y0)
+      continue;
+    g_array_append_val (b->active, i);
+    s.x0 = r->x & ~(b->bw - 1);
+    s.x1 = MIN (b->info.width, (r->x + r->w + b->bw - 1) & ~(b->bw - 1));
+    g_array_append_val (spans, s);
+  }
+  if (spans->len < 2)
+    return;
+  g_array_sort (spans, span_cmp);
+  for (i = 1; i < spans->len; i++) {
+    Span *last = &g_array_index (spans, Span, j);
+    Span *s = &g_array_index (spans, Span, i);
+
+    if (s->x0 <= last->x1)
+      last->x1 = MAX (last->x1, s->x1);
+    else
+      g_array_index (spans, Span, ++j) = *s;
+  }
+  g_array_set_size (spans, j + 1);
+}
+
+/* Whether the block of rows [y0, y0 + n) composites to what the block
+ * above did: the same rectangles, each covering both blocks, whose rows
+ * there all repeat the row above. Known from the rectangles alone. */
+static gboolean
+same_as_above (BgBlend * b, gint y0, gint n)
+{
+  guint i;
+  gint r;
+
+  if (b->active->len != b->prev_active->len || memcmp (b->active->data,
+          b->prev_active->data, b->active->len * sizeof (guint)))
+    return FALSE;
+  for (i = 0; i < b->active->len; i++) {
+    const Rect *rc = &g_array_index (b->rects, Rect,
+        g_array_index (b->active, guint, i));
+
+    if (rc->y > y0 - n || rc->y + rc->h < y0 + n)
+      return FALSE;
+    for (r = y0 - n + 1; r < y0 + n; r++)
+      if (!rc->same[r - rc->y])
+        return FALSE;
+  }
+  return TRUE;
+}
+
+static gboolean
+spans_equal (GArray * a, GArray * b)
+{
+  return a->len == b->len && !memcmp (a->data, b->data, a->len * sizeof (Span));
 }
 
 /* Covered runs this close (bytes) are blended as one op: the bytes between
@@ -347,13 +564,13 @@ add_row (BgBlend * b, Plane * pl, gint row)
       b->row_ops->len * sizeof (Op));
   g_byte_array_append (key, b->row_data->data, b->row_data->len);
   bytes = g_byte_array_free_to_bytes (key);
-  if (g_hash_table_lookup_extended (b->programs, bytes, NULL, &first)) {
+  if (g_hash_table_lookup_extended (pl->programs, bytes, NULL, &first)) {
     pl->row_first[row] = GPOINTER_TO_UINT (first) - 1;
     g_bytes_unref (bytes);
     return;
   }
   pl->row_first[row] = pl->ops->len;
-  g_hash_table_insert (b->programs, bytes, GUINT_TO_POINTER (pl->ops->len + 1));
+  g_hash_table_insert (pl->programs, bytes, GUINT_TO_POINTER (pl->ops->len + 1));
   for (i = 0; i < b->row_ops->len; i++) {
     Op op = g_array_index (b->row_ops, Op, i);
 
@@ -363,174 +580,293 @@ add_row (BgBlend * b, Plane * pl, gint row)
   g_byte_array_append (pl->data, b->row_data->data, b->row_data->len);
 }
 
-/* Turns the picture (colour and per-sample alpha) into each plane's ops:
- * runs of bytes that are opaque (copied), or partly covered (blended);
- * uncovered bytes get no op. */
+/* Rows [y0, y0 + n) of the picture on the block's spans, to straight
+ * alpha in the frame's unpacked format: AYUV with the frame's matrix and
+ * range, or ARGB. An uncovered pixel takes the colour of a covered one in
+ * its block, so that subsampled chroma keeps the lines' colour instead of
+ * fading toward the colour of nothing. */
 static void
-plan (BgBlend * b)
+unpack_block (BgBlend * b, gint y0, gint n)
+{
+  gint r, x, bx, by, i, k;
+
+  for (r = 0; r < n; r++) {
+    const guint8 *s = b->pic + (gsize) r * b->pic_stride;
+    guint8 *d = b->straight + (gsize) r * b->straight_stride;
+
+    for (i = 0; i < (gint) b->spans->len; i++) {
+      const Span *sp = &g_array_index (b->spans, Span, i);
+
+      guint32 last_in = 0, last_out = 0;
+
+      for (x = sp->x0; x < sp->x1; x++) {
+        const guint8 *p = s + 4 * x;
+        guint8 *o = d + 4 * x;
+        guint a = p[3];
+        gint R, G, B;
+        guint32 in;
+
+        /* Runs of one colour (a line's rows, the gaps): converted once. */
+        memcpy (&in, p, 4);
+        if (in == last_in) {
+          memcpy (o, &last_out, 4);
+          continue;
+        }
+        last_in = in;
+        if (!a) {
+          memset (o, 0, 4);
+          last_out = 0;
+          continue;
+        }
+        B = MIN (255, (p[0] * 255 + a / 2) / a);
+        G = MIN (255, (p[1] * 255 + a / 2) / a);
+        R = MIN (255, (p[2] * 255 + a / 2) / a);
+        o[0] = a;
+        if (b->rgb) {
+          o[1] = R;
+          o[2] = G;
+          o[3] = B;
+        } else {
+          for (k = 0; k < 3; k++)
+            o[1 + k] = CLAMP ((b->m[k][0] * R + b->m[k][1] * G +
+                    b->m[k][2] * B + b->off[k]) >> 16, 0, 255);
+        }
+        memcpy (&last_out, o, 4);
+      }
+    }
+  }
+  for (i = 0; i < (gint) b->spans->len; i++) {
+    const Span *sp = &g_array_index (b->spans, Span, i);
+
+    for (by = 0; by < n; by += b->bh)
+      for (bx = sp->x0; bx < sp->x1; bx += b->bw) {
+        guint8 *px[16];
+        const guint8 *covered = NULL;
+        gint m = 0;
+
+        for (r = by; r < MIN (n, by + b->bh); r++)
+          for (x = bx; x < MIN (sp->x1, bx + b->bw); x++)
+            px[m++] = b->straight + (gsize) r * b->straight_stride + 4 * x;
+        for (k = 0; k < m && !covered; k++)
+          if (px[k][0])
+            covered = px[k];
+        if (covered)
+          for (k = 0; k < m; k++)
+            if (!px[k][0])
+              memcpy (px[k] + 1, covered + 1, 3);
+      }
+  }
+}
+
+/* The unpacked rows to the frame's format, into the block buffer, with
+ * the format's own pack function, span by span. */
+static void
+pack_block (BgBlend * b, gint n)
 {
   const GstVideoFormatInfo *finfo = b->info.finfo;
-  GstVideoFrame colour;
-  gint p, c, row, xs;
+  gint r, p;
+  guint i;
 
-  if (!gst_video_frame_map (&colour, &b->info, b->colour, GST_MAP_READ))
-    return;
+  for (r = 0; r < n; r++)
+    for (i = 0; i < b->spans->len; i++) {
+      const Span *sp = &g_array_index (b->spans, Span, i);
+      gpointer data[GST_VIDEO_MAX_PLANES];
+
+      for (p = 0; p < b->n_planes; p++) {
+        gint c = plane_comp (finfo, p);
+
+        data[p] = b->colour + b->block_info.offset[p] +
+            GST_VIDEO_FORMAT_INFO_PSTRIDE (finfo, c) *
+            GST_VIDEO_FORMAT_INFO_SCALE_WIDTH (finfo, c, sp->x0);
+      }
+      finfo->pack_func (finfo, GST_VIDEO_PACK_FLAG_NONE,
+          b->straight + (gsize) r * b->straight_stride + 4 * sp->x0,
+          b->straight_stride, data, b->block_info.stride,
+          b->info.chroma_site, r, sp->x1 - sp->x0);
+    }
+}
+
+/* The alpha of each sample of each component in the block: the mean over
+ * the pixels it spans (a sample cut by the frame's edge: those inside). */
+static void
+alpha_block (BgBlend * b, gint y0, gint n)
+{
+  const GstVideoFormatInfo *finfo = b->info.finfo;
+  /* The block picture's rows start at y0. */
+  const guint8 *pic = b->pic - (gsize) y0 * b->pic_stride;
+  gint stride = b->pic_stride;
+  gint c, xs, ys, px, py;
+  guint i;
+
+  for (c = 0; c < b->n_comps; c++) {
+    gint ws = GST_VIDEO_FORMAT_INFO_W_SUB (finfo, c);
+    gint hs = GST_VIDEO_FORMAT_INFO_H_SUB (finfo, c);
+    gint cw = GST_VIDEO_INFO_COMP_WIDTH (&b->info, c);
+    gint ys0 = y0 >> hs, ys1 = (y0 + n - 1) >> hs;
+
+    /* Components sampled alike have the same alphas. */
+    if (c > 0 && (gint) GST_VIDEO_FORMAT_INFO_W_SUB (finfo, c - 1) == ws
+        && (gint) GST_VIDEO_FORMAT_INFO_H_SUB (finfo, c - 1) == hs) {
+      memcpy (b->alpha[c], b->alpha[c - 1], (gsize) cw * (ys1 - ys0 + 1));
+      continue;
+    }
+    for (ys = ys0; ys <= ys1; ys++) {
+      guint8 *out = b->alpha[c] + (gsize) (ys - ys0) * cw;
+      gint py0 = ys << hs, py1 = MIN (b->info.height, (ys + 1) << hs);
+
+      for (i = 0; i < b->spans->len; i++) {
+        const Span *sp = &g_array_index (b->spans, Span, i);
+
+        if (!ws && !hs) {
+          const guint8 *src = pic + (gsize) ys * stride + 3;
+
+          for (xs = sp->x0; xs < sp->x1; xs++)
+            out[xs] = src[4 * xs];
+          continue;
+        }
+        for (xs = sp->x0 >> ws; xs <= (sp->x1 - 1) >> ws; xs++) {
+          gint px0 = xs << ws, px1 = MIN (b->info.width, (xs + 1) << ws);
+          guint sum = 0, m = 0;
+
+          for (py = py0; py < py1; py++)
+            for (px = px0; px < px1; px++) {
+              sum += pic[(gsize) py * stride + 4 * px + 3];
+              m++;
+            }
+          out[xs] = m ? (sum + m / 2) / m : 0;
+        }
+      }
+    }
+  }
+}
+
+/* The ops of the plane rows of block rows [y0, y0 + n). */
+static void
+plan_block (BgBlend * b, gint y0, gint n)
+{
+  const GstVideoFormatInfo *finfo = b->info.finfo;
+  gint p, c, xs, row;
+  guint i;
+
   for (p = 0; p < b->n_planes; p++) {
     Plane *pl = &b->planes[p];
-    const guint8 *cbase = GST_VIDEO_FRAME_PLANE_DATA (&colour, p);
-    gint cstride = GST_VIDEO_FRAME_PLANE_STRIDE (&colour, p);
-    gint n = 0;
+    gint r0 = y0 >> pl->hs, r1 = (y0 + n - 1) >> pl->hs;
 
-    g_array_set_size (pl->ops, 0);
-    g_byte_array_set_size (pl->data, 0);
-    g_hash_table_remove_all (b->programs);
-    for (c = 0; c < b->n_comps; c++)
-      if ((gint) GST_VIDEO_FORMAT_INFO_PLANE (finfo, c) == p)
-        n = MAX (n, (gint) GST_VIDEO_FORMAT_INFO_POFFSET (finfo, c) +
-            (GST_VIDEO_INFO_COMP_WIDTH (&b->info, c) - 1) *
-            GST_VIDEO_FORMAT_INFO_PSTRIDE (finfo, c) + 1);
+    for (row = r0; row <= r1; row++) {
+      const guint8 *crow = b->colour + b->block_info.offset[p] +
+          (gsize) (row - r0) * b->block_info.stride[p];
 
-    for (row = 0; row < pl->rows; row++) {
-      const guint8 *crow = cbase + (gsize) row * cstride;
-
-      memset (b->row_kind, 0, n);
+      memset (b->row_kind, 0, pl->n);
       for (c = 0; c < b->n_comps; c++) {
-        gint cw = GST_VIDEO_INFO_COMP_WIDTH (&b->info, c);
+        gint ws = GST_VIDEO_FORMAT_INFO_W_SUB (finfo, c);
         gint ps = GST_VIDEO_FORMAT_INFO_PSTRIDE (finfo, c);
         gint po = GST_VIDEO_FORMAT_INFO_POFFSET (finfo, c);
-        const guint8 *alpha = b->alpha[c] + (gsize) row * cw;
+        gint cw = GST_VIDEO_INFO_COMP_WIDTH (&b->info, c);
+        const guint8 *alpha;
 
         if ((gint) GST_VIDEO_FORMAT_INFO_PLANE (finfo, c) != p)
           continue;
-        for (xs = 0; xs < cw; xs++) {
-          gint at = po + xs * ps;
-          guint a = alpha[xs];
+        alpha = b->alpha[c] + (gsize) (row - (y0 >>
+                GST_VIDEO_FORMAT_INFO_H_SUB (finfo, c))) * cw;
+        for (i = 0; i < b->spans->len; i++) {
+          const Span *sp = &g_array_index (b->spans, Span, i);
 
-          if (!a)
-            continue;
-          b->row_alpha[at] = a;
-          b->row_target[at] = b->alpha_comp[c] ? 255 : crow[at];
-          b->row_kind[at] = (a == 255 ? OP_COPY : OP_BLEND) + 1;
+          for (xs = sp->x0 >> ws; xs <= (sp->x1 - 1) >> ws; xs++) {
+            gint at = po + xs * ps;
+            guint a = alpha[xs];
+
+            if (!a)
+              continue;
+            b->row_alpha[at] = a;
+            b->row_target[at] = b->alpha_comp[c] ? 255 : crow[at];
+            b->row_kind[at] = (a == 255 ? OP_COPY : OP_BLEND) + 1;
+          }
         }
       }
-      plan_row (b, n);
+      plan_row (b, pl->n);
       add_row (b, pl, row);
     }
   }
-  g_hash_table_remove_all (b->programs);
-  gst_video_frame_unmap (&colour);
 }
 
-/* The alpha of each sample of @c: the mean over its block, any size. */
+/* The block's plane rows run the ops of the block above's. */
 static void
-block_alpha (BgBlend * b, gint c, const guint8 * pic, gint pic_stride)
+reuse_block (BgBlend * b, gint y0, gint n)
 {
-  const GstVideoFormatInfo *finfo = b->info.finfo;
-  gint ws = GST_VIDEO_FORMAT_INFO_W_SUB (finfo, c);
-  gint hs = GST_VIDEO_FORMAT_INFO_H_SUB (finfo, c);
-  gint cw = GST_VIDEO_INFO_COMP_WIDTH (&b->info, c);
-  gint ch = GST_VIDEO_INFO_COMP_HEIGHT (&b->info, c);
-  gint xs, ys, px, py;
+  gint p, row;
 
-  for (ys = 0; ys < ch; ys++)
-    for (xs = 0; xs < cw; xs++) {
-      guint sum = 0, n = 0;
+  for (p = 0; p < b->n_planes; p++) {
+    Plane *pl = &b->planes[p];
+    gint r0 = y0 >> pl->hs, r1 = (y0 + n - 1) >> pl->hs, up = n >> pl->hs;
 
-      for (py = ys << hs; py < MIN (b->info.height, (ys + 1) << hs); py++)
-        for (px = xs << ws; px < MIN (b->info.width, (xs + 1) << ws); px++) {
-          sum += pic[(gsize) py * pic_stride + 4 * px + 3];
-          n++;
-        }
-      b->alpha[c][(gsize) ys * cw + xs] = n ? (sum + n / 2) / n : 0;
+    for (row = r0; row <= r1; row++) {
+      pl->row_first[row] = pl->row_first[row - up];
+      pl->row_n[row] = pl->row_n[row - up];
     }
+  }
+}
+
+static void
+clear_block (BgBlend * b, gint y0, gint n)
+{
+  gint p, row;
+
+  for (p = 0; p < b->n_planes; p++) {
+    Plane *pl = &b->planes[p];
+
+    for (row = y0 >> pl->hs; row <= (y0 + n - 1) >> pl->hs; row++)
+      pl->row_n[row] = 0;
+  }
 }
 
 void
 bg_blend_set (BgBlend * b, GPtrArray * rects)
 {
-  const GstVideoFormatInfo *finfo = b->info.finfo;
-  const guint8 *pic;
-  gint pic_stride, width = b->info.width, height = b->info.height;
-  GstVideoFrame straight, colour;
-  gint x, y, c;
+  gint64 start = thread_cpu_us ();
+  gint p, y0, planned = 0, reused = 0;
 
-  composite (b, rects);
-  pic = cairo_image_surface_get_data (b->picture);
-  pic_stride = cairo_image_surface_get_stride (b->picture);
+  rects_begin (b, rects);
+  for (p = 0; p < b->n_planes; p++) {
+    Plane *pl = &b->planes[p];
 
-  /* Straight alpha for the converter. An uncovered pixel takes the colour
-   * of a covered one in its 2x2 block, so that subsampled chroma keeps the
-   * lines' colour instead of fading toward the colour of nothing. */
-  if (!gst_video_frame_map (&straight, &b->straight_info, b->straight,
-          GST_MAP_WRITE))
-    return;
-  for (y = 0; y < height; y++) {
-    const guint8 *s = pic + (gsize) y * pic_stride;
-    guint8 *d = (guint8 *) GST_VIDEO_FRAME_PLANE_DATA (&straight, 0) +
-        (gsize) y * GST_VIDEO_FRAME_PLANE_STRIDE (&straight, 0);
-    for (x = 0; x < width; x++, s += 4, d += 4) {
-      guint a = s[3];
-      if (a == 0) {
-        memset (d, 0, 4);
-      } else {
-        d[0] = MIN (255, (s[0] * 255 + a / 2) / a);
-        d[1] = MIN (255, (s[1] * 255 + a / 2) / a);
-        d[2] = MIN (255, (s[2] * 255 + a / 2) / a);
-        d[3] = a;
-      }
-    }
+    g_array_set_size (pl->ops, 0);
+    g_byte_array_set_size (pl->data, 0);
+    g_hash_table_remove_all (pl->programs);
   }
-  fill_blocks (&straight);
-  if (!gst_video_frame_map (&colour, &b->info, b->colour, GST_MAP_WRITE)) {
-    gst_video_frame_unmap (&straight);
-    return;
+  g_array_set_size (b->prev_spans, 0);
+  g_array_set_size (b->prev_active, 0);
+  for (y0 = 0; y0 < b->info.height; y0 += b->bh) {
+    gint n = MIN (b->bh, b->info.height - y0);
+    GArray *tmp;
+
+    block_spans (b, y0, y0 + n);
+    if (!b->spans->len) {
+      clear_block (b, y0, n);
+    } else if (y0 > 0 && n == b->bh && spans_equal (b->spans, b->prev_spans)
+        && same_as_above (b, y0, n)) {
+      reuse_block (b, y0, n);
+      reused++;
+    } else {
+      composite_block (b, y0, n);
+      unpack_block (b, y0, n);
+      pack_block (b, n);
+      alpha_block (b, y0, n);
+      plan_block (b, y0, n);
+      planned++;
+    }
+    tmp = b->prev_spans;
+    b->prev_spans = b->spans;
+    b->spans = tmp;
+    tmp = b->prev_active;
+    b->prev_active = b->active;
+    b->active = tmp;
   }
-  gst_video_converter_frame (b->convert, &straight, &colour);
-  gst_video_frame_unmap (&colour);
-  gst_video_frame_unmap (&straight);
-
-  /* Alpha per sample of each component: the mean over its block. */
-  for (c = 0; c < b->n_comps; c++) {
-    gint ws = GST_VIDEO_FORMAT_INFO_W_SUB (finfo, c);
-    gint hs = GST_VIDEO_FORMAT_INFO_H_SUB (finfo, c);
-    gint cw = GST_VIDEO_INFO_COMP_WIDTH (&b->info, c);
-    gint ch = GST_VIDEO_INFO_COMP_HEIGHT (&b->info, c);
-    gint xs, ys;
-
-    /* Components sampled alike have the same alphas. */
-    if (c > 0 && (gint) GST_VIDEO_FORMAT_INFO_W_SUB (finfo, c - 1) == ws
-        && (gint) GST_VIDEO_FORMAT_INFO_H_SUB (finfo, c - 1) == hs) {
-      memcpy (b->alpha[c], b->alpha[c - 1], (gsize) cw * ch);
-      continue;
-    }
-    if (ws > 1 || hs > 1) {
-      block_alpha (b, c, pic, pic_stride);
-      continue;
-    }
-    for (ys = 0; ys < ch; ys++) {
-      guint8 *out = b->alpha[c] + (gsize) ys * cw;
-      const guint8 *r0 = pic + (gsize) (ys << hs) * pic_stride + 3;
-      /* The block's last row, or its first at the frame's bottom edge. */
-      const guint8 *r1 = hs && (ys << hs) + 1 < height ? r0 + pic_stride : r0;
-
-      for (xs = 0; xs < cw; xs++) {
-        gint x0 = xs << ws, x1 = ws && x0 + 1 < width ? x0 + 1 : x0;
-
-        /* The mean of the block's 1, 2 or 4 samples, rounded (a block
-         * cut by the frame's edge repeats its samples, same mean). */
-        out[xs] = (r0[4 * x0] + r0[4 * x1] + r1[4 * x0] + r1[4 * x1] + 2) >> 2;
-      }
-    }
-  }
-  plan (b);
-}
-
-/* Rounded v / 255 for v in 0..255 * 255, exact at both ends. */
-static inline guint
-div255 (guint v)
-{
-  v += 128;
-  return (v + (v >> 8)) >> 8;
+  rects_end (b);
+  for (p = 0; p < b->n_planes; p++)
+    g_hash_table_remove_all (b->planes[p].programs);
+  GST_DEBUG ("planned %u rectangles: %d blocks of %d rows converted, %d "
+      "reused, in %" G_GINT64_FORMAT " us", rects->len, planned, b->bh,
+      reused, thread_cpu_us () - start);
 }
 
 static inline void

@@ -22,7 +22,21 @@
 
 #include <math.h>
 #include <string.h>
+#include <time.h>
 #include <cairo.h>
+
+GST_DEBUG_CATEGORY_EXTERN (gst_boregrid_debug);
+#define GST_CAT_DEFAULT gst_boregrid_debug
+
+/* This thread's CPU time: what a redraw costs, whatever else runs. */
+static gint64
+thread_cpu_us (void)
+{
+  struct timespec ts;
+
+  clock_gettime (CLOCK_THREAD_CPUTIME_ID, &ts);
+  return (gint64) ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
 
 /* One drawn rectangle, twice: in frame coordinates for the meta, and at
  * (0, y) in the view of columns [x, x + w) for blending. */
@@ -255,6 +269,7 @@ static Picture *
 paint (const GstVideoInfo * info, const BgOverlayGrid * g, BgBlend * blend,
     guint gen)
 {
+  gint64 start = thread_cpu_us ();
   Picture *pic = g_new0 (Picture, 1);
   int width = GST_VIDEO_INFO_WIDTH (info), height =
       GST_VIDEO_INFO_HEIGHT (info);
@@ -284,6 +299,9 @@ paint (const GstVideoInfo * info, const BgOverlayGrid * g, BgBlend * blend,
     bg_blend_set (pic->blend, rects);
     g_ptr_array_unref (rects);
   }
+  GST_DEBUG ("painted %u pieces (grid %s) in %" G_GINT64_FORMAT " us",
+      pic->pieces->len, state == BG_RENDER_GRID_DRAWN ? "drawn" : "not drawn",
+      thread_cpu_us () - start);
   return pic;
 }
 
