@@ -77,6 +77,27 @@
  *   distance: the 1-sigma uncertainty exceeds 1 % of it (each pixel of
  *   error is amplified by d/m - 1); push the scope further.
  *
+ * ## Formats
+ *
+ * Taken in place: I420, YV12, NV12, NV21, Y42B, NV16, NV61, Y444, YUY2,
+ * UYVY, YVYU, GRAY8, the 8-bit RGB formats with or without alpha, and
+ * I420_10LE (blended by GStreamer's own blend). A UVC camera that sends
+ * only MJPEG gives 4:2:2 JPEG: `avdec_mjpeg` decodes it to Y42B, `jpegdec`
+ * to I420; both go straight in.
+ *
+ * With nothing to draw (no scale, #GstBoregrid:show-labels and
+ * #GstBoregrid:show-reference off) the element is passthrough: frames are
+ * read (stations still get theirs), never copied or written.
+ *
+ * ## Limits
+ *
+ * The grid is not drawn, and the legend says why (a warning is posted
+ * once): under 2 px spacing; at a spacing under 2 line widths + 2 px (the
+ * lines would fill the frame); when its line strips (line width + 5 px
+ * each) would cover the frame more than 3 times; on frames above
+ * 4096x2304 pixels (only the legend is drawn there). Planning a redraw
+ * keeps one block of rows of the frame, not whole frames.
+ *
  * ## Example launch line
  * |[
  * gst-launch-1.0 v4l2src ! boregrid grid-mm=5 ! x264enc ! filesink location=out.h264
@@ -85,6 +106,9 @@
  * |[
  * gst-launch-1.0 -m videotestsrc ! boregrid ppm=12.5 grid-mm=2 ! videoconvert ! autovideosink
  * ]| A 2 mm grid at a hand-set scale of 12.5 pixels per millimetre.
+ * |[
+ * gst-launch-1.0 v4l2src ! image/jpeg ! jpegdec ! boregrid grid-mm=5 ! videoconvert ! autovideosink
+ * ]| A camera that sends only MJPEG (4:2:2 JPEG, as most UVC borescopes).
  */
 
 #include "gstboregrid.h"
@@ -95,6 +119,26 @@
 
 GST_DEBUG_CATEGORY (gst_boregrid_debug);
 #define GST_CAT_DEFAULT gst_boregrid_debug
+
+/* What gst-inspect-1.0 shows: the doc block above in short, the message
+ * and its fields included (kept in step with "## Messages"). */
+#define DESCRIPTION "Overlays a grid of known spacing at the object plane " \
+    "and estimates the working distance from the scope's travel. After " \
+    "each estimate it posts an element message \"boregrid-distance\" " \
+    "with the fields: timestamp, stream-time, running-time (guint64 ns: " \
+    "the frame that completed the last station); valid (gboolean); " \
+    "distance-m, uncertainty-m (gdouble, metres, 1-sigma; 0 when not " \
+    "valid); travel-m (gdouble, first to last station used); stations " \
+    "(gint); ppm (gdouble, px/mm at the last station, 0 = unknown); " \
+    "focal-px (gdouble, 0 = unknown); object-mm (gdouble, the reference's " \
+    "long side, only when known); method (string: contour, features); " \
+    "reason (string, only when not valid: not-found, no-change, " \
+    "direction, no-travel, too-few, invalid); short-travel (gboolean: " \
+    "the 1-sigma exceeds 1 % of the distance). Formats: I420, YV12, NV12, " \
+    "NV21, Y42B, NV16, NV61, Y444, YUY2, UYVY, YVYU, GRAY8, 8-bit RGB with " \
+    "or without alpha, I420_10LE, in place. The grid is not drawn (the " \
+    "legend says why, with a warning) under 2 px spacing, at a spacing " \
+    "under 2 line widths + 2 px, or on frames above 4096x2304 pixels"
 
 #define DEFAULT_GRID_MM 5.0
 #define DEFAULT_LINE_COLOR 0xffffff00   /* opaque yellow */
@@ -1035,8 +1079,7 @@ gst_boregrid_class_init (GstBoregridClass * klass)
 
   gst_element_class_set_static_metadata (element_class,
       "Borescope measuring grid", "Filter/Effect/Video/Analyzer",
-      "Overlays a grid of known spacing at the object plane and estimates "
-      "the working distance from the scope's travel", "boregrid developers");
+      DESCRIPTION, "boregrid developers");
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
 

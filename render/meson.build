@@ -3,10 +3,12 @@
 # The legend's text, apart so that its unit test links it alone.
 legend_lib = static_library('bglegend', 'legend.c',
   dependencies : [glib_dep, math_dep],
+  gnu_symbol_visibility : 'hidden',
   pic : true)
 
 render_lib = static_library('bgrender', 'render.c',
   link_with : legend_lib,
   dependencies : [boregrid_dep, glib_dep, cairo_dep, math_dep],
+  gnu_symbol_visibility : 'hidden',
   pic : true)
 render_inc = include_directories('.')

@@ -953,6 +953,35 @@ GST_START_TEST (test_grid_refused_bounded)
 
 GST_END_TEST;
 
+/* gst-inspect-1.0 shows the message and every field it carries (the
+ * fields test-travel reads from real messages), and no made-up origin. */
+GST_START_TEST (test_inspect_documents_message)
+{
+  static const gchar *fields[] = { "boregrid-distance", "timestamp",
+    "stream-time", "running-time", "valid", "distance-m", "uncertainty-m",
+    "travel-m", "stations", "ppm", "focal-px", "object-mm", "method",
+    "reason", "short-travel", "not-found", "no-change", "direction",
+    "no-travel", "too-few", "invalid",
+  };
+  GstElementFactory *f = gst_element_factory_find ("boregrid");
+  const gchar *desc;
+  GstPlugin *plugin;
+  guint i;
+
+  fail_unless (f != NULL);
+  desc = gst_element_factory_get_metadata (f, GST_ELEMENT_METADATA_DESCRIPTION);
+  for (i = 0; i < G_N_ELEMENTS (fields); i++)
+    fail_unless (strstr (desc, fields[i]) != NULL, "%s not in: %s",
+        fields[i], desc);
+  plugin = gst_plugin_load_by_name ("boregrid");
+  fail_unless (plugin != NULL);
+  fail_if (strstr (gst_plugin_get_origin (plugin), "example") != NULL);
+  gst_object_unref (plugin);
+  gst_object_unref (f);
+}
+
+GST_END_TEST;
+
 static Suite *
 boregrid_element_suite (void)
 {
@@ -975,6 +1004,7 @@ boregrid_element_suite (void)
   tcase_add_test (tc, test_flush);
   tcase_add_test (tc, test_passthrough_when_idle);
   tcase_add_test (tc, test_grid_refused_bounded);
+  tcase_add_test (tc, test_inspect_documents_message);
   return s;
 }
 
