@@ -669,55 +669,92 @@ GST_START_TEST (test_unsupported_caps_pipeline)
 
 GST_END_TEST;
 
+/* What each double property's range must mean, from its documentation
+ * (not copied from class_init): spacing, widths and sizes are positive,
+ * scale and focal length may be 0 (= unknown) but not negative, travel is
+ * a position on either side of any origin. Bounds must be finite (no
+ * infinite travel or focal length). */
 typedef struct
 {
   const gchar *name;
-  gdouble lo, hi;
-} Range;
+  gboolean zero_ok;             /* 0 is a documented value (unknown) */
+  gboolean negative_ok;
+  const gchar *unit;            /* said in the blurb */
+} Meaning;
 
-static const Range ranges[] = {
-  {"grid-mm", 0.01, 1000.0},
-  {"ppm", 0.0, 100000.0},
-  {"travel-m", -1000.0, 1000.0},
-  {"focal-px", 0.0, 1.0e6},
-  {"reference-mm", 0.0, 10000.0},
-  {"line-width", 0.5, 32.0},
+static const Meaning meanings[] = {
+  {"grid-mm", FALSE, FALSE, "millimetres"},
+  {"ppm", TRUE, FALSE, "millimetre"},
+  {"travel-m", TRUE, TRUE, "metres"},
+  {"focal-px", TRUE, FALSE, "pixels"},
+  {"reference-mm", TRUE, FALSE, "millimetres"},
+  {"line-width", FALSE, FALSE, "pixels"},
 };
 
+/* Every writable double property's range, read from its spec: both ends
+ * taken, just outside each end, infinity and NaN refused with a warning
+ * and the value kept; and the range means what the documentation says. */
 GST_START_TEST (test_property_ranges)
 {
   GstElement *e = gst_element_factory_make ("boregrid", NULL);
-  GParamSpec *pspec;
+  GParamSpec **specs, *pspec;
+  guint n_specs, i, k, checked = 0;
   gdouble v;
-  guint u, i;
+  guint u;
   gboolean b;
   gint method;
   gchar *s;
 
   fail_unless (e != NULL);
-  for (i = 0; i < G_N_ELEMENTS (ranges); i++) {
+  specs = g_object_class_list_properties (G_OBJECT_GET_CLASS (e), &n_specs);
+  for (i = 0; i < n_specs; i++) {
     GParamSpecDouble *d;
-    pspec = g_object_class_find_property (G_OBJECT_GET_CLASS (e),
-        ranges[i].name);
-    fail_unless (pspec != NULL, "%s", ranges[i].name);
+    const Meaning *m = NULL;
+    gdouble mid, outside[4];
+
+    pspec = specs[i];
+    if (pspec->value_type != G_TYPE_DOUBLE || !(pspec->flags & G_PARAM_WRITABLE))
+      continue;
+    for (k = 0; k < G_N_ELEMENTS (meanings); k++)
+      if (!strcmp (meanings[k].name, pspec->name))
+        m = &meanings[k];
+    fail_unless (m != NULL, "%s: undocumented in this test", pspec->name);
     d = G_PARAM_SPEC_DOUBLE (pspec);
-    fail_unless_equals_float (d->minimum, ranges[i].lo);
-    fail_unless_equals_float (d->maximum, ranges[i].hi);
+    fail_unless (isfinite (d->minimum) && isfinite (d->maximum)
+        && d->maximum < G_MAXDOUBLE, "%s: unbounded", pspec->name);
+    fail_unless (d->minimum < d->maximum);
+    fail_unless (m->negative_ok ? d->minimum < 0 : d->minimum >= 0,
+        "%s: minimum %g", pspec->name, d->minimum);
+    fail_unless (m->zero_ok ? d->minimum <= 0 : d->minimum > 0,
+        "%s: minimum %g", pspec->name, d->minimum);
+    fail_unless (strstr (g_param_spec_get_blurb (pspec), m->unit) != NULL,
+        "%s: blurb without its unit", pspec->name);
     fail_unless (pspec->flags & GST_PARAM_MUTABLE_PLAYING);
     fail_unless (pspec->flags & G_PARAM_STATIC_NAME);
 
-    /* Inside the range: taken. */
-    g_object_set (e, ranges[i].name, (ranges[i].lo + ranges[i].hi) / 2, NULL);
-    g_object_get (e, ranges[i].name, &v, NULL);
-    fail_unless_equals_float (v, (ranges[i].lo + ranges[i].hi) / 2);
+    /* Both ends are taken. */
+    g_object_set (e, pspec->name, d->minimum, NULL);
+    g_object_get (e, pspec->name, &v, NULL);
+    fail_unless_equals_float (v, d->minimum);
+    g_object_set (e, pspec->name, d->maximum, NULL);
+    g_object_get (e, pspec->name, &v, NULL);
+    fail_unless_equals_float (v, d->maximum);
+    mid = (d->minimum + d->maximum) / 2;
+    g_object_set (e, pspec->name, mid, NULL);
     /* Outside, infinite or NaN: refused with a warning, value kept. */
-    ASSERT_WARNING (g_object_set (e, ranges[i].name, ranges[i].hi * 2 + 1,
-            NULL));
-    ASSERT_WARNING (g_object_set (e, ranges[i].name, ranges[i].lo - 1, NULL));
-    ASSERT_WARNING (g_object_set (e, ranges[i].name, (gdouble) INFINITY, NULL));
-    g_object_get (e, ranges[i].name, &v, NULL);
-    fail_unless_equals_float (v, (ranges[i].lo + ranges[i].hi) / 2);
+    outside[0] = d->minimum - MAX (1e-6, fabs (d->minimum) * 1e-6);
+    outside[1] = d->maximum + MAX (1e-6, fabs (d->maximum) * 1e-6);
+    outside[2] = INFINITY;
+    outside[3] = -INFINITY;
+    for (k = 0; k < G_N_ELEMENTS (outside); k++)
+      ASSERT_WARNING (g_object_set (e, pspec->name, outside[k], NULL));
+    ASSERT_WARNING (g_object_set (e, pspec->name, (gdouble) NAN, NULL));
+    g_object_get (e, pspec->name, &v, NULL);
+    fail_unless_equals_float (v, mid);
+    checked++;
   }
+  g_free (specs);
+  fail_unless_equals_int (checked, G_N_ELEMENTS (meanings));
 
   /* Defaults. */
   g_object_unref (e);
@@ -772,12 +809,39 @@ GST_START_TEST (test_property_ranges)
 
 GST_END_TEST;
 
-/* NULL -> PLAYING -> NULL, repeated, with buffers flowing and a travel
- * change each time: the worker stops cleanly every time. */
+static GstPadProbeReturn
+count_buffer (GstPad * pad, GstPadProbeInfo * info, gpointer data)
+{
+  g_atomic_int_inc ((gint *) data);
+  return GST_PAD_PROBE_OK;
+}
+
+/* Until @count has grown by @n (bounded: a hang fails, it does not pass). */
+static void
+wait_buffers (gint * count, gint n)
+{
+  gint start = g_atomic_int_get (count);
+  gint64 end = g_get_monotonic_time () + 20 * G_USEC_PER_SEC;
+
+  while (g_atomic_int_get (count) - start < n) {
+    fail_unless (g_get_monotonic_time () < end, "only %d of %d buffers",
+        g_atomic_int_get (count) - start, n);
+    g_usleep (G_USEC_PER_SEC / 200);
+  }
+}
+
+/* NULL -> PLAYING -> (READY) -> NULL, repeated, with a travel change each
+ * time while frames flow: each cycle the element really streams (frames
+ * leave it before and after the travel change: a station is committed to
+ * the worker), every state change succeeds, synchronously, and no error
+ * or warning is ever posted: the worker stops cleanly every time. */
 GST_START_TEST (test_state_cycles)
 {
   GstElement *p, *bg;
+  GstPad *src;
   GstBus *bus;
+  GstMessage *m;
+  gint buffers = 0;
   int i;
 
   p = gst_parse_launch ("videotestsrc is-live=false ! "
@@ -785,24 +849,33 @@ GST_START_TEST (test_state_cycles)
       "boregrid name=bg ppm=3 settle-frames=2 ! fakesink sync=false", NULL);
   fail_unless (p != NULL);
   bg = gst_bin_get_by_name (GST_BIN (p), "bg");
+  src = gst_element_get_static_pad (bg, "src");
+  gst_pad_add_probe (src, GST_PAD_PROBE_TYPE_BUFFER, count_buffer, &buffers,
+      NULL);
   bus = gst_element_get_bus (p);
   for (i = 0; i < 6; i++) {
-    GstMessage *m;
+    GstState state;
 
     fail_if (gst_element_set_state (p, GST_STATE_PLAYING) ==
         GST_STATE_CHANGE_FAILURE);
-    fail_unless_equals_int (gst_element_get_state (p, NULL, NULL,
+    fail_unless_equals_int (gst_element_get_state (p, &state, NULL,
             10 * GST_SECOND), GST_STATE_CHANGE_SUCCESS);
+    fail_unless_equals_int (state, GST_STATE_PLAYING);
+    wait_buffers (&buffers, 3);
     g_object_set (bg, "travel-m", 0.01 * (i + 1), NULL);
-    g_usleep (G_USEC_PER_SEC / 20);
-    m = gst_bus_pop_filtered (bus, GST_MESSAGE_ERROR);
-    fail_unless (m == NULL);
+    /* The new station's frames (settle-frames) and one more. */
+    wait_buffers (&buffers, 3);
     if (i % 2)
-      fail_if (gst_element_set_state (p, GST_STATE_READY) ==
-          GST_STATE_CHANGE_FAILURE);
-    fail_if (gst_element_set_state (p, GST_STATE_NULL) ==
-        GST_STATE_CHANGE_FAILURE);
+      fail_unless_equals_int (gst_element_set_state (p, GST_STATE_READY),
+          GST_STATE_CHANGE_SUCCESS);
+    fail_unless_equals_int (gst_element_set_state (p, GST_STATE_NULL),
+        GST_STATE_CHANGE_SUCCESS);
+    fail_unless_equals_int (GST_STATE (bg), GST_STATE_NULL);
+    m = gst_bus_pop_filtered (bus, GST_MESSAGE_ERROR | GST_MESSAGE_WARNING);
+    fail_unless (m == NULL, "cycle %d: %" GST_PTR_FORMAT, i, m);
   }
+  fail_unless (buffers >= 36);
+  gst_object_unref (src);
   gst_object_unref (bus);
   gst_object_unref (bg);
   gst_object_unref (p);
@@ -810,32 +883,53 @@ GST_START_TEST (test_state_cycles)
 
 GST_END_TEST;
 
-/* Flushing mid-stream resets the stations and keeps the element working. */
+/* Flushing mid-stream (with a station open) keeps the element working: the
+ * frames before and after carry exactly the grid, timestamps restart with
+ * the new segment, and no error or warning is posted. */
 GST_START_TEST (test_flush)
 {
   GstHarness *h = grid_harness ("GRAY8", 160, 120);
+  GstBus *bus = gst_bus_new ();
   GstVideoInfo info;
   GstBuffer *in, *out;
+  GstSegment seg;
+  GstMessage *m;
+  gint i;
 
+  gst_element_set_bus (h->element, bus);
+  g_object_set (h->element, "settle-frames", 2, NULL);
   gst_video_info_set_format (&info, GST_VIDEO_FORMAT_GRAY8, 160, 120);
   in = make_frame (&info, 1);
   out = gst_harness_push_and_pull (h, gst_buffer_ref (in));
+  fail_unless (has_grid (in, out, &info, PPM * GRID_MM));
   gst_buffer_unref (out);
+  /* A second station, open when the flush comes. */
   g_object_set (h->element, "travel-m", 0.02, NULL);
   out = gst_harness_push_and_pull (h, gst_buffer_ref (in));
+  fail_unless (has_grid (in, out, &info, PPM * GRID_MM));
   gst_buffer_unref (out);
   fail_unless (gst_harness_push_event (h, gst_event_new_flush_start ()));
   fail_unless (gst_harness_push_event (h, gst_event_new_flush_stop (TRUE)));
-  {
-    GstSegment seg;
-    gst_segment_init (&seg, GST_FORMAT_TIME);
-    fail_unless (gst_harness_push_event (h, gst_event_new_segment (&seg)));
+  gst_segment_init (&seg, GST_FORMAT_TIME);
+  fail_unless (gst_harness_push_event (h, gst_event_new_segment (&seg)));
+  for (i = 0; i < 3; i++) {
+    GstBuffer *b = gst_buffer_copy (in);
+
+    GST_BUFFER_PTS (b) = i * GST_SECOND / 30;
+    out = gst_harness_push_and_pull (h, b);
+    fail_unless (out != NULL);
+    fail_unless_equals_uint64 (GST_BUFFER_PTS (out), i * GST_SECOND / 30);
+    fail_unless (has_grid (in, out, &info, PPM * GRID_MM));
+    gst_buffer_unref (out);
   }
-  out = gst_harness_push_and_pull (h, gst_buffer_ref (in));
-  fail_unless (out != NULL);
-  gst_buffer_unref (out);
-  gst_buffer_unref (in);
   gst_harness_teardown (h);
+  while ((m = gst_bus_pop (bus))) {
+    fail_if (GST_MESSAGE_TYPE (m) == GST_MESSAGE_ERROR
+        || GST_MESSAGE_TYPE (m) == GST_MESSAGE_WARNING, "%" GST_PTR_FORMAT, m);
+    gst_message_unref (m);
+  }
+  gst_object_unref (bus);
+  gst_buffer_unref (in);
 }
 
 GST_END_TEST;

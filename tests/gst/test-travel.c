@@ -618,6 +618,26 @@ push_eos (gpointer data)
 /* A flush, or a stop, while EOS waits for the worker ends the wait: no
  * deadlock (stopping deactivates the pads, which takes the stream lock the
  * waiting EOS holds), and after a flush the element streams again. */
+/* Until EOS is inside the element: its sink pad's stream lock is held by
+ * the EOS thread, which there blocks only in the drain wait. Bounded: an
+ * EOS that never waits fails the test instead of passing it. */
+static void
+wait_eos_inside (GstHarness * h)
+{
+  GstPad *sink = gst_element_get_static_pad (h->element, "sink");
+  gint64 end = g_get_monotonic_time () + 20 * G_USEC_PER_SEC;
+
+  while (GST_PAD_STREAM_TRYLOCK (sink)) {
+    GST_PAD_STREAM_UNLOCK (sink);
+    fail_unless (g_get_monotonic_time () < end, "EOS never reached the wait");
+    g_usleep (G_USEC_PER_SEC / 1000);
+  }
+  /* Still there a moment later: waiting, not passing through. */
+  g_usleep (G_USEC_PER_SEC / 100);
+  fail_if (GST_PAD_STREAM_TRYLOCK (sink), "EOS did not wait");
+  gst_object_unref (sink);
+}
+
 GST_START_TEST (test_eos_wait_ends_on_flush_or_stop)
 {
   guint round;
@@ -633,8 +653,8 @@ GST_START_TEST (test_eos_wait_ends_on_flush_or_stop)
     g_object_set (r.h->element, "travel-m", TRAVEL, NULL);
     gst_buffer_unref (push_station (&r, D0 - TRAVEL, SETTLE));
     t = g_thread_new ("eos", push_eos, r.h);
-    /* Let EOS reach the wait (the estimate takes far longer). */
-    g_usleep (G_USEC_PER_SEC / 20);
+    /* EOS is in the drain wait (the estimate takes far longer). */
+    wait_eos_inside (r.h);
     if (round == 0) {
       fail_unless (gst_harness_push_event (r.h, gst_event_new_flush_start ()));
       g_thread_join (t);

@@ -13,11 +13,8 @@ lib_tests = [
   'test-features',
   'test-session',
 ]
-fs = import('fs')  # TEMP while the suite is being written
+# Every test listed must exist: a missing one fails the configure step.
 foreach t : lib_tests
-  if not fs.exists(t + '.c')
-    continue
-  endif
   exe = executable(t, t + '.c',
     dependencies : [synth_dep, check_dep, glib_dep, math_dep])
   test(t, exe, suite : 'lib', timeout : 300,
@@ -25,7 +22,5 @@ foreach t : lib_tests
 endforeach
 
 # The public headers must compile as C++.
-if fs.exists('test-cxx-headers.cpp')
 test('test-cxx-headers', executable('test-cxx-headers', 'test-cxx-headers.cpp',
   dependencies : [boregrid_dep]), suite : 'lib')
-endif
