@@ -77,6 +77,27 @@
  *   distance: the 1-sigma uncertainty exceeds 1 % of it (each pixel of
  *   error is amplified by d/m - 1); push the scope further.
  *
+ * ## Formats
+ *
+ * Taken in place: I420, YV12, NV12, NV21, Y42B, NV16, NV61, Y444, YUY2,
+ * UYVY, YVYU, GRAY8, the 8-bit RGB formats with or without alpha, and
+ * I420_10LE (blended by GStreamer's own blend). A UVC camera that sends
+ * only MJPEG gives 4:2:2 JPEG: `avdec_mjpeg` decodes it to Y42B, `jpegdec`
+ * to I420; both go straight in.
+ *
+ * With nothing to draw (no scale, #GstBoregrid:show-labels and
+ * #GstBoregrid:show-reference off) the element is passthrough: frames are
+ * read (stations still get theirs), never copied or written.
+ *
+ * ## Limits
+ *
+ * The grid is not drawn, and the legend says why (a warning is posted
+ * once): under 2 px spacing; at a spacing under 2 line widths + 2 px (the
+ * lines would fill the frame); when its line strips (line width + 5 px
+ * each) would cover the frame more than 3 times; on frames above
+ * 4096x2304 pixels (only the legend is drawn there). Planning a redraw
+ * keeps one block of rows of the frame, not whole frames.
+ *
  * ## Example launch line
  * |[
  * gst-launch-1.0 v4l2src ! boregrid grid-mm=5 ! x264enc ! filesink location=out.h264
@@ -85,6 +106,9 @@
  * |[
  * gst-launch-1.0 -m videotestsrc ! boregrid ppm=12.5 grid-mm=2 ! videoconvert ! autovideosink
  * ]| A 2 mm grid at a hand-set scale of 12.5 pixels per millimetre.
+ * |[
+ * gst-launch-1.0 v4l2src ! image/jpeg ! jpegdec ! boregrid grid-mm=5 ! videoconvert ! autovideosink
+ * ]| A camera that sends only MJPEG (4:2:2 JPEG, as most UVC borescopes).
  */
 
 #include "gstboregrid.h"
@@ -95,6 +119,26 @@
 
 GST_DEBUG_CATEGORY (gst_boregrid_debug);
 #define GST_CAT_DEFAULT gst_boregrid_debug
+
+/* What gst-inspect-1.0 shows: the doc block above in short, the message
+ * and its fields included (kept in step with "## Messages"). */
+#define DESCRIPTION "Overlays a grid of known spacing at the object plane " \
+    "and estimates the working distance from the scope's travel. After " \
+    "each estimate it posts an element message \"boregrid-distance\" " \
+    "with the fields: timestamp, stream-time, running-time (guint64 ns: " \
+    "the frame that completed the last station); valid (gboolean); " \
+    "distance-m, uncertainty-m (gdouble, metres, 1-sigma; 0 when not " \
+    "valid); travel-m (gdouble, first to last station used); stations " \
+    "(gint); ppm (gdouble, px/mm at the last station, 0 = unknown); " \
+    "focal-px (gdouble, 0 = unknown); object-mm (gdouble, the reference's " \
+    "long side, only when known); method (string: contour, features); " \
+    "reason (string, only when not valid: not-found, no-change, " \
+    "direction, no-travel, too-few, invalid); short-travel (gboolean: " \
+    "the 1-sigma exceeds 1 % of the distance). Formats: I420, YV12, NV12, " \
+    "NV21, Y42B, NV16, NV61, Y444, YUY2, UYVY, YVYU, GRAY8, 8-bit RGB with " \
+    "or without alpha, I420_10LE, in place. The grid is not drawn (the " \
+    "legend says why, with a warning) under 2 px spacing, at a spacing " \
+    "under 2 line widths + 2 px, or on frames above 4096x2304 pixels"
 
 #define DEFAULT_GRID_MM 5.0
 #define DEFAULT_LINE_COLOR 0xffffff00   /* opaque yellow */
@@ -127,8 +171,12 @@ enum
   PROP_CALIBRATION_FILE,
 };
 
-#define FORMATS "{ I420, YV12, NV12, NV21, YUY2, UYVY, GRAY8, BGRx, RGBx, " \
-    "xRGB, xBGR, BGRA, RGBA, ARGB, ABGR }"
+/* What decoders and cameras give, taken in place: 4:2:2 JPEG from a UVC
+ * camera's MJPEG decodes to Y42B, 4:4:4 to Y444; 10-bit decoders give
+ * I420_10LE (blended by GStreamer's own blend, not our 8-bit planner). */
+#define FORMATS "{ I420, YV12, NV12, NV21, Y42B, NV16, NV61, Y444, YUY2, " \
+    "UYVY, YVYU, GRAY8, BGRx, RGBx, xRGB, xBGR, BGRA, RGBA, ARGB, ABGR, " \
+    "I420_10LE }"
 
 static GstStaticCaps boregrid_caps =
 GST_STATIC_CAPS (GST_VIDEO_CAPS_MAKE (FORMATS));
@@ -593,6 +641,8 @@ gst_boregrid_set_info (GstVideoFilter * filter, GstCaps * incaps,
         gst_video_format_to_string (GST_VIDEO_INFO_FORMAT (out_info)));
   }
   gst_base_transform_set_in_place (GST_BASE_TRANSFORM (self), in_place);
+  if (!in_place)
+    gst_base_transform_set_passthrough (GST_BASE_TRANSFORM (self), FALSE);
 
   if (!bg_luma_configure (&self->luma, in_info, DETECT_MAX_SIDE)) {
     GST_ELEMENT_ERROR (self, CORE, NEGOTIATION,
@@ -646,6 +696,7 @@ gst_boregrid_start (GstBaseTransform * trans)
 
   reset_station (self);
   self->attach_meta = FALSE;
+  self->grid_state = BG_RENDER_GRID_DRAWN;
   return TRUE;
 }
 
@@ -747,6 +798,42 @@ gst_boregrid_change_state (GstElement * element, GstStateChange transition)
   return GST_ELEMENT_CLASS (parent_class)->change_state (element, transition);
 }
 
+/* Passthrough (the buffer is not made writable, so a shared one is not
+ * copied) while nothing is drawn: no grid, no legend, no outline. Frames
+ * are still seen, read-only, so that stations keep their frames. Never
+ * while converting. */
+static void
+update_passthrough (GstBoregrid * self)
+{
+  GstBaseTransform *trans = GST_BASE_TRANSFORM (self);
+  gboolean idle = FALSE;
+  BgRenderGrid state;
+  Snapshot s;
+
+  snapshot (self, &s);
+  state = bg_overlay_grid_state (self->overlay, &s.grid);
+  if ((gint) state != self->grid_state) {
+    self->grid_state = state;
+    /* A grid asked for and refused: the legend says so too. */
+    if (state >= BG_RENDER_GRID_FILL) {
+      gchar *why = bg_render_grid_text (state, s.grid.ppm, s.grid.grid_mm,
+          s.grid.line_width);
+      GST_ELEMENT_WARNING (self, STREAM, FAILED, ("%s", why),
+          ("frame %dx%d; the grid is drawn at a spacing of at least 2 line "
+              "widths + 2 px, on frames up to %d pixels",
+              self->width, self->height, BG_RENDER_MAX_PIXELS));
+      g_free (why);
+    }
+  }
+  if (!self->convert)
+    idle = !s.show_reference && !s.grid.show_labels
+        && state != BG_RENDER_GRID_DRAWN;
+  if (idle != gst_base_transform_is_passthrough (trans)) {
+    GST_DEBUG_OBJECT (self, "%s passthrough", idle ? "entering" : "leaving");
+    gst_base_transform_set_passthrough (trans, idle);
+  }
+}
+
 static void
 gst_boregrid_before_transform (GstBaseTransform * trans, GstBuffer * buf)
 {
@@ -757,6 +844,8 @@ gst_boregrid_before_transform (GstBaseTransform * trans, GstBuffer * buf)
   /* Controlled properties (travel-m) take their value at this frame. */
   if (GST_CLOCK_TIME_IS_VALID (st))
     gst_object_sync_values (GST_OBJECT (trans), st);
+  /* Before the buffer is made writable (or not) for this frame. */
+  update_passthrough (GST_BOREGRID (trans));
 }
 
 static gboolean
@@ -867,6 +956,9 @@ process (GstBoregrid * self, const GstVideoFrame * src, GstVideoFrame * dst)
     }
   }
 
+  /* Read-only then, and nothing to draw. */
+  if (gst_base_transform_is_passthrough (trans))
+    return GST_FLOW_OK;
   comp = bg_overlay_get (self->overlay, &s.grid, &outline);
   if (!comp)
     return GST_FLOW_OK;
@@ -1022,8 +1114,7 @@ gst_boregrid_class_init (GstBoregridClass * klass)
 
   gst_element_class_set_static_metadata (element_class,
       "Borescope measuring grid", "Filter/Effect/Video/Analyzer",
-      "Overlays a grid of known spacing at the object plane and estimates "
-      "the working distance from the scope's travel", "boregrid developers");
+      DESCRIPTION, "boregrid developers");
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
 

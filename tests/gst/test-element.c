@@ -2,14 +2,19 @@
  * SPDX-License-Identifier: LGPL-2.1-or-later */
 #include <math.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <gst/check/gstcheck.h>
 #include <gst/check/gstharness.h>
 #include <gst/video/video.h>
+#include <gst/base/gstbasetransform.h>
 #include <boregrid/boregrid.h>
 
+/* What cameras and decoders give: Y42B is a UVC camera's 4:2:2 MJPEG
+ * through jpegdec, Y444 a 4:4:4 JPEG, I420_10LE a 10-bit decoder's. */
 static const gchar *formats[] = {
-  "I420", "YV12", "NV12", "NV21", "YUY2", "UYVY", "GRAY8", "BGRx", "RGBx",
-  "xRGB", "xBGR", "BGRA", "RGBA", "ARGB", "ABGR",
+  "I420", "YV12", "NV12", "NV21", "Y42B", "NV16", "NV61", "Y444", "YUY2",
+  "UYVY", "YVYU", "GRAY8", "BGRx", "RGBx", "xRGB", "xBGR", "BGRA", "RGBA",
+  "ARGB", "ABGR", "I420_10LE",
 };
 
 /* Odd sizes catch chroma rounding and padded strides. */
@@ -37,12 +42,27 @@ make_caps (const gchar * format, gint w, gint h)
       "framerate", GST_TYPE_FRACTION, 30, 1, NULL);
 }
 
-/* Pseudo-random bytes under 0x80 everywhere: the default yellow line
- * (luma ~210, R = G = 255) differs from every input pixel. */
+/* Unpacked pixels: AYUV/ARGB, or AYUV64/ARGB64 for deeper formats. */
+static gint
+px_size (const GstVideoInfo * info)
+{
+  return GST_VIDEO_INFO_COMP_DEPTH (info, 0) > 8 ? 8 : 4;
+}
+
+/* Component @c (0 = alpha) of pixel @x of an unpacked row, on 8 bits. */
+static gint
+px_comp (const guint8 * row, gint size, gint x, gint c)
+{
+  return size == 8 ? row[8 * x + 2 * c + 1] : row[4 * x + c];
+}
+
+/* Pseudo-random samples under half their range everywhere: the default
+ * yellow line (luma ~210, R = G = 255) differs from every input pixel. */
 static GstBuffer *
 make_frame (const GstVideoInfo * info, guint32 seed)
 {
   GstBuffer *buf = gst_buffer_new_allocate (NULL, info->size, NULL);
+  gboolean deep = GST_VIDEO_INFO_COMP_DEPTH (info, 0) > 8;
   GstMapInfo map;
   guint32 x = seed * 2654435761u + 1;
   gsize i;
@@ -52,7 +72,8 @@ make_frame (const GstVideoInfo * info, guint32 seed)
     x ^= x << 13;
     x ^= x >> 17;
     x ^= x << 5;
-    map.data[i] = x & 0x7f;
+    /* 16-bit little-endian words of 10-bit samples: under 0x200. */
+    map.data[i] = deep ? (i & 1 ? x & 0x01 : x & 0xff) : x & 0x7f;
   }
   gst_buffer_unmap (buf, &map);
   GST_BUFFER_PTS (buf) = 0;
@@ -139,7 +160,8 @@ grid_counts (GstBuffer * in, GstBuffer * out, const GstVideoInfo * info,
 {
   GstVideoFrame fi, fo;
   Lines l;
-  guint8 *ri = g_malloc (info->width * 4), *ro = g_malloc (info->width * 4);
+  gint size = px_size (info);
+  guint8 *ri = g_malloc (info->width * 8), *ro = g_malloc (info->width * 8);
   gint x, y;
 
   *on = *on_changed = *away = *away_changed = 0;
@@ -153,7 +175,7 @@ grid_counts (GstBuffer * in, GstBuffer * out, const GstVideoInfo * info,
     unpack_row (&fo, y, ro);
     for (x = 0; x < info->width; x++) {
       double dx = nearest (l.xs, x + 0.5);
-      gboolean changed = memcmp (ri + 4 * x, ro + 4 * x, 4) != 0;
+      gboolean changed = memcmp (ri + size * x, ro + size * x, size) != 0;
 
       /* On a vertical line's centre column, away from horizontal lines
        * and from the frame edges. */
@@ -338,8 +360,8 @@ GST_START_TEST (test_blend_matches_gstreamer)
   GstVideoFrame fo, ft;
   GstCaps *caps;
   Lines l;
-  guint8 *ro = g_malloc (W * 4), *rt = g_malloc (W * 4);
-  gint x, y, c, n = 0, worst = 0;
+  guint8 *ro = g_malloc (W * 8), *rt = g_malloc (W * 8);
+  gint x, y, c, n = 0, worst = 0, size;
   gboolean rgb;
 
   g_object_set (hb->element, "ppm", PPM, "grid-mm", GRID_MM, "line-width",
@@ -355,6 +377,7 @@ GST_START_TEST (test_blend_matches_gstreamer)
   gst_caps_unref (caps);
   g_free (caps_s);
   rgb = GST_VIDEO_INFO_IS_RGB (&info);
+  size = px_size (&info);
   in = make_frame (&info, 200 + __i__);
   ours = gst_harness_push_and_pull (hb, gst_buffer_ref (in));
   meta_out = gst_harness_push_and_pull (hm, gst_buffer_ref (in));
@@ -376,7 +399,8 @@ GST_START_TEST (test_blend_matches_gstreamer)
       for (c = 1; c < 4; c++) {
         if (!rgb && c > 1)
           break;
-        worst = MAX (worst, ABS (ro[4 * x + c] - rt[4 * x + c]));
+        worst = MAX (worst, ABS (px_comp (ro, size, x, c) - px_comp (rt,
+                    size, x, c)));
       }
       n++;
     }
@@ -597,7 +621,7 @@ GST_END_TEST;
 static const gchar *bad_caps[] = {
   "video/x-bayer,format=bggr,width=64,height=48,framerate=30/1",
   "video/x-raw,format=GRAY16_LE,width=64,height=48,framerate=30/1",
-  "video/x-raw,format=I420_10LE,width=64,height=48,framerate=30/1",
+  "video/x-raw,format=v210,width=64,height=48,framerate=30/1",
   "audio/x-raw,format=S16LE,rate=48000,channels=2,layout=interleaved",
   "image/jpeg,width=64,height=48,framerate=30/1",
 };
@@ -645,55 +669,92 @@ GST_START_TEST (test_unsupported_caps_pipeline)
 
 GST_END_TEST;
 
+/* What each double property's range must mean, from its documentation
+ * (not copied from class_init): spacing, widths and sizes are positive,
+ * scale and focal length may be 0 (= unknown) but not negative, travel is
+ * a position on either side of any origin. Bounds must be finite (no
+ * infinite travel or focal length). */
 typedef struct
 {
   const gchar *name;
-  gdouble lo, hi;
-} Range;
+  gboolean zero_ok;             /* 0 is a documented value (unknown) */
+  gboolean negative_ok;
+  const gchar *unit;            /* said in the blurb */
+} Meaning;
 
-static const Range ranges[] = {
-  {"grid-mm", 0.01, 1000.0},
-  {"ppm", 0.0, 100000.0},
-  {"travel-m", -1000.0, 1000.0},
-  {"focal-px", 0.0, 1.0e6},
-  {"reference-mm", 0.0, 10000.0},
-  {"line-width", 0.5, 32.0},
+static const Meaning meanings[] = {
+  {"grid-mm", FALSE, FALSE, "millimetres"},
+  {"ppm", TRUE, FALSE, "millimetre"},
+  {"travel-m", TRUE, TRUE, "metres"},
+  {"focal-px", TRUE, FALSE, "pixels"},
+  {"reference-mm", TRUE, FALSE, "millimetres"},
+  {"line-width", FALSE, FALSE, "pixels"},
 };
 
+/* Every writable double property's range, read from its spec: both ends
+ * taken, just outside each end, infinity and NaN refused with a warning
+ * and the value kept; and the range means what the documentation says. */
 GST_START_TEST (test_property_ranges)
 {
   GstElement *e = gst_element_factory_make ("boregrid", NULL);
-  GParamSpec *pspec;
+  GParamSpec **specs, *pspec;
+  guint n_specs, i, k, checked = 0;
   gdouble v;
-  guint u, i;
+  guint u;
   gboolean b;
   gint method;
   gchar *s;
 
   fail_unless (e != NULL);
-  for (i = 0; i < G_N_ELEMENTS (ranges); i++) {
+  specs = g_object_class_list_properties (G_OBJECT_GET_CLASS (e), &n_specs);
+  for (i = 0; i < n_specs; i++) {
     GParamSpecDouble *d;
-    pspec = g_object_class_find_property (G_OBJECT_GET_CLASS (e),
-        ranges[i].name);
-    fail_unless (pspec != NULL, "%s", ranges[i].name);
+    const Meaning *m = NULL;
+    gdouble mid, outside[4];
+
+    pspec = specs[i];
+    if (pspec->value_type != G_TYPE_DOUBLE || !(pspec->flags & G_PARAM_WRITABLE))
+      continue;
+    for (k = 0; k < G_N_ELEMENTS (meanings); k++)
+      if (!strcmp (meanings[k].name, pspec->name))
+        m = &meanings[k];
+    fail_unless (m != NULL, "%s: undocumented in this test", pspec->name);
     d = G_PARAM_SPEC_DOUBLE (pspec);
-    fail_unless_equals_float (d->minimum, ranges[i].lo);
-    fail_unless_equals_float (d->maximum, ranges[i].hi);
+    fail_unless (isfinite (d->minimum) && isfinite (d->maximum)
+        && d->maximum < G_MAXDOUBLE, "%s: unbounded", pspec->name);
+    fail_unless (d->minimum < d->maximum);
+    fail_unless (m->negative_ok ? d->minimum < 0 : d->minimum >= 0,
+        "%s: minimum %g", pspec->name, d->minimum);
+    fail_unless (m->zero_ok ? d->minimum <= 0 : d->minimum > 0,
+        "%s: minimum %g", pspec->name, d->minimum);
+    fail_unless (strstr (g_param_spec_get_blurb (pspec), m->unit) != NULL,
+        "%s: blurb without its unit", pspec->name);
     fail_unless (pspec->flags & GST_PARAM_MUTABLE_PLAYING);
     fail_unless (pspec->flags & G_PARAM_STATIC_NAME);
 
-    /* Inside the range: taken. */
-    g_object_set (e, ranges[i].name, (ranges[i].lo + ranges[i].hi) / 2, NULL);
-    g_object_get (e, ranges[i].name, &v, NULL);
-    fail_unless_equals_float (v, (ranges[i].lo + ranges[i].hi) / 2);
+    /* Both ends are taken. */
+    g_object_set (e, pspec->name, d->minimum, NULL);
+    g_object_get (e, pspec->name, &v, NULL);
+    fail_unless_equals_float (v, d->minimum);
+    g_object_set (e, pspec->name, d->maximum, NULL);
+    g_object_get (e, pspec->name, &v, NULL);
+    fail_unless_equals_float (v, d->maximum);
+    mid = (d->minimum + d->maximum) / 2;
+    g_object_set (e, pspec->name, mid, NULL);
     /* Outside, infinite or NaN: refused with a warning, value kept. */
-    ASSERT_WARNING (g_object_set (e, ranges[i].name, ranges[i].hi * 2 + 1,
-            NULL));
-    ASSERT_WARNING (g_object_set (e, ranges[i].name, ranges[i].lo - 1, NULL));
-    ASSERT_WARNING (g_object_set (e, ranges[i].name, (gdouble) INFINITY, NULL));
-    g_object_get (e, ranges[i].name, &v, NULL);
-    fail_unless_equals_float (v, (ranges[i].lo + ranges[i].hi) / 2);
+    outside[0] = d->minimum - MAX (1e-6, fabs (d->minimum) * 1e-6);
+    outside[1] = d->maximum + MAX (1e-6, fabs (d->maximum) * 1e-6);
+    outside[2] = INFINITY;
+    outside[3] = -INFINITY;
+    for (k = 0; k < G_N_ELEMENTS (outside); k++)
+      ASSERT_WARNING (g_object_set (e, pspec->name, outside[k], NULL));
+    ASSERT_WARNING (g_object_set (e, pspec->name, (gdouble) NAN, NULL));
+    g_object_get (e, pspec->name, &v, NULL);
+    fail_unless_equals_float (v, mid);
+    checked++;
   }
+  g_free (specs);
+  fail_unless_equals_int (checked, G_N_ELEMENTS (meanings));
 
   /* Defaults. */
   g_object_unref (e);
@@ -748,12 +809,39 @@ GST_START_TEST (test_property_ranges)
 
 GST_END_TEST;
 
-/* NULL -> PLAYING -> NULL, repeated, with buffers flowing and a travel
- * change each time: the worker stops cleanly every time. */
+static GstPadProbeReturn
+count_buffer (GstPad * pad, GstPadProbeInfo * info, gpointer data)
+{
+  g_atomic_int_inc ((gint *) data);
+  return GST_PAD_PROBE_OK;
+}
+
+/* Until @count has grown by @n (bounded: a hang fails, it does not pass). */
+static void
+wait_buffers (gint * count, gint n)
+{
+  gint start = g_atomic_int_get (count);
+  gint64 end = g_get_monotonic_time () + 20 * G_USEC_PER_SEC;
+
+  while (g_atomic_int_get (count) - start < n) {
+    fail_unless (g_get_monotonic_time () < end, "only %d of %d buffers",
+        g_atomic_int_get (count) - start, n);
+    g_usleep (G_USEC_PER_SEC / 200);
+  }
+}
+
+/* NULL -> PLAYING -> (READY) -> NULL, repeated, with a travel change each
+ * time while frames flow: each cycle the element really streams (frames
+ * leave it before and after the travel change: a station is committed to
+ * the worker), every state change succeeds, synchronously, and no error
+ * or warning is ever posted: the worker stops cleanly every time. */
 GST_START_TEST (test_state_cycles)
 {
   GstElement *p, *bg;
+  GstPad *src;
   GstBus *bus;
+  GstMessage *m;
+  gint buffers = 0;
   int i;
 
   p = gst_parse_launch ("videotestsrc is-live=false ! "
@@ -761,24 +849,33 @@ GST_START_TEST (test_state_cycles)
       "boregrid name=bg ppm=3 settle-frames=2 ! fakesink sync=false", NULL);
   fail_unless (p != NULL);
   bg = gst_bin_get_by_name (GST_BIN (p), "bg");
+  src = gst_element_get_static_pad (bg, "src");
+  gst_pad_add_probe (src, GST_PAD_PROBE_TYPE_BUFFER, count_buffer, &buffers,
+      NULL);
   bus = gst_element_get_bus (p);
   for (i = 0; i < 6; i++) {
-    GstMessage *m;
+    GstState state;
 
     fail_if (gst_element_set_state (p, GST_STATE_PLAYING) ==
         GST_STATE_CHANGE_FAILURE);
-    fail_unless_equals_int (gst_element_get_state (p, NULL, NULL,
+    fail_unless_equals_int (gst_element_get_state (p, &state, NULL,
             10 * GST_SECOND), GST_STATE_CHANGE_SUCCESS);
+    fail_unless_equals_int (state, GST_STATE_PLAYING);
+    wait_buffers (&buffers, 3);
     g_object_set (bg, "travel-m", 0.01 * (i + 1), NULL);
-    g_usleep (G_USEC_PER_SEC / 20);
-    m = gst_bus_pop_filtered (bus, GST_MESSAGE_ERROR);
-    fail_unless (m == NULL);
+    /* The new station's frames (settle-frames) and one more. */
+    wait_buffers (&buffers, 3);
     if (i % 2)
-      fail_if (gst_element_set_state (p, GST_STATE_READY) ==
-          GST_STATE_CHANGE_FAILURE);
-    fail_if (gst_element_set_state (p, GST_STATE_NULL) ==
-        GST_STATE_CHANGE_FAILURE);
+      fail_unless_equals_int (gst_element_set_state (p, GST_STATE_READY),
+          GST_STATE_CHANGE_SUCCESS);
+    fail_unless_equals_int (gst_element_set_state (p, GST_STATE_NULL),
+        GST_STATE_CHANGE_SUCCESS);
+    fail_unless_equals_int (GST_STATE (bg), GST_STATE_NULL);
+    m = gst_bus_pop_filtered (bus, GST_MESSAGE_ERROR | GST_MESSAGE_WARNING);
+    fail_unless (m == NULL, "cycle %d: %" GST_PTR_FORMAT, i, m);
   }
+  fail_unless (buffers >= 36);
+  gst_object_unref (src);
   gst_object_unref (bus);
   gst_object_unref (bg);
   gst_object_unref (p);
@@ -786,32 +883,195 @@ GST_START_TEST (test_state_cycles)
 
 GST_END_TEST;
 
-/* Flushing mid-stream resets the stations and keeps the element working. */
+/* Flushing mid-stream (with a station open) keeps the element working: the
+ * frames before and after carry exactly the grid, timestamps restart with
+ * the new segment, and no error or warning is posted. */
 GST_START_TEST (test_flush)
 {
   GstHarness *h = grid_harness ("GRAY8", 160, 120);
+  GstBus *bus = gst_bus_new ();
   GstVideoInfo info;
   GstBuffer *in, *out;
+  GstSegment seg;
+  GstMessage *m;
+  gint i;
 
+  gst_element_set_bus (h->element, bus);
+  g_object_set (h->element, "settle-frames", 2, NULL);
   gst_video_info_set_format (&info, GST_VIDEO_FORMAT_GRAY8, 160, 120);
   in = make_frame (&info, 1);
   out = gst_harness_push_and_pull (h, gst_buffer_ref (in));
+  fail_unless (has_grid (in, out, &info, PPM * GRID_MM));
   gst_buffer_unref (out);
+  /* A second station, open when the flush comes. */
   g_object_set (h->element, "travel-m", 0.02, NULL);
   out = gst_harness_push_and_pull (h, gst_buffer_ref (in));
+  fail_unless (has_grid (in, out, &info, PPM * GRID_MM));
   gst_buffer_unref (out);
   fail_unless (gst_harness_push_event (h, gst_event_new_flush_start ()));
   fail_unless (gst_harness_push_event (h, gst_event_new_flush_stop (TRUE)));
-  {
-    GstSegment seg;
-    gst_segment_init (&seg, GST_FORMAT_TIME);
-    fail_unless (gst_harness_push_event (h, gst_event_new_segment (&seg)));
+  gst_segment_init (&seg, GST_FORMAT_TIME);
+  fail_unless (gst_harness_push_event (h, gst_event_new_segment (&seg)));
+  for (i = 0; i < 3; i++) {
+    GstBuffer *b = gst_buffer_copy (in);
+
+    GST_BUFFER_PTS (b) = i * GST_SECOND / 30;
+    out = gst_harness_push_and_pull (h, b);
+    fail_unless (out != NULL);
+    fail_unless_equals_uint64 (GST_BUFFER_PTS (out), i * GST_SECOND / 30);
+    fail_unless (has_grid (in, out, &info, PPM * GRID_MM));
+    gst_buffer_unref (out);
   }
+  gst_harness_teardown (h);
+  while ((m = gst_bus_pop (bus))) {
+    fail_if (GST_MESSAGE_TYPE (m) == GST_MESSAGE_ERROR
+        || GST_MESSAGE_TYPE (m) == GST_MESSAGE_WARNING, "%" GST_PTR_FORMAT, m);
+    gst_message_unref (m);
+  }
+  gst_object_unref (bus);
+  gst_buffer_unref (in);
+}
+
+GST_END_TEST;
+
+/* Nothing to draw (no scale, no legend, no outline): passthrough, so a
+ * shared buffer leaves as it came, not copied; a scale set later draws the
+ * grid again on the next frame (into a writable copy). */
+GST_START_TEST (test_passthrough_when_idle)
+{
+  GstHarness *h = grid_harness ("I420", W, H);
+  GstVideoInfo info;
+  GstBuffer *in, *out;
+  gint i;
+
+  g_object_set (h->element, "ppm", 0.0, NULL);
+  gst_video_info_set_format (&info, GST_VIDEO_FORMAT_I420, W, H);
+  in = make_frame (&info, 21);
+  for (i = 0; i < 3; i++) {
+    /* Our reference keeps it shared: in place would copy it. */
+    out = gst_harness_push_and_pull (h, gst_buffer_ref (in));
+    fail_unless (out == in, "frame %d copied", i);
+    fail_unless (gst_base_transform_is_passthrough (GST_BASE_TRANSFORM
+            (h->element)));
+    gst_buffer_unref (out);
+  }
+  /* A travel change still opens a station: frames are read, not copied. */
+  g_object_set (h->element, "travel-m", 0.01, NULL);
   out = gst_harness_push_and_pull (h, gst_buffer_ref (in));
-  fail_unless (out != NULL);
+  fail_unless (out == in);
   gst_buffer_unref (out);
+
+  g_object_set (h->element, "ppm", PPM, NULL);
+  out = gst_harness_push_and_pull (h, gst_buffer_ref (in));
+  fail_unless (out != in);
+  fail_if (gst_base_transform_is_passthrough (GST_BASE_TRANSFORM
+          (h->element)));
+  check_grid_drawn (in, out, &info, TRUE);
+  gst_buffer_unref (out);
+
+  /* The legend alone is something to draw, too. */
+  g_object_set (h->element, "ppm", 0.0, "show-labels", TRUE, NULL);
+  out = gst_harness_push_and_pull (h, gst_buffer_ref (in));
+  fail_unless (out != in);
+  gst_buffer_unref (out);
+  g_object_set (h->element, "show-labels", FALSE, NULL);
+  out = gst_harness_push_and_pull (h, gst_buffer_ref (in));
+  fail_unless (out == in);
+  gst_buffer_unref (out);
+
   gst_buffer_unref (in);
   gst_harness_teardown (h);
+}
+
+GST_END_TEST;
+
+static glong
+max_rss_kb (void)
+{
+  struct rusage ru;
+
+  getrusage (RUSAGE_SELF, &ru);
+  return ru.ru_maxrss;
+}
+
+/* The red team's line: 8K frames, 2 px spacing, 32 px lines. The grid is
+ * a fill: not drawn (the frame passes through untouched, no overlay is
+ * planned: the peak RSS grows by the frames alone, two of 50 MB, not
+ * the 5 GB it took); with the legend on, the legend says so and only its
+ * box changes. The same at 1600x1200 with lines that fill the spacing. */
+GST_START_TEST (test_grid_refused_bounded)
+{
+  GstHarness *h = gst_harness_new ("boregrid");
+  GstVideoInfo info;
+  GstBuffer *in, *out;
+  GstVideoFrame fi, fo;
+  glong before;
+  gint y, changed_rows = 0;
+
+  g_object_set (h->element, "ppm", 0.4, "grid-mm", 5.0, "line-width", 32.0,
+      "show-labels", FALSE, "show-reference", FALSE, NULL);
+  gst_harness_set_src_caps_str (h, "video/x-raw,format=I420,width=7680,"
+      "height=4320,framerate=30/1");
+  gst_video_info_set_format (&info, GST_VIDEO_FORMAT_I420, 7680, 4320);
+  in = make_frame (&info, 5);
+  before = max_rss_kb ();
+  out = gst_harness_push_and_pull (h, gst_buffer_ref (in));
+  fail_unless (out == in);
+  gst_buffer_unref (out);
+
+  g_object_set (h->element, "show-labels", TRUE, NULL);
+  out = gst_harness_push_and_pull (h, gst_buffer_ref (in));
+  fail_unless (out != in);
+  /* Only the legend's rows, at the bottom, changed. */
+  fail_unless (gst_video_frame_map (&fi, &info, in, GST_MAP_READ));
+  fail_unless (gst_video_frame_map (&fo, &info, out, GST_MAP_READ));
+  for (y = 0; y < 4320; y++)
+    if (memcmp ((guint8 *) GST_VIDEO_FRAME_PLANE_DATA (&fi, 0) +
+            (gsize) y * GST_VIDEO_FRAME_PLANE_STRIDE (&fi, 0),
+            (guint8 *) GST_VIDEO_FRAME_PLANE_DATA (&fo, 0) +
+            (gsize) y * GST_VIDEO_FRAME_PLANE_STRIDE (&fo, 0), 7680)) {
+      fail_unless (y > 4320 - 200, "row %d changed", y);
+      changed_rows++;
+    }
+  fail_unless (changed_rows > 20, "legend: %d rows", changed_rows);
+  gst_video_frame_unmap (&fi);
+  gst_video_frame_unmap (&fo);
+  gst_buffer_unref (out);
+  /* A copy of the frame (50 MB) and the harness' own: 300 MB is far below
+   * what drawing the fill took, far above the frames. */
+  fail_unless (max_rss_kb () - before < 300 * 1024, "RSS grew %ld kB",
+      max_rss_kb () - before);
+  gst_buffer_unref (in);
+  gst_harness_teardown (h);
+}
+
+GST_END_TEST;
+
+/* gst-inspect-1.0 shows the message and every field it carries (the
+ * fields test-travel reads from real messages), and no made-up origin. */
+GST_START_TEST (test_inspect_documents_message)
+{
+  static const gchar *fields[] = { "boregrid-distance", "timestamp",
+    "stream-time", "running-time", "valid", "distance-m", "uncertainty-m",
+    "travel-m", "stations", "ppm", "focal-px", "object-mm", "method",
+    "reason", "short-travel", "not-found", "no-change", "direction",
+    "no-travel", "too-few", "invalid",
+  };
+  GstElementFactory *f = gst_element_factory_find ("boregrid");
+  const gchar *desc;
+  GstPlugin *plugin;
+  guint i;
+
+  fail_unless (f != NULL);
+  desc = gst_element_factory_get_metadata (f, GST_ELEMENT_METADATA_DESCRIPTION);
+  for (i = 0; i < G_N_ELEMENTS (fields); i++)
+    fail_unless (strstr (desc, fields[i]) != NULL, "%s not in: %s",
+        fields[i], desc);
+  plugin = gst_plugin_load_by_name ("boregrid");
+  fail_unless (plugin != NULL);
+  fail_if (strstr (gst_plugin_get_origin (plugin), "example") != NULL);
+  gst_object_unref (plugin);
+  gst_object_unref (f);
 }
 
 GST_END_TEST;
@@ -836,6 +1096,9 @@ boregrid_element_suite (void)
   tcase_add_test (tc, test_property_ranges);
   tcase_add_test (tc, test_state_cycles);
   tcase_add_test (tc, test_flush);
+  tcase_add_test (tc, test_passthrough_when_idle);
+  tcase_add_test (tc, test_grid_refused_bounded);
+  tcase_add_test (tc, test_inspect_documents_message);
   return s;
 }
 
