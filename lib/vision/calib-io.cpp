@@ -48,6 +48,8 @@ read_matrix (const cv::FileNode & node, const char *key, int *rows, int *cols)
     }
     *rows = 1;
     *cols = (int) v.size ();
+  } else if (!node.isMap ()) {
+    throw Bad { std::string ("'") + key + "' is not a matrix" };
   } else {
     cv::Mat m;
 

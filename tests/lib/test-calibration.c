@@ -5,6 +5,7 @@
 #include <glib/gstdio.h>
 #include <math.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <boregrid/boregrid.h>
@@ -265,6 +266,21 @@ static const struct
   {VALID_HEAD "focal-px=1380\n" VALID_SIZE "lens-norm=-1\n", -1,
       "lens-norm"},
   {VALID_HEAD "focal-px=1380\n" VALID_SIZE "lens-cx=nan\n", -1, "lens-cx"},
+  /* the camera keys */
+  {VALID_HEAD "camera-model=brown\nfocal-px=1380\n" VALID_SIZE, -1,
+      "camera-model"},
+  {VALID_HEAD "camera-model=pinhole\nfocal-px=1380\n" VALID_SIZE, -1,
+      "camera-fx"},
+  {VALID_HEAD "camera-model=pinhole\ncamera-fx=1380\ncamera-fy=1380\n"
+        "camera-cx=800\ncamera-cy=600\ncamera-dist=1;2;3;4;5;6;\n"
+        "focal-px=1380\n" VALID_SIZE, -1, "camera-dist"},
+  {VALID_HEAD "camera-model=fisheye\ncamera-fx=1380\ncamera-fy=1380\n"
+        "camera-cx=800\ncamera-cy=600\ncamera-dist=0.1;0;0;0;0.2;\n"
+        "focal-px=1380\n" VALID_SIZE, -1, "camera"},
+  {VALID_HEAD "camera-model=pinhole\ncamera-fx=nan\ncamera-fy=1380\n"
+        "camera-cx=800\ncamera-cy=600\nfocal-px=1380\n" VALID_SIZE, -1,
+      "camera-fx"},
+  {VALID_HEAD "rms-px=-1\nfocal-px=1380\n" VALID_SIZE, -1, "rms-px"},
   /* truncated: inside a key name, after the header, at an empty value */
   {VALID_HEAD "focal-px=1380\nimage-wid", -1, NULL},
   {VALID_HEAD, -1, "focal-px"},
@@ -445,12 +461,581 @@ START_TEST (test_mismatch_after_load)
 
 END_TEST;
 
+
+/* ---- BgCamera (lib/camera.c) ---- */
+
+static BgCamera
+sample_camera (void)
+{
+  BgCamera c;
+
+  bg_camera_init (&c);
+  c.model = BG_LENS_PINHOLE;
+  c.width = 640;
+  c.height = 480;
+  c.fx = 535.9;
+  c.fy = 535.8;
+  c.cx = 342.3;
+  c.cy = 235.6;
+  c.dist[0] = -0.266;
+  c.dist[1] = -0.0386;
+  c.dist[2] = 0.00178;
+  c.dist[3] = -0.00028;
+  c.dist[4] = 0.238;
+  c.f_sigma = 0.8;
+  c.c_sigma = 0.9;
+  return c;
+}
+
+START_TEST (test_camera_check)
+{
+  BgCamera c, good = sample_camera ();
+
+  bg_camera_init (&c);
+  ck_assert_int_eq (c.model, BG_LENS_NONE);
+  ck_assert_int_eq (bg_camera_check (&c), BG_OK);
+  ck_assert_int_eq (bg_camera_check (&good), BG_OK);
+  ck_assert_int_eq (bg_camera_check (NULL), BG_E_INVALID);
+  c = good, c.model = (BgLensModel) 7;
+  ck_assert_int_eq (bg_camera_check (&c), BG_E_INVALID);
+  c = good, c.fx = NAN;
+  ck_assert_int_eq (bg_camera_check (&c), BG_E_INVALID);
+  c = good, c.fy = -1;
+  ck_assert_int_eq (bg_camera_check (&c), BG_E_INVALID);
+  c = good, c.fx = 1e300;
+  ck_assert_int_eq (bg_camera_check (&c), BG_E_INVALID);
+  c = good, c.fx = c.fy = 0;    /* a lens needs a focal length */
+  ck_assert_int_eq (bg_camera_check (&c), BG_E_INVALID);
+  c = good, c.fy = 0;
+  ck_assert_int_eq (bg_camera_check (&c), BG_E_INVALID);
+  c = good, c.cx = INFINITY;
+  ck_assert_int_eq (bg_camera_check (&c), BG_E_INVALID);
+  c = good, c.dist[1] = NAN;
+  ck_assert_int_eq (bg_camera_check (&c), BG_E_INVALID);
+  c = good, c.dist[0] = 1e9;
+  ck_assert_int_eq (bg_camera_check (&c), BG_E_INVALID);
+  c = good, c.dist_sigma[0] = -0.1;
+  ck_assert_int_eq (bg_camera_check (&c), BG_E_INVALID);
+  c = good, c.f_sigma = NAN;
+  ck_assert_int_eq (bg_camera_check (&c), BG_E_INVALID);
+  c = good, c.width = 0;
+  ck_assert_int_eq (bg_camera_check (&c), BG_E_INVALID);
+  c = good, c.height = 70000;
+  ck_assert_int_eq (bg_camera_check (&c), BG_E_INVALID);
+  /* a coefficient the model does not have is refused, not dropped */
+  c = good, c.model = BG_LENS_FISHEYE;
+  ck_assert_int_eq (bg_camera_check (&c), BG_E_INVALID);
+  c.dist[4] = 0;
+  ck_assert_int_eq (bg_camera_check (&c), BG_OK);
+  c = good, c.model = BG_LENS_NONE;
+  ck_assert_int_eq (bg_camera_check (&c), BG_E_INVALID);
+}
+
+END_TEST;
+
+START_TEST (test_camera_scaled)
+{
+  BgCamera c = sample_camera (), out, sentinel;
+
+  /* 2x: pixel centres at integers, so the edge (-0.5) stays the edge */
+  ck_assert_int_eq (bg_camera_scaled (&c, 1280, 960, &out), BG_OK);
+  ck_assert_int_eq (out.width, 1280);
+  ck_assert_int_eq (out.height, 960);
+  ck_assert_double_eq_tol (out.fx, 2 * c.fx, 1e-9);
+  ck_assert_double_eq_tol (out.fy, 2 * c.fy, 1e-9);
+  ck_assert_double_eq_tol (out.cx, 2 * c.cx + 0.5, 1e-9);
+  ck_assert_double_eq_tol (out.cy, 2 * c.cy + 0.5, 1e-9);
+  ck_assert_double_eq_tol (out.f_sigma, 2 * c.f_sigma, 1e-12);
+  ck_assert (memcmp (out.dist, c.dist, sizeof c.dist) == 0);
+  /* there and back */
+  ck_assert_int_eq (bg_camera_scaled (&out, 640, 480, &out), BG_OK);
+  ck_assert_double_eq_tol (out.cx, c.cx, 1e-9);
+  ck_assert_double_eq_tol (out.fx, c.fx, 1e-9);
+  /* the same aspect within 1 %: 1920x1080 is not 4:3 */
+  memset (&sentinel, 0x5a, sizeof sentinel);
+  out = sentinel;
+  ck_assert_int_eq (bg_camera_scaled (&c, 1920, 1080, &out), BG_E_MISMATCH);
+  ck_assert_int_eq (bg_camera_scaled (&c, 480, 640, &out), BG_E_MISMATCH);
+  ck_assert (memcmp (&out, &sentinel, sizeof out) == 0);
+  ck_assert_int_eq (bg_camera_scaled (&c, 0, 480, &out), BG_E_INVALID);
+  ck_assert_int_eq (bg_camera_scaled (NULL, 640, 480, &out), BG_E_INVALID);
+  c.width = c.height = 0;       /* no size: nothing to scale from */
+  ck_assert_int_eq (bg_camera_scaled (&c, 640, 480, &out), BG_E_INVALID);
+}
+
+END_TEST;
+
+/* ---- other formats ---- */
+
+/* OpenCV's calibration sample writes this (trimmed), for left*.jpg. */
+#define OPENCV_YAML \
+  "%YAML:1.0\n---\ncalibration_time: \"x\"\nnr_of_frames: 13\n" \
+  "image_width: 640\nimage_height: 480\nboard_width: 9\nboard_height: 6\n" \
+  "square_size: 50.\nfix_aspect_ratio: 1.\nflags: 2\nfisheye_model: 0\n" \
+  "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n" \
+  "   data: [ 5.3591573396163199e+02, 0., 3.4228315473308373e+02, 0.,\n" \
+  "       5.3591573396163199e+02, 2.3557082909788173e+02, 0., 0., 1. ]\n" \
+  "distortion_coefficients: !!opencv-matrix\n   rows: 5\n   cols: 1\n" \
+  "   dt: d\n   data: [ -2.6637260909660682e-01, -3.8588898922304653e-02,\n" \
+  "       1.7831947042852964e-03, -2.8122100441115472e-04,\n" \
+  "       2.3839153080878486e-01 ]\n" \
+  "avg_reprojection_error: 3.9259098987573737e-01\n"
+
+#define OPENCV_XML \
+  "<?xml version=\"1.0\"?>\n<opencv_storage>\n" \
+  "<image_width>1600</image_width><image_height>1200</image_height>\n" \
+  "<distortion_model>equidistant</distortion_model>\n" \
+  "<camera_matrix type_id=\"opencv-matrix\"><rows>3</rows><cols>3</cols>" \
+  "<dt>d</dt><data>800. 0. 801. 0. 802. 598. 0. 0. 1.</data></camera_matrix>\n" \
+  "<distortion_coefficients type_id=\"opencv-matrix\"><rows>4</rows>" \
+  "<cols>1</cols><dt>d</dt><data>0.05 -0.02 0.004 -0.001</data>" \
+  "</distortion_coefficients>\n</opencv_storage>\n"
+
+/* What cameracalibrate's "settings" property holds (camerautils.cpp:
+ * an in-memory FileStorage with cameraMatrix and distCoeffs). */
+#define GST_SETTINGS \
+  "<?xml version=\"1.0\"?>\n<opencv_storage>\n" \
+  "<cameraMatrix type_id=\"opencv-matrix\">\n  <rows>3</rows>\n" \
+  "  <cols>3</cols>\n  <dt>d</dt>\n  <data>\n    500. 0. 320. 0. 510. 240. " \
+  "0. 0. 1.</data></cameraMatrix>\n<distCoeffs type_id=\"opencv-matrix\">\n" \
+  "  <rows>1</rows>\n  <cols>5</cols>\n  <dt>d</dt>\n  <data>\n" \
+  "    -0.1 0.01 0.001 0.002 0.</data></distCoeffs>\n</opencv_storage>\n"
+
+/* ROS's camera_info YAML: plain maps, no %YAML line. */
+#define ROS_YAML \
+  "image_width: 800\nimage_height: 600\ncamera_name: \"scope\"\n" \
+  "camera_matrix:\n  rows: 3\n  cols: 3\n" \
+  "  data: [538.63, 0, 457.698, 0, 539.723, 297.003, 0, 0, 1]\n" \
+  "distortion_model: plumb_bob\ndistortion_coefficients:\n  rows: 1\n" \
+  "  cols: 5\n  data: [-0.30678, 0.0825017, 0.0028784, -0.00015829, 0]\n"
+
+START_TEST (test_opencv_yaml)
+{
+  char *path = write_file ("left.yml", OPENCV_YAML, -1);
+  BgCalibration cal = sentinel_calibration ();
+  char *error = NULL;
+
+  ck_assert_int_eq (bg_calibration_load (path, &cal, &error), BG_OK);
+  ck_assert_ptr_null (error);
+  ck_assert_int_eq (cal.format, BG_CALIBRATION_OPENCV);
+  ck_assert_int_eq (cal.width, 640);
+  ck_assert_int_eq (cal.height, 480);
+  ck_assert_int_eq (cal.camera.width, 640);
+  ck_assert_int_eq (cal.camera.model, BG_LENS_PINHOLE);
+  ck_assert_double_eq (cal.camera.fx, 5.3591573396163199e+02);
+  ck_assert_double_eq (cal.camera.cx, 3.4228315473308373e+02);
+  ck_assert_double_eq (cal.camera.cy, 2.3557082909788173e+02);
+  ck_assert_double_eq (cal.camera.dist[0], -2.6637260909660682e-01);
+  ck_assert_double_eq (cal.camera.dist[4], 2.3839153080878486e-01);
+  ck_assert_double_eq (cal.focal_px, 5.3591573396163199e+02);
+  ck_assert_double_eq (cal.rms_px, 3.9259098987573737e-01);
+  ck_assert_double_eq (cal.lens.k1, 0);
+  g_free (path);
+}
+
+END_TEST;
+
+START_TEST (test_opencv_xml_fisheye)
+{
+  char *path = write_file ("fish.xml", OPENCV_XML, -1);
+  BgCalibration cal;
+
+  ck_assert_int_eq (bg_calibration_load (path, &cal, NULL), BG_OK);
+  ck_assert_int_eq (cal.format, BG_CALIBRATION_OPENCV);
+  ck_assert_int_eq (cal.camera.model, BG_LENS_FISHEYE);
+  ck_assert_int_eq (cal.width, 1600);
+  ck_assert_double_eq (cal.camera.fx, 800);
+  ck_assert_double_eq (cal.camera.fy, 802);
+  ck_assert_double_eq (cal.focal_px, 801);
+  ck_assert_double_eq (cal.camera.dist[3], -0.001);
+  ck_assert_double_eq (cal.camera.dist[4], 0);
+  g_free (path);
+}
+
+END_TEST;
+
+START_TEST (test_gst_settings)
+{
+  char *path = write_file ("settings.txt", GST_SETTINGS, -1);
+  BgCalibration cal, fitted;
+
+  ck_assert_int_eq (bg_calibration_load (path, &cal, NULL), BG_OK);
+  ck_assert_int_eq (cal.format, BG_CALIBRATION_GST_SETTINGS);
+  ck_assert_int_eq (cal.camera.model, BG_LENS_PINHOLE);
+  /* the settings carry no image size: taken to be the frames' */
+  ck_assert_int_eq (cal.width, 0);
+  ck_assert_double_eq (cal.camera.fy, 510);
+  ck_assert_double_eq (cal.camera.dist[3], 0.002);
+  ck_assert_int_eq (bg_calibration_fit (&cal, 640, 480, &fitted), BG_OK);
+  ck_assert_int_eq (fitted.width, 640);
+  ck_assert_int_eq (fitted.camera.height, 480);
+  ck_assert_double_eq (fitted.focal_px, 505);
+  /* the same string parsed from memory, as the element's property holds it */
+  ck_assert_int_eq (bg_calibration_parse (GST_SETTINGS, -1, "settings", &cal,
+          NULL), BG_OK);
+  ck_assert_double_eq (cal.camera.cx, 320);
+  /* and a size-less calibration cannot be saved: its size is unknown */
+  ck_assert_int_eq (bg_calibration_save (path, &cal, NULL), BG_E_INVALID);
+  g_free (path);
+}
+
+END_TEST;
+
+START_TEST (test_ros_yaml)
+{
+  BgCalibration cal;
+
+  ck_assert_int_eq (bg_calibration_parse (ROS_YAML, -1, "ros.yaml", &cal,
+          NULL), BG_OK);
+  ck_assert_int_eq (cal.width, 800);
+  ck_assert_double_eq (cal.camera.fx, 538.63);
+  ck_assert_double_eq (cal.camera.dist[0], -0.30678);
+}
+
+END_TEST;
+
+/* Saved in each layout and read back bit-exact, for both models. */
+START_TEST (test_round_trip_formats)
+{
+  static const char *names[] = { "cam.yml", "cam.xml", "cam.ini",
+    "cam.yaml"
+  };
+  BgCalibration cal = { 0 }, back;
+  char *path, *text = NULL;
+  int m, i;
+
+  for (m = 0; m < 2; m++) {
+    cal.camera = sample_camera ();
+    cal.camera.dist_sigma[0] = 0.01;
+    cal.camera.dist_sigma[2] = 2e-4;
+    if (m == 1) {
+      cal.camera.model = BG_LENS_FISHEYE;
+      cal.camera.dist[4] = 0;
+    }
+    cal.width = cal.camera.width;
+    cal.height = cal.camera.height;
+    cal.focal_px = 0.5 * (cal.camera.fx + cal.camera.fy);
+    cal.rms_px = 0.245;
+    cal.reference_mm = 27;
+    for (i = 0; i < (int) G_N_ELEMENTS (names); i++) {
+      path = tmp_path (names[i]);
+      ck_assert_int_eq (bg_calibration_save (path, &cal, NULL), BG_OK);
+      back = sentinel_calibration ();
+      ck_assert_int_eq (bg_calibration_load (path, &back, NULL), BG_OK);
+      ck_assert_int_eq (back.format, i == 2 ? BG_CALIBRATION_KEY_FILE :
+          BG_CALIBRATION_OPENCV);
+      ck_assert_int_eq (back.camera.model, cal.camera.model);
+      ck_assert_double_eq (back.camera.fx, cal.camera.fx);
+      ck_assert_double_eq (back.camera.fy, cal.camera.fy);
+      ck_assert_double_eq (back.camera.cx, cal.camera.cx);
+      ck_assert_double_eq (back.camera.cy, cal.camera.cy);
+      ck_assert (memcmp (back.camera.dist, cal.camera.dist,
+              sizeof cal.camera.dist) == 0);
+      ck_assert (memcmp (back.camera.dist_sigma, cal.camera.dist_sigma,
+              sizeof cal.camera.dist_sigma) == 0);
+      ck_assert_double_eq (back.camera.f_sigma, cal.camera.f_sigma);
+      ck_assert_double_eq (back.camera.c_sigma, cal.camera.c_sigma);
+      ck_assert_double_eq (back.focal_px, cal.focal_px);
+      ck_assert_double_eq (back.rms_px, cal.rms_px);
+      ck_assert_double_eq (back.reference_mm, cal.reference_mm);
+      ck_assert_int_eq (back.width, 640);
+      /* the file says which model it is */
+      ck_assert (g_file_get_contents (path, &text, NULL, NULL));
+      ck_assert_ptr_nonnull (strstr (text, m ? "fisheye" : "pinhole"));
+      g_free (text);
+      g_free (path);
+    }
+  }
+}
+
+END_TEST;
+
+/* A plain focal length (the old file) loads as a centred pinhole camera. */
+START_TEST (test_key_file_camera_default)
+{
+  char *path = write_file ("plain.ini",
+      VALID_HEAD "focal-px=1380\n" VALID_SIZE, -1);
+  BgCalibration cal;
+
+  ck_assert_int_eq (bg_calibration_load (path, &cal, NULL), BG_OK);
+  ck_assert_int_eq (cal.camera.model, BG_LENS_NONE);
+  ck_assert_double_eq (cal.camera.fx, 1380);
+  ck_assert_double_eq (cal.camera.fy, 1380);
+  ck_assert_double_eq (cal.camera.cx, 799.5);
+  ck_assert_double_eq (cal.camera.cy, 599.5);
+  ck_assert_int_eq (cal.camera.width, 1600);
+  g_free (path);
+}
+
+END_TEST;
+
+/* Malformed OpenCV files and settings strings: each BG_E_CORRUPT with a
+ * one-line message naming the file (and the value), *cal untouched. */
+#define M3(d) "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n" \
+  "   dt: d\n   data: [ " d " ]\n"
+#define D5(d) "distortion_coefficients: !!opencv-matrix\n   rows: " \
+  "5\n   cols: 1\n   dt: d\n   data: [ " d " ]\n"
+#define SIZE_YAML "%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\n"
+#define GOOD_M3 M3 ("500., 0., 320., 0., 500., 240., 0., 0., 1.")
+static const struct
+{
+  const char *contents;
+  const char *word;
+} corrupt_opencv[] = {
+  {"%YAML:1.0\n---\n", "camera_matrix"},
+  {"%YAML:1.0\n---\nimage_width: 640\nimage_height: [\n", NULL},
+  {SIZE_YAML GOOD_M3 "distortion_coefficients: !!opencv-matrix\n   rows: 5\n"
+        "   cols: 1\n   dt: d\n   data: [ 0.1, 0.2", NULL},
+  {SIZE_YAML "camera_matrix: !!opencv-matrix\n   rows: 2\n   cols: 2\n"
+        "   dt: d\n   data: [ 500., 0., 0., 500. ]\n", "3x3"},
+  {SIZE_YAML M3 ("500., 1.5, 320., 0., 500., 240., 0., 0., 1."), "skew"},
+  {SIZE_YAML M3 ("-500., 0., 320., 0., 500., 240., 0., 0., 1."), "focal"},
+  {SIZE_YAML M3 ("500., 0., 320., 0., .nan, 240., 0., 0., 1."), "finite"},
+  {SIZE_YAML M3 ("500., 0., 320., 0., 500., 240., 0., 0., 2."), "skew"},
+  {SIZE_YAML M3 ("1e300, 0., 320., 0., 1e300, 240., 0., 0., 1."),
+      "out of range"},
+  {SIZE_YAML GOOD_M3 "distortion_coefficients: !!opencv-matrix\n   rows: 8\n"
+        "   cols: 1\n   dt: d\n   data: [ 0.1, 0.01, 0., 0., 0., 0.3, 0., 0. ]"
+        "\n", "8 coefficients"},
+  {SIZE_YAML "fisheye_model: 1\n" GOOD_M3 D5 ("0.1, 0.01, 0., 0., 0.2"),
+      "fisheye"},
+  {SIZE_YAML "model: brown\n" GOOD_M3, "brown"},
+  {SIZE_YAML "fisheye_model: yes\n" GOOD_M3, "fisheye_model"},
+  {"%YAML:1.0\n---\nimage_width: wide\nimage_height: 480\n" GOOD_M3,
+      "image_width"},
+  {"%YAML:1.0\n---\nimage_width: -640\nimage_height: 480\n" GOOD_M3,
+      "image_width"},
+  {"%YAML:1.0\n---\nimage_width: 640\n" GOOD_M3, "image_height"},
+  {"%YAML:1.0\n---\nimage_width: 99999999\nimage_height: 1\n" GOOD_M3,
+      "image-width"},
+  {SIZE_YAML GOOD_M3 D5 ("1e9, 0., 0., 0., 0."), "camera"},
+  {SIZE_YAML GOOD_M3 "avg_reprojection_error: -1\n", "avg_reprojection"},
+  {SIZE_YAML GOOD_M3 "std_deviations_intrinsics: !!opencv-matrix\n   rows: 2"
+        "\n   cols: 1\n   dt: d\n   data: [ 1., 1. ]\n", "too short"},
+  {"<?xml version=\"1.0\"?>\n<opencv_storage>\n<camera_matrix>", NULL},
+  {"<?xml version=\"1.0\"?>\n<opencv_storage>\n</opencv_storage>\n",
+      "camera_matrix"},
+  /* settings strings: truncated, a matrix that is not one */
+  {"<?xml version=\"1.0\"?>\n<opencv_storage>\n<cameraMatrix type_id=\""
+        "opencv-matrix\"><rows>3</rows><cols>3</cols><dt>d</dt><data>500. 0.",
+      NULL},
+  {"<?xml version=\"1.0\"?>\n<opencv_storage>\n<cameraMatrix type_id=\""
+        "opencv-matrix\"><rows>3</rows><cols>3</cols><dt>d</dt><data>500. 0. "
+        "320. 0. 0. 240. 0. 0. 1.</data></cameraMatrix>\n</opencv_storage>\n",
+      "focal"},
+  {"<?xml version=\"1.0\"?>\n<opencv_storage>\n<cameraMatrix>hello"
+        "</cameraMatrix>\n</opencv_storage>\n", "cameraMatrix"},
+  {"{ \"camera_matrix\": 5 }", "camera_matrix"},
+  {"\xef\xbb\xbf\xff\xfe junk", NULL},
+};
+
+START_TEST (test_corrupt_opencv)
+{
+  char *path = write_file ("corrupt.yml", corrupt_opencv[_i].contents, -1);
+  BgCalibration cal = full_calibration (), orig = cal;
+  char *error = NULL;
+
+  ck_assert_int_eq (bg_calibration_load (path, &cal, &error), BG_E_CORRUPT);
+  ck_assert_msg (memcmp (&cal, &orig, sizeof cal) == 0,
+      "calibration changed by a failed load");
+  ck_assert_ptr_nonnull (error);
+  ck_assert_ptr_null (strchr (error, '\n'));
+  ck_assert_msg (strstr (error, path) != NULL, "no path in '%s'", error);
+  if (corrupt_opencv[_i].word)
+    ck_assert_msg (strstr (error, corrupt_opencv[_i].word) != NULL,
+        "no '%s' in '%s'", corrupt_opencv[_i].word, error);
+  bg_free (error);
+  g_free (path);
+}
+
+END_TEST;
+
+/* ---- paths that are not calibration files (issue 14 item 1) ---- */
+
+static void
+assert_refused (const char *path, const char *word)
+{
+  BgCalibration cal = full_calibration (), orig = cal;
+  char *error = NULL;
+  gint64 t0 = g_get_monotonic_time ();
+
+  ck_assert_int_eq (bg_calibration_load (path, &cal, &error), BG_E_IO);
+  /* refused before reading: at once, whatever the size */
+  ck_assert_msg (g_get_monotonic_time () - t0 < 5 * G_USEC_PER_SEC,
+      "%s: took %.1f s", path, (g_get_monotonic_time () - t0) / 1e6);
+  ck_assert (memcmp (&cal, &orig, sizeof cal) == 0);
+  ck_assert_ptr_nonnull (error);
+  ck_assert_ptr_null (strchr (error, '\n'));
+  ck_assert_msg (strstr (error, path) && strstr (error, word)
+      && strstr (error, "refused"), "'%s'", error);
+  bg_free (error);
+}
+
+START_TEST (test_not_regular)
+{
+  char *fifo = tmp_path ("fifo.ini");
+  char *dir = tmp_path ("dir.ini");
+  char *sparse = tmp_path ("sparse.ini");
+  char *big = tmp_path ("big.ini");
+  char *edge = tmp_path ("edge.yml");
+  GString *s;
+  FILE *f;
+
+  /* a FIFO with no writer: opening it for reading would block forever */
+  alarm (20);
+  ck_assert_int_eq (mkfifo (fifo, 0600), 0);
+  assert_refused (fifo, "FIFO");
+  assert_refused ("/dev/zero", "device");
+  assert_refused ("/dev/null", "device");
+  ck_assert_int_eq (g_mkdir (dir, 0700), 0);
+  assert_refused (dir, "directory");
+  /* a sparse 1 GB file costs no disk, and must cost no memory either */
+  f = fopen (sparse, "w");
+  ck_assert (f && ftruncate (fileno (f), (off_t) 1 << 30) == 0);
+  fclose (f);
+  assert_refused (sparse, "bytes");
+  /* one byte over the limit: refused; at the limit: read (and then
+   * refused as what it is, not for its size) */
+  s = g_string_new (OPENCV_YAML);
+  while (s->len < BG_CALIBRATION_MAX_FILE_SIZE)
+    g_string_append_c (s, '\n');
+  g_string_truncate (s, BG_CALIBRATION_MAX_FILE_SIZE);
+  ck_assert (g_file_set_contents (edge, s->str, s->len, NULL));
+  {
+    BgCalibration cal;
+
+    ck_assert_int_eq (bg_calibration_load (edge, &cal, NULL), BG_OK);
+    ck_assert_double_eq (cal.camera.dist[0], -2.6637260909660682e-01);
+  }
+  g_string_append_c (s, '\n');
+  ck_assert (g_file_set_contents (big, s->str, s->len, NULL));
+  assert_refused (big, "bytes");
+  alarm (0);
+  g_string_free (s, TRUE);
+  g_free (fifo);
+  g_free (dir);
+  g_free (sparse);
+  g_free (big);
+  g_free (edge);
+}
+
+END_TEST;
+
+/* ---- another size ---- */
+
+START_TEST (test_fit)
+{
+  BgCalibration cal = full_calibration (), out, sentinel;
+
+  cal.camera = sample_camera ();
+  cal.camera.width = 1600;
+  cal.camera.height = 1200;
+  cal.camera.cx = 801.25;
+  cal.camera.cy = 598.5;
+  cal.camera.fx = cal.camera.fy = cal.focal_px;
+  /* the same size: unchanged */
+  ck_assert_int_eq (bg_calibration_fit (&cal, 1600, 1200, &out), BG_OK);
+  ck_assert (memcmp (&out, &cal, sizeof out) == 0);
+  /* 640x480 of the same sensor: scaled by 0.4 */
+  ck_assert_int_eq (bg_calibration_fit (&cal, 640, 480, &out), BG_OK);
+  ck_assert_int_eq (out.width, 640);
+  ck_assert_int_eq (out.camera.height, 480);
+  ck_assert_double_eq_tol (out.focal_px, 0.4 * cal.focal_px, 1e-9);
+  ck_assert_double_eq_tol (out.camera.cx, (801.25 + 0.5) * 0.4 - 0.5, 1e-9);
+  ck_assert_double_eq_tol (out.lens.norm, 0.4 * cal.lens.norm, 1e-9);
+  ck_assert_double_eq (out.camera.dist[0], cal.camera.dist[0]);
+  ck_assert_double_eq (out.lens.k1, cal.lens.k1);
+  /* another aspect ratio: refused, *out untouched */
+  memset (&sentinel, 0x5a, sizeof sentinel);
+  out = sentinel;
+  ck_assert_int_eq (bg_calibration_fit (&cal, 1600, 900, &out), BG_E_MISMATCH);
+  ck_assert_int_eq (bg_calibration_fit (&cal, 1200, 1600, &out), BG_E_MISMATCH);
+  ck_assert_int_eq (bg_calibration_fit (&cal, 0, 1200, &out), BG_E_INVALID);
+  ck_assert_int_eq (bg_calibration_fit (NULL, 640, 480, &out), BG_E_INVALID);
+  ck_assert (memcmp (&out, &sentinel, sizeof out) == 0);
+  /* a calibration with only the old fields is completed, then scaled */
+  cal = full_calibration ();
+  ck_assert_int_eq (bg_calibration_fit (&cal, 800, 600, &out), BG_OK);
+  ck_assert_double_eq_tol (out.focal_px, 0.5 * cal.focal_px, 1e-9);
+  ck_assert_double_eq_tol (out.camera.cx, 399.5, 1e-9);
+}
+
+END_TEST;
+
+/* ---- one file per camera and size ---- */
+
+START_TEST (test_camera_files)
+{
+  char *dir, *p, *want, *found;
+  BgCalibration cal = { 0 };
+  static const char *junk[] =
+      { "scope_1-640x480.ini.bak", "scope_1-0640x480.ini",
+    "scope_1-x480.ini", "scope_12-1600x1200.ini", "other-1600x1200.ini"
+  };
+  guint i;
+
+  /* Never the user's own directory: GLib reads XDG_CONFIG_HOME once per
+   * process, and each test runs in a fresh one (CK_FORK). */
+  g_setenv ("XDG_CONFIG_HOME", tmpdir, TRUE);
+  if (!g_str_has_prefix (g_get_user_config_dir (), tmpdir))
+    return;                     /* CK_FORK=no: not testable here */
+  dir = g_build_filename (g_get_user_config_dir (), "boregrid", NULL);
+
+  /* names are made safe: no separator, no hidden file */
+  p = bg_calibration_camera_path ("scope 1", 640, 480);
+  want = g_build_filename (dir, "scope_1-640x480.ini", NULL);
+  ck_assert_str_eq (p, want);
+  bg_free (p);
+  g_free (want);
+  p = bg_calibration_camera_path ("../../etc/passwd", 640, 480);
+  ck_assert_ptr_null (strstr (p + strlen (dir) + 1, "/"));
+  ck_assert_ptr_nonnull (strstr (p, "_._.._etc_passwd-640x480.ini"));
+  bg_free (p);
+  ck_assert_ptr_null (bg_calibration_camera_path ("", 640, 480));
+  ck_assert_ptr_null (bg_calibration_camera_path (NULL, 640, 480));
+  ck_assert_ptr_null (bg_calibration_camera_path ("a", 0, 480));
+
+  /* none kept yet */
+  ck_assert_ptr_null (bg_calibration_find ("scope 1", 640, 480));
+  cal.focal_px = 1000;
+  cal.width = 1600;
+  cal.height = 1200;
+  p = bg_calibration_camera_path ("scope 1", 1600, 1200);
+  ck_assert_int_eq (bg_calibration_save (p, &cal, NULL), BG_OK);
+  for (i = 0; i < G_N_ELEMENTS (junk); i++) {
+    char *j = g_build_filename (dir, junk[i], NULL);
+
+    ck_assert (g_file_set_contents (j, "x", -1, NULL));
+    g_free (j);
+  }
+  /* another size of the same aspect ratio: found, to be scaled */
+  found = bg_calibration_find ("scope 1", 640, 480);
+  ck_assert_str_eq (found, p);
+  bg_free (found);
+  /* another aspect ratio: none */
+  ck_assert_ptr_null (bg_calibration_find ("scope 1", 1920, 1080));
+  /* its own size first */
+  bg_free (p);
+  cal.width = 640;
+  cal.height = 480;
+  p = bg_calibration_camera_path ("scope 1", 640, 480);
+  ck_assert_int_eq (bg_calibration_save (p, &cal, NULL), BG_OK);
+  found = bg_calibration_find ("scope 1", 640, 480);
+  ck_assert_str_eq (found, p);
+  bg_free (found);
+  bg_free (p);
+  g_free (dir);
+}
+
+END_TEST;
+
 static Suite *
 calibration_suite (void)
 {
   Suite *s = suite_create ("calibration");
   TCase *tr = tcase_create ("round-trip");
   TCase *te = tcase_create ("refusals");
+  TCase *tf = tcase_create ("formats");
 
   tcase_add_checked_fixture (tr, setup, teardown);
   tcase_add_test (tr, test_round_trip);
@@ -466,7 +1051,23 @@ calibration_suite (void)
   tcase_add_test (te, test_unreadable);
   tcase_add_test (te, test_save_refusals);
   tcase_add_test (te, test_check_size);
+  tcase_add_loop_test (te, test_corrupt_opencv, 0,
+      G_N_ELEMENTS (corrupt_opencv));
+  tcase_add_test (te, test_not_regular);
   suite_add_tcase (s, te);
+
+  tcase_add_checked_fixture (tf, setup, teardown);
+  tcase_add_test (tf, test_camera_check);
+  tcase_add_test (tf, test_camera_scaled);
+  tcase_add_test (tf, test_opencv_yaml);
+  tcase_add_test (tf, test_opencv_xml_fisheye);
+  tcase_add_test (tf, test_gst_settings);
+  tcase_add_test (tf, test_ros_yaml);
+  tcase_add_test (tf, test_round_trip_formats);
+  tcase_add_test (tf, test_key_file_camera_default);
+  tcase_add_test (tf, test_fit);
+  tcase_add_test (tf, test_camera_files);
+  suite_add_tcase (s, tf);
   return s;
 }
 
