@@ -294,26 +294,35 @@ on_message (GstBus * bus, GstMessage * msg, gpointer user_data)
   return TRUE;
 }
 
-/* The calibration was made at one image size; at another its focal
- * length in pixels is wrong, so the recorder says so when caps arrive. */
+/* The calibration was made at one image size; at another of the same
+ * aspect ratio its focal length is scaled, at another aspect ratio it is
+ * wrong, so the recorder says so when caps arrive. */
 static void
 on_caps (GstPad * pad, GParamSpec * pspec, gpointer user_data)
 {
   Recorder *rec = user_data;
   GstCaps *caps = gst_pad_get_current_caps (pad);
   GstVideoInfo info;
+  BgCalibration fitted;
+  gint w, h;
 
-  if (caps && gst_video_info_from_caps (&info, caps) &&
-      bg_calibration_check_size (&rec->cal, GST_VIDEO_INFO_WIDTH (&info),
-          GST_VIDEO_INFO_HEIGHT (&info)) != BG_OK) {
+  if (!caps || !gst_video_info_from_caps (&info, caps))
+    goto out;
+  w = GST_VIDEO_INFO_WIDTH (&info);
+  h = GST_VIDEO_INFO_HEIGHT (&info);
+  if (bg_calibration_fit (&rec->cal, w, h, &fitted) != BG_OK) {
     g_printerr ("warning: calibration made at %dx%d, camera gives %dx%d: "
-        "%s%s\n", rec->cal.width, rec->cal.height,
-        GST_VIDEO_INFO_WIDTH (&info), GST_VIDEO_INFO_HEIGHT (&info),
+        "%s%s\n", rec->cal.width, rec->cal.height, w, h,
         bg_status_message (BG_E_MISMATCH),
         rec->focal_from_cal ? "; its focal length is not used" : "");
     if (rec->focal_from_cal)
       g_object_set (rec->bg, "focal-px", 0.0, NULL);
+  } else if (rec->focal_from_cal && fitted.focal_px != rec->cal.focal_px) {
+    g_printerr ("calibration made at %dx%d scaled to %dx%d: focal length "
+        "%.1f px\n", rec->cal.width, rec->cal.height, w, h, fitted.focal_px);
+    g_object_set (rec->bg, "focal-px", fitted.focal_px, NULL);
   }
+out:
   gst_clear_caps (&caps);
 }
 

@@ -173,12 +173,19 @@ def test_calibration():
         expect = f / (row["distance-m"] * 1000)
         assert abs(row["ppm"] - expect) <= rel * expect, (row, expect)
 
+    # another size of the same aspect ratio is scaled, another aspect not used
     write_calibration(cal, 2 * W, 2 * H, 2 * f)
     r = run([RECORDER, "--output", out, "--source", "test", "--duration",
              "0.5", "--calibration", cal], 30, stdin=subprocess.DEVNULL)
     assert r.returncode == 0, r.stderr
+    assert "calibration made at %dx%d scaled to %dx%d: focal length %.1f px" % (
+        2 * W, 2 * H, W, H, f) in r.stderr, r.stderr
+    write_calibration(cal, 2 * W, H, 2 * f)
+    r = run([RECORDER, "--output", out, "--source", "test", "--duration",
+             "0.5", "--calibration", cal], 30, stdin=subprocess.DEVNULL)
+    assert r.returncode == 0, r.stderr
     assert "calibration made at %dx%d, camera gives %dx%d" % (
-        2 * W, 2 * H, W, H) in r.stderr, r.stderr
+        2 * W, H, W, H) in r.stderr, r.stderr
     assert "focal length is not used" in r.stderr, r.stderr
 
 
