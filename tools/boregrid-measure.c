@@ -145,6 +145,10 @@ add_calibration (JsonBuilder * b, const CalibrationUse * cu)
     json_builder_set_member_name (b, "model");
     json_builder_add_string_value (b,
         bg_lens_model_nick (cu->fitted.camera.model));
+    /* Only the focal length reaches the session so far: the distortion is
+     * for the lens-aware measurement (issue 10 item 1) to apply. */
+    json_builder_set_member_name (b, "lens_used");
+    json_builder_add_boolean_value (b, FALSE);
   }
   json_builder_set_member_name (b, "note");
   if (cu->note)

@@ -186,6 +186,23 @@ with tempfile.TemporaryDirectory() as home:
         check(fh.read() == other_aspect, "the 1600x900 file is left as it was")
     os.unlink(path)
 
+    # OpenCV's layout (boregrid-calibrate --output, OpenCV's sample) at
+    # half the size: read, scaled, its mean focal length used
+    yml = os.path.join(home, "opencv.yml")
+    with open(yml, "w") as fh:
+        fh.write("%YAML:1.0\n---\nimage_width: 800\nimage_height: 600\n"
+                 "fisheye_model: 0\ncamera_matrix: !!opencv-matrix\n"
+                 "   rows: 3\n   cols: 3\n   dt: d\n"
+                 f"   data: [ {f_saved / 2 - 1}, 0., 400., 0., {f_saved / 2 + 1}, 300., 0., 0., 1. ]\n"
+                 "distortion_coefficients: !!opencv-matrix\n   rows: 5\n"
+                 "   cols: 1\n   dt: d\n   data: [ -0.1, 0.01, 0., 0., 0. ]\n")
+    rc, out, err = run(["--calibration", yml] + frames[:2], home)
+    j7 = json.loads(out) if rc == 0 else {}
+    check(rc == 0 and abs(j7["focal_px"] - f_saved) <= 1e-9 * f_saved and
+          j7["calibration"]["model"] == "pinhole" and
+          j7["calibration"]["made_at"] == [800, 600],
+          f"an OpenCV YAML calibration at 800x600 is read and scaled ({rc}, {err.strip()!r})")
+
     # 6. --camera NAME: one file per camera and size
     cam = os.path.join(home, "boregrid", "scope_A-1600x1200.ini")
     rc, out, err = run(["--camera", "scope A", "--reference-mm", "27"] + frames,
