@@ -437,6 +437,39 @@ looks_like_key_file (const char *data, gsize len)
   return i == len || data[i] == '[' || data[i] == '#';
 }
 
+/* OpenCV 4.6's XML reader reads past the end of a truncated tag or
+ * attribute (a crash, found by fuzzing), so XML must first be well formed
+ * by GMarkup's stricter reader; JSON, which nothing here needs, is not
+ * handed to OpenCV at all. */
+static gboolean
+safe_for_opencv (const char *data, gsize len, const char *name, char **error)
+{
+  static const GMarkupParser no_callbacks = { NULL, };
+  GMarkupParseContext *ctx;
+  GError *err = NULL;
+  gboolean ok;
+  gsize i = 0;
+
+  while (i < len && g_ascii_isspace (data[i]))
+    i++;
+  if (i < len && data[i] == '{') {
+    set_error (error, "%s: JSON calibration files are not read (YAML or XML "
+        "are)", name);
+    return FALSE;
+  }
+  if (i == len || data[i] != '<')
+    return TRUE;
+  ctx = g_markup_parse_context_new (&no_callbacks, 0, NULL, NULL);
+  ok = g_markup_parse_context_parse (ctx, data, len, &err)
+      && g_markup_parse_context_end_parse (ctx, &err);
+  if (!ok) {
+    set_error (error, "%s: malformed XML: %s", name, err->message);
+    g_error_free (err);
+  }
+  g_markup_parse_context_free (ctx);
+  return ok;
+}
+
 BgStatus
 bg_calibration_parse (const char *data, long len, const char *name,
     BgCalibration * cal, char **error)
@@ -463,6 +496,8 @@ bg_calibration_parse (const char *data, long len, const char *name,
   }
   if (looks_like_key_file (data, n)) {
     status = parse_key_file (data, n, name, &tmp, error);
+  } else if (!safe_for_opencv (data, n, name, error)) {
+    status = BG_E_CORRUPT;
   } else {
     char *msg = NULL;
 

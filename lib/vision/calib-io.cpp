@@ -20,46 +20,61 @@ struct Bad
   std::string what;
 };
 
-/* A matrix node as doubles: OpenCV's !!opencv-matrix (YAML), type_id
- * "opencv-matrix" (XML), or the plain map {rows, cols, data: [...]} that
- * ROS's camera_info files use. */
+/* The numbers of a sequence node (or of a single number). */
 std::vector<double>
-read_matrix (const cv::FileNode & node, const char *key, int *rows, int *cols)
+read_numbers (const cv::FileNode & node, const char *key)
 {
   std::vector<double> v;
 
-  if (node.empty () || node.isNone ())
-    throw Bad { std::string ("no '") + key + "'" };
-  if (node.isMap () && !node["data"].empty () && node["data"].isSeq ()
-      && node["dt"].empty ()) {
-    cv::FileNode data = node["data"];
-    for (cv::FileNodeIterator it = data.begin (); it != data.end (); ++it) {
-      if (!(*it).isReal () && !(*it).isInt ())
-        throw Bad { std::string ("'") + key + "' holds a non-number" };
-      v.push_back ((double) *it);
-    }
-    *rows = node["rows"].isInt ()? (int) node["rows"] : 1;
-    *cols = node["cols"].isInt ()? (int) node["cols"] : (int) v.size ();
-  } else if (node.isSeq ()) {
+  if (node.isReal () || node.isInt ())
+    v.push_back ((double) node);
+  else if (node.isSeq ())
     for (cv::FileNodeIterator it = node.begin (); it != node.end (); ++it) {
       if (!(*it).isReal () && !(*it).isInt ())
         throw Bad { std::string ("'") + key + "' holds a non-number" };
       v.push_back ((double) *it);
-    }
+  } else
+    throw Bad { std::string ("'") + key + "' holds no numbers" };
+  return v;
+}
+
+/* A matrix node as doubles: OpenCV's !!opencv-matrix (YAML), type_id
+ * "opencv-matrix" (XML), the plain map {rows, cols, data: [...]} of ROS's
+ * camera_info files, or a plain sequence. Read here rather than with
+ * FileNode >> Mat, which allocates rows x cols as the file says before
+ * looking at the data (a few bytes can ask for gigabytes); the matrices of a
+ * calibration are at most a few dozen values. */
+std::vector<double>
+read_matrix (const cv::FileNode & node, const char *key, int *rows, int *cols)
+{
+  const int max_side = 32;
+  std::vector<double> v;
+
+  if (node.empty () || node.isNone ())
+    throw Bad { std::string ("no '") + key + "'" };
+  if (node.isSeq ()) {
+    v = read_numbers (node, key);
     *rows = 1;
     *cols = (int) v.size ();
-  } else if (!node.isMap ()) {
-    throw Bad { std::string ("'") + key + "' is not a matrix" };
-  } else {
-    cv::Mat m;
+    if (v.size () > (size_t) max_side)
+      throw Bad { std::string ("'") + key + "' is too long" };
+  } else if (node.isMap ()) {
+    cv::FileNode r = node["rows"], c = node["cols"], dt = node["dt"];
 
-    node >> m;
-    if (m.empty () || m.channels () != 1)
-      throw Bad { std::string ("'") + key + "' is not a matrix" };
-    m.convertTo (m, CV_64F);
-    *rows = m.rows;
-    *cols = m.cols;
-    v.assign ((const double *) m.data, (const double *) m.data + m.total ());
+    if (!r.isInt () || !c.isInt () || (int) r < 1 || (int) c < 1
+        || (int) r > max_side || (int) c > max_side)
+      throw Bad { std::string ("'") + key + "' has no rows and cols of 1.." +
+            std::to_string (max_side) };
+    /* one channel of a numeric type, if the type is given */
+    if (!dt.empty () && (!dt.isString () || ((std::string) dt).size () != 1
+            || std::string ("ucwsifdh").find (((std::string) dt)[0]) ==
+            std::string::npos))
+      throw Bad { std::string ("'") + key + "' is not a one-channel matrix" };
+    *rows = (int) r;
+    *cols = (int) c;
+    v = read_numbers (node["data"], key);
+  } else {
+    throw Bad { std::string ("'") + key + "' is not a matrix" };
   }
   if ((size_t) * rows * (size_t) * cols != v.size ())
     throw Bad { std::string ("'") + key + "' has the wrong number of values" };

@@ -825,8 +825,22 @@ static const struct
       "focal"},
   {"<?xml version=\"1.0\"?>\n<opencv_storage>\n<cameraMatrix>hello"
         "</cameraMatrix>\n</opencv_storage>\n", "cameraMatrix"},
-  {"{ \"camera_matrix\": 5 }", "camera_matrix"},
+  {"{ \"camera_matrix\": 5 }", "JSON"},
   {"\xef\xbb\xbf\xff\xfe junk", NULL},
+  /* found by fuzzing: OpenCV 4.6's XML reader crashes on these (truncated
+   * header, truncated attribute), and allocates what rows x cols say */
+  {"<?xml verion=", "XML"},
+  {"<?xml version=\"1.0\"?>\n<opencv_storage>\n<cameraMatrix type_id=",
+      "XML"},
+  {"<?xml version=\"1.0\"?>\n<opencv_storage>\n<cameraMatrix type_id=\""
+        "opencv-matrix\"><rows>3</rows><cols></cols><dt>d</dt><data>500. 0. "
+        "320. 0. 500. 240. 0. 0. 1.</data></cameraMatrix>\n</opencv_storage>\n",
+      "rows and cols"},
+  {SIZE_YAML "camera_matrix: !!opencv-matrix\n   rows: 100000\n"
+        "   cols: 100000\n   dt: d\n   data: [ 1. ]\n", "rows and cols"},
+  {SIZE_YAML "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n"
+        "   dt: 3d\n   data: [ 1. ]\n", NULL},
+  {"{ \"image_width\": 640 }", "JSON"},
 };
 
 START_TEST (test_corrupt_opencv)
