@@ -1,3 +1,7 @@
+cc = meson.get_compiler('c')
+if get_option('b_sanitize').contains('thread')
+  subdir('tsan')
+endif
 subdir('lib')
 subdir('gst')
 subdir('tools')

@@ -9,7 +9,6 @@ fuzz_iterations = {
   'fuzz-calibration' : '5000',
   'fuzz-numbers' : '50000',
 }
-cc = meson.get_compiler('c')
 libfuzzer = get_option('fuzzing').require(cc.get_id() == 'clang',
   error_message : 'libFuzzer needs clang').allowed()
 

@@ -18,9 +18,25 @@ gst_tests = {
   'test-legend' : [legend_lib],
 }
 
+gst_tsan_link = []
+gst_tsan_args = []
+if get_option('b_sanitize').contains('thread')
+  gst_tsan_link = [tsan_glib]  # whole: nothing in the test references it
+  # the wrappers must interpose for the plugin and GStreamer too
+  gst_tsan_args = ['-Wl,--export-dynamic']
+  # GLib's locks are visible to TSan through glib-tsan.c; races inside the
+  # uninstrumented system libraries themselves are theirs (tsan.supp).
+  gst_test_env.set('TSAN_OPTIONS', 'suppressions=' +
+    meson.project_source_root() / 'tests' / 'tsan.supp' +
+    ' halt_on_error=0 second_deadlock_stack=1')
+  gst_test_env.set('GST_REGISTRY_FORK', 'no')
+endif
+
 foreach t, link : gst_tests
   exe = executable(t, t + '.c',
     link_with : link,
+    link_whole : gst_tsan_link,
+    link_args : gst_tsan_args,
     dependencies : [boregrid_dep, gstcheck_dep, gst_dep, gstbase_dep,
       gstvideo_dep, gstcontroller_dep, glib_dep, math_dep],
     include_directories : include_directories('../lib', '../../gst'))
