@@ -30,3 +30,4 @@ if fs.exists('test-cxx-headers.cpp')
 test('test-cxx-headers', executable('test-cxx-headers', 'test-cxx-headers.cpp',
   dependencies : [boregrid_dep]), suite : 'lib')
 endif
+benchmark('track-cost', executable('track-cost', '../../bench/track-cost.c', dependencies : [synth_dep, glib_dep, math_dep]), timeout : 900)

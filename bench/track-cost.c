@@ -1,0 +1,180 @@
+/* boregrid bench: the per-frame cost of BgTracker (downscale included) at
+ * 1600x1200 and at 480x360 input, and its drift over a 20 % approach, on
+ * frames from the C renderer with exact truth (tests/lib/synth.c).
+ *
+ *   meson test -C build --benchmark track-cost -v
+ *   OPENCV_FOR_THREADS_NUM=1 taskset -c 0 build/tests/lib/track-cost [frames]
+ *
+ * Cost: each sequence is tracked 5 times (anchored again each time); a
+ * frame's cost is its least thread CPU time over the runs (the machine is
+ * shared: the least is the cost, the rest is waiting), the figure the
+ * median over frames; the median of all runs and the largest are printed
+ * too. SPDX-License-Identifier: LGPL-2.1-or-later */
+#define _POSIX_C_SOURCE 200809L /* clock_gettime */
+
+#include <glib.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <time.h>
+
+#include <boregrid/boregrid.h>
+#include "synth.h"
+
+#define RUNS 5
+
+static double
+cpu_ms (void)
+{
+  struct timespec ts;
+  clock_gettime (CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec / 1e6;
+}
+
+static int
+cmp_double (const void *a, const void *b)
+{
+  double x = *(const double *) a, y = *(const double *) b;
+  return x < y ? -1 : x > y;
+}
+
+static double
+median (double *v, int n)
+{
+  qsort (v, n, sizeof (double), cmp_double);
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+typedef struct
+{
+  int n;
+  double *distance;
+  uint8_t **data;
+  BgPlane *planes;
+} Sequence;
+
+/* @n + 1 frames from d0 to d1, with noise, the scope's focal length
+ * scaled to the width. */
+static void
+sequence_render (Sequence * q, int width, int n, double d0, double d1)
+{
+  BgSynthScene s;
+  int i;
+
+  q->n = n + 1;
+  q->distance = g_new (double, n + 1);
+  q->data = g_new (uint8_t *, n + 1);
+  q->planes = g_new (BgPlane, n + 1);
+  for (i = 0; i <= n; i++) {
+    bg_synth_scene_init (&s);
+    s.width = width;
+    s.height = width * 3 / 4;
+    s.focal_px = 1400.0 * width / 1600.0;
+    s.distance_m = d0 + (d1 - d0) * i / n;
+    s.noise_sigma = 2.0;
+    s.noise_seed = i + 1;
+    q->distance[i] = s.distance_m;
+    q->data[i] = bg_synth_render (&s);
+    q->planes[i] = bg_synth_plane (&s, q->data[i]);
+  }
+}
+
+static void
+sequence_clear (Sequence * q)
+{
+  int i;
+
+  for (i = 0; i < q->n; i++)
+    g_free (q->data[i]);
+  g_free (q->data);
+  g_free (q->planes);
+  g_free (q->distance);
+}
+
+/* Tracks @q from its first frame; per frame, the least cost over RUNS and
+ * the error of the scale. Returns the number of frames not aligned. */
+static int
+track (const Sequence * q, double *cost_min, double *cost_all, double *err,
+    int *rekeys)
+{
+  BgTracker *t = bg_tracker_new (NULL);
+  int run, i, lost = 0;
+
+  *rekeys = 0;
+  for (run = 0; run < RUNS; run++) {
+    if (bg_tracker_anchor (t, &q->planes[0]) != BG_OK) {
+      fprintf (stderr, "track-cost: the anchor has no detail\n");
+      exit (1);
+    }
+    for (i = 1; i < q->n; i++) {
+      BgTrackResult r;
+      double t0 = cpu_ms (), c;
+      BgStatus st = bg_tracker_update (t, &q->planes[i], &r);
+      c = cpu_ms () - t0;
+      cost_all[run * (q->n - 1) + i - 1] = c;
+      if (run == 0 || c < cost_min[i - 1])
+        cost_min[i - 1] = c;
+      if (run == 0) {
+        lost += st != BG_OK;
+        *rekeys += r.rekeyed;
+        err[i - 1] = r.scale / (q->distance[0] / q->distance[i]) - 1.0;
+      }
+    }
+  }
+  bg_tracker_free (t);
+  return lost;
+}
+
+static void
+report (const char *name, const Sequence * q)
+{
+  int n = q->n - 1, lost, rekeys, i;
+  double *cmin = g_new (double, n), *call = g_new (double, n * RUNS);
+  double *err = g_new (double, n), *aerr = g_new (double, n);
+  double emax = 0.0, cmax = 0.0, final;
+
+  lost = track (q, cmin, call, err, &rekeys);
+  final = err[n - 1];
+  for (i = 0; i < n; i++) {
+    aerr[i] = fabs (err[i]);
+    emax = MAX (emax, aerr[i]);
+  }
+  for (i = 0; i < n * RUNS; i++)
+    cmax = MAX (cmax, call[i]);
+  printf ("| %s | %d | %.2f | %.2f | %.2f | %+.4f %% | %.4f %% | %.4f %% | "
+      "%d | %d |\n", name, n, median (cmin, n), median (call, n * RUNS), cmax,
+      100.0 * final, 100.0 * median (aerr, n), 100.0 * emax, rekeys, lost);
+  g_free (cmin);
+  g_free (call);
+  g_free (err);
+  g_free (aerr);
+}
+
+int
+main (int argc, char **argv)
+{
+  int n = argc > 1 ? atoi (argv[1]) : 60;
+  Sequence q;
+
+  if (n < 2) {
+    fprintf (stderr, "usage: track-cost [frames of the 20 %% approach]\n");
+    return 2;
+  }
+  printf ("BgTracker, %d frames from 0.30 to 0.25 m (scale 1 -> 1.2), noise "
+      "2 grey levels; cost in ms of thread CPU time per frame, downscale "
+      "included\n\n", n);
+  printf ("| input | frames | cost, median of per-frame least | median of "
+      "all | max | final error | median abs error | max abs error | "
+      "re-keys | lost |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+  fflush (stdout);
+
+  sequence_render (&q, 480, n, 0.30, 0.25);
+  report ("480x360", &q);
+  sequence_clear (&q);
+  fflush (stdout);
+
+  sequence_render (&q, 1600, n, 0.30, 0.25);
+  report ("1600x1200", &q);
+  sequence_clear (&q);
+  return 0;
+}
