@@ -21,6 +21,7 @@
 #endif
 
 #include <opencv2/core.hpp>
+#include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "boregrid/bg-track.h"
@@ -35,6 +36,10 @@
 /* Gauss-Newton stops when no corner of the region moves more than this
  * (level pixels), or after MAX_ITER steps. */
 #define STEP_DONE 0.005
+/* The low-pass: taps out to this many sigma; a frame's sigma follows its
+ * predicted scale up to this factor of the key's. */
+#define KERNEL_REACH 3.0
+#define MAX_SIGMA_GAIN 2.5
 #define MAX_ITER 12
 #define FWD_ITER 3
 /* A last step larger than this (level-0 px) did not converge. */
@@ -104,6 +109,9 @@ struct BgTracker
   cv::Mat small8;               /* downscaled input (CV_8U) */
   cv::Mat small;                /* same, CV_32F */
   cv::Mat low;                  /* its low-pass */
+  cv::Mat tmp;                  /* the low-pass's vertical pass */
+  std::vector < float >kernel;  /* Gaussian taps, reserved at setup */
+  std::vector < float >row;     /* a row padded by replication */
   Level lv[2];
 
   /* phase correlation at level 1 */
@@ -216,6 +224,11 @@ setup (BgTracker * t, int w, int h)
   t->small8.create (h0, w0, CV_8U);
   t->small.create (h0, w0, CV_32F);
   t->low.create (h0, w0, CV_32F);
+  t->tmp.create (h0, w0, CV_32F);
+  /* taps for sigma up to MAX_SIGMA_GAIN times the key's */
+  t->kernel.reserve (2 * (size_t) std::ceil (KERNEL_REACH * MAX_SIGMA_GAIN
+          * t->sigma_hp) + 1);
+  t->row.reserve ((size_t) w0 + t->kernel.capacity ());
   for (int l = 0; l < 2; l++) {
     Level & L = t->lv[l];
     L.w = l ? w0 / 2 : w0;
@@ -264,6 +277,66 @@ downscale (BgTracker * t, const BgPlane * plane)
   t->small8.convertTo (t->small, CV_32F);
 }
 
+/* o += c in, over @n floats (OpenCV's SIMD: -O2 leaves this scalar) */
+static inline void
+axpy (float *o, const float *in, float c, int n)
+{
+  int x = 0;
+#if CV_SIMD
+  const int lanes = cv::v_float32::nlanes;
+  cv::v_float32 vc = cv::vx_setall_f32 (c);
+  for (; x <= n - lanes; x += lanes)
+    cv::v_store (o + x, cv::v_fma (vc, cv::vx_load (in + x),
+            cv::vx_load (o + x)));
+#endif
+  for (; x < n; x++)
+    o[x] += c * in[x];
+}
+
+/* A separable Gaussian blur of @src into t->low with borders replicated,
+ * truncated at KERNEL_REACH sigma. Both passes run along rows (x inner),
+ * which the compiler vectorises; nothing is allocated (cv::GaussianBlur
+ * makes its kernel and filter engine at every call). */
+static void
+lowpass (BgTracker * t, const cv::Mat & src, double sigma)
+{
+  int r = (int) std::ceil (KERNEL_REACH * sigma);
+  r = std::min (r, (int) (t->kernel.capacity () - 1) / 2);
+  r = std::min (r, std::max (src.cols, src.rows) - 1);
+  t->kernel.resize (2 * r + 1);
+  double sum = 0;
+  for (int k = -r; k <= r; k++)
+    sum += t->kernel[k + r] = (float) std::exp (-0.5 * k * k / (sigma * sigma));
+  for (float &k:t->kernel)
+    k = (float) (k / sum);
+  const float *kw = t->kernel.data ();
+  int w = src.cols, h = src.rows;
+
+  /* vertical */
+  for (int y = 0; y < h; y++) {
+    float *o = t->tmp.ptr < float >(y);
+    std::fill (o, o + w, 0.0f);
+    for (int k = -r; k <= r; k++) {
+      const float *in = src.ptr < float >(std::clamp (y + k, 0, h - 1));
+      axpy (o, in, kw[k + r], w);
+    }
+  }
+  /* horizontal, through a replicated row */
+  t->row.resize ((size_t) w + 2 * r);
+  float *pad = t->row.data ();
+  for (int y = 0; y < h; y++) {
+    const float *in = t->tmp.ptr < float >(y);
+    float *o = t->low.ptr < float >(y);
+    std::fill (pad, pad + r, in[0]);
+    std::copy (in, in + w, pad + r);
+    std::fill (pad + r + w, pad + 2 * r + w, in[w - 1]);
+    std::fill (o, o + w, 0.0f);
+    for (int k = 0; k <= 2 * r; k++) {
+      axpy (o, pad + k, kw[k], w);
+    }
+  }
+}
+
 /* Relative detail, I / low-pass - 1: vignetting and an exposure gain
  * multiply both and cancel; an offset only rescales the contrast, which
  * the photometric gain absorbs. @sigma is in pixels of @src: for a frame
@@ -273,8 +346,7 @@ downscale (BgTracker * t, const BgPlane * plane)
 static void
 highpass (BgTracker * t, const cv::Mat & src, double sigma, cv::Mat & dst)
 {
-  cv::GaussianBlur (src, t->low, cv::Size (), sigma, sigma,
-      cv::BORDER_REPLICATE);
+  lowpass (t, src, sigma);
   for (int y = 0; y < src.rows; y++) {
     const float *s = src.ptr < float >(y), *l = t->low.ptr < float >(y);
     float *d = dst.ptr < float >(y);
@@ -901,15 +973,22 @@ static bool
 align (BgTracker * t, cv::Matx33d & W, Fit & fit)
 {
   cv::Matx33d start = W;
-  if (!search_shift (t, W))
-    W = start;
   Fit f1;
-  if (!align_level (t, 1, W, f1)) {
-    /* the search may have jumped to a wrong peak: start over without */
-    W = start;
-    if (!align_level (t, 1, W, f1))
-      return false;
+  bool ok = align_level (t, 1, W, f1);
+  /* a start outside the basin (a jolt beyond a few pixels) converges
+   * nowhere or onto a poor match: then search the shift first */
+  double good = t->p.min_correlation + 0.5 * (1.0 - t->p.min_correlation);
+  if (!ok || f1.corr < good) {
+    cv::Matx33d W2 = start;
+    Fit f2;
+    if (search_shift (t, W2) && align_level (t, 1, W2, f2)
+        && (!ok || f2.corr > f1.corr)) {
+      W = W2;
+      ok = true;
+    }
   }
+  if (!ok)
+    return false;
   if (!align_level (t, 0, W, fit))
     return false;
   if (!forward_refine (t, W, fit))
