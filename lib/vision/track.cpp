@@ -39,6 +39,7 @@
 /* The low-pass: taps out to this many sigma; a frame's sigma follows its
  * predicted scale up to this factor of the key's. */
 #define KERNEL_REACH 3.0
+#define PRE_SIGMA 1.0
 #define MAX_SIGMA_GAIN 2.5
 #define MAX_ITER 12
 #define FWD_ITER 3
@@ -52,9 +53,9 @@
 #define REKEY_ROLL_DEG 10.0
 #define REKEY_SHIFT 0.12
 /* Relative 1-sigma floor of one alignment: the sandwich sees only the
- * noise; on noiseless synthetic frames what remains of the resampling
- * bias of a 160-200 px plane is within 8e-5 (see forward_refine). */
-#define REL_FLOOR 4e-5
+ * noise; on synthetic frames what remains of the resampling bias of a
+ * 160-200 px plane is within 1.2e-4 (near scale 1, see forward_refine). */
+#define REL_FLOOR 6e-5
 /* A frame whose scale moves more than this from the last one is a false
  * lock (scopes do not travel 10 % of the distance in a frame). */
 #define MAX_FRAME_JUMP 0.10
@@ -109,6 +110,7 @@ struct BgTracker
   cv::Mat small8;               /* downscaled input (CV_8U) */
   cv::Mat small;                /* same, CV_32F */
   cv::Mat low;                  /* its low-pass */
+  cv::Mat band;                 /* its slight blur */
   cv::Mat tmp;                  /* the low-pass's vertical pass */
   std::vector < float >kernel;  /* Gaussian taps, reserved at setup */
   std::vector < float >row;     /* a row padded by replication */
@@ -224,6 +226,7 @@ setup (BgTracker * t, int w, int h)
   t->small8.create (h0, w0, CV_8U);
   t->small.create (h0, w0, CV_32F);
   t->low.create (h0, w0, CV_32F);
+  t->band.create (h0, w0, CV_32F);
   t->tmp.create (h0, w0, CV_32F);
   /* taps for sigma up to MAX_SIGMA_GAIN times the key's */
   t->kernel.reserve (2 * (size_t) std::ceil (KERNEL_REACH * MAX_SIGMA_GAIN
@@ -293,12 +296,12 @@ axpy (float *o, const float *in, float c, int n)
     o[x] += c * in[x];
 }
 
-/* A separable Gaussian blur of @src into t->low with borders replicated,
+/* A separable Gaussian blur of @src into @dst with borders replicated,
  * truncated at KERNEL_REACH sigma. Both passes run along rows (x inner),
  * which the compiler vectorises; nothing is allocated (cv::GaussianBlur
  * makes its kernel and filter engine at every call). */
 static void
-lowpass (BgTracker * t, const cv::Mat & src, double sigma)
+lowpass (BgTracker * t, const cv::Mat & src, double sigma, cv::Mat & dst)
 {
   int r = (int) std::ceil (KERNEL_REACH * sigma);
   r = std::min (r, (int) (t->kernel.capacity () - 1) / 2);
@@ -326,7 +329,7 @@ lowpass (BgTracker * t, const cv::Mat & src, double sigma)
   float *pad = t->row.data ();
   for (int y = 0; y < h; y++) {
     const float *in = t->tmp.ptr < float >(y);
-    float *o = t->low.ptr < float >(y);
+    float *o = dst.ptr < float >(y);
     std::fill (pad, pad + r, in[0]);
     std::copy (in, in + w, pad + r);
     std::fill (pad + r + w, pad + 2 * r + w, in[w - 1]);
@@ -337,18 +340,22 @@ lowpass (BgTracker * t, const cv::Mat & src, double sigma)
   }
 }
 
-/* Relative detail, I / low-pass - 1: vignetting and an exposure gain
+/* Relative detail, G_b I / G I - 1: vignetting and an exposure gain
  * multiply both and cancel; an offset only rescales the contrast, which
- * the photometric gain absorbs. @sigma is in pixels of @src: for a frame
- * it is the keyframe's times the predicted scale, so that both planes are
- * filtered alike on the object (a fixed width would not commute with the
- * scale change and bias it). */
+ * the photometric gain absorbs. The slight blur G_b (PRE_SIGMA) evens out
+ * the noise of the bilinear interpolant, whose variance otherwise depends
+ * on the sub-pixel phase, and so biases a warp near scale 1 (4e-4 at 2
+ * grey levels of noise; 1.4e-4 with it). @sigma is in pixels of @src: for
+ * a frame it is the keyframe's times the predicted scale (so is G_b's),
+ * so that both planes are filtered alike on the object (a fixed width
+ * would not commute with the scale change and bias it). */
 static void
 highpass (BgTracker * t, const cv::Mat & src, double sigma, cv::Mat & dst)
 {
-  lowpass (t, src, sigma);
+  lowpass (t, src, PRE_SIGMA * sigma / t->sigma_hp, t->band);
+  lowpass (t, src, sigma, t->low);
   for (int y = 0; y < src.rows; y++) {
-    const float *s = src.ptr < float >(y), *l = t->low.ptr < float >(y);
+    const float *s = t->band.ptr < float >(y), *l = t->low.ptr < float >(y);
     float *d = dst.ptr < float >(y);
     for (int x = 0; x < src.cols; x++)
       d[x] = (s[x] - l[x]) / (l[x] + 1.0f);

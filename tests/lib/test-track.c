@@ -134,8 +134,8 @@ START_TEST (test_approach)
 
 END_TEST;
 
-/* Withdrawing (scale falling), then a pause: followed, no drift while
- * nothing moves. */
+/* In, then a change of direction: withdrawing (scale falling) past the
+ * anchor, then a pause: followed, no drift while nothing moves. */
 START_TEST (test_withdraw_pause)
 {
   BgTracker *t = anchored (0.30);
@@ -143,9 +143,10 @@ START_TEST (test_withdraw_pause)
   double first = 0.0;
   BgTrackResult r;
 
-  for (i = 1; i <= 30; i++) {
+  for (i = 1; i <= 45; i++) {
     Frame f;
-    double d = 0.30 + 0.04 * i / 30.0;
+    double d = i <= 15 ? 0.30 - 0.015 * i / 15.0
+        : 0.285 + 0.055 * (i - 15) / 30.0;
     scene (&f.s, d, 200 + i);
     check_tracked (t, &f, 0.30 / d, keys, &r);
     keys += r.rekeyed;
