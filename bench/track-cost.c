@@ -93,9 +93,19 @@ sequence_clear (Sequence * q)
 
 /* Tracks @q from its first frame; per frame, the least cost over RUNS and
  * the error of the scale. Returns the number of frames not aligned. */
+/* The continuous distance from the tracked scales of the first run. */
+typedef struct
+{
+  BgApproach *a;
+  double at_m[3];               /* travel at which to report */
+  double err[3], sigma[3];      /* relative to the true distance */
+  BgStatus st[3];
+  int next;
+} Approach;
+
 static int
 track (const Sequence * q, double *cost_min, double *cost_all, double *err,
-    int *rekeys)
+    int *rekeys, Approach * ap)
 {
   BgTracker *t = bg_tracker_new (NULL);
   int run, i, lost = 0;
@@ -115,9 +125,21 @@ track (const Sequence * q, double *cost_min, double *cost_all, double *err,
       if (run == 0 || c < cost_min[i - 1])
         cost_min[i - 1] = c;
       if (run == 0) {
+        double x = q->distance[0] - q->distance[i], d, sd;
         lost += st != BG_OK;
         *rekeys += r.rekeyed;
         err[i - 1] = r.scale / (q->distance[0] / q->distance[i]) - 1.0;
+        if (i == 1)
+          bg_approach_add (ap->a, 0.0, 1.0, r.scale_sigma);
+        if (st == BG_OK)
+          bg_approach_add (ap->a, x, r.scale, r.scale_sigma);
+        while (ap->next < 3 && x >= ap->at_m[ap->next] - 1e-9) {
+          BgStatus s2 = bg_approach_estimate (ap->a, &d, &sd);
+          ap->st[ap->next] = s2;
+          ap->err[ap->next] = s2 == BG_OK ? d / q->distance[i] - 1.0 : NAN;
+          ap->sigma[ap->next] = s2 == BG_OK ? sd / q->distance[i] : NAN;
+          ap->next++;
+        }
       }
     }
   }
@@ -126,14 +148,27 @@ track (const Sequence * q, double *cost_min, double *cost_all, double *err,
 }
 
 static void
-report (const char *name, const Sequence * q)
+report (const char *name, const Sequence * q, GString * dist)
 {
   int n = q->n - 1, lost, rekeys, i;
   double *cmin = g_new (double, n), *call = g_new (double, n * RUNS);
   double *err = g_new (double, n), *aerr = g_new (double, n);
   double emax = 0.0, cmax = 0.0, final;
+  Approach ap = { bg_approach_new (256), {0.01, 0.02, 0.05}, {0}, {0}, {0},
+  0
+  };
 
-  lost = track (q, cmin, call, err, &rekeys);
+  lost = track (q, cmin, call, err, &rekeys, &ap);
+  g_string_append_printf (dist, "| %s |", name);
+  for (i = 0; i < 3; i++)
+    if (i < ap.next && ap.st[i] == BG_OK)
+      g_string_append_printf (dist, " %+.3f %% (%.3f %%) |", 100.0 * ap.err[i],
+          100.0 * ap.sigma[i]);
+    else
+      g_string_append_printf (dist, " %s |", i < ap.next ?
+          bg_status_nick (ap.st[i]) : "-");
+  g_string_append (dist, "\n");
+  bg_approach_free (ap.a);
   final = err[n - 1];
   for (i = 0; i < n; i++) {
     aerr[i] = fabs (err[i]);
@@ -155,6 +190,7 @@ main (int argc, char **argv)
 {
   int n = argc > 1 ? atoi (argv[1]) : 60;
   Sequence q;
+  GString *dist = g_string_new (NULL);
 
   if (n < 2) {
     fprintf (stderr, "usage: track-cost [frames of the 20 %% approach]\n");
@@ -169,12 +205,18 @@ main (int argc, char **argv)
   fflush (stdout);
 
   sequence_render (&q, 480, n, 0.30, 0.25);
-  report ("480x360", &q);
+  report ("480x360", &q, dist);
   sequence_clear (&q);
   fflush (stdout);
 
   sequence_render (&q, 1600, n, 0.30, 0.25);
-  report ("1600x1200", &q);
+  report ("1600x1200", &q, dist);
   sequence_clear (&q);
+
+  printf ("\nBgApproach over the tracked scales (every frame a sample, "
+      "position = travel): distance error at the frame, in %% of the truth "
+      "(reported 1-sigma)\n\n| input | after 1 cm | after 2 cm | after 5 cm "
+      "|\n|---|---:|---:|---:|\n%s", dist->str);
+  g_string_free (dist, TRUE);
   return 0;
 }
