@@ -22,6 +22,7 @@
 #include "synth.h"
 
 #define RUNS 5
+#define NAT 5                   /* travels at which the distance is shown */
 
 static double
 cpu_ms (void)
@@ -97,9 +98,9 @@ sequence_clear (Sequence * q)
 typedef struct
 {
   BgApproach *a;
-  double at_m[3];               /* travel at which to report */
-  double err[3], sigma[3];      /* relative to the true distance */
-  BgStatus st[3];
+  double at_m[NAT];             /* travel at which to report */
+  double err[NAT], sigma[NAT];  /* relative to the true distance */
+  BgStatus st[NAT];
   int next;
 } Approach;
 
@@ -133,7 +134,7 @@ track (const Sequence * q, double *cost_min, double *cost_all, double *err,
           bg_approach_add (ap->a, 0.0, 1.0, r.scale_sigma);
         if (st == BG_OK)
           bg_approach_add (ap->a, x, r.scale, r.scale_sigma);
-        while (ap->next < 3 && x >= ap->at_m[ap->next] - 1e-9) {
+        while (ap->next < NAT && x >= ap->at_m[ap->next] - 1e-9) {
           BgStatus s2 = bg_approach_estimate (ap->a, &d, &sd);
           ap->st[ap->next] = s2;
           ap->err[ap->next] = s2 == BG_OK ? d / q->distance[i] - 1.0 : NAN;
@@ -154,13 +155,13 @@ report (const char *name, const Sequence * q, GString * dist)
   double *cmin = g_new (double, n), *call = g_new (double, n * RUNS);
   double *err = g_new (double, n), *aerr = g_new (double, n);
   double emax = 0.0, cmax = 0.0, final;
-  Approach ap = { bg_approach_new (256), {0.01, 0.02, 0.05}, {0}, {0}, {0},
-  0
+  Approach ap = { bg_approach_new (256), {0.002, 0.005, 0.01, 0.02, 0.05},
+  {0}, {0}, {0}, 0
   };
 
   lost = track (q, cmin, call, err, &rekeys, &ap);
   g_string_append_printf (dist, "| %s |", name);
-  for (i = 0; i < 3; i++)
+  for (i = 0; i < NAT; i++)
     if (i < ap.next && ap.st[i] == BG_OK)
       g_string_append_printf (dist, " %+.3f %% (%.3f %%) |", 100.0 * ap.err[i],
           100.0 * ap.sigma[i]);
@@ -215,8 +216,9 @@ main (int argc, char **argv)
 
   printf ("\nBgApproach over the tracked scales (every frame a sample, "
       "position = travel): distance error at the frame, in %% of the truth "
-      "(reported 1-sigma)\n\n| input | after 1 cm | after 2 cm | after 5 cm "
-      "|\n|---|---:|---:|---:|\n%s", dist->str);
+      "(reported 1-sigma)\n\n| input | after 2 mm | after 5 mm | after 1 cm "
+      "| after 2 cm | after 5 cm |\n|---|---:|---:|---:|---:|---:|\n%s",
+      dist->str);
   g_string_free (dist, TRUE);
   return 0;
 }
