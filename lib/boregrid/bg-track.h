@@ -17,6 +17,10 @@ typedef struct
   double min_correlation;       /* below this the frame is not aligned: lost */
 } BgTrackParams;
 
+/* Defaults: max_side 200 (48..2048; the input is reduced by the smallest
+ * integer factor that brings its long side within it), rekey_scale 0.08
+ * (0..0.5], min_correlation 0.6 [0, 1) (of the high-passed planes once
+ * aligned; an aligned frame of a textured plane scores above 0.95). */
 BG_API void bg_track_params_init (BgTrackParams * params);
 
 typedef struct
@@ -42,7 +46,9 @@ BG_API void bg_tracker_free (BgTracker * tracker);
  * then no anchor is set. */
 BG_API BgStatus bg_tracker_anchor (BgTracker * tracker, const BgPlane * plane);
 /* Aligns @plane (any size; the same size every call) against the keyframe
- * with a similarity model. BG_OK with @result filled when aligned;
+ * with an affine model (which holds the similarity: scale is sqrt det of
+ * its linear part, roll that of its closest rotation), plus an exposure
+ * gain and offset, on high-passed planes; never frame to frame. BG_OK with @result filled when aligned;
  * BG_E_NOT_FOUND when not (cut, occlusion, blur, no anchor yet): then
  * result->locked = 0 and the last good scale is kept in result->scale.
  * After a loss the tracker re-locks on the next frame that aligns.

@@ -362,6 +362,15 @@ highpass (BgTracker * t, const cv::Mat & src, double sigma, cv::Mat & dst)
   }
 }
 
+/* m = 0 without cv::Mat::setTo (which allocates for its scalar) */
+static void
+zero (cv::Mat & m)
+{
+  for (int y = 0; y < m.rows; y++)
+    std::fill (m.ptr < float >(y), m.ptr < float >(y) + m.cols * m.channels (),
+        0.0f);
+}
+
 static void
 frame_levels (BgTracker * t, double sigma)
 {
@@ -456,7 +465,7 @@ make_key (BgTracker * t)
   key_level (L1);
 
   /* the key's spectrum for the translation search */
-  t->pc_in.setTo (0);
+  zero (t->pc_in);
   cv::Mat roi = t->pc_in (cv::Rect (0, 0, L1.w, L1.h));
   cv::multiply (L1.T, t->hann, roi);
   cv::dft (t->pc_in, t->key_spec, cv::DFT_COMPLEX_OUTPUT);
@@ -926,7 +935,7 @@ search_shift (BgTracker * t, cv::Matx33d & W)
       Wp (1, 2));
   cv::warpAffine (L.F, t->pc_warp, A, t->pc_warp.size (),
       cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_REPLICATE);
-  t->pc_in.setTo (0);
+  zero (t->pc_in);
   cv::Mat roi = t->pc_in (cv::Rect (0, 0, L.w, L.h));
   cv::multiply (t->pc_warp, t->hann, roi);
   cv::dft (t->pc_in, t->frame_spec, cv::DFT_COMPLEX_OUTPUT);
