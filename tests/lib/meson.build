@@ -3,6 +3,7 @@
 synth_lib = static_library('bgsynth', 'synth.c',
   dependencies : [boregrid_dep, math_dep, glib_dep])
 synth_dep = declare_dependency(link_with : synth_lib, dependencies : [boregrid_dep, math_dep])
+benchmark('track-cost', executable('track-cost', '../../bench/track-cost.c', dependencies : [synth_dep, glib_dep, math_dep]), timeout : 900)
 
 lib_tests = [
   'test-optics',
@@ -30,4 +31,3 @@ if fs.exists('test-cxx-headers.cpp')
 test('test-cxx-headers', executable('test-cxx-headers', 'test-cxx-headers.cpp',
   dependencies : [boregrid_dep]), suite : 'lib')
 endif
-benchmark('track-cost', executable('track-cost', '../../bench/track-cost.c', dependencies : [synth_dep, glib_dep, math_dep]), timeout : 900)
