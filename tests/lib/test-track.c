@@ -205,6 +205,31 @@ START_TEST (test_shake)
 
 END_TEST;
 
+/* Jolts: a single frame knocked 8 % of the width sideways and rolled 3
+ * degrees (beyond a gradient method's basin on 160 px: the shift search
+ * finds it), and back. */
+START_TEST (test_jolt)
+{
+  BgTracker *t = anchored (0.30);
+  double jolt_mm = 0.08 * W * 300.0 / FOCAL;
+  int i;
+
+  for (i = 1; i <= 6; i++) {
+    Frame f;
+    BgTrackResult r;
+    scene (&f.s, 0.30 - 0.001 * i, 450 + i);
+    if (i % 2) {
+      f.s.shift_x_mm = (i % 4 == 1 ? 1 : -1) * jolt_mm;
+      f.s.shift_y_mm = 0.5 * jolt_mm;
+      f.s.roll_deg = i % 4 == 1 ? 3.0 : -3.0;
+    }
+    check_tracked (t, &f, 0.30 / f.s.distance_m, 2, &r);
+  }
+  bg_tracker_free (t);
+}
+
+END_TEST;
+
 /* Vignetting (fixed in the image, it would pull the scale toward 1) and
  * an auto-exposure jump of 40 % gain and an offset, mid-approach. */
 START_TEST (test_exposure)
@@ -612,6 +637,7 @@ track_suite (void)
   tcase_add_test (tc, test_approach);
   tcase_add_test (tc, test_withdraw_pause);
   tcase_add_test (tc, test_shake);
+  tcase_add_test (tc, test_jolt);
   tcase_add_test (tc, test_exposure);
   tcase_add_test (tc, test_loss_relock);
   tcase_add_test (tc, test_stride);
