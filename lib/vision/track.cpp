@@ -21,6 +21,7 @@
 #endif
 
 #include <opencv2/core.hpp>
+#include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "boregrid/bg-track.h"
@@ -35,6 +36,11 @@
 /* Gauss-Newton stops when no corner of the region moves more than this
  * (level pixels), or after MAX_ITER steps. */
 #define STEP_DONE 0.005
+/* The low-pass: taps out to this many sigma; a frame's sigma follows its
+ * predicted scale up to this factor of the key's. */
+#define KERNEL_REACH 3.0
+#define PRE_SIGMA 1.0
+#define MAX_SIGMA_GAIN 2.5
 #define MAX_ITER 12
 #define FWD_ITER 3
 /* A last step larger than this (level-0 px) did not converge. */
@@ -47,9 +53,9 @@
 #define REKEY_ROLL_DEG 10.0
 #define REKEY_SHIFT 0.12
 /* Relative 1-sigma floor of one alignment: the sandwich sees only the
- * noise; on noiseless synthetic frames what remains of the resampling
- * bias of a 160-200 px plane is within 8e-5 (see forward_refine). */
-#define REL_FLOOR 4e-5
+ * noise; on synthetic frames what remains of the resampling bias of a
+ * 160-200 px plane is within 1.2e-4 (near scale 1, see forward_refine). */
+#define REL_FLOOR 6e-5
 /* A frame whose scale moves more than this from the last one is a false
  * lock (scopes do not travel 10 % of the distance in a frame). */
 #define MAX_FRAME_JUMP 0.10
@@ -104,6 +110,10 @@ struct BgTracker
   cv::Mat small8;               /* downscaled input (CV_8U) */
   cv::Mat small;                /* same, CV_32F */
   cv::Mat low;                  /* its low-pass */
+  cv::Mat band;                 /* its slight blur */
+  cv::Mat tmp;                  /* the low-pass's vertical pass */
+  std::vector < float >kernel;  /* Gaussian taps, reserved at setup */
+  std::vector < float >row;     /* a row padded by replication */
   Level lv[2];
 
   /* phase correlation at level 1 */
@@ -216,6 +226,12 @@ setup (BgTracker * t, int w, int h)
   t->small8.create (h0, w0, CV_8U);
   t->small.create (h0, w0, CV_32F);
   t->low.create (h0, w0, CV_32F);
+  t->band.create (h0, w0, CV_32F);
+  t->tmp.create (h0, w0, CV_32F);
+  /* taps for sigma up to MAX_SIGMA_GAIN times the key's */
+  t->kernel.reserve (2 * (size_t) std::ceil (KERNEL_REACH * MAX_SIGMA_GAIN
+          * t->sigma_hp) + 1);
+  t->row.reserve ((size_t) w0 + t->kernel.capacity ());
   for (int l = 0; l < 2; l++) {
     Level & L = t->lv[l];
     L.w = l ? w0 / 2 : w0;
@@ -264,23 +280,95 @@ downscale (BgTracker * t, const BgPlane * plane)
   t->small8.convertTo (t->small, CV_32F);
 }
 
-/* Relative detail, I / low-pass - 1: vignetting and an exposure gain
+/* o += c in, over @n floats (OpenCV's SIMD: -O2 leaves this scalar) */
+static inline void
+axpy (float *o, const float *in, float c, int n)
+{
+  int x = 0;
+#if CV_SIMD
+  const int lanes = cv::v_float32::nlanes;
+  cv::v_float32 vc = cv::vx_setall_f32 (c);
+  for (; x <= n - lanes; x += lanes)
+    cv::v_store (o + x, cv::v_fma (vc, cv::vx_load (in + x),
+            cv::vx_load (o + x)));
+#endif
+  for (; x < n; x++)
+    o[x] += c * in[x];
+}
+
+/* A separable Gaussian blur of @src into @dst with borders replicated,
+ * truncated at KERNEL_REACH sigma. Both passes run along rows (x inner),
+ * which the compiler vectorises; nothing is allocated (cv::GaussianBlur
+ * makes its kernel and filter engine at every call). */
+static void
+lowpass (BgTracker * t, const cv::Mat & src, double sigma, cv::Mat & dst)
+{
+  int r = (int) std::ceil (KERNEL_REACH * sigma);
+  r = std::min (r, (int) (t->kernel.capacity () - 1) / 2);
+  r = std::min (r, std::max (src.cols, src.rows) - 1);
+  t->kernel.resize (2 * r + 1);
+  double sum = 0;
+  for (int k = -r; k <= r; k++)
+    sum += t->kernel[k + r] = (float) std::exp (-0.5 * k * k / (sigma * sigma));
+  for (float &k:t->kernel)
+    k = (float) (k / sum);
+  const float *kw = t->kernel.data ();
+  int w = src.cols, h = src.rows;
+
+  /* vertical */
+  for (int y = 0; y < h; y++) {
+    float *o = t->tmp.ptr < float >(y);
+    std::fill (o, o + w, 0.0f);
+    for (int k = -r; k <= r; k++) {
+      const float *in = src.ptr < float >(std::clamp (y + k, 0, h - 1));
+      axpy (o, in, kw[k + r], w);
+    }
+  }
+  /* horizontal, through a replicated row */
+  t->row.resize ((size_t) w + 2 * r);
+  float *pad = t->row.data ();
+  for (int y = 0; y < h; y++) {
+    const float *in = t->tmp.ptr < float >(y);
+    float *o = dst.ptr < float >(y);
+    std::fill (pad, pad + r, in[0]);
+    std::copy (in, in + w, pad + r);
+    std::fill (pad + r + w, pad + 2 * r + w, in[w - 1]);
+    std::fill (o, o + w, 0.0f);
+    for (int k = 0; k <= 2 * r; k++) {
+      axpy (o, pad + k, kw[k], w);
+    }
+  }
+}
+
+/* Relative detail, G_b I / G I - 1: vignetting and an exposure gain
  * multiply both and cancel; an offset only rescales the contrast, which
- * the photometric gain absorbs. @sigma is in pixels of @src: for a frame
- * it is the keyframe's times the predicted scale, so that both planes are
- * filtered alike on the object (a fixed width would not commute with the
- * scale change and bias it). */
+ * the photometric gain absorbs. The slight blur G_b (PRE_SIGMA) evens out
+ * the noise of the bilinear interpolant, whose variance otherwise depends
+ * on the sub-pixel phase, and so biases a warp near scale 1 (4e-4 at 2
+ * grey levels of noise; 1.4e-4 with it). @sigma is in pixels of @src: for
+ * a frame it is the keyframe's times the predicted scale (so is G_b's),
+ * so that both planes are filtered alike on the object (a fixed width
+ * would not commute with the scale change and bias it). */
 static void
 highpass (BgTracker * t, const cv::Mat & src, double sigma, cv::Mat & dst)
 {
-  cv::GaussianBlur (src, t->low, cv::Size (), sigma, sigma,
-      cv::BORDER_REPLICATE);
+  lowpass (t, src, PRE_SIGMA * sigma / t->sigma_hp, t->band);
+  lowpass (t, src, sigma, t->low);
   for (int y = 0; y < src.rows; y++) {
-    const float *s = src.ptr < float >(y), *l = t->low.ptr < float >(y);
+    const float *s = t->band.ptr < float >(y), *l = t->low.ptr < float >(y);
     float *d = dst.ptr < float >(y);
     for (int x = 0; x < src.cols; x++)
       d[x] = (s[x] - l[x]) / (l[x] + 1.0f);
   }
+}
+
+/* m = 0 without cv::Mat::setTo (which allocates for its scalar) */
+static void
+zero (cv::Mat & m)
+{
+  for (int y = 0; y < m.rows; y++)
+    std::fill (m.ptr < float >(y), m.ptr < float >(y) + m.cols * m.channels (),
+        0.0f);
 }
 
 static void
@@ -377,7 +465,7 @@ make_key (BgTracker * t)
   key_level (L1);
 
   /* the key's spectrum for the translation search */
-  t->pc_in.setTo (0);
+  zero (t->pc_in);
   cv::Mat roi = t->pc_in (cv::Rect (0, 0, L1.w, L1.h));
   cv::multiply (L1.T, t->hann, roi);
   cv::dft (t->pc_in, t->key_spec, cv::DFT_COMPLEX_OUTPUT);
@@ -847,7 +935,7 @@ search_shift (BgTracker * t, cv::Matx33d & W)
       Wp (1, 2));
   cv::warpAffine (L.F, t->pc_warp, A, t->pc_warp.size (),
       cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_REPLICATE);
-  t->pc_in.setTo (0);
+  zero (t->pc_in);
   cv::Mat roi = t->pc_in (cv::Rect (0, 0, L.w, L.h));
   cv::multiply (t->pc_warp, t->hann, roi);
   cv::dft (t->pc_in, t->frame_spec, cv::DFT_COMPLEX_OUTPUT);
@@ -901,15 +989,22 @@ static bool
 align (BgTracker * t, cv::Matx33d & W, Fit & fit)
 {
   cv::Matx33d start = W;
-  if (!search_shift (t, W))
-    W = start;
   Fit f1;
-  if (!align_level (t, 1, W, f1)) {
-    /* the search may have jumped to a wrong peak: start over without */
-    W = start;
-    if (!align_level (t, 1, W, f1))
-      return false;
+  bool ok = align_level (t, 1, W, f1);
+  /* a start outside the basin (a jolt beyond a few pixels) converges
+   * nowhere or onto a poor match: then search the shift first */
+  double good = t->p.min_correlation + 0.5 * (1.0 - t->p.min_correlation);
+  if (!ok || f1.corr < good) {
+    cv::Matx33d W2 = start;
+    Fit f2;
+    if (search_shift (t, W2) && align_level (t, 1, W2, f2)
+        && (!ok || f2.corr > f1.corr)) {
+      W = W2;
+      ok = true;
+    }
   }
+  if (!ok)
+    return false;
   if (!align_level (t, 0, W, fit))
     return false;
   if (!forward_refine (t, W, fit))

@@ -134,8 +134,8 @@ START_TEST (test_approach)
 
 END_TEST;
 
-/* Withdrawing (scale falling), then a pause: followed, no drift while
- * nothing moves. */
+/* In, then a change of direction: withdrawing (scale falling) past the
+ * anchor, then a pause: followed, no drift while nothing moves. */
 START_TEST (test_withdraw_pause)
 {
   BgTracker *t = anchored (0.30);
@@ -143,9 +143,10 @@ START_TEST (test_withdraw_pause)
   double first = 0.0;
   BgTrackResult r;
 
-  for (i = 1; i <= 30; i++) {
+  for (i = 1; i <= 45; i++) {
     Frame f;
-    double d = 0.30 + 0.04 * i / 30.0;
+    double d = i <= 15 ? 0.30 - 0.015 * i / 15.0
+        : 0.285 + 0.055 * (i - 15) / 30.0;
     scene (&f.s, d, 200 + i);
     check_tracked (t, &f, 0.30 / d, keys, &r);
     keys += r.rekeyed;
@@ -199,6 +200,31 @@ START_TEST (test_shake)
         r.tx, r.ty, x0 - W / 2.0, y0 - H / 2.0);
   }
   g_rand_free (rnd);
+  bg_tracker_free (t);
+}
+
+END_TEST;
+
+/* Jolts: a single frame knocked 8 % of the width sideways and rolled 3
+ * degrees (beyond a gradient method's basin on 160 px: the shift search
+ * finds it), and back. */
+START_TEST (test_jolt)
+{
+  BgTracker *t = anchored (0.30);
+  double jolt_mm = 0.08 * W * 300.0 / FOCAL;
+  int i;
+
+  for (i = 1; i <= 6; i++) {
+    Frame f;
+    BgTrackResult r;
+    scene (&f.s, 0.30 - 0.001 * i, 450 + i);
+    if (i % 2) {
+      f.s.shift_x_mm = (i % 4 == 1 ? 1 : -1) * jolt_mm;
+      f.s.shift_y_mm = 0.5 * jolt_mm;
+      f.s.roll_deg = i % 4 == 1 ? 3.0 : -3.0;
+    }
+    check_tracked (t, &f, 0.30 / f.s.distance_m, 2, &r);
+  }
   bg_tracker_free (t);
 }
 
@@ -611,6 +637,7 @@ track_suite (void)
   tcase_add_test (tc, test_approach);
   tcase_add_test (tc, test_withdraw_pause);
   tcase_add_test (tc, test_shake);
+  tcase_add_test (tc, test_jolt);
   tcase_add_test (tc, test_exposure);
   tcase_add_test (tc, test_loss_relock);
   tcase_add_test (tc, test_stride);
