@@ -185,9 +185,15 @@ static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
     GST_PAD_SINK, GST_PAD_ALWAYS,
     GST_STATIC_CAPS (GST_VIDEO_CAPS_MAKE (FORMATS)));
 
+#define META_FEATURE GST_CAPS_FEATURE_META_GST_VIDEO_OVERLAY_COMPOSITION
+
+/* With the meta feature (a sink that renders the composition, as
+ * textoverlay offers), or plain. */
 static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
     GST_PAD_SRC, GST_PAD_ALWAYS,
-    GST_STATIC_CAPS (GST_VIDEO_CAPS_MAKE (FORMATS)));
+    GST_STATIC_CAPS (GST_VIDEO_CAPS_MAKE_WITH_FEATURES
+        (GST_CAPS_FEATURE_MEMORY_SYSTEM_MEMORY ", " META_FEATURE, FORMATS)
+        ";" GST_VIDEO_CAPS_MAKE (FORMATS)));
 
 #define gst_boregrid_parent_class parent_class
 G_DEFINE_TYPE (GstBoregrid, gst_boregrid, GST_TYPE_VIDEO_FILTER);
@@ -513,14 +519,20 @@ gst_boregrid_transform_caps (GstBaseTransform * trans,
     GstPadDirection direction, GstCaps * caps, GstCaps * filter)
 {
   GstCaps *tmpl = gst_static_caps_get (&boregrid_caps);
-  GstCaps *same = gst_caps_intersect_full (caps, tmpl,
-      GST_CAPS_INTERSECT_FIRST);
-  GstCaps *any = gst_caps_copy (same);
+  GstCaps *plain = gst_caps_copy (caps);
+  GstCaps *same;
+  GstCaps *any;
   const GValue *formats =
       gst_structure_get_value (gst_caps_get_structure (tmpl, 0), "format");
   GstCaps *res;
   guint i;
 
+  /* The meta feature is only ever offered downstream: drop it here. */
+  for (i = 0; i < gst_caps_get_size (plain); i++)
+    gst_caps_set_features (plain, i, NULL);
+  same = gst_caps_intersect_full (plain, tmpl, GST_CAPS_INTERSECT_FIRST);
+  gst_caps_unref (plain);
+  any = gst_caps_copy (same);
   for (i = 0; i < gst_caps_get_size (any); i++) {
     GstStructure *s = gst_caps_get_structure (any, i);
 
@@ -529,6 +541,18 @@ gst_boregrid_transform_caps (GstBaseTransform * trans,
   }
   res = gst_caps_merge (same, any);
   gst_caps_unref (tmpl);
+  /* Toward downstream, the same with the meta feature first: attached as
+   * #GstVideoOverlayCompositionMeta when negotiated and downstream's
+   * allocation query says it renders it (as textoverlay does). */
+  if (direction == GST_PAD_SINK) {
+    GstCaps *meta = gst_caps_copy (res);
+
+    for (i = 0; i < gst_caps_get_size (meta); i++)
+      gst_caps_set_features (meta, i,
+          gst_caps_features_new (GST_CAPS_FEATURE_MEMORY_SYSTEM_MEMORY,
+              META_FEATURE, NULL));
+    res = gst_caps_merge (meta, res);
+  }
 
   if (filter) {
     GstCaps *tmp = gst_caps_intersect_full (filter, res,
@@ -552,8 +576,15 @@ gst_boregrid_fixate_caps (GstBaseTransform * trans, GstPadDirection direction,
   if (format) {
     GstCaps *pref = gst_caps_new_simple ("video/x-raw", "format",
         G_TYPE_STRING, format, NULL);
-    GstCaps *keep = gst_caps_intersect_full (othercaps, pref,
-        GST_CAPS_INTERSECT_FIRST);
+    GstCaps *pref_meta = gst_caps_copy (pref);
+    GstCaps *keep;
+
+    /* Either way: with the meta feature, or plain. */
+    gst_caps_set_features (pref_meta, 0,
+        gst_caps_features_new (GST_CAPS_FEATURE_MEMORY_SYSTEM_MEMORY,
+            META_FEATURE, NULL));
+    pref = gst_caps_merge (pref_meta, pref);
+    keep = gst_caps_intersect_full (othercaps, pref, GST_CAPS_INTERSECT_FIRST);
 
     gst_caps_unref (pref);
     if (!gst_caps_is_empty (keep)) {
@@ -826,6 +857,13 @@ downstream_takes_meta (GstBoregrid * self)
 
   if (!caps)
     return FALSE;
+  /* Only with the caps feature negotiated, then as the query says. */
+  if (!gst_caps_features_contains (gst_caps_get_features (caps, 0),
+          META_FEATURE)) {
+    GST_DEBUG_OBJECT (self, "no overlay meta feature in the caps: blending");
+    gst_caps_unref (caps);
+    return FALSE;
+  }
   query = gst_query_new_allocation (caps, FALSE);
   if (gst_pad_peer_query (srcpad, query))
     takes = gst_query_find_allocation_meta (query,

@@ -4,6 +4,9 @@
 
 #include <string.h>
 
+GST_DEBUG_CATEGORY_EXTERN (gst_boregrid_debug);
+#define GST_CAT_DEFAULT gst_boregrid_debug
+
 static gboolean
 plane0_is_luma (GstVideoFormat format)
 {
@@ -81,8 +84,13 @@ bg_luma_configure (BgLuma * luma, const GstVideoInfo * info, int small_side)
 
   bg_luma_clear (luma);
   luma->info = *info;
-  if (plane0_is_luma (GST_VIDEO_INFO_FORMAT (info)))
+  if (plane0_is_luma (GST_VIDEO_INFO_FORMAT (info))) {
+    GST_DEBUG ("%s: luma read in place",
+        gst_video_format_to_string (GST_VIDEO_INFO_FORMAT (info)));
     return TRUE;
+  }
+  GST_DEBUG ("%s: luma converted to GRAY8",
+      gst_video_format_to_string (GST_VIDEO_INFO_FORMAT (info)));
 
   luma->mapped = gray_target (info, w, h, &luma->gray_info, &luma->convert,
       &luma->gray, &luma->gray_frame);
@@ -104,6 +112,8 @@ bg_luma_configure (BgLuma * luma, const GstVideoInfo * info, int small_side)
   return TRUE;
 
 failed:
+  GST_WARNING ("no luma converter for %s",
+      gst_video_format_to_string (GST_VIDEO_INFO_FORMAT (info)));
   bg_luma_clear (luma);
   return FALSE;
 }

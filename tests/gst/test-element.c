@@ -278,6 +278,61 @@ push_until_composition_changes (GstHarness * h, GstBuffer * in,
   }
 }
 
+static void
+set_meta_sink_caps (GstHarness * h, const gchar * format, gint w, gint hh)
+{
+  gchar *caps = g_strdup_printf ("video/x-raw(memory:SystemMemory, "
+      "meta:GstVideoOverlayComposition),format=%s,width=%d,height=%d,"
+      "framerate=30/1", format, w, hh);
+
+  gst_harness_set_sink_caps_str (h, caps);
+  g_free (caps);
+}
+
+/* The meta is attached only when both say so: the caps feature
+ * negotiated and the meta in the allocation query. Either alone: the
+ * grid is blended into the frame. */
+GST_START_TEST (test_meta_needs_caps_feature)
+{
+  GstVideoInfo info;
+  GstBuffer *in, *out;
+  gint k;
+
+  gst_video_info_set_format (&info, GST_VIDEO_FORMAT_I420, W, H);
+  in = make_frame (&info, 31);
+  for (k = 0; k < 3; k++) {
+    GstHarness *h = grid_harness ("I420", W, H);
+    gboolean feature = k != 1, query = k != 0;
+    GstCaps *caps;
+
+    if (query)
+      gst_harness_add_propose_allocation_meta (h,
+          GST_VIDEO_OVERLAY_COMPOSITION_META_API_TYPE, NULL);
+    if (feature)
+      set_meta_sink_caps (h, "I420", W, H);
+    out = gst_harness_push_and_pull (h, gst_buffer_ref (in));
+    fail_unless (out != NULL);
+    caps = gst_pad_get_current_caps (h->sinkpad);
+    fail_unless_equals_int (gst_caps_features_contains (gst_caps_get_features
+            (caps, 0), GST_CAPS_FEATURE_META_GST_VIDEO_OVERLAY_COMPOSITION),
+        feature);
+    gst_caps_unref (caps);
+    if (feature && query) {
+      fail_unless (gst_buffer_get_video_overlay_composition_meta (out));
+      check_grid_drawn (in, out, &info, FALSE);
+    } else {
+      fail_unless (gst_buffer_get_video_overlay_composition_meta (out) ==
+          NULL, "case %d", k);
+      check_grid_drawn (in, out, &info, TRUE);
+    }
+    gst_buffer_unref (out);
+    gst_harness_teardown (h);
+  }
+  gst_buffer_unref (in);
+}
+
+GST_END_TEST;
+
 GST_START_TEST (test_meta_every_format)
 {
   const gchar *format = formats[__i__];
@@ -290,6 +345,9 @@ GST_START_TEST (test_meta_every_format)
 
   gst_harness_add_propose_allocation_meta (h,
       GST_VIDEO_OVERLAY_COMPOSITION_META_API_TYPE, NULL);
+  /* A sink that renders the composition: the caps feature and the meta in
+   * the allocation query, as textoverlay needs them. */
+  set_meta_sink_caps (h, format, W, H);
   caps = make_caps (format, W, H);
   fail_unless (gst_video_info_from_caps (&info, caps));
   gst_caps_unref (caps);
@@ -1087,6 +1145,7 @@ boregrid_element_suite (void)
   tcase_add_loop_test (tc, test_meta_every_format, 0, G_N_ELEMENTS (formats));
   tcase_add_loop_test (tc, test_blend_matches_gstreamer, 0,
       G_N_ELEMENTS (formats));
+  tcase_add_test (tc, test_meta_needs_caps_feature);
   tcase_add_test (tc, test_redraw_while_streaming);
   tcase_add_test (tc, test_no_scale_label);
   tcase_add_test (tc, test_negotiate_convert);
