@@ -15,6 +15,10 @@
 #define MAX_POINTS (1 << 21)
 /* Keeps line indices far inside int, and origins near the image. */
 #define MAX_ORIGIN 1e6
+/* A drawn curve is within this of the true one (pixels): half of the
+ * 0.5 px asked, for the sagitta test's margin. */
+#define CHORD_TOL 0.25
+#define MAX_DEPTH 16
 /* Distortion coefficients beyond this are no lens model. */
 #define MAX_K 1e3
 
@@ -220,6 +224,20 @@ segment_meets_rect (const double *p0, const double *p1, double w, double h)
   return 1;
 }
 
+/* The projection of the object plane into the image: the point at
+ * normalised undistorted offset (u across the line, v along it) from the
+ * lens centre, in image pixels. The one place the lens model is used for
+ * drawing: a camera model (bg_camera_distort_points) goes here. */
+static void
+project (const Spec * s, int vertical, double u, double v, double *xy)
+{
+  double f = lens_factor (s, u * u + v * v);
+  double x = vertical ? u : v, y = vertical ? v : u;
+
+  xy[0] = s->cx + x * f * s->norm;
+  xy[1] = s->cy + y * f * s->norm;
+}
+
 /* Samples the undistorted line at normalised offset @u from the lens
  * centre (x when vertical), along v in [v0, v1], into @pts. */
 static void
@@ -228,14 +246,40 @@ sample_line (const Spec * s, int vertical, double u, double v0, double v1,
 {
   int j;
 
-  for (j = 0; j < s->samples; j++) {
-    double v = v0 + (v1 - v0) * j / (s->samples - 1);
-    double f = lens_factor (s, u * u + v * v);
-    double x = vertical ? u : v, y = vertical ? v : u;
+  for (j = 0; j < s->samples; j++)
+    project (s, vertical, u, v0 + (v1 - v0) * j / (s->samples - 1),
+        pts + 2 * j);
+}
 
-    pts[2 * j] = s->cx + x * f * s->norm;
-    pts[2 * j + 1] = s->cy + y * f * s->norm;
+/* Distance of @m from the chord @a-@b. */
+static double
+chord_error (const double *a, const double *b, const double *m)
+{
+  double dx = b[0] - a[0], dy = b[1] - a[1], len = hypot (dx, dy);
+
+  if (len == 0.0)
+    return hypot (m[0] - a[0], m[1] - a[1]);
+  return fabs (dx * (m[1] - a[1]) - dy * (m[0] - a[0])) / len;
+}
+
+/* Appends the points after @a up to @b of the curve between v = @va and
+ * @vb, halving each piece until its midpoint is within CHORD_TOL px of
+ * its chord (the sagitta of a smooth curve is its largest error there),
+ * while the grid's point budget lasts. */
+static void
+refine (const Spec * s, int vertical, double u, double va, const double *a,
+    double vb, const double *b, int depth, GArray * out, double *budget)
+{
+  double vm = 0.5 * (va + vb), m[2];
+
+  project (s, vertical, u, vm, m);
+  if (depth < MAX_DEPTH && *budget >= 1.0 && chord_error (a, b, m) > CHORD_TOL) {
+    *budget -= 1.0;
+    refine (s, vertical, u, va, a, vm, m, depth + 1, out, budget);
+    refine (s, vertical, u, vm, m, vb, b, depth + 1, out, budget);
+    return;
   }
+  g_array_append_vals (out, b, 2);
 }
 
 /* A distorted line: the chord of the drawable disc, trimmed to the part
@@ -243,7 +287,7 @@ sample_line (const Spec * s, int vertical, double u, double v0, double v1,
  * so the curve runs off the edge), then sampled again at full density. */
 static void
 add_distorted (BgGrid * grid, const Spec * s, int vertical, int index,
-    double pos, double *pts)
+    double pos, double *pts, GArray * curve, double *budget)
 {
   double centre = vertical ? s->cx : s->cy;
   double u = (pos - centre) / s->norm, half, v0, v1, step;
@@ -266,13 +310,22 @@ add_distorted (BgGrid * grid, const Spec * s, int vertical, int index,
   v0 = -half + step * first;
   v1 = -half + step * last;
   sample_line (s, vertical, u, v0, v1, pts);
-  add_line (grid, vertical, index, pts, s->samples);
+  /* Then each piece refined until the polyline keeps to the curve. */
+  g_array_set_size (curve, 0);
+  g_array_append_vals (curve, pts, 2);
+  for (j = 0; j + 1 < s->samples; j++)
+    refine (s, vertical, u, v0 + (v1 - v0) * j / (s->samples - 1), pts + 2 * j,
+        v0 + (v1 - v0) * (j + 1) / (s->samples - 1), pts + 2 * j + 2, 0,
+        curve, budget);
+  add_line (grid, vertical, index, (const double *) curve->data,
+      curve->len / 2);
 }
 
 BgStatus
 bg_grid_new (const BgGridSpec * spec, BgGrid ** out)
 {
   double budget = MAX_POINTS, *pts = NULL;
+  GArray *curve = NULL;
   int dir, k0[2], k1[2], n_per_line;
   BgGrid *grid;
   BgStatus status;
@@ -303,12 +356,16 @@ bg_grid_new (const BgGridSpec * spec, BgGrid ** out)
     budget -= (double) MAX (0, k1[dir] - k0[dir] + 1) * n_per_line;
   }
 
+  /* What is left of the point budget refines the curves. */
+  budget = MAX (0.0, budget);
   grid = g_new0 (BgGrid, 1);
   grid->lines = g_array_new (FALSE, FALSE, sizeof (BgGridLine));
   grid->offsets = g_array_new (FALSE, FALSE, sizeof (int));
   grid->points = g_array_new (FALSE, FALSE, sizeof (double));
-  if (!s.pinhole)
+  if (!s.pinhole) {
     pts = g_new (double, 2 * s.samples);
+    curve = g_array_new (FALSE, FALSE, sizeof (double));
+  }
 
   for (dir = 0; dir < 2; dir++) {
     int vertical = dir == 0, k;
@@ -317,7 +374,7 @@ bg_grid_new (const BgGridSpec * spec, BgGrid ** out)
       double pos = (vertical ? s.ox : s.oy) + k * s.spacing;
 
       if (!s.pinhole) {
-        add_distorted (grid, &s, vertical, k, pos, pts);
+        add_distorted (grid, &s, vertical, k, pos, pts, curve, &budget);
       } else if (vertical) {
         double line[4] = { pos, 0.0, pos, s.height };
         add_line (grid, 1, k, line, 2);
@@ -329,6 +386,8 @@ bg_grid_new (const BgGridSpec * spec, BgGrid ** out)
   }
 
   g_free (pts);
+  if (curve)
+    g_array_unref (curve);
 
   /* The points array no longer grows: point the lines into it. */
   for (i = 0; i < grid->lines->len; i++) {

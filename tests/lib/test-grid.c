@@ -455,6 +455,60 @@ START_TEST (test_distorted_strong)
 
 END_TEST;
 
+/* Drawn through a lens, every piece of a line's polyline keeps within
+ * 0.5 px of the true curve (the distorted image of the straight line
+ * between its ends, computed here from the model, independently), and
+ * its vertices lie on the line (undistorted, x or y constant). Even from
+ * the coarsest start (2 samples a line): the vertex spacing adapts. */
+START_TEST (test_distorted_chord_error)
+{
+  static const double k1s[] = { -0.1, -0.3, -0.6, 0.2 };
+  static const int samples[] = { 2, 8 };
+  double k1 = k1s[_i / 2];
+  BgGridSpec spec = barrel_spec (k1);
+  BgGrid *grid;
+  double worst = 0.0;
+  int i, j, t, total = 0;
+
+  spec.samples = samples[_i % 2];
+  grid = grid_new_ok (&spec);
+  for (i = 0; i < bg_grid_n_lines (grid); i++) {
+    BgGridLine line;
+
+    bg_grid_line (grid, i, &line);
+    total += line.n_points;
+    for (j = 0; j + 1 < line.n_points; j++) {
+      const double *a = line.points + 2 * j, *b = a + 2;
+      double au[2], bu[2], len = hypot (b[0] - a[0], b[1] - a[1]);
+
+      undistort (&spec.lens, 800, 600, 1000, a[0], a[1], &au[0], &au[1]);
+      undistort (&spec.lens, 800, 600, 1000, b[0], b[1], &bu[0], &bu[1]);
+      /* On the line: its undistorted coordinate is constant (to 1e-3 px:
+       * near the fold, where dr_d/dr_u -> 0, the inversion loses digits). */
+      ck_assert_double_le (fabs (line.vertical ? au[0] - bu[0] :
+              au[1] - bu[1]), 1e-3);
+      for (t = 1; t < 10; t++) {
+        double xu = au[0] + (bu[0] - au[0]) * t / 10.0;
+        double yu = au[1] + (bu[1] - au[1]) * t / 10.0;
+        double dx = (xu - 800) / 1000, dy = (yu - 600) / 1000;
+        double r2 = dx * dx + dy * dy, f = 1 + k1 * r2;
+        double x = 800 + dx * f * 1000, y = 600 + dy * f * 1000;
+        double e = len > 0 ? fabs ((b[0] - a[0]) * (y - a[1]) -
+            (b[1] - a[1]) * (x - a[0])) / len : hypot (x - a[0], y - a[1]);
+
+        worst = MAX (worst, e);
+      }
+    }
+  }
+  ck_assert_msg (worst <= 0.5, "k1 %g, %d samples: %.3f px off the curve",
+      k1, spec.samples, worst);
+  /* Refined, not oversampled: a few points per 100 px of line at most. */
+  ck_assert_int_lt (total, 30 * 200);
+  bg_grid_free (grid);
+}
+
+END_TEST;
+
 #define BAD_GRID ((BgGrid *) 0x1)
 
 /* @ok with the statements applied is refused. */
@@ -563,6 +617,7 @@ grid_suite (void)
   tcase_add_loop_test (td, test_distorted_line_set, 0, 3);
   tcase_add_test (td, test_distorted_lens_centre);
   tcase_add_test (td, test_distorted_strong);
+  tcase_add_loop_test (td, test_distorted_chord_error, 0, 8);
   suite_add_tcase (s, td);
 
   tcase_add_test (te, test_refusals);
