@@ -570,7 +570,8 @@ add_row (BgBlend * b, Plane * pl, gint row)
     return;
   }
   pl->row_first[row] = pl->ops->len;
-  g_hash_table_insert (pl->programs, bytes, GUINT_TO_POINTER (pl->ops->len + 1));
+  g_hash_table_insert (pl->programs, bytes,
+      GUINT_TO_POINTER (pl->ops->len + 1));
   for (i = 0; i < b->row_ops->len; i++) {
     Op op = g_array_index (b->row_ops, Op, i);
 
@@ -646,7 +647,7 @@ unpack_block (BgBlend * b, gint y0, gint n)
 
         for (r = by; r < MIN (n, by + b->bh); r++)
           for (x = bx; x < MIN (sp->x1, bx + b->bw); x++)
-            px[m++] = b->straight + (gsize) r * b->straight_stride + 4 * x;
+            px[m++] = b->straight + (gsize) r *b->straight_stride + 4 * x;
         for (k = 0; k < m && !covered; k++)
           if (px[k][0])
             covered = px[k];

@@ -10,15 +10,13 @@
 #include <boregrid/boregrid.h>
 
 G_BEGIN_DECLS
-
 /* Frames above this many pixels get no grid (the overlay's memory grows
  * with the frame: about 12 bytes a pixel while planning): 4096x2304. */
 #define BG_RENDER_MAX_PIXELS (4096 * 2304)
 /* Grid lines are drawn as strips of about line width + 5 px; above this
  * many strip pixels per frame pixel the grid is refused as too dense. */
 #define BG_RENDER_MAX_COVER 3.0
-
-typedef enum
+    typedef enum
 {
   BG_RENDER_GRID_DRAWN,
   BG_RENDER_GRID_NO_SCALE,      /* ppm 0 */

@@ -771,7 +771,8 @@ GST_START_TEST (test_property_ranges)
     gdouble mid, outside[4];
 
     pspec = specs[i];
-    if (pspec->value_type != G_TYPE_DOUBLE || !(pspec->flags & G_PARAM_WRITABLE))
+    if (pspec->value_type != G_TYPE_DOUBLE
+        || !(pspec->flags & G_PARAM_WRITABLE))
       continue;
     for (k = 0; k < G_N_ELEMENTS (meanings); k++)
       if (!strcmp (meanings[k].name, pspec->name))
@@ -1022,8 +1023,7 @@ GST_START_TEST (test_passthrough_when_idle)
   g_object_set (h->element, "ppm", PPM, NULL);
   out = gst_harness_push_and_pull (h, gst_buffer_ref (in));
   fail_unless (out != in);
-  fail_if (gst_base_transform_is_passthrough (GST_BASE_TRANSFORM
-          (h->element)));
+  fail_if (gst_base_transform_is_passthrough (GST_BASE_TRANSFORM (h->element)));
   check_grid_drawn (in, out, &info, TRUE);
   gst_buffer_unref (out);
 

@@ -109,8 +109,7 @@ GST_START_TEST (test_grid_refused)
       "grid 5 mm = 40.0 px");
   check_state (12.0, 0.1, 2.0, 1600, 1200, BG_RENDER_GRID_TOO_FINE,
       "grid 0.1 mm: under 2 px, not drawn");
-  check_state (0.0, 5.0, 2.0, 1600, 1200, BG_RENDER_GRID_NO_SCALE,
-      "no scale");
+  check_state (0.0, 5.0, 2.0, 1600, 1200, BG_RENDER_GRID_NO_SCALE, "no scale");
   /* The red team's 8K line: 2 px spacing, 32 px lines. */
   check_state (0.4, 5.0, 32.0, 7680, 4320, BG_RENDER_GRID_FILL,
       "grid 5 mm = 2.0 px: lines 32 px wide fill it, not drawn");
