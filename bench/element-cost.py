@@ -106,6 +106,13 @@ def measure(raw, fmt, width, height, middle, names, frames, skip, env):
     return times
 
 
+# The interpreter with PyGObject (Debian's python3-gi): a virtualenv's
+# python may lack it.
+PYTHON_GI = next((p for p in (sys.executable, "/usr/bin/python3")
+                  if subprocess.run([p, "-c", "import gi"],
+                                    stderr=subprocess.DEVNULL).returncode == 0),
+                 sys.executable)
+
 REDRAW_SCRIPT = r"""
 import sys, gi
 gi.require_version("Gst", "1.0")
@@ -117,7 +124,7 @@ n = [0]
 def probe(pad, info):
     n[0] += 1
     if n[0] % %EVERY% == 0:
-        m.set_property("ppm", m.get_property("ppm") + 0.1)
+        m.set_property("ppm", m.get_property("ppm") + %STEP%)
     return Gst.PadProbeReturn.OK
 m.get_static_pad("sink").add_probe(Gst.PadProbeType.BUFFER, probe)
 p.set_state(Gst.State.PLAYING)
@@ -135,13 +142,38 @@ def measure_redraw(raw, fmt, width, height, ppm, frames, env, every=20):
                 "rawvideoparse format=%s width=%d height=%d framerate=30/1 ! "
                 "boregrid name=m ppm=%g grid-mm=5 show-reference=false ! "
                 "fakesink" % (raw, frames, fmt.lower(), width, height, ppm))
-    err = run(["taskset", "-c", "0", sys.executable, "-c",
-               REDRAW_SCRIPT.replace("%EVERY%", str(every)), pipeline], env)
+    err = run(["taskset", "-c", "0", PYTHON_GI, "-c",
+               REDRAW_SCRIPT.replace("%EVERY%", str(every))
+               .replace("%STEP%", "0.1"), pipeline], env)
     t = [int(m.group(2)) / 1000.0 for m in LINE_RE.finditer(err)
          if m.group(1) == "m"]
     # Buffer k (1-based) is the first drawn at the new scale when k % every
     # == 0; the very first frame also initialises fonts: left out.
     return [t[k - 1] for k in range(every, len(t) + 1, every)]
+
+
+PAINT_RE = re.compile(r"painted (\d+) pieces \(grid drawn\) in (\d+) us")
+
+
+def measure_paint(raw, fmt, width, height, ppm, frames, env):
+    """The painter's CPU time per redraw (its thread's clock, so other jobs
+    on the machine do not count) with the scale changed on every frame, as
+    when the grid follows a moving scope (issue 9; by 0.2 % a frame, as
+    at 2 cm/s from 30 cm at 30 fps): from the element's
+    debug log ("painted N pieces (grid drawn) in T us")."""
+    pipeline = ("multifilesrc location=%s loop=true num-buffers=%d ! "
+                "rawvideoparse format=%s width=%d height=%d framerate=30/1 ! "
+                "boregrid name=m ppm=%g grid-mm=5 show-reference=false ! "
+                "fakesink" % (raw, frames, fmt.lower(), width, height, ppm))
+    e = dict(env)
+    e["GST_DEBUG"] = "boregrid:5"
+    e.pop("GST_TRACERS", None)
+    err = run(["taskset", "-c", "0", PYTHON_GI, "-c",
+               REDRAW_SCRIPT.replace("%EVERY%", "1")
+               .replace("%STEP%", "0.01"), pipeline], e)
+    t = [int(m.group(2)) for m in PAINT_RE.finditer(err)]
+    # The first picture (fonts, first allocations) is kept apart.
+    return t[0], t[1:]
 
 
 def _split(s):
@@ -256,6 +288,11 @@ def main():
         SAMPLE, "frame-00-0.0000m.jpg"))
     ap.add_argument("--worker-repeats", type=int, default=5)
     ap.add_argument("--out", help="write the markdown table here too")
+    ap.add_argument("--rows", help="only rows whose label starts with one "
+                    "of these (comma-separated), e.g. 'identity,textoverlay "
+                    "(legend,boregrid overlay (,boregrid redraw'")
+    ap.add_argument("--no-worker", action="store_true",
+                    help="leave out the estimator worker's table")
     a = ap.parse_args()
 
     env = os.environ.copy()
@@ -282,6 +319,10 @@ def main():
         sys.exit("taskset (util-linux) is needed to pin to one core")
 
     ppms = [float(x) for x in a.ppm.split(",")]
+
+    def wanted(label):
+        return not a.rows or any(label.startswith(r)
+                                 for r in a.rows.split(","))
     rows = []
     tmp = tempfile.mkdtemp(prefix="bg-bench-")
     try:
@@ -290,6 +331,8 @@ def main():
             for fmt in a.formats.split(","):
                 raw = make_raw(tmp, a.image, fmt, w, h)
                 for label, ppm, middle, names in configs(w, h, fmt, ppms):
+                    if not wanted(label):
+                        continue
                     t = measure(raw, fmt, w, h, middle, names, a.frames,
                                 a.skip, env)
                     if "cv" in names:
@@ -301,14 +344,22 @@ def main():
                     print("%-48s %-9s %-4s %9.1f us" % (
                         rows[-1][0], size, fmt, statistics.median(t["m"][1])),
                         file=sys.stderr)
+                if not wanted("boregrid redraw"):
+                    continue
                 r = measure_redraw(raw, fmt, w, h, ppms[0], a.frames, env)
                 rows.append(("boregrid redraw (scale changed, every 20th "
                              "frame)", size, fmt, r[0], r))
+                r = measure_paint(raw, fmt, w, h, ppms[0], a.frames, env)
+                rows.append(("boregrid redraw in the painter (CPU, scale "
+                             "changed every frame)", size, fmt) + r)
+                print("%-48s %-9s %-4s %9.1f us" % (
+                    rows[-1][0], size, fmt, statistics.median(r[1])),
+                    file=sys.stderr)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 
     lines = table(rows, a)
-    if libdir:
+    if libdir and not a.no_worker:
         lines += worker_table(os.path.join(libdir, "libboregrid.so"),
                               a.worker_repeats)
     text = "\n".join(lines) + "\n"

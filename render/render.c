@@ -23,6 +23,9 @@ bg_render_grid_state (double ppm, double grid_mm, double line_width,
   /* Lines wider than half the gap between them: a fill, not a grid. */
   if (s < 2.0 * line_width + 2.0)
     return BG_RENDER_GRID_FILL;
+  /* No frame size yet: only the spacing can be judged. */
+  if (width <= 0 || height <= 0)
+    return BG_RENDER_GRID_DRAWN;
   if ((double) width * height > BG_RENDER_MAX_PIXELS)
     return BG_RENDER_GRID_TOO_LARGE;
   /* The strips' pixels per frame pixel, both directions. */
