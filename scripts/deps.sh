@@ -12,6 +12,7 @@ BG_PACKAGES=(
   gstreamer1.0-tools gstreamer1.0-plugins-base gstreamer1.0-plugins-good
   gstreamer1.0-plugins-bad gstreamer1.0-plugins-ugly gstreamer1.0-libav
   gstreamer1.0-opencv gstreamer1.0-rtsp gir1.2-gst-rtsp-server-1.0
+  gstreamer1.0-x  # textoverlay (pango), the benchmark's comparison
   # tests, sample generator and scripts
   ffmpeg python3 python3-gi python3-gst-1.0 python3-opencv python3-numpy
   python3-skimage
