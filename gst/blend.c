@@ -398,6 +398,7 @@ static void
 block_spans (BgBlend * b, gint y0, gint y1)
 {
   GArray *spans = b->spans;
+  gboolean sorted = TRUE;
   guint i, j = 0;
 
   g_array_set_size (spans, 0);
@@ -411,11 +412,15 @@ block_spans (BgBlend * b, gint y0, gint y1)
     g_array_append_val (b->active, i);
     s.x0 = r->x & ~(b->bw - 1);
     s.x1 = MIN (b->info.width, (r->x + r->w + b->bw - 1) & ~(b->bw - 1));
+    if (spans->len && s.x0 < g_array_index (spans, Span, spans->len - 1).x0)
+      sorted = FALSE;
     g_array_append_val (spans, s);
   }
   if (spans->len < 2)
     return;
-  g_array_sort (spans, span_cmp);
+  /* The lines come left to right: sorted but where a row crosses one. */
+  if (!sorted)
+    g_array_sort (spans, span_cmp);
   for (i = 1; i < spans->len; i++) {
     Span *last = &g_array_index (spans, Span, j);
     Span *s = &g_array_index (spans, Span, i);
@@ -504,18 +509,18 @@ emit_padded (BgBlend * b, gint x, gint len, gboolean copy, gint n)
   emit (b, x, !copy && x + wide <= n ? wide : len, copy);
 }
 
-/* Appends to b->row_ops and b->row_data the ops of bytes [0, n) of the row
- * being planned, data offsets relative to the row's. */
+/* Appends to b->row_ops and b->row_data the ops of bytes [lo, hi) of the
+ * row being planned (of @n bytes), data offsets relative to the row's. */
 static void
-plan_row (BgBlend * b, gint n)
+plan_row (BgBlend * b, gint lo, gint hi, gint n)
 {
   const guint8 *kind = b->row_kind;
-  gint i = 0, j, x0 = -1, x1 = 0;
+  gint i = lo, j, x0 = -1, x1 = 0;
   gboolean group_copy = FALSE;
 
   g_array_set_size (b->row_ops, 0);
   g_byte_array_set_size (b->row_data, 0);
-  while (i < n) {
+  while (i < hi) {
     gboolean run_copy;
 
     if (!kind[i]) {
@@ -524,7 +529,7 @@ plan_row (BgBlend * b, gint n)
     }
     /* The run [i, j) of one kind; then it joins the group [x0, x1) or
      * starts one. */
-    for (j = i + 1; j < n && kind[j] == kind[i]; j++);
+    for (j = i + 1; j < hi && kind[j] == kind[i]; j++);
     run_copy = kind[i] == OP_COPY + 1;
     if (x0 >= 0 && i - x1 <= MERGE_GAP && j - x0 < G_MAXUINT16
         && !(run_copy && j - i > MERGE_COPY)
@@ -645,9 +650,16 @@ unpack_block (BgBlend * b, gint y0, gint n)
         const guint8 *covered = NULL;
         gint m = 0;
 
+        gint n_covered = 0;
+
         for (r = by; r < MIN (n, by + b->bh); r++)
-          for (x = bx; x < MIN (sp->x1, bx + b->bw); x++)
-            px[m++] = b->straight + (gsize) r *b->straight_stride + 4 * x;
+          for (x = bx; x < MIN (sp->x1, bx + b->bw); x++) {
+            px[m] = b->straight + (gsize) r *b->straight_stride + 4 * x;
+            n_covered += px[m++][0] != 0;
+          }
+        /* All covered or none: nothing to fill. */
+        if (n_covered == 0 || n_covered == m)
+          continue;
         for (k = 0; k < m && !covered; k++)
           if (px[k][0])
             covered = px[k];
@@ -757,7 +769,8 @@ plan_block (BgBlend * b, gint y0, gint n)
       const guint8 *crow = b->colour + b->block_info.offset[p] +
           (gsize) (row - r0) * b->block_info.stride[p];
 
-      memset (b->row_kind, 0, pl->n);
+      gint lo = G_MAXINT, hi = -1;
+
       for (c = 0; c < b->n_comps; c++) {
         gint ws = GST_VIDEO_FORMAT_INFO_W_SUB (finfo, c);
         gint ps = GST_VIDEO_FORMAT_INFO_PSTRIDE (finfo, c);
@@ -781,11 +794,20 @@ plan_block (BgBlend * b, gint y0, gint n)
             b->row_alpha[at] = a;
             b->row_target[at] = b->alpha_comp[c] ? 255 : crow[at];
             b->row_kind[at] = (a == 255 ? OP_COPY : OP_BLEND) + 1;
+            lo = MIN (lo, at);
+            hi = MAX (hi, at);
           }
         }
       }
-      plan_row (b, pl->n);
+      /* Nothing covered (a strip's padding): untouched. */
+      if (hi < 0) {
+        pl->row_n[row] = 0;
+        continue;
+      }
+      plan_row (b, lo, hi + 1, pl->n);
       add_row (b, pl, row);
+      /* row_kind is all 0 between rows. */
+      memset (b->row_kind + lo, 0, hi + 1 - lo);
     }
   }
 }

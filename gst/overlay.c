@@ -198,7 +198,8 @@ draw_lines (Picture * pic, int width, int height, double spacing)
 {
   const BgOverlayGrid *g = &pic->grid;
   BgGrid *grid = bg_render_grid_lines (spacing, width, height, &g->lens);
-  double pad = g->line_width / 2.0 + 1.5;
+  /* Antialiasing reaches into the pixel past each edge, no further. */
+  double pad = g->line_width / 2.0 + 1.0;
   int i, j;
 
   if (!grid)
