@@ -68,7 +68,10 @@ typedef struct
   gint rows;
   gint n;                       /* bytes of a row that hold samples */
   gint hs;                      /* vertical subsampling of the plane */
-  GHashTable *programs;         /* GBytes of a row's ops and data -> first op + 1 */
+  /* The last row added, its ops' data offsets relative to the row's. */
+  GArray *last_ops;
+  GByteArray *last_data;
+  guint32 last_first, last_n;
 } Plane;
 
 /* Columns [x0, x1) covered in a block of rows. */
@@ -218,8 +221,8 @@ bg_blend_new (const GstVideoInfo * info)
     pl->data = g_byte_array_new ();
     pl->row_first = g_new0 (guint32, pl->rows);
     pl->row_n = g_new0 (guint32, pl->rows);
-    pl->programs = g_hash_table_new_full (g_bytes_hash, g_bytes_equal,
-        (GDestroyNotify) g_bytes_unref, NULL);
+    pl->last_ops = g_array_new (FALSE, FALSE, sizeof (Op));
+    pl->last_data = g_byte_array_new ();
     for (c = 0; c < b->n_comps; c++)
       if ((gint) GST_VIDEO_FORMAT_INFO_PLANE (finfo, c) == p)
         pl->n = MAX (pl->n, (gint) GST_VIDEO_FORMAT_INFO_POFFSET (finfo, c) +
@@ -256,7 +259,8 @@ bg_blend_free (BgBlend * b)
     g_byte_array_unref (b->planes[c].data);
     g_free (b->planes[c].row_first);
     g_free (b->planes[c].row_n);
-    g_hash_table_unref (b->planes[c].programs);
+    g_array_unref (b->planes[c].last_ops);
+    g_byte_array_unref (b->planes[c].last_data);
   }
   g_free (b->row_alpha);
   g_free (b->row_target);
@@ -549,34 +553,33 @@ plan_row (BgBlend * b, gint lo, gint hi, gint n)
     emit_padded (b, x0, x1 - x0, group_copy, n);
 }
 
-/* Adds the planned row to @pl as @row, sharing an identical earlier row's
- * ops when there is one. */
+/* Adds the planned row to @pl as @row, sharing the ops of the last row
+ * added when they are the same (the rows of a horizontal line's edge, or
+ * of the first block below it; blocks that repeat the block above share
+ * its rows' ops already). */
 static void
 add_row (BgBlend * b, Plane * pl, gint row)
 {
-  GByteArray *key;
-  GBytes *bytes;
-  gpointer first;
   guint i;
 
   pl->row_n[row] = b->row_ops->len;
   pl->row_first[row] = 0;
   if (!b->row_ops->len)
     return;
-  key = g_byte_array_sized_new (b->row_ops->len * sizeof (Op) +
-      b->row_data->len);
-  g_byte_array_append (key, (const guint8 *) b->row_ops->data,
-      b->row_ops->len * sizeof (Op));
-  g_byte_array_append (key, b->row_data->data, b->row_data->len);
-  bytes = g_byte_array_free_to_bytes (key);
-  if (g_hash_table_lookup_extended (pl->programs, bytes, NULL, &first)) {
-    pl->row_first[row] = GPOINTER_TO_UINT (first) - 1;
-    g_bytes_unref (bytes);
+  if (pl->last_n == b->row_ops->len && pl->last_data->len == b->row_data->len
+      && !memcmp (pl->last_ops->data, b->row_ops->data,
+          b->row_ops->len * sizeof (Op))
+      && !memcmp (pl->last_data->data, b->row_data->data, b->row_data->len)) {
+    pl->row_first[row] = pl->last_first;
     return;
   }
   pl->row_first[row] = pl->ops->len;
-  g_hash_table_insert (pl->programs, bytes,
-      GUINT_TO_POINTER (pl->ops->len + 1));
+  pl->last_first = pl->ops->len;
+  pl->last_n = b->row_ops->len;
+  g_array_set_size (pl->last_ops, 0);
+  g_array_append_vals (pl->last_ops, b->row_ops->data, b->row_ops->len);
+  g_byte_array_set_size (pl->last_data, 0);
+  g_byte_array_append (pl->last_data, b->row_data->data, b->row_data->len);
   for (i = 0; i < b->row_ops->len; i++) {
     Op op = g_array_index (b->row_ops, Op, i);
 
@@ -854,7 +857,7 @@ bg_blend_set (BgBlend * b, GPtrArray * rects)
 
     g_array_set_size (pl->ops, 0);
     g_byte_array_set_size (pl->data, 0);
-    g_hash_table_remove_all (pl->programs);
+    pl->last_n = 0;
   }
   g_array_set_size (b->prev_spans, 0);
   g_array_set_size (b->prev_active, 0);
@@ -885,8 +888,6 @@ bg_blend_set (BgBlend * b, GPtrArray * rects)
     b->active = tmp;
   }
   rects_end (b);
-  for (p = 0; p < b->n_planes; p++)
-    g_hash_table_remove_all (b->planes[p].programs);
   GST_DEBUG ("planned %u rectangles: %d blocks of %d rows converted, %d "
       "reused, in %" G_GINT64_FORMAT " us", rects->len, planned, b->bh,
       reused, thread_cpu_us () - start);
