@@ -68,7 +68,10 @@ typedef struct
   gint rows;
   gint n;                       /* bytes of a row that hold samples */
   gint hs;                      /* vertical subsampling of the plane */
-  GHashTable *programs;         /* GBytes of a row's ops and data -> first op + 1 */
+  /* The last row added, its ops' data offsets relative to the row's. */
+  GArray *last_ops;
+  GByteArray *last_data;
+  guint32 last_first, last_n;
 } Plane;
 
 /* Columns [x0, x1) covered in a block of rows. */
@@ -218,8 +221,8 @@ bg_blend_new (const GstVideoInfo * info)
     pl->data = g_byte_array_new ();
     pl->row_first = g_new0 (guint32, pl->rows);
     pl->row_n = g_new0 (guint32, pl->rows);
-    pl->programs = g_hash_table_new_full (g_bytes_hash, g_bytes_equal,
-        (GDestroyNotify) g_bytes_unref, NULL);
+    pl->last_ops = g_array_new (FALSE, FALSE, sizeof (Op));
+    pl->last_data = g_byte_array_new ();
     for (c = 0; c < b->n_comps; c++)
       if ((gint) GST_VIDEO_FORMAT_INFO_PLANE (finfo, c) == p)
         pl->n = MAX (pl->n, (gint) GST_VIDEO_FORMAT_INFO_POFFSET (finfo, c) +
@@ -256,7 +259,8 @@ bg_blend_free (BgBlend * b)
     g_byte_array_unref (b->planes[c].data);
     g_free (b->planes[c].row_first);
     g_free (b->planes[c].row_n);
-    g_hash_table_unref (b->planes[c].programs);
+    g_array_unref (b->planes[c].last_ops);
+    g_byte_array_unref (b->planes[c].last_data);
   }
   g_free (b->row_alpha);
   g_free (b->row_target);
@@ -398,6 +402,7 @@ static void
 block_spans (BgBlend * b, gint y0, gint y1)
 {
   GArray *spans = b->spans;
+  gboolean sorted = TRUE;
   guint i, j = 0;
 
   g_array_set_size (spans, 0);
@@ -411,11 +416,15 @@ block_spans (BgBlend * b, gint y0, gint y1)
     g_array_append_val (b->active, i);
     s.x0 = r->x & ~(b->bw - 1);
     s.x1 = MIN (b->info.width, (r->x + r->w + b->bw - 1) & ~(b->bw - 1));
+    if (spans->len && s.x0 < g_array_index (spans, Span, spans->len - 1).x0)
+      sorted = FALSE;
     g_array_append_val (spans, s);
   }
   if (spans->len < 2)
     return;
-  g_array_sort (spans, span_cmp);
+  /* The lines come left to right: sorted but where a row crosses one. */
+  if (!sorted)
+    g_array_sort (spans, span_cmp);
   for (i = 1; i < spans->len; i++) {
     Span *last = &g_array_index (spans, Span, j);
     Span *s = &g_array_index (spans, Span, i);
@@ -504,18 +513,18 @@ emit_padded (BgBlend * b, gint x, gint len, gboolean copy, gint n)
   emit (b, x, !copy && x + wide <= n ? wide : len, copy);
 }
 
-/* Appends to b->row_ops and b->row_data the ops of bytes [0, n) of the row
- * being planned, data offsets relative to the row's. */
+/* Appends to b->row_ops and b->row_data the ops of bytes [lo, hi) of the
+ * row being planned (of @n bytes), data offsets relative to the row's. */
 static void
-plan_row (BgBlend * b, gint n)
+plan_row (BgBlend * b, gint lo, gint hi, gint n)
 {
   const guint8 *kind = b->row_kind;
-  gint i = 0, j, x0 = -1, x1 = 0;
+  gint i = lo, j, x0 = -1, x1 = 0;
   gboolean group_copy = FALSE;
 
   g_array_set_size (b->row_ops, 0);
   g_byte_array_set_size (b->row_data, 0);
-  while (i < n) {
+  while (i < hi) {
     gboolean run_copy;
 
     if (!kind[i]) {
@@ -524,7 +533,7 @@ plan_row (BgBlend * b, gint n)
     }
     /* The run [i, j) of one kind; then it joins the group [x0, x1) or
      * starts one. */
-    for (j = i + 1; j < n && kind[j] == kind[i]; j++);
+    for (j = i + 1; j < hi && kind[j] == kind[i]; j++);
     run_copy = kind[i] == OP_COPY + 1;
     if (x0 >= 0 && i - x1 <= MERGE_GAP && j - x0 < G_MAXUINT16
         && !(run_copy && j - i > MERGE_COPY)
@@ -544,33 +553,33 @@ plan_row (BgBlend * b, gint n)
     emit_padded (b, x0, x1 - x0, group_copy, n);
 }
 
-/* Adds the planned row to @pl as @row, sharing an identical earlier row's
- * ops when there is one. */
+/* Adds the planned row to @pl as @row, sharing the ops of the last row
+ * added when they are the same (the rows of a horizontal line's edge, or
+ * of the first block below it; blocks that repeat the block above share
+ * its rows' ops already). */
 static void
 add_row (BgBlend * b, Plane * pl, gint row)
 {
-  GByteArray *key;
-  GBytes *bytes;
-  gpointer first;
   guint i;
 
   pl->row_n[row] = b->row_ops->len;
   pl->row_first[row] = 0;
   if (!b->row_ops->len)
     return;
-  key = g_byte_array_sized_new (b->row_ops->len * sizeof (Op) +
-      b->row_data->len);
-  g_byte_array_append (key, (const guint8 *) b->row_ops->data,
-      b->row_ops->len * sizeof (Op));
-  g_byte_array_append (key, b->row_data->data, b->row_data->len);
-  bytes = g_byte_array_free_to_bytes (key);
-  if (g_hash_table_lookup_extended (pl->programs, bytes, NULL, &first)) {
-    pl->row_first[row] = GPOINTER_TO_UINT (first) - 1;
-    g_bytes_unref (bytes);
+  if (pl->last_n == b->row_ops->len && pl->last_data->len == b->row_data->len
+      && !memcmp (pl->last_ops->data, b->row_ops->data,
+          b->row_ops->len * sizeof (Op))
+      && !memcmp (pl->last_data->data, b->row_data->data, b->row_data->len)) {
+    pl->row_first[row] = pl->last_first;
     return;
   }
   pl->row_first[row] = pl->ops->len;
-  g_hash_table_insert (pl->programs, bytes, GUINT_TO_POINTER (pl->ops->len + 1));
+  pl->last_first = pl->ops->len;
+  pl->last_n = b->row_ops->len;
+  g_array_set_size (pl->last_ops, 0);
+  g_array_append_vals (pl->last_ops, b->row_ops->data, b->row_ops->len);
+  g_byte_array_set_size (pl->last_data, 0);
+  g_byte_array_append (pl->last_data, b->row_data->data, b->row_data->len);
   for (i = 0; i < b->row_ops->len; i++) {
     Op op = g_array_index (b->row_ops, Op, i);
 
@@ -644,9 +653,16 @@ unpack_block (BgBlend * b, gint y0, gint n)
         const guint8 *covered = NULL;
         gint m = 0;
 
+        gint n_covered = 0;
+
         for (r = by; r < MIN (n, by + b->bh); r++)
-          for (x = bx; x < MIN (sp->x1, bx + b->bw); x++)
-            px[m++] = b->straight + (gsize) r * b->straight_stride + 4 * x;
+          for (x = bx; x < MIN (sp->x1, bx + b->bw); x++) {
+            px[m] = b->straight + (gsize) r *b->straight_stride + 4 * x;
+            n_covered += px[m++][0] != 0;
+          }
+        /* All covered or none: nothing to fill. */
+        if (n_covered == 0 || n_covered == m)
+          continue;
         for (k = 0; k < m && !covered; k++)
           if (px[k][0])
             covered = px[k];
@@ -756,7 +772,8 @@ plan_block (BgBlend * b, gint y0, gint n)
       const guint8 *crow = b->colour + b->block_info.offset[p] +
           (gsize) (row - r0) * b->block_info.stride[p];
 
-      memset (b->row_kind, 0, pl->n);
+      gint lo = G_MAXINT, hi = -1;
+
       for (c = 0; c < b->n_comps; c++) {
         gint ws = GST_VIDEO_FORMAT_INFO_W_SUB (finfo, c);
         gint ps = GST_VIDEO_FORMAT_INFO_PSTRIDE (finfo, c);
@@ -780,11 +797,20 @@ plan_block (BgBlend * b, gint y0, gint n)
             b->row_alpha[at] = a;
             b->row_target[at] = b->alpha_comp[c] ? 255 : crow[at];
             b->row_kind[at] = (a == 255 ? OP_COPY : OP_BLEND) + 1;
+            lo = MIN (lo, at);
+            hi = MAX (hi, at);
           }
         }
       }
-      plan_row (b, pl->n);
+      /* Nothing covered (a strip's padding): untouched. */
+      if (hi < 0) {
+        pl->row_n[row] = 0;
+        continue;
+      }
+      plan_row (b, lo, hi + 1, pl->n);
       add_row (b, pl, row);
+      /* row_kind is all 0 between rows. */
+      memset (b->row_kind + lo, 0, hi + 1 - lo);
     }
   }
 }
@@ -831,7 +857,7 @@ bg_blend_set (BgBlend * b, GPtrArray * rects)
 
     g_array_set_size (pl->ops, 0);
     g_byte_array_set_size (pl->data, 0);
-    g_hash_table_remove_all (pl->programs);
+    pl->last_n = 0;
   }
   g_array_set_size (b->prev_spans, 0);
   g_array_set_size (b->prev_active, 0);
@@ -862,8 +888,6 @@ bg_blend_set (BgBlend * b, GPtrArray * rects)
     b->active = tmp;
   }
   rects_end (b);
-  for (p = 0; p < b->n_planes; p++)
-    g_hash_table_remove_all (b->planes[p].programs);
   GST_DEBUG ("planned %u rectangles: %d blocks of %d rows converted, %d "
       "reused, in %" G_GINT64_FORMAT " us", rects->len, planned, b->bh,
       reused, thread_cpu_us () - start);

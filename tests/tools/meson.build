@@ -21,3 +21,9 @@ test('tool-calibrate', python3,
   args : [files('test-calibrate.py'), boregrid_calibrate,
     '/usr/share/doc/opencv-doc/examples/data'],
   suite : 'tools', timeout : 600)
+# --overlay draws with the element's renderer: the legend says when the
+# grid is not drawn (issue 14.9), and the grid is drawn otherwise.
+test('tool-overlay', python3,
+  args : [files('test-overlay.py'), boregrid_measure,
+    meson.project_source_root() / 'data' / 'sample'],
+  suite : 'tools', timeout : 120)
