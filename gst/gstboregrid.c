@@ -13,10 +13,12 @@
  * is set by hand, or comes from a travel estimate: set
  * #GstBoregrid:travel-m to the scope's insertion position (metres, any
  * origin, increasing toward the object) as the inspector pushes it, from a
- * script or with a #GstController curve. Each change closes the current
- * station; once the new station has settled (#GstBoregrid:settle-frames
- * frames, combined by median), the distance is estimated over all stations
- * beside the streaming thread and the result posted. With a known focal
+ * script or with a #GstController curve. Each change opens a new position;
+ * once it has settled (#GstBoregrid:settle-frames frames, combined by
+ * median) it is a station, and the distance is estimated over all
+ * stations beside the streaming thread and the result posted. A position
+ * left before it settled is a passing one (continuous travel): measured
+ * by tracking, not as a station. With a known focal
  * length (#GstBoregrid:focal-px, or #GstBoregrid:calibration-file) the
  * scale is f / d; with a reference of known size
  * (#GstBoregrid:reference-mm) in view, the first estimate calibrates the
@@ -36,8 +38,25 @@
  * covers) and, with #GstBoregrid:show-reference, detects the reference on
  * a downscaled luma plane to outline it; set it to %FALSE for the overlay
  * alone. The travel estimate runs in a worker thread: the streaming thread
- * never waits for it, and drops a station with a warning when it is behind.
- * At EOS the station in progress is committed (with the frames it has) and
+ * never waits for it. No station is dropped: when the worker is behind,
+ * the stations that wait (one frame each) are taken into its next
+ * estimate together, so one message may cover several new stations
+ * (`stations` counts them all). Stopping (to READY or NULL) or flushing
+ * never waits for a running estimate: it is cancelled, or abandoned and
+ * its result discarded.
+ *
+ * Between stations, each frame's image scale is tracked against a
+ * keyframe (on the small luma plane; a similarity at least, so roll and
+ * shift do not read as scale), and #GstBoregrid:ppm and
+ * #GstBoregrid:distance-m follow every frame: ppm(t) = ppm at the last
+ * station x s(t), distance(t) = distance there / s(t), with the grid and
+ * legend redrawn when the grid's outermost line would move by half a pixel
+ * or more. When travel-m changes from frame to frame, every frame is a
+ * measurement: the distance is also fitted continuously over (position,
+ * tracked scale), and posted at most every #GstBoregrid:message-interval
+ * ms. A frame the tracker cannot align holds the scale (the legend says
+ * so) until a frame aligns again or a station re-anchors it.
+ * At EOS the position in progress is committed (with the frames it has) and
  * EOS is held back until the worker has posted the estimates still due (at
  * most 30 s; a flush or a state change to READY ends the wait), so that an
  * application that stops at EOS gets the last `boregrid-distance` message.
@@ -48,8 +67,10 @@
  *
  * ## Messages
  *
- * After each travel estimate (when #GstBoregrid:post-messages is %TRUE),
- * an element message named `boregrid-distance` with these fields:
+ * After each station estimate, during continuous travel (at most every
+ * #GstBoregrid:message-interval ms of stream time, and always at EOS) and
+ * when tracking is lost (when #GstBoregrid:post-messages is %TRUE), an
+ * element message named `boregrid-distance` with these fields:
  *
  * * `timestamp` (#GstClockTime): buffer timestamp of the frame that
  *   completed the last station.
@@ -61,21 +82,31 @@
  * * `uncertainty-m` (#gdouble): its 1-sigma uncertainty, metres.
  * * `travel-m` (#gdouble): travel between the first and the last station
  *   used, metres.
- * * `stations` (#gint): number of stations used.
+ * * `stations` (#gint): number of stations used (0 for a continuous or
+ *   tracking message).
+ * * `samples` (#gint): continuous messages only: the frames (position,
+ *   tracked scale) the fit used.
  * * `ppm` (#gdouble): pixels per millimetre at the object plane at the
  *   last station, 0 when unknown (no focal length and no reference).
  * * `focal-px` (#gdouble): focal length in pixels, given or calibrated
  *   from the reference, 0 when unknown.
  * * `object-mm` (#gdouble): real long side of the detected reference in
  *   millimetres; present only when known.
- * * `method` (#gchararray): the estimator used: "contour" or "features".
+ * * `method` (#gchararray): the estimator used: "contour" or "features"
+ *   for a station estimate, "tracking" for a continuous one.
  * * `reason` (#gchararray): present when not valid: "not-found" (no
  *   reference or detail seen), "no-change" (no size change beyond the
  *   noise), "direction" (the size change contradicts the travel),
- *   "no-travel", "too-few" or "invalid".
+ *   "no-travel", "too-few", "invalid", or "tracking-lost" (this frame
+ *   could not be aligned: the scale in use is held).
  * * `short-travel` (#gboolean): %TRUE when the travel is too short for the
  *   distance: the 1-sigma uncertainty exceeds 1 % of it (each pixel of
  *   error is amplified by d/m - 1); push the scope further.
+ * * `scale-source` (#gchararray): where the scale in the message comes
+ *   from: "station" (a station estimate), "tracked" (a station's scale
+ *   carried by tracking, or the continuous fit) or "manual" (#GstBoregrid:ppm
+ *   set by hand; held, not tracked).
+ * * `tracking` (#gboolean): whether the tracker held the last frame.
  *
  * ## Example launch line
  * |[
@@ -100,8 +131,8 @@ GST_DEBUG_CATEGORY (gst_boregrid_debug);
 #define DEFAULT_LINE_COLOR 0xffffff00   /* opaque yellow */
 #define DEFAULT_LINE_WIDTH 2.0
 #define DEFAULT_SETTLE_FRAMES 5
-/* Stations that may wait for the worker before new ones are dropped. */
-#define MAX_QUEUED_STATIONS 2
+/* Continuous-travel messages at most this often (ms of stream time). */
+#define DEFAULT_MESSAGE_INTERVAL 500
 /* At EOS, how long to wait for the worker's last estimates. */
 #define DRAIN_TIMEOUT_S 30
 /* Per-frame detection, for the outline, on a plane downscaled to this. */
@@ -125,6 +156,7 @@ enum
   PROP_POST_MESSAGES,
   PROP_SETTLE_FRAMES,
   PROP_CALIBRATION_FILE,
+  PROP_MESSAGE_INTERVAL,
 };
 
 #define FORMATS "{ I420, YV12, NV12, NV21, YUY2, UYVY, GRAY8, BGRx, RGBx, " \
@@ -171,9 +203,11 @@ gst_boregrid_method_get_type (void)
 typedef struct
 {
   BgOverlayGrid grid;
-  BgEstimatorSettings settings;
+  BgLiveSettings settings;
   gdouble travel_m;
   gboolean show_reference;
+  guint message_interval;
+  gboolean post_messages;
 } Snapshot;
 
 static void
@@ -189,19 +223,24 @@ snapshot (GstBoregrid * self, Snapshot * s)
   s->grid.distance_m = self->distance_m;
   s->grid.uncertainty_m = self->uncertainty_m;
   s->grid.short_travel = self->short_travel;
+  s->grid.held = FALSE;
   s->settings.method = self->method;
   s->settings.focal_px = self->focal_px;
   s->settings.reference_mm = self->reference_mm;
   s->travel_m = self->travel_m;
   s->show_reference = self->show_reference;
+  s->message_interval = self->message_interval;
+  s->post_messages = self->post_messages;
   GST_OBJECT_UNLOCK (self);
 }
 
 /* Worker thread: apply the estimate under the lock, post and notify after. */
 static void
-on_estimate (const BgEstimate * est, const BgFrameTimes * t, gpointer data)
+on_estimate (const BgEstimate * est, const BgLiveStation * station,
+    gpointer data)
 {
   GstBoregrid *self = data;
+  const BgFrameTimes *t = &station->times;
   GstStructure *s = NULL;
   gboolean ppm_changed = FALSE, distance_changed = FALSE, focal_changed = FALSE;
 
@@ -221,6 +260,15 @@ on_estimate (const BgEstimate * est, const BgFrameTimes * t, gpointer data)
       self->focal_px = est->focal_px;
       focal_changed = TRUE;
     }
+    /* Frames after that station follow it by its tracked scale. */
+    self->anchor_set = TRUE;
+    self->anchor_epoch = station->epoch;
+    self->anchor_scale = station->scale;
+    self->anchor_ppm = est->ppm;
+    self->anchor_distance_m = est->distance_m;
+    self->anchor_uncertainty_m = est->uncertainty_m;
+    self->manual_ppm = FALSE;
+    self->scale_source = "station";
   }
   if (self->post_messages) {
     s = gst_structure_new ("boregrid-distance",
@@ -235,7 +283,9 @@ on_estimate (const BgEstimate * est, const BgFrameTimes * t, gpointer data)
         "ppm", G_TYPE_DOUBLE, est->valid ? est->ppm : 0.0,
         "focal-px", G_TYPE_DOUBLE, est->focal_px,
         "method", G_TYPE_STRING, bg_method_nick (est->method),
-        "short-travel", G_TYPE_BOOLEAN, est->short_travel, NULL);
+        "short-travel", G_TYPE_BOOLEAN, est->short_travel,
+        "scale-source", G_TYPE_STRING, est->valid ? "station" :
+        self->scale_source, "tracking", G_TYPE_BOOLEAN, self->tracking, NULL);
     if (est->valid && est->object_mm > 0)
       gst_structure_set (s, "object-mm", G_TYPE_DOUBLE, est->object_mm, NULL);
     if (!est->valid)
@@ -259,36 +309,6 @@ on_estimate (const BgEstimate * est, const BgFrameTimes * t, gpointer data)
   if (s)
     gst_element_post_message (GST_ELEMENT (self),
         gst_message_new_element (GST_OBJECT (self), s));
-}
-
-/* Worker thread (or the caller of reset/free): a committed station is
- * done, its message (if any) posted. */
-static void
-on_station_done (gpointer data)
-{
-  GstBoregrid *self = data;
-
-  GST_OBJECT_LOCK (self);
-  if (self->queued_stations > 0)
-    self->queued_stations--;
-  g_cond_broadcast (&self->drain_cond);
-  GST_OBJECT_UNLOCK (self);
-}
-
-/* Hands the station being built to the worker, counted for the drain at
- * EOS (counted first: the worker may be done with it at once). */
-static void
-commit_station (GstBoregrid * self, const BgEstimatorSettings * settings,
-    const BgFrameTimes * times)
-{
-  GST_OBJECT_LOCK (self);
-  self->queued_stations++;
-  GST_OBJECT_UNLOCK (self);
-  if (!bg_estimator_commit (self->estimator, settings, times)) {
-    GST_OBJECT_LOCK (self);
-    self->queued_stations--;
-    GST_OBJECT_UNLOCK (self);
-  }
 }
 
 /* Loads @path and applies it whole, or warns and applies nothing. */
@@ -339,6 +359,9 @@ gst_boregrid_set_property (GObject * object, guint prop_id,
       break;
     case PROP_PPM:
       self->ppm = g_value_get_double (value);
+      /* Held as set (not tracked) until the next estimate. */
+      self->manual_ppm = TRUE;
+      self->scale_source = "manual";
       break;
     case PROP_TRAVEL_M:
       self->travel_m = g_value_get_double (value);
@@ -369,6 +392,9 @@ gst_boregrid_set_property (GObject * object, guint prop_id,
       break;
     case PROP_SETTLE_FRAMES:
       self->settle_frames = g_value_get_uint (value);
+      break;
+    case PROP_MESSAGE_INTERVAL:
+      self->message_interval = g_value_get_uint (value);
       break;
     case PROP_CALIBRATION_FILE:
       g_free (self->calibration_file);
@@ -450,6 +476,9 @@ gst_boregrid_get_property (GObject * object, guint prop_id, GValue * value,
     case PROP_CALIBRATION_FILE:
       g_value_set_string (value, self->calibration_file);
       break;
+    case PROP_MESSAGE_INTERVAL:
+      g_value_set_uint (value, self->message_interval);
+      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -523,7 +552,26 @@ static void
 reset_station (GstBoregrid * self)
 {
   self->have_station = FALSE;
-  self->station_closed = FALSE;
+  self->tracked_before = FALSE;
+  self->last_message = GST_CLOCK_TIME_NONE;
+  GST_OBJECT_LOCK (self);
+  self->anchor_set = FALSE;
+  self->tracking = FALSE;
+  GST_OBJECT_UNLOCK (self);
+}
+
+/* Swaps the live measurement under the lock (change_state reads it to end
+ * a drain); the old one is freed without waiting for its estimate. */
+static void
+replace_live (GstBoregrid * self, BgLive * live)
+{
+  BgLive *old;
+
+  GST_OBJECT_LOCK (self);
+  old = self->live;
+  self->live = live;
+  GST_OBJECT_UNLOCK (self);
+  bg_live_free (old);
 }
 
 static gboolean
@@ -537,7 +585,7 @@ gst_boregrid_set_info (GstVideoFilter * filter, GstCaps * incaps,
   gint height = GST_VIDEO_INFO_HEIGHT (in_info);
   gboolean resized;
   gchar *calibration = NULL;
-  BgEstimatorSettings settings;
+  BgLiveSettings settings;
   guint settle;
 
   g_clear_pointer (&self->convert, gst_video_converter_free);
@@ -583,7 +631,8 @@ gst_boregrid_set_info (GstVideoFilter * filter, GstCaps * incaps,
   }
 
   bg_overlay_set_info (self->overlay, out_info);
-  if (resized || !self->estimator) {
+  if (resized || !self->live) {
+    BgLive *live;
     Snapshot s;
 
     snapshot (self, &s);
@@ -592,11 +641,10 @@ gst_boregrid_set_info (GstVideoFilter * filter, GstCaps * incaps,
     settle = self->settle_frames;
     GST_OBJECT_UNLOCK (self);
     /* A new size is a new session: the stations cannot be compared. */
-    g_clear_pointer (&self->estimator, bg_estimator_free);
-    self->estimator = bg_estimator_new (&settings, width, height, settle,
-        MAX_QUEUED_STATIONS, on_estimate, on_station_done, self);
-    self->station_frames = settle;
-    if (!self->estimator) {
+    replace_live (self, NULL);
+    live = bg_live_new (&settings, width, height, settle, on_estimate, self);
+    replace_live (self, live);
+    if (!live) {
       GST_ELEMENT_ERROR (self, LIBRARY, INIT,
           ("Cannot start a measurement session"), (NULL));
       return FALSE;
@@ -622,7 +670,7 @@ gst_boregrid_stop (GstBaseTransform * trans)
 {
   GstBoregrid *self = GST_BOREGRID (trans);
 
-  g_clear_pointer (&self->estimator, bg_estimator_free);
+  replace_live (self, NULL);
   g_clear_pointer (&self->convert, gst_video_converter_free);
   bg_luma_clear (&self->luma);
   bg_overlay_set_info (self->overlay, NULL);
@@ -639,41 +687,30 @@ static void
 set_flushing (GstBoregrid * self, gboolean flushing)
 {
   GST_OBJECT_LOCK (self);
-  self->flushing = flushing;
-  g_cond_broadcast (&self->drain_cond);
+  if (self->live)
+    bg_live_set_flushing (self->live, flushing);
   GST_OBJECT_UNLOCK (self);
 }
 
-/* At EOS: the station in progress is committed, and EOS waits (bounded)
+static void post_continuous (GstBoregrid * self, const BgFrameTimes * times,
+    gboolean at_eos);
+
+/* At EOS: the position in progress is committed, and EOS waits (bounded)
  * for the worker to post the estimates still due, so that an application
- * that stops at EOS gets them. A flush or a stop ends the wait: it holds
- * the object lock only inside the wait, never against a flush. */
+ * that stops at EOS gets them. A flush or a stop ends the wait. */
 static void
 drain (GstBoregrid * self)
 {
-  gint64 end = g_get_monotonic_time () + DRAIN_TIMEOUT_S * G_TIME_SPAN_SECOND;
-  gboolean timed_out = FALSE;
   guint left;
 
-  if (!self->estimator)
+  if (!self->live)
     return;
-  if (self->have_station && !self->station_closed) {
-    GST_DEBUG_OBJECT (self, "EOS: committing the station at %.4f m (%u "
-        "frames)", self->station_m, bg_estimator_n_frames (self->estimator));
-    commit_station (self, &self->last_settings, &self->last_times);
-    self->station_closed = TRUE;
-  }
-  GST_OBJECT_LOCK (self);
-  while (self->queued_stations > 0 && !self->flushing && !timed_out)
-    timed_out = !g_cond_wait_until (&self->drain_cond,
-        GST_OBJECT_GET_LOCK (self), end);
-  left = self->queued_stations;
-  GST_OBJECT_UNLOCK (self);
-  if (left > 0 && timed_out)
-    GST_WARNING_OBJECT (self, "EOS: %u stations still being estimated after "
-        "%d s; forwarding EOS without them", left, DRAIN_TIMEOUT_S);
-  else if (left > 0)
-    GST_DEBUG_OBJECT (self, "EOS: flushing, %u stations not waited for", left);
+  post_continuous (self, NULL, TRUE);
+  left = bg_live_drain (self->live, DRAIN_TIMEOUT_S * G_TIME_SPAN_SECOND);
+  if (left > 0)
+    GST_WARNING_OBJECT (self, "EOS: %u stations not estimated (flushing, "
+        "or still running after %d s); forwarding EOS without them", left,
+        DRAIN_TIMEOUT_S);
 }
 
 static gboolean
@@ -688,8 +725,8 @@ gst_boregrid_sink_event (GstBaseTransform * trans, GstEvent * event)
     case GST_EVENT_FLUSH_STOP:
       /* The frames come from elsewhere now: start a new session. */
       set_flushing (self, FALSE);
-      if (self->estimator)
-        bg_estimator_reset (self->estimator);
+      if (self->live)
+        bg_live_reset (self->live);
       reset_station (self);
       break;
     case GST_EVENT_EOS:
@@ -748,43 +785,206 @@ downstream_takes_meta (GstBoregrid * self)
   return takes;
 }
 
-/* Stations: a travel change closes the current one and opens a new one,
- * whose first settle-frames frames go to the worker. */
+/* Stations: a travel change opens a new position, whose first
+ * settle-frames frames make a station for the worker. */
 static void
 track_station (GstBoregrid * self, const Snapshot * s,
     const GstVideoFrame * src, const BgFrameTimes * times, BgPlane * plane,
     gboolean * have_plane)
 {
-  BgEstimator *est = self->estimator;
-
   if (!self->have_station || s->travel_m != self->station_m) {
-    if (self->have_station && !self->station_closed)
-      commit_station (self, &self->last_settings, &self->last_times);
-    bg_estimator_begin (est, s->travel_m);
+    bg_live_begin (self->live, s->travel_m);
     self->have_station = TRUE;
     self->station_m = s->travel_m;
-    self->station_closed = FALSE;
-    GST_DEBUG_OBJECT (self, "station at %.4f m", s->travel_m);
+    GST_DEBUG_OBJECT (self, "position %.4f m", s->travel_m);
   }
-  if (self->station_closed)
+  if (!bg_live_wants_frames (self->live))
     return;
-
   if (!*have_plane)
     *have_plane = bg_luma_get (&self->luma, src, plane);
-  if (!*have_plane || !bg_estimator_add (est, plane)) {
-    GST_ELEMENT_WARNING (self, STREAM, FAILED,
-        ("Station at %.4f m dropped: the estimator is still busy with "
-            "earlier stations", s->travel_m), (NULL));
-    bg_estimator_discard (est);
-    self->station_closed = TRUE;
+  if (*have_plane && bg_live_add (self->live, plane, &s->settings, times))
+    GST_DEBUG_OBJECT (self, "station at %.4f m committed", s->travel_m);
+  self->last_settings = s->settings;
+}
+
+/* A continuous-travel message (scale-source "tracked") from the approach
+ * fit: at most every message-interval ms of stream time, and always at EOS
+ * (@times NULL: the last frame's). */
+static void
+post_continuous (GstBoregrid * self, const BgFrameTimes * times,
+    gboolean at_eos)
+{
+  const BgFrameTimes *last = &self->last_frame;
+  double d = 0, sigma = 0, travel = 0, ppm, focal;
+  int samples = 0;
+  guint interval;
+  gboolean post, tracking;
+  BgStatus status;
+  GstStructure *st;
+
+  if (times)
+    self->last_frame = *times;
+  status = bg_live_approach (self->live, &d, &sigma, &travel, &samples);
+  if (status != BG_OK || travel <= 0)
+    return;
+  GST_OBJECT_LOCK (self);
+  interval = self->message_interval;
+  post = self->post_messages;
+  ppm = self->ppm;
+  focal = self->focal_px;
+  tracking = self->tracking;
+  GST_OBJECT_UNLOCK (self);
+  if (!post)
+    return;
+  if (!at_eos && GST_CLOCK_TIME_IS_VALID (self->last_message)
+      && GST_CLOCK_TIME_IS_VALID (last->stream_time)
+      && last->stream_time < self->last_message + interval * GST_MSECOND)
+    return;
+  self->last_message = last->stream_time;
+  st = gst_structure_new ("boregrid-distance",
+      "timestamp", G_TYPE_UINT64, last->timestamp,
+      "stream-time", G_TYPE_UINT64, last->stream_time,
+      "running-time", G_TYPE_UINT64, last->running_time,
+      "valid", G_TYPE_BOOLEAN, TRUE,
+      "distance-m", G_TYPE_DOUBLE, d,
+      "uncertainty-m", G_TYPE_DOUBLE, sigma,
+      "travel-m", G_TYPE_DOUBLE, travel,
+      "stations", G_TYPE_INT, 0,
+      "samples", G_TYPE_INT, samples,
+      "ppm", G_TYPE_DOUBLE, ppm,
+      "focal-px", G_TYPE_DOUBLE, focal,
+      "method", G_TYPE_STRING, "tracking",
+      "short-travel", G_TYPE_BOOLEAN, sigma > 0.01 * d,
+      "scale-source", G_TYPE_STRING, "tracked",
+      "tracking", G_TYPE_BOOLEAN, tracking, NULL);
+  gst_element_post_message (GST_ELEMENT (self),
+      gst_message_new_element (GST_OBJECT (self), st));
+}
+
+/* The tracker lost this frame: say so once, when it happens. */
+static void
+post_tracking_lost (GstBoregrid * self, const BgFrameTimes * t)
+{
+  GstStructure *st;
+  gdouble ppm, focal;
+  gboolean post;
+
+  GST_OBJECT_LOCK (self);
+  post = self->post_messages;
+  ppm = self->ppm;
+  focal = self->focal_px;
+  GST_OBJECT_UNLOCK (self);
+  GST_INFO_OBJECT (self, "tracking lost: the scale is held");
+  if (!post)
+    return;
+  st = gst_structure_new ("boregrid-distance",
+      "timestamp", G_TYPE_UINT64, t->timestamp,
+      "stream-time", G_TYPE_UINT64, t->stream_time,
+      "running-time", G_TYPE_UINT64, t->running_time,
+      "valid", G_TYPE_BOOLEAN, FALSE,
+      "distance-m", G_TYPE_DOUBLE, 0.0,
+      "uncertainty-m", G_TYPE_DOUBLE, 0.0,
+      "travel-m", G_TYPE_DOUBLE, 0.0,
+      "stations", G_TYPE_INT, 0,
+      "ppm", G_TYPE_DOUBLE, ppm,
+      "focal-px", G_TYPE_DOUBLE, focal,
+      "method", G_TYPE_STRING, "tracking",
+      "short-travel", G_TYPE_BOOLEAN, FALSE,
+      "reason", G_TYPE_STRING, "tracking-lost",
+      "scale-source", G_TYPE_STRING, "tracked",
+      "tracking", G_TYPE_BOOLEAN, FALSE, NULL);
+  gst_element_post_message (GST_ELEMENT (self),
+      gst_message_new_element (GST_OBJECT (self), st));
+}
+
+/* The scale of this frame: the last station's times the tracked change
+ * since it (ppm(t) = ppm_station s(t), d(t) = d_station / s(t)), or, with
+ * no station in this chain, the continuous-approach fit (ppm = f / d).
+ * A hand-set ppm is held as set. */
+static void
+follow_scale (GstBoregrid * self, const BgLiveTrack * tr)
+{
+  double d = 0, sigma = 0, travel = 0;
+  int samples = 0;
+  gboolean approach;
+
+  approach = bg_live_approach (self->live, &d, &sigma, &travel,
+      &samples) == BG_OK && d > 0;
+  GST_OBJECT_LOCK (self);
+  self->tracking = tr->locked;
+  if (self->manual_ppm || !tr->locked) {
+    GST_OBJECT_UNLOCK (self);
     return;
   }
-  self->last_times = *times;
-  self->last_settings = s->settings;
-  if (bg_estimator_n_frames (est) >= self->station_frames) {
-    commit_station (self, &s->settings, times);
-    self->station_closed = TRUE;
+  if (self->anchor_set && self->anchor_epoch == tr->epoch
+      && self->anchor_scale > 0) {
+    double r = tr->scale / self->anchor_scale;
+
+    if (self->anchor_ppm > 0)
+      self->ppm = self->anchor_ppm * r;
+    self->distance_m = self->anchor_distance_m / r;
+    self->uncertainty_m = self->anchor_uncertainty_m / r;
+    self->scale_source = r == 1.0 ? "station" : "tracked";
+  } else if (approach) {
+    self->distance_m = d;
+    self->uncertainty_m = sigma;
+    self->short_travel = sigma > 0.01 * d;
+    if (self->focal_px > 0)
+      self->ppm = self->focal_px / (d * 1000.0);
+    self->scale_source = "tracked";
   }
+  GST_OBJECT_UNLOCK (self);
+}
+
+/* Per frame, on the small luma plane: the scale follows the scope. */
+static void
+track_scale (GstBoregrid * self, const Snapshot * s, const BgPlane * small,
+    const BgFrameTimes * times, Snapshot * out)
+{
+  BgLiveTrack tr;
+  gboolean moved = self->tracked_before && s->travel_m != self->last_travel_m;
+
+  bg_live_track (self->live, small, s->travel_m, &tr);
+  if (tr.epoch == 0)
+    return;
+  if (!tr.locked && self->tracked_before)
+    post_tracking_lost (self, times);
+  self->tracked_before = tr.locked;
+  self->last_travel_m = s->travel_m;
+  follow_scale (self, &tr);
+  if (tr.locked && moved)
+    post_continuous (self, times, FALSE);
+
+  /* What this frame draws. */
+  GST_OBJECT_LOCK (self);
+  out->grid.ppm = self->ppm;
+  out->grid.distance_m = self->distance_m;
+  out->grid.uncertainty_m = self->uncertainty_m;
+  out->grid.short_travel = self->short_travel;
+  out->grid.held = !tr.locked;
+  GST_OBJECT_UNLOCK (self);
+}
+
+/* A redraw only when it shows: the grid's outermost line, at most half
+ * the long side from the centre, moves by R |s - 1| px for a scale change
+ * s; under half a pixel the picture drawn stays. */
+static void
+throttle_redraw (GstBoregrid * self, BgOverlayGrid * grid)
+{
+  BgOverlayGrid *d = &self->drawn;
+  double r = MAX (self->luma.info.width, self->luma.info.height) / 2.0;
+
+  if (grid->ppm > 0 && d->ppm > 0 && grid->held == d->held
+      && grid->grid_mm == d->grid_mm && grid->color == d->color
+      && grid->line_width == d->line_width
+      && grid->show_labels == d->show_labels
+      && grid->short_travel == d->short_travel
+      && r * fabs (grid->ppm / d->ppm - 1.0) < 0.5) {
+    grid->ppm = d->ppm;
+    grid->distance_m = d->distance_m;
+    grid->uncertainty_m = d->uncertainty_m;
+  }
+  *d = *grid;
 }
 
 static GstFlowReturn
@@ -794,8 +994,9 @@ process (GstBoregrid * self, const GstVideoFrame * src, GstVideoFrame * dst)
   GstClockTime ts = GST_BUFFER_PTS (dst->buffer);
   BgFrameTimes times;
   Snapshot s;
-  BgPlane plane;
-  gboolean have_plane = FALSE;
+  BgPlane plane, small;
+  double small_scale = 1.0;
+  gboolean have_plane = FALSE, have_small = FALSE;
   BgOverlayOutline outline = { FALSE, };
   GstVideoOverlayComposition *comp;
 
@@ -811,30 +1012,31 @@ process (GstBoregrid * self, const GstVideoFrame * src, GstVideoFrame * dst)
   times.running_time = gst_segment_to_running_time (&trans->segment,
       GST_FORMAT_TIME, ts);
 
-  if (self->estimator)
+  if (self->live && (s.show_reference || bg_live_can_track (self->live)))
+    have_small = bg_luma_get_small (&self->luma, src, &small, &small_scale);
+  /* Tracked before the station takes the frame: a station records the
+   * scale of its last frame. */
+  if (self->live && have_small && bg_live_can_track (self->live))
+    track_scale (self, &s, &small, &times, &s);
+  if (self->live)
     track_station (self, &s, src, &times, &plane, &have_plane);
 
   if (s.show_reference) {
     BgReference ref;
-    BgPlane small;
-    double scale = 1.0;
-    gboolean found;
     int i;
 
-    if (have_plane && !self->luma.convert_small) {
-      small = plane;
-      found = TRUE;
-    } else {
-      found = bg_luma_get_small (&self->luma, src, &small, &scale);
-    }
-    if (found && bg_detect_reference (&small, &self->detect, &ref) == BG_OK) {
+    if (!have_small)
+      have_small = bg_luma_get_small (&self->luma, src, &small, &small_scale);
+    if (have_small
+        && bg_detect_reference (&small, &self->detect, &ref) == BG_OK) {
       outline.valid = TRUE;
       /* Pixel centres on integers: x_frame + 0.5 = (x_small + 0.5) scale. */
       for (i = 0; i < 8; i++)
-        outline.corners[i] = (ref.corners[i] + 0.5) * scale - 0.5;
+        outline.corners[i] = (ref.corners[i] + 0.5) * small_scale - 0.5;
     }
   }
 
+  throttle_redraw (self, &s.grid);
   comp = bg_overlay_get (self->overlay, &s.grid, &outline);
   if (!comp)
     return GST_FLOW_OK;
@@ -866,12 +1068,11 @@ gst_boregrid_finalize (GObject * object)
 {
   GstBoregrid *self = GST_BOREGRID (object);
 
-  g_clear_pointer (&self->estimator, bg_estimator_free);
+  replace_live (self, NULL);
   g_clear_pointer (&self->convert, gst_video_converter_free);
   bg_luma_clear (&self->luma);
   bg_overlay_free (self->overlay);
   g_free (self->calibration_file);
-  g_cond_clear (&self->drain_cond);
   G_OBJECT_CLASS (parent_class)->finalize (object);
 }
 
@@ -886,7 +1087,9 @@ gst_boregrid_init (GstBoregrid * self)
   self->method = BG_METHOD_AUTO;
   self->post_messages = TRUE;
   self->settle_frames = DEFAULT_SETTLE_FRAMES;
-  g_cond_init (&self->drain_cond);
+  self->message_interval = DEFAULT_MESSAGE_INTERVAL;
+  self->scale_source = "manual";
+  self->last_message = GST_CLOCK_TIME_NONE;
   bg_luma_init (&self->luma);
   self->overlay = bg_overlay_new ();
   bg_detect_params_init (&self->detect);
@@ -984,6 +1187,14 @@ gst_boregrid_class_init (GstBoregridClass * klass)
           "Focal-length calibration file (key file) written by "
           "boregrid-measure; refused with a warning when corrupt or made at "
           "another image size", NULL, RW_FLAGS));
+
+  g_object_class_install_property (gobject_class, PROP_MESSAGE_INTERVAL,
+      g_param_spec_uint ("message-interval", "Message interval",
+          "During continuous travel (travel-m changing from frame to frame), "
+          "post a tracked boregrid-distance message at most every this many "
+          "milliseconds of stream time (0 = every frame's estimate); station "
+          "estimates and EOS always post", 0, G_MAXUINT,
+          DEFAULT_MESSAGE_INTERVAL, RW_FLAGS));
 
   gst_element_class_set_static_metadata (element_class,
       "Borescope measuring grid", "Filter/Effect/Video/Analyzer",

@@ -8,7 +8,7 @@
 #include <gst/video/gstvideofilter.h>
 #include <boregrid/boregrid.h>
 
-#include "estimator.h"
+#include "live.h"
 #include "luma.h"
 #include "overlay.h"
 
@@ -43,24 +43,35 @@ G_DECLARE_FINAL_TYPE (GstBoregrid, gst_boregrid, GST, BOREGRID, GstVideoFilter)
        BgLens lens;
        gint width;              /* negotiated size, 0 before caps */
        gint height;
-       guint queued_stations;   /* committed, not done by the worker */
-       gboolean flushing;       /* flush or stop: EOS waits no longer */
-       GCond drain_cond;        /* with the object lock: a station done */
+       guint message_interval;  /* ms of stream time, 0 = every estimate */
+       /* The last station estimate, where its scale applies (live.h). */
+       gboolean anchor_set;
+       guint anchor_epoch;
+       gdouble anchor_scale;
+       gdouble anchor_ppm;
+       gdouble anchor_distance_m;
+       gdouble anchor_uncertainty_m;
+       gboolean manual_ppm;     /* ppm set by hand since the last estimate */
+       gboolean tracking;       /* the tracker holds this frame */
+       const gchar *scale_source;       /* "station", "tracked", "manual" */
+       BgLive *live;            /* set and cleared under the lock, used on
+                                 * the streaming thread */
 
        /* Streaming thread only. */
        GstVideoConverter *convert;      /* input to output format, when they differ */
        BgLuma luma;
        BgOverlay *overlay;
-       BgEstimator *estimator;
        BgDetectParams detect;
        gboolean check_allocation;
        gboolean attach_meta;
-       guint station_frames;    /* settle-frames when the session began */
        gboolean have_station;
        gdouble station_m;
-       gboolean station_closed; /* committed or dropped */
-       BgFrameTimes last_times;
-       BgEstimatorSettings last_settings;
+       BgLiveSettings last_settings;
+       gdouble last_travel_m;   /* of the frame before */
+       gboolean tracked_before; /* the frame before was locked */
+       GstClockTime last_message;       /* stream time of the last continuous one */
+       BgFrameTimes last_frame; /* of the last frame tracked */
+       BgOverlayGrid drawn;     /* the grid last handed to the overlay */
      };
 
 GST_ELEMENT_REGISTER_DECLARE (boregrid);

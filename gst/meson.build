@@ -9,7 +9,7 @@ gst_sources = files(
   'gstboregrid.c',
   'overlay.c',
   'blend.c',
-  'estimator.c',
+  'live.c',
   'luma.c',
 )
 

@@ -164,7 +164,7 @@ grid_equal (const BgOverlayGrid * a, const BgOverlayGrid * b)
       && a->lens.cx == b->lens.cx && a->lens.cy == b->lens.cy
       && a->lens.norm == b->lens.norm && a->distance_m == b->distance_m
       && a->uncertainty_m == b->uncertainty_m
-      && a->short_travel == b->short_travel;
+      && a->short_travel == b->short_travel && a->held == b->held;
 }
 
 /* The outline follows the detection; sub-pixel jitter does not redraw it. */
@@ -254,6 +254,8 @@ draw_legend (Picture * pic, int width, int height)
         g->short_travel);
   if (lines[n])
     n++;
+  if (g->held && g->ppm > 0)
+    lines[n++] = g_strdup ("scale held: tracking lost");
 
   /* Measure on a scratch surface, then draw only the box. */
   scratch = cairo_image_surface_create (CAIRO_FORMAT_ARGB32, 1, 1);

@@ -20,6 +20,7 @@ G_BEGIN_DECLS
   double distance_m;            /* 0 = unknown */
   double uncertainty_m;
   gboolean short_travel;
+  gboolean held;                /* the scale is held: tracking lost */
 } BgOverlayGrid;
 
 typedef struct

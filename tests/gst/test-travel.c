@@ -500,41 +500,98 @@ GST_START_TEST (test_controller_travel)
 
 GST_END_TEST;
 
-/* A new station every frame, faster than any estimate: the streaming
- * thread drops stations with a warning rather than wait for the worker. */
-GST_START_TEST (test_worker_behind_drops)
+/* Travel changes every few frames, faster than any estimate: no station
+ * is dropped. The worker, behind, takes what waits in one estimate, so
+ * there are fewer messages than stations, no warning, and the last
+ * message (held back by EOS until posted) counts every position. */
+#define LOST_POSITIONS 8
+#define LOST_STEP 0.005
+#define LOST_SETTLE 2
+
+GST_START_TEST (test_no_station_lost)
 {
   Run r;
   GstMessage *m;
   guint i, warnings = 0, distances = 0;
-  BgSynthScene s;
-  GstBuffer *frames[2];
+  gint stations = 0;
+  double last_d = 0, travel = 0;
 
-  run_start_settle (&r, "GRAY8", NULL, 1);
-  g_object_set (r.h->element, "focal-px", FOCAL, NULL);
-  scene_at (&s, D0, 1);
-  frames[0] = frame_from_scene (&s, r.format, 0);
-  scene_at (&s, D0 - 0.01, 2);
-  frames[1] = frame_from_scene (&s, r.format, 0);
-  for (i = 0; i < 60; i++) {
-    GstBuffer *b = gst_buffer_copy (frames[i % 2]);
-    GST_BUFFER_PTS (b) = gst_util_uint64_scale (i, GST_SECOND, 30);
-    g_object_set (r.h->element, "travel-m", (i % 2) * 0.01, NULL);
-    gst_buffer_unref (gst_harness_push_and_pull (r.h, b));
+  run_start_settle (&r, "GRAY8", NULL, LOST_SETTLE);
+  g_object_set (r.h->element, "focal-px", FOCAL, "show-labels", FALSE, NULL);
+  for (i = 0; i < LOST_POSITIONS; i++) {
+    g_object_set (r.h->element, "travel-m", i * LOST_STEP, NULL);
+    /* One frame more than a station takes. */
+    gst_buffer_unref (push_station (&r, D0 - i * LOST_STEP, LOST_SETTLE + 1));
   }
-  gst_buffer_unref (frames[0]);
-  gst_buffer_unref (frames[1]);
-  while ((m = gst_bus_timed_pop_filtered (r.bus, 5 * GST_SECOND,
+  fail_unless (gst_harness_push_event (r.h, gst_event_new_eos ()));
+  while ((m = gst_bus_pop_filtered (r.bus,
               GST_MESSAGE_ELEMENT | GST_MESSAGE_WARNING))) {
-    if (GST_MESSAGE_TYPE (m) == GST_MESSAGE_WARNING)
+    if (GST_MESSAGE_TYPE (m) == GST_MESSAGE_WARNING) {
       warnings++;
-    else if (gst_message_has_name (m, "boregrid-distance"))
+    } else if (gst_message_has_name (m, "boregrid-distance")) {
+      const GstStructure *s = gst_message_get_structure (m);
+      const gchar *source = gst_structure_get_string (s, "scale-source");
+
       distances++;
+      fail_unless (source != NULL);
+      if (!strcmp (source, "station")) {
+        fail_unless (gst_structure_get_int (s, "stations", &stations));
+        last_d = get_double (s, "distance-m");
+        travel = get_double (s, "travel-m");
+      }
+    }
     gst_message_unref (m);
   }
-  fail_unless (warnings > 0);
-  fail_unless (distances > 0);
-  fail_unless (warnings + distances <= 60);
+  g_print ("%d stations committed, %u messages\n", LOST_POSITIONS, distances);
+  fail_unless_equals_int (warnings, 0);
+  fail_unless (distances >= 1);
+  /* Every position counts, the last one included. */
+  fail_unless_equals_int (stations, LOST_POSITIONS);
+  fail_unless (fabs (travel - (LOST_POSITIONS - 1) * LOST_STEP) < 1e-9);
+  /* 3.5 cm of travel at 0.15 m: d/m - 1 = 3.3 against 2 for the 5 cm
+   * case (DIST_TOL), and more stations only tighten the fit: 2x. */
+  fail_unless (fabs (last_d - (D0 - (LOST_POSITIONS - 1) * LOST_STEP)) <
+      2 * DIST_TOL, "distance %.5f", last_d);
+  run_stop (&r);
+}
+
+GST_END_TEST;
+
+static GstBusSyncReply
+count_distance (GstBus * bus, GstMessage * m, gpointer data);
+
+/* A state change while an estimate runs returns at once: the estimate is
+ * cancelled or abandoned, and its result is never posted. */
+GST_START_TEST (test_stop_during_estimate)
+{
+  static const GstState to[] = { GST_STATE_READY, GST_STATE_NULL };
+  Run r;
+  gint posted = 0;
+  gint64 t0, took;
+
+  run_start (&r, "GRAY8", NULL);
+  g_object_set (r.h->element, "reference-mm", 27.0, "show-labels", FALSE, NULL);
+  gst_bus_set_sync_handler (r.bus, count_distance, &posted, NULL);
+  gst_buffer_unref (push_station (&r, D0, SETTLE));
+  g_object_set (r.h->element, "travel-m", TRAVEL, NULL);
+  gst_buffer_unref (push_station (&r, D0 - TRAVEL, SETTLE));
+  /* The estimate (over a second of CPU at this size, 1.7-4.9 s at
+   * 1600x1200 before this change) is under way. */
+  g_usleep (G_USEC_PER_SEC / 10);
+  t0 = g_get_monotonic_time ();
+  fail_unless_equals_int (gst_element_set_state (r.h->element, to[__i__]),
+      GST_STATE_CHANGE_SUCCESS);
+  took = g_get_monotonic_time () - t0;
+  g_print ("PAUSED/PLAYING -> %s during an estimate: %.1f ms\n",
+      gst_element_state_get_name (to[__i__]), took / 1000.0);
+  /* Generous, against a loaded machine: not a timing test, a check that
+   * it does not wait for the estimate. */
+  fail_unless (took < G_USEC_PER_SEC, "the state change took %" G_GINT64_FORMAT
+      " us", took);
+  /* Longer than the estimate would have taken: still nothing. */
+  g_usleep (3 * G_USEC_PER_SEC);
+  fail_unless_equals_int (g_atomic_int_get (&posted), 0);
+  gst_bus_set_sync_handler (r.bus, NULL, NULL, NULL);
   run_stop (&r);
 }
 
@@ -853,7 +910,8 @@ boregrid_travel_suite (void)
   tcase_add_test (tc, test_no_change);
   tcase_add_test (tc, test_contradictory_direction);
   tcase_add_test (tc, test_controller_travel);
-  tcase_add_test (tc, test_worker_behind_drops);
+  tcase_add_test (tc, test_no_station_lost);
+  tcase_add_loop_test (tc, test_stop_during_estimate, 0, 2);
   tcase_add_test (tc, test_eos_waits_for_estimate);
   tcase_add_test (tc, test_eos_wait_ends_on_flush_or_stop);
   tcase_add_test (tc, test_calibration_file);

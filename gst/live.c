@@ -1,0 +1,674 @@
+/* boregrid element: the live measurement, the one owner of the station and
+ * tracking lifecycle.
+ *
+ * Stations: the streaming thread copies a settled position's frames and
+ * commits it; the worker takes every station waiting at once into the
+ * session and estimates over all of them, so a busy worker merges what
+ * waits instead of dropping it (waiting stations keep one frame each: the
+ * session combines a station's frames by median, and one frame is what it
+ * needs to count). The worker holds its own reference: freeing never waits
+ * for an estimate, it cancels it and the worker frees what is left.
+ *
+ * Tracking (streaming thread): each frame's scale against a keyframe, in a
+ * chain of scales that spans stations (an epoch, broken only when the
+ * tracker is lost at a station and re-anchors), fed with the position to a
+ * continuous-approach fit.
+ * SPDX-License-Identifier: LGPL-2.1-or-later */
+#include "live.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+GST_DEBUG_CATEGORY_EXTERN (gst_boregrid_debug);
+#define GST_CAT_DEFAULT gst_boregrid_debug
+
+/* Stations that may wait, one frame each (memory: this many luma planes);
+ * past it the worker is hopelessly behind and the waiting position closest
+ * to its predecessor is folded into it. */
+#define MAX_WAITING 64
+/* Spare frame buffers kept for reuse, in stations. */
+#define SPARE_STATIONS 2
+/* Samples of the continuous approach (the fit merges older ones). */
+#define APPROACH_SAMPLES 600
+/* The anchor frame's scale is exact (1 by definition) but the fit weighs
+ * by 1/sigma^2: give it the tracker's typical single-frame error. */
+#define ANCHOR_SIGMA 1e-4
+
+/* Workers still running, abandoned ones included: the process waits for
+ * them at exit (bounded), as OpenCV's static state must outlive them.
+ * Exit handlers run last registered first: registered when a worker is
+ * abandoned, after OpenCV set up what it uses. */
+static GMutex workers_lock;
+static GCond workers_cond;
+static guint workers_running;
+#define EXIT_WAIT_S 10
+/* How long a stop waits for the worker to see it (between two frames of
+ * a station, or a cancelled estimate) before abandoning it. */
+#define STOP_WAIT_MS 30
+
+static void
+wait_workers (void)
+{
+  gint64 end = g_get_monotonic_time () + EXIT_WAIT_S * G_TIME_SPAN_SECOND;
+
+  g_mutex_lock (&workers_lock);
+  while (workers_running > 0
+      && g_cond_wait_until (&workers_cond, &workers_lock, end));
+  g_mutex_unlock (&workers_lock);
+}
+
+typedef struct
+{
+  double position_m;
+  guint n_frames;
+  guint8 **frames;
+  BgLiveSettings settings;
+  BgFrameTimes times;
+  guint epoch;
+  double scale;
+} Station;
+
+struct _BgLive
+{
+  gint refs;                    /* the owner and the worker */
+  int width;
+  int height;
+  guint station_frames;
+  BgLiveEstimateFunc func;
+  gpointer user_data;
+
+  GMutex lock;                  /* everything below up to the worker's */
+  GCond cond;                   /* the worker's work, and drains */
+  GQueue waiting;               /* Station *, committed, not taken */
+  GQueue spare;                 /* guint8 *, frame buffers to reuse */
+  guint taken;                  /* stations the worker is estimating */
+  guint taken_generation;
+  guint generation;             /* bumped by reset: older results void */
+  gboolean reset_pending;
+  gboolean quit;
+  gboolean exited;              /* the worker is done with the session */
+  gboolean flushing;
+  BgLiveStats stats;
+
+  GMutex report_lock;           /* held around func: reset and free wait
+                                 * only for a report being delivered */
+  gboolean abandoned;
+  gint stopping;                /* atomic: the worker skips what is left */
+
+  /* worker only */
+  BgSession *session;
+  BgLiveSettings applied;
+
+  /* streaming thread only */
+  Station *building;
+  gboolean building_committed;
+  BgTracker *tracker;
+  BgApproach *approach;
+  guint epoch;                  /* 0 = no anchor */
+  guint epochs;
+  double key_scale;             /* the tracker's anchor, in the epoch */
+  double scale;                 /* last good scale, in the epoch */
+  double scale_sigma;
+  gboolean locked;
+  gboolean relock_due;          /* a station was committed while lost */
+  double min_m;
+  double max_m;
+};
+
+static guint8 *
+frame_take (BgLive * live)
+{
+  guint8 *f;
+
+  g_mutex_lock (&live->lock);
+  f = g_queue_pop_head (&live->spare);
+  g_mutex_unlock (&live->lock);
+  return f ? f : g_malloc ((gsize) live->width * live->height);
+}
+
+/* With the lock. */
+static void
+frame_give_locked (BgLive * live, guint8 * f)
+{
+  if (g_queue_get_length (&live->spare) < SPARE_STATIONS * live->station_frames)
+    g_queue_push_head (&live->spare, f);
+  else
+    g_free (f);
+}
+
+static Station *
+station_new (BgLive * live, double position_m)
+{
+  Station *st = g_new0 (Station, 1);
+
+  st->position_m = position_m;
+  st->frames = g_new0 (guint8 *, live->station_frames);
+  return st;
+}
+
+/* With the lock. */
+static void
+station_free_locked (BgLive * live, Station * st)
+{
+  guint i;
+
+  for (i = 0; i < st->n_frames; i++)
+    frame_give_locked (live, st->frames[i]);
+  g_free (st->frames);
+  g_free (st);
+}
+
+/* With the lock: keeps the middle frame, the one most settled. */
+static void
+station_thin_locked (BgLive * live, Station * st)
+{
+  guint i, keep = st->n_frames / 2;
+
+  if (st->n_frames <= 1)
+    return;
+  for (i = 0; i < st->n_frames; i++)
+    if (i != keep)
+      frame_give_locked (live, st->frames[i]);
+  st->frames[0] = st->frames[keep];
+  st->n_frames = 1;
+  live->stats.thinned++;
+}
+
+static void
+live_unref (BgLive * live)
+{
+  guint8 *f;
+
+  if (!g_atomic_int_dec_and_test (&live->refs))
+    return;
+  g_mutex_lock (&live->lock);
+  while (!g_queue_is_empty (&live->waiting))
+    station_free_locked (live, g_queue_pop_head (&live->waiting));
+  while ((f = g_queue_pop_head (&live->spare)))
+    g_free (f);
+  g_mutex_unlock (&live->lock);
+  bg_session_free (live->session);
+  g_mutex_clear (&live->lock);
+  g_mutex_clear (&live->report_lock);
+  g_cond_clear (&live->cond);
+  g_free (live);
+}
+
+/* ---- worker ---- */
+
+static void
+apply_settings (BgLive * live, const BgLiveSettings * s)
+{
+  if (s->method != live->applied.method
+      && bg_session_set_method (live->session, s->method) == BG_OK)
+    live->applied.method = s->method;
+  if (s->reference_mm != live->applied.reference_mm
+      && bg_session_set_reference (live->session, s->reference_mm) == BG_OK)
+    live->applied.reference_mm = s->reference_mm;
+  if (s->focal_px != live->applied.focal_px
+      && bg_session_set_focal (live->session, s->focal_px) == BG_OK)
+    live->applied.focal_px = s->focal_px;
+}
+
+/* Feeds the stations of @batch to the session and estimates over all the
+ * session's stations; reports unless reset or abandoned meanwhile. */
+static void
+run_batch (BgLive * live, GQueue * batch, guint generation)
+{
+  Station *last = g_queue_peek_tail (batch);
+  BgLiveStation where;
+  BgEstimate estimate;
+  BgStatus status;
+  GList *l;
+  guint i;
+
+  apply_settings (live, &last->settings);
+  for (l = batch->head; l; l = l->next) {
+    Station *st = l->data;
+
+    for (i = 0; i < st->n_frames; i++) {
+      BgPlane plane = { st->frames[i], live->width, live->height,
+        live->width
+      };
+
+      if (g_atomic_int_get (&live->stopping))
+        return;
+      status = bg_session_add_frame (live->session, &plane, st->position_m,
+          NULL);
+      if (status != BG_OK && status != BG_E_NOT_FOUND)
+        GST_WARNING ("frame at %.4f m refused: %s", st->position_m,
+            bg_status_message (status));
+    }
+  }
+  GST_DEBUG ("took %u stations (last at %.4f m): %d in the session",
+      batch->length, last->position_m, bg_session_n_stations (live->session));
+  if (bg_session_n_stations (live->session) < 2
+      || g_atomic_int_get (&live->stopping))
+    return;
+
+  memset (&estimate, 0, sizeof (estimate));
+  status = bg_session_estimate (live->session, &estimate);
+  GST_DEBUG ("estimate: %s, d %.4f m +- %.4f", bg_status_nick (status),
+      estimate.distance_m, estimate.uncertainty_m);
+  if (status == BG_E_CANCELLED)
+    return;
+  /* A calibrated focal is the session's own: not a change to apply. */
+  if (estimate.focal_px > 0)
+    live->applied.focal_px = estimate.focal_px;
+
+  where.times = last->times;
+  where.position_m = last->position_m;
+  where.stations_taken = batch->length;
+  where.epoch = last->epoch;
+  where.scale = last->scale;
+  g_mutex_lock (&live->report_lock);
+  /* generation changes only with both locks held. */
+  if (!live->abandoned && generation == live->generation)
+    live->func (&estimate, &where, live->user_data);
+  else
+    GST_DEBUG ("estimate discarded: reset or stopped meanwhile");
+  g_mutex_unlock (&live->report_lock);
+}
+
+static gpointer
+worker (gpointer data)
+{
+  BgLive *live = data;
+
+  g_mutex_lock (&live->lock);
+  for (;;) {
+    GQueue batch;
+    guint generation;
+    Station *st;
+
+    while (!live->quit && !live->reset_pending
+        && g_queue_is_empty (&live->waiting))
+      g_cond_wait (&live->cond, &live->lock);
+    if (live->quit)
+      break;
+    if (live->reset_pending) {
+      live->reset_pending = FALSE;
+      g_mutex_unlock (&live->lock);
+      bg_session_reset (live->session);
+      bg_session_uncancel (live->session);
+      g_mutex_lock (&live->lock);
+      continue;
+    }
+    batch = live->waiting;
+    g_queue_init (&live->waiting);
+    generation = live->generation;
+    live->taken = batch.length;
+    live->taken_generation = generation;
+    g_mutex_unlock (&live->lock);
+
+    run_batch (live, &batch, generation);
+
+    g_mutex_lock (&live->lock);
+    if (generation == live->generation)
+      live->stats.estimated += batch.length;
+    while ((st = g_queue_pop_head (&batch)))
+      station_free_locked (live, st);
+    live->taken = 0;
+    g_cond_broadcast (&live->cond);
+  }
+  live->exited = TRUE;
+  g_cond_broadcast (&live->cond);
+  g_mutex_unlock (&live->lock);
+  live_unref (live);
+  g_mutex_lock (&workers_lock);
+  workers_running--;
+  g_cond_broadcast (&workers_cond);
+  g_mutex_unlock (&workers_lock);
+  return NULL;
+}
+
+/* ---- owner ---- */
+
+BgLive *
+bg_live_new (const BgLiveSettings * settings, int width, int height,
+    guint station_frames, BgLiveEstimateFunc func, gpointer user_data)
+{
+  BgLive *live;
+  BgSessionConfig config;
+  GThread *thread;
+
+  g_return_val_if_fail (width > 0 && height > 0 && station_frames > 0, NULL);
+
+  bg_session_config_init (&config);
+  config.method = settings->method;
+  config.focal_px = settings->focal_px;
+  config.reference_mm = settings->reference_mm;
+
+  live = g_new0 (BgLive, 1);
+  live->session = bg_session_new (&config);
+  if (!live->session) {
+    g_free (live);
+    return NULL;
+  }
+  live->refs = 2;
+  live->applied = *settings;
+  live->width = width;
+  live->height = height;
+  live->station_frames = station_frames;
+  live->func = func;
+  live->user_data = user_data;
+  g_mutex_init (&live->lock);
+  g_mutex_init (&live->report_lock);
+  g_cond_init (&live->cond);
+  g_queue_init (&live->waiting);
+  g_queue_init (&live->spare);
+#ifdef BG_HAVE_TRACKER
+  live->tracker = bg_tracker_new (NULL);
+  live->approach = bg_approach_new (APPROACH_SAMPLES);
+#endif
+
+  g_mutex_lock (&workers_lock);
+  workers_running++;
+  g_mutex_unlock (&workers_lock);
+  thread = g_thread_new ("boregrid-estimate", worker, live);
+  /* Never joined: the worker frees the rest when it quits. */
+  g_thread_unref (thread);
+  return live;
+}
+
+static void
+discard_building (BgLive * live)
+{
+  if (!live->building)
+    return;
+  g_mutex_lock (&live->lock);
+  station_free_locked (live, live->building);
+  g_mutex_unlock (&live->lock);
+  live->building = NULL;
+}
+
+void
+bg_live_free (BgLive * live)
+{
+  gint64 end = g_get_monotonic_time () + STOP_WAIT_MS * G_TIME_SPAN_MILLISECOND;
+  gboolean exited;
+
+  if (!live)
+    return;
+  /* After this, no report reaches the owner (one being delivered ends
+   * first). */
+  g_mutex_lock (&live->report_lock);
+  live->abandoned = TRUE;
+  g_mutex_unlock (&live->report_lock);
+
+  discard_building (live);
+  g_atomic_int_set (&live->stopping, 1);
+  g_mutex_lock (&live->lock);
+  live->quit = TRUE;
+  live->flushing = TRUE;
+  g_cond_broadcast (&live->cond);
+  bg_session_cancel (live->session);
+  while (!live->exited && g_cond_wait_until (&live->cond, &live->lock, end));
+  exited = live->exited;
+  g_mutex_unlock (&live->lock);
+  if (!exited) {
+    GST_DEBUG ("stopping: the running estimate is abandoned");
+    g_mutex_lock (&workers_lock);
+    atexit (wait_workers);
+    g_mutex_unlock (&workers_lock);
+  }
+#ifdef BG_HAVE_TRACKER
+  bg_tracker_free (live->tracker);
+  bg_approach_free (live->approach);
+#endif
+  live_unref (live);
+}
+
+/* Hands the station being built to the worker. */
+static void
+commit (BgLive * live)
+{
+  Station *st = live->building;
+  GList *l;
+
+  live->building = NULL;
+  live->building_committed = TRUE;
+  if (!st)
+    return;
+  if (st->n_frames == 0) {
+    g_mutex_lock (&live->lock);
+    station_free_locked (live, st);
+    g_mutex_unlock (&live->lock);
+    return;
+  }
+  g_mutex_lock (&live->lock);
+  /* The worker is behind: what waits keeps one frame per station. */
+  for (l = live->waiting.head; l; l = l->next)
+    station_thin_locked (live, l->data);
+  if (g_queue_get_length (&live->waiting) >= MAX_WAITING) {
+    GList *fold = NULL;
+    double gap = G_MAXDOUBLE;
+
+    /* Never the first nor the last: fold the closest interior one. */
+    for (l = live->waiting.head->next; l && l->next; l = l->next) {
+      double g = fabs (((Station *) l->data)->position_m -
+          ((Station *) l->prev->data)->position_m);
+      if (g < gap) {
+        gap = g;
+        fold = l;
+      }
+    }
+    if (fold) {
+      GST_WARNING ("%u stations waiting: the one at %.4f m is folded into "
+          "its neighbour", MAX_WAITING, ((Station *) fold->data)->position_m);
+      station_free_locked (live, fold->data);
+      g_queue_delete_link (&live->waiting, fold);
+    }
+  }
+  g_queue_push_tail (&live->waiting, st);
+  live->stats.committed++;
+  g_cond_broadcast (&live->cond);
+  g_mutex_unlock (&live->lock);
+  GST_DEBUG ("station at %.4f m committed (%u frames)", st->position_m,
+      st->n_frames);
+}
+
+void
+bg_live_begin (BgLive * live, double position_m)
+{
+  if (live->building)
+    GST_LOG ("position %.4f m left before it settled (%u frames): passing",
+        live->building->position_m, live->building->n_frames);
+  discard_building (live);
+  live->building = station_new (live, position_m);
+  live->building_committed = FALSE;
+}
+
+gboolean
+bg_live_wants_frames (const BgLive * live)
+{
+  return live->building != NULL && !live->building_committed;
+}
+
+#ifdef BG_HAVE_TRACKER
+/* Re-anchors the tracker on @small: a new epoch when the chain broke. */
+static gboolean
+anchor (BgLive * live, const BgPlane * small, gboolean new_epoch)
+{
+  if (bg_tracker_anchor (live->tracker, small) != BG_OK) {
+    live->locked = FALSE;
+    return FALSE;
+  }
+  if (new_epoch) {
+    live->epoch = ++live->epochs;
+    live->scale = 1.0;
+    live->scale_sigma = ANCHOR_SIGMA;
+    live->min_m = G_MAXDOUBLE;
+    live->max_m = -G_MAXDOUBLE;
+    bg_approach_reset (live->approach);
+  }
+  live->key_scale = live->scale;
+  live->locked = TRUE;
+  return TRUE;
+}
+#endif
+
+gboolean
+bg_live_add (BgLive * live, const BgPlane * plane,
+    const BgLiveSettings * settings, const BgFrameTimes * times)
+{
+  Station *st = live->building;
+  guint8 *dst;
+  int y;
+
+  if (!bg_live_wants_frames (live) || plane->width != live->width
+      || plane->height != live->height)
+    return FALSE;
+  dst = frame_take (live);
+  for (y = 0; y < plane->height; y++)
+    memcpy (dst + (gsize) y * live->width,
+        plane->data + (gsize) y * plane->stride, live->width);
+  st->frames[st->n_frames++] = dst;
+  st->settings = *settings;
+  st->times = *times;
+  /* The scale of its last frame (the element tracks before it adds). */
+  st->epoch = live->locked ? live->epoch : 0;
+  st->scale = live->scale;
+  if (st->n_frames < live->station_frames)
+    return FALSE;
+  if (live->tracker && !live->locked) {
+    /* Lost at a station: the next frame starts a new chain, with this
+     * station's scale as its 1. */
+    st->epoch = live->epochs + 1;
+    st->scale = 1.0;
+    live->relock_due = TRUE;
+  }
+  commit (live);
+  return TRUE;
+}
+
+gboolean
+bg_live_can_track (const BgLive * live)
+{
+  return live->tracker != NULL;
+}
+
+void
+bg_live_track (BgLive * live, const BgPlane * small, double position_m,
+    BgLiveTrack * out)
+{
+#ifdef BG_HAVE_TRACKER
+  gint64 t0 = g_get_monotonic_time ();
+  BgTrackResult res;
+
+  if (live->epoch == 0 || live->relock_due) {
+    if (anchor (live, small, TRUE))
+      live->relock_due = FALSE;
+  } else if (bg_tracker_update (live->tracker, small, &res) == BG_OK
+      && res.locked) {
+    live->scale = live->key_scale * res.scale;
+    live->scale_sigma = live->key_scale * res.scale_sigma;
+    live->locked = TRUE;
+  } else {
+    /* Lost: the scale is held; a frame that aligns again re-locks. */
+    live->locked = FALSE;
+  }
+  if (live->locked) {
+    if (bg_approach_add (live->approach, position_m, live->scale,
+            MAX (live->scale_sigma, 1e-6)) == BG_OK) {
+      live->min_m = MIN (live->min_m, position_m);
+      live->max_m = MAX (live->max_m, position_m);
+    }
+  }
+  g_mutex_lock (&live->lock);
+  live->stats.track_frames++;
+  live->stats.track_ns += (g_get_monotonic_time () - t0) * 1000;
+  g_mutex_unlock (&live->lock);
+#endif
+  out->locked = live->locked;
+  out->epoch = live->epoch;
+  out->scale = live->scale;
+  out->scale_sigma = live->scale_sigma;
+}
+
+BgStatus
+bg_live_approach (BgLive * live, double *distance_m, double *sigma_m,
+    double *travel_m, int *samples)
+{
+#ifdef BG_HAVE_TRACKER
+  if (live->epoch == 0)
+    return BG_E_TOO_FEW;
+  *samples = bg_approach_n_samples (live->approach);
+  *travel_m = live->max_m > live->min_m ? live->max_m - live->min_m : 0.0;
+  return bg_approach_estimate (live->approach, distance_m, sigma_m);
+#else
+  return BG_E_TOO_FEW;
+#endif
+}
+
+guint
+bg_live_drain (BgLive * live, gint64 timeout_us)
+{
+  gint64 end = g_get_monotonic_time () + timeout_us;
+  guint left;
+
+  if (live->building && !live->building_committed
+      && live->building->n_frames > 0) {
+    GST_DEBUG ("drain: committing the position at %.4f m (%u frames)",
+        live->building->position_m, live->building->n_frames);
+    commit (live);
+  }
+  g_mutex_lock (&live->lock);
+  for (;;) {
+    left = g_queue_get_length (&live->waiting) +
+        (live->taken_generation == live->generation ? live->taken : 0);
+    if (left == 0 || live->flushing
+        || !g_cond_wait_until (&live->cond, &live->lock, end))
+      break;
+  }
+  left = g_queue_get_length (&live->waiting) +
+      (live->taken_generation == live->generation ? live->taken : 0);
+  g_mutex_unlock (&live->lock);
+  return left;
+}
+
+void
+bg_live_set_flushing (BgLive * live, gboolean flushing)
+{
+  g_mutex_lock (&live->lock);
+  live->flushing = flushing;
+  g_cond_broadcast (&live->cond);
+  g_mutex_unlock (&live->lock);
+}
+
+void
+bg_live_reset (BgLive * live)
+{
+  discard_building (live);
+  live->building_committed = FALSE;
+  g_mutex_lock (&live->report_lock);
+  g_mutex_lock (&live->lock);
+  live->generation++;
+  while (!g_queue_is_empty (&live->waiting))
+    station_free_locked (live, g_queue_pop_head (&live->waiting));
+  live->reset_pending = TRUE;
+  /* The worker uncancels when it resets the session, after this. */
+  bg_session_cancel (live->session);
+  g_cond_broadcast (&live->cond);
+  g_mutex_unlock (&live->lock);
+  g_mutex_unlock (&live->report_lock);
+
+  live->epoch = 0;
+  live->locked = FALSE;
+  live->relock_due = FALSE;
+#ifdef BG_HAVE_TRACKER
+  bg_tracker_reset (live->tracker);
+  bg_approach_reset (live->approach);
+#endif
+}
+
+void
+bg_live_get_stats (BgLive * live, BgLiveStats * stats)
+{
+  g_mutex_lock (&live->lock);
+  *stats = live->stats;
+  stats->waiting = g_queue_get_length (&live->waiting) +
+      (live->taken_generation == live->generation ? live->taken : 0);
+  g_mutex_unlock (&live->lock);
+}
