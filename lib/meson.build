@@ -21,6 +21,7 @@ bg_sources = files(
   'grid.c',
   'calibration.c',
   'session.c',
+  'approach.c',
 )
 
 # OpenCV stays here, behind the C API of bg-image.h, bg-detect.h and bg-scale.h.
@@ -29,6 +30,7 @@ bg_vision_sources = files(
   'vision/detect.cpp',
   'vision/features.cpp',
   'vision/align.cpp',
+  'vision/track.cpp',
 )
 
 bg_inc = include_directories('.')
