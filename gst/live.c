@@ -358,10 +358,8 @@ bg_live_new (const BgLiveSettings * settings, int width, int height,
   g_cond_init (&live->cond);
   g_queue_init (&live->waiting);
   g_queue_init (&live->spare);
-#ifdef BG_HAVE_TRACKER
   live->tracker = bg_tracker_new (NULL);
   live->approach = bg_approach_new (APPROACH_SAMPLES);
-#endif
 
   g_mutex_lock (&workers_lock);
   workers_running++;
@@ -413,10 +411,8 @@ bg_live_free (BgLive * live)
     atexit (wait_workers);
     g_mutex_unlock (&workers_lock);
   }
-#ifdef BG_HAVE_TRACKER
   bg_tracker_free (live->tracker);
   bg_approach_free (live->approach);
-#endif
   live_unref (live);
 }
 
@@ -486,7 +482,6 @@ bg_live_wants_frames (const BgLive * live)
   return live->building != NULL && !live->building_committed;
 }
 
-#ifdef BG_HAVE_TRACKER
 /* Re-anchors the tracker on @small: a new epoch when the chain broke. */
 static gboolean
 anchor (BgLive * live, const BgPlane * small, gboolean new_epoch)
@@ -507,7 +502,6 @@ anchor (BgLive * live, const BgPlane * small, gboolean new_epoch)
   live->locked = TRUE;
   return TRUE;
 }
-#endif
 
 gboolean
 bg_live_add (BgLive * live, const BgPlane * plane,
@@ -553,7 +547,6 @@ void
 bg_live_track (BgLive * live, const BgPlane * small, double position_m,
     BgLiveTrack * out)
 {
-#ifdef BG_HAVE_TRACKER
   gint64 t0 = g_get_monotonic_time ();
   BgTrackResult res;
 
@@ -580,7 +573,6 @@ bg_live_track (BgLive * live, const BgPlane * small, double position_m,
   live->stats.track_frames++;
   live->stats.track_ns += (g_get_monotonic_time () - t0) * 1000;
   g_mutex_unlock (&live->lock);
-#endif
   out->locked = live->locked;
   out->epoch = live->epoch;
   out->scale = live->scale;
@@ -591,15 +583,11 @@ BgStatus
 bg_live_approach (BgLive * live, double *distance_m, double *sigma_m,
     double *travel_m, int *samples)
 {
-#ifdef BG_HAVE_TRACKER
   if (live->epoch == 0)
     return BG_E_TOO_FEW;
   *samples = bg_approach_n_samples (live->approach);
   *travel_m = live->max_m > live->min_m ? live->max_m - live->min_m : 0.0;
   return bg_approach_estimate (live->approach, distance_m, sigma_m);
-#else
-  return BG_E_TOO_FEW;
-#endif
 }
 
 guint
@@ -657,10 +645,8 @@ bg_live_reset (BgLive * live)
   live->epoch = 0;
   live->locked = FALSE;
   live->relock_due = FALSE;
-#ifdef BG_HAVE_TRACKER
   bg_tracker_reset (live->tracker);
   bg_approach_reset (live->approach);
-#endif
 }
 
 void

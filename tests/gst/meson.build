@@ -14,6 +14,7 @@ endif
 gst_tests = {
   'test-element' : [],
   'test-travel' : [synth_lib],
+  'test-live' : [synth_lib],
   'test-pipeline' : [],
   'test-legend' : [legend_lib],
 }

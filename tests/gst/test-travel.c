@@ -156,6 +156,21 @@ push_station (Run * r, double distance_m, guint n)
   return out;
 }
 
+/* A boregrid-distance message of a station estimate (not one of the
+ * tracker's: continuous travel, or tracking lost at a jump between two
+ * stations, which these tests push as a cut). */
+static gboolean
+is_station_message (GstMessage * m)
+{
+  const gchar *method;
+
+  if (GST_MESSAGE_TYPE (m) != GST_MESSAGE_ELEMENT
+      || !gst_message_has_name (m, "boregrid-distance"))
+    return FALSE;
+  method = gst_structure_get_string (gst_message_get_structure (m), "method");
+  return method && strcmp (method, "tracking") != 0;
+}
+
 static const GstStructure *
 wait_distance (Run * r, GstMessage ** msg)
 {
@@ -163,7 +178,7 @@ wait_distance (Run * r, GstMessage ** msg)
     GstMessage *m = gst_bus_timed_pop_filtered (r->bus, 120 * GST_SECOND,
         GST_MESSAGE_ELEMENT);
     fail_unless (m != NULL, "no boregrid-distance message");
-    if (gst_message_has_name (m, "boregrid-distance")) {
+    if (is_station_message (m)) {
       *msg = m;
       return gst_message_get_structure (m);
     }
@@ -528,13 +543,13 @@ GST_START_TEST (test_no_station_lost)
               GST_MESSAGE_ELEMENT | GST_MESSAGE_WARNING))) {
     if (GST_MESSAGE_TYPE (m) == GST_MESSAGE_WARNING) {
       warnings++;
-    } else if (gst_message_has_name (m, "boregrid-distance")) {
+    } else if (is_station_message (m)) {
       const GstStructure *s = gst_message_get_structure (m);
       const gchar *source = gst_structure_get_string (s, "scale-source");
 
       distances++;
-      fail_unless (source != NULL);
-      if (!strcmp (source, "station")) {
+      fail_unless_equals_string (source, "station");
+      {
         fail_unless (gst_structure_get_int (s, "stations", &stations));
         last_d = get_double (s, "distance-m");
         travel = get_double (s, "travel-m");
@@ -558,7 +573,12 @@ GST_START_TEST (test_no_station_lost)
 GST_END_TEST;
 
 static GstBusSyncReply
-count_distance (GstBus * bus, GstMessage * m, gpointer data);
+count_distance (GstBus * bus, GstMessage * m, gpointer data)
+{
+  if (is_station_message (m))
+    g_atomic_int_inc ((gint *) data);
+  return GST_BUS_PASS;
+}
 
 /* A state change while an estimate runs returns at once: the estimate is
  * cancelled or abandoned, and its result is never posted. */
@@ -596,15 +616,6 @@ GST_START_TEST (test_stop_during_estimate)
 }
 
 GST_END_TEST;
-
-static GstBusSyncReply
-count_distance (GstBus * bus, GstMessage * m, gpointer data)
-{
-  if (GST_MESSAGE_TYPE (m) == GST_MESSAGE_ELEMENT
-      && gst_message_has_name (m, "boregrid-distance"))
-    g_atomic_int_inc ((gint *) data);
-  return GST_BUS_PASS;
-}
 
 static GstPadProbeReturn
 on_eos_out (GstPad * pad, GstPadProbeInfo * info, gpointer data)
@@ -652,8 +663,10 @@ GST_START_TEST (test_eos_waits_for_estimate)
     gst_event_unref (ev);
   }
   fail_unless (eos);
-  m = gst_bus_pop_filtered (r.bus, GST_MESSAGE_ELEMENT);
-  fail_unless (m != NULL && gst_message_has_name (m, "boregrid-distance"));
+  while ((m = gst_bus_pop_filtered (r.bus, GST_MESSAGE_ELEMENT))
+      && !is_station_message (m))
+    gst_message_unref (m);
+  fail_unless (m != NULL);
   /* The partial station is measured like a full one (a median over fewer
    * frames: the same tolerance, derived for one frame's error). */
   check_valid_estimate (gst_message_get_structure (m), D0 - TRAVEL, TRAVEL,
