@@ -670,6 +670,17 @@ gst_boregrid_stop (GstBaseTransform * trans)
 {
   GstBoregrid *self = GST_BOREGRID (trans);
 
+  if (self->live) {
+    BgLiveStats st;
+
+    bg_live_get_stats (self->live, &st);
+    GST_INFO_OBJECT (self, "stations committed %u, estimated %u, %u still "
+        "waiting (%u thinned to one frame); tracked %" G_GUINT64_FORMAT
+        " frames, %.3f ms each (mean)", st.committed, st.estimated,
+        st.waiting, st.thinned, st.track_frames, st.track_frames ?
+        st.track_ns / 1e6 / st.track_frames : 0.0);
+  }
+
   replace_live (self, NULL);
   g_clear_pointer (&self->convert, gst_video_converter_free);
   bg_luma_clear (&self->luma);
@@ -818,7 +829,7 @@ post_continuous (GstBoregrid * self, const BgFrameTimes * times,
   double d = 0, sigma = 0, travel = 0, ppm, focal;
   int samples = 0;
   guint interval;
-  gboolean post, tracking;
+  gboolean post, tracking, short_travel;
   BgStatus status;
   GstStructure *st;
 
@@ -827,14 +838,18 @@ post_continuous (GstBoregrid * self, const BgFrameTimes * times,
   status = bg_live_approach (self->live, &d, &sigma, &travel, &samples);
   if (status != BG_OK || travel <= 0)
     return;
+  /* The scale in use: the fit's, or a station's carried by tracking. */
   GST_OBJECT_LOCK (self);
   interval = self->message_interval;
   post = self->post_messages;
   ppm = self->ppm;
   focal = self->focal_px;
   tracking = self->tracking;
+  d = self->distance_m;
+  sigma = self->uncertainty_m;
+  short_travel = self->short_travel;
   GST_OBJECT_UNLOCK (self);
-  if (!post)
+  if (!post || !(d > 0))
     return;
   if (!at_eos && GST_CLOCK_TIME_IS_VALID (self->last_message)
       && GST_CLOCK_TIME_IS_VALID (last->stream_time)
@@ -854,7 +869,7 @@ post_continuous (GstBoregrid * self, const BgFrameTimes * times,
       "ppm", G_TYPE_DOUBLE, ppm,
       "focal-px", G_TYPE_DOUBLE, focal,
       "method", G_TYPE_STRING, "tracking",
-      "short-travel", G_TYPE_BOOLEAN, sigma > 0.01 * d,
+      "short-travel", G_TYPE_BOOLEAN, short_travel,
       "scale-source", G_TYPE_STRING, "tracked",
       "tracking", G_TYPE_BOOLEAN, tracking, NULL);
   gst_element_post_message (GST_ELEMENT (self),
@@ -967,19 +982,25 @@ track_scale (GstBoregrid * self, const Snapshot * s, const BgPlane * small,
 
 /* A redraw only when it shows: the grid's outermost line, at most half
  * the long side from the centre, moves by R |s - 1| px for a scale change
- * s; under half a pixel the picture drawn stays. */
+ * s; under half a pixel the picture drawn stays (its legend too: the
+ * distance changes by the same ratio, 0.06 % at 1600x1200). */
 static void
 throttle_redraw (GstBoregrid * self, BgOverlayGrid * grid)
 {
   BgOverlayGrid *d = &self->drawn;
   double r = MAX (self->luma.info.width, self->luma.info.height) / 2.0;
+  double s = 0;
 
-  if (grid->ppm > 0 && d->ppm > 0 && grid->held == d->held
+  if (grid->ppm > 0 && d->ppm > 0)
+    s = grid->ppm / d->ppm;
+  else if (grid->ppm == 0 && d->ppm == 0 && grid->distance_m > 0
+      && d->distance_m > 0)
+    s = d->distance_m / grid->distance_m;
+  if (s > 0 && grid->held == d->held
       && grid->grid_mm == d->grid_mm && grid->color == d->color
       && grid->line_width == d->line_width
       && grid->show_labels == d->show_labels
-      && grid->short_travel == d->short_travel
-      && r * fabs (grid->ppm / d->ppm - 1.0) < 0.5) {
+      && grid->short_travel == d->short_travel && r * fabs (s - 1.0) < 0.5) {
     grid->ppm = d->ppm;
     grid->distance_m = d->distance_m;
     grid->uncertainty_m = d->uncertainty_m;

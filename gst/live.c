@@ -18,6 +18,7 @@
 
 #include <math.h>
 #include <stdlib.h>
+#include <time.h>
 #include <string.h>
 
 GST_DEBUG_CATEGORY_EXTERN (gst_boregrid_debug);
@@ -115,6 +116,18 @@ struct _BgLive
   double min_m;
   double max_m;
 };
+
+/* CPU time of this thread, ns: the tracking cost without the time the
+ * worker took the core from it. */
+static gint64
+thread_ns (void)
+{
+  struct timespec ts;
+
+  if (clock_gettime (CLOCK_THREAD_CPUTIME_ID, &ts) != 0)
+    return 0;
+  return (gint64) ts.tv_sec * 1000000000 + ts.tv_nsec;
+}
 
 static guint8 *
 frame_take (BgLive * live)
@@ -547,14 +560,20 @@ void
 bg_live_track (BgLive * live, const BgPlane * small, double position_m,
     BgLiveTrack * out)
 {
-  gint64 t0 = g_get_monotonic_time ();
+  gint64 t0 = thread_ns ();
   BgTrackResult res;
+  BgStatus status = BG_E_NOT_FOUND;
 
+  if (live->epoch != 0 && !live->relock_due) {
+    status = bg_tracker_update (live->tracker, small, &res);
+    /* A plane of another size (caps changed): a new chain. */
+    if (status == BG_E_MISMATCH)
+      live->relock_due = TRUE;
+  }
   if (live->epoch == 0 || live->relock_due) {
     if (anchor (live, small, TRUE))
       live->relock_due = FALSE;
-  } else if (bg_tracker_update (live->tracker, small, &res) == BG_OK
-      && res.locked) {
+  } else if (status == BG_OK && res.locked) {
     live->scale = live->key_scale * res.scale;
     live->scale_sigma = live->key_scale * res.scale_sigma;
     live->locked = TRUE;
@@ -571,7 +590,7 @@ bg_live_track (BgLive * live, const BgPlane * small, double position_m,
   }
   g_mutex_lock (&live->lock);
   live->stats.track_frames++;
-  live->stats.track_ns += (g_get_monotonic_time () - t0) * 1000;
+  live->stats.track_ns += thread_ns () - t0;
   g_mutex_unlock (&live->lock);
   out->locked = live->locked;
   out->epoch = live->epoch;

@@ -60,7 +60,7 @@ typedef struct
   guint waiting;                /* committed, not yet done */
   guint thinned;                /* waiting stations reduced to one frame */
   guint64 track_frames;         /* frames tracked */
-  guint64 track_ns;             /* time spent tracking them */
+  guint64 track_ns;             /* CPU time spent tracking them */
 } BgLiveStats;
 
 typedef struct _BgLive BgLive;
