@@ -95,6 +95,7 @@ struct _BgLive
   GMutex report_lock;           /* held around func: reset and free wait
                                  * only for a report being delivered */
   gboolean abandoned;
+  GThread *worker_thread;       /* not owned: compared only */
   gint stopping;                /* atomic: the worker skips what is left */
 
   /* worker only */
@@ -378,9 +379,16 @@ bg_live_new (const BgLiveSettings * settings, int width, int height,
   workers_running++;
   g_mutex_unlock (&workers_lock);
   thread = g_thread_new ("boregrid-estimate", worker, live);
+  live->worker_thread = thread;
   /* Never joined: the worker frees the rest when it quits. */
   g_thread_unref (thread);
   return live;
+}
+
+static gboolean
+on_worker (BgLive * live)
+{
+  return g_thread_self () == live->worker_thread;
 }
 
 static void
@@ -403,10 +411,15 @@ bg_live_free (BgLive * live)
   if (!live)
     return;
   /* After this, no report reaches the owner (one being delivered ends
-   * first). */
-  g_mutex_lock (&live->report_lock);
-  live->abandoned = TRUE;
-  g_mutex_unlock (&live->report_lock);
+   * first), unless this is that report's thread (an application that
+   * stops the pipeline from a bus sync handler): it holds the lock. */
+  if (on_worker (live)) {
+    live->abandoned = TRUE;
+  } else {
+    g_mutex_lock (&live->report_lock);
+    live->abandoned = TRUE;
+    g_mutex_unlock (&live->report_lock);
+  }
 
   discard_building (live);
   g_atomic_int_set (&live->stopping, 1);
@@ -415,10 +428,11 @@ bg_live_free (BgLive * live)
   live->flushing = TRUE;
   g_cond_broadcast (&live->cond);
   bg_session_cancel (live->session);
-  while (!live->exited && g_cond_wait_until (&live->cond, &live->lock, end));
+  while (!live->exited && !on_worker (live)
+      && g_cond_wait_until (&live->cond, &live->lock, end));
   exited = live->exited;
   g_mutex_unlock (&live->lock);
-  if (!exited) {
+  if (!exited && !on_worker (live)) {
     GST_DEBUG ("stopping: the running estimate is abandoned");
     g_mutex_lock (&workers_lock);
     atexit (wait_workers);
@@ -647,9 +661,12 @@ bg_live_set_flushing (BgLive * live, gboolean flushing)
 void
 bg_live_reset (BgLive * live)
 {
+  gboolean worker_thread = on_worker (live);
+
   discard_building (live);
   live->building_committed = FALSE;
-  g_mutex_lock (&live->report_lock);
+  if (!worker_thread)
+    g_mutex_lock (&live->report_lock);
   g_mutex_lock (&live->lock);
   live->generation++;
   while (!g_queue_is_empty (&live->waiting))
@@ -659,7 +676,8 @@ bg_live_reset (BgLive * live)
   bg_session_cancel (live->session);
   g_cond_broadcast (&live->cond);
   g_mutex_unlock (&live->lock);
-  g_mutex_unlock (&live->report_lock);
+  if (!worker_thread)
+    g_mutex_unlock (&live->report_lock);
 
   live->epoch = 0;
   live->locked = FALSE;

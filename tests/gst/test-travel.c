@@ -617,6 +617,52 @@ GST_START_TEST (test_stop_during_estimate)
 
 GST_END_TEST;
 
+typedef struct
+{
+  GstElement *element;
+  gint stopped;
+} StopOnMessage;
+
+static GstBusSyncReply
+stop_on_distance (GstBus * bus, GstMessage * m, gpointer data)
+{
+  StopOnMessage *stop = data;
+
+  if (is_station_message (m) && !g_atomic_int_get (&stop->stopped)) {
+    /* From the thread that posted it: the estimate's own. */
+    fail_unless_equals_int (gst_element_set_state (stop->element,
+            GST_STATE_NULL), GST_STATE_CHANGE_SUCCESS);
+    g_atomic_int_set (&stop->stopped, 1);
+  }
+  return GST_BUS_PASS;
+}
+
+/* An application that stops the element from a bus sync handler on the
+ * distance message (in the thread that posted it) does not deadlock. */
+GST_START_TEST (test_stop_from_sync_handler)
+{
+  Run r;
+  StopOnMessage stop = { NULL, 0 };
+  gint64 end;
+
+  run_start (&r, "GRAY8", NULL);
+  stop.element = r.h->element;
+  g_object_set (r.h->element, "focal-px", FOCAL, "show-labels", FALSE, NULL);
+  gst_bus_set_sync_handler (r.bus, stop_on_distance, &stop, NULL);
+  gst_buffer_unref (push_station (&r, D0, SETTLE));
+  g_object_set (r.h->element, "travel-m", TRAVEL, NULL);
+  gst_buffer_unref (push_station (&r, D0 - TRAVEL, SETTLE));
+  /* The estimate takes about a second; a deadlock would never return. */
+  end = g_get_monotonic_time () + 120 * G_USEC_PER_SEC;
+  while (!g_atomic_int_get (&stop.stopped) && g_get_monotonic_time () < end)
+    g_usleep (G_USEC_PER_SEC / 50);
+  fail_unless (g_atomic_int_get (&stop.stopped));
+  gst_bus_set_sync_handler (r.bus, NULL, NULL, NULL);
+  run_stop (&r);
+}
+
+GST_END_TEST;
+
 static GstPadProbeReturn
 on_eos_out (GstPad * pad, GstPadProbeInfo * info, gpointer data)
 {
@@ -925,6 +971,7 @@ boregrid_travel_suite (void)
   tcase_add_test (tc, test_controller_travel);
   tcase_add_test (tc, test_no_station_lost);
   tcase_add_loop_test (tc, test_stop_during_estimate, 0, 2);
+  tcase_add_test (tc, test_stop_from_sync_handler);
   tcase_add_test (tc, test_eos_waits_for_estimate);
   tcase_add_test (tc, test_eos_wait_ends_on_flush_or_stop);
   tcase_add_test (tc, test_calibration_file);
