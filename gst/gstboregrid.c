@@ -1214,7 +1214,7 @@ gst_boregrid_class_init (GstBoregridClass * klass)
           "During continuous travel (travel-m changing from frame to frame), "
           "post a tracked boregrid-distance message at most every this many "
           "milliseconds of stream time (0 = every frame's estimate); station "
-          "estimates and EOS always post", 0, G_MAXUINT,
+          "estimates and EOS always post", 0, 3600000,
           DEFAULT_MESSAGE_INTERVAL, RW_FLAGS));
 
   gst_element_class_set_static_metadata (element_class,

@@ -43,6 +43,10 @@ GST_DEBUG_CATEGORY_EXTERN (gst_boregrid_debug);
 static GMutex workers_lock;
 static GCond workers_cond;
 static guint workers_running;
+static guint exit_waits;        /* registrations of wait_workers */
+/* By the first few abandons OpenCV has set up what it uses: later ones
+ * need no new registration (each one is a few bytes, kept until exit). */
+#define MAX_EXIT_WAITS 4
 #define EXIT_WAIT_S 10
 /* How long a stop waits for the worker to see it (between two frames of
  * a station, or a cancelled estimate) before abandoning it. */
@@ -435,7 +439,8 @@ bg_live_free (BgLive * live)
   if (!exited && !on_worker (live)) {
     GST_DEBUG ("stopping: the running estimate is abandoned");
     g_mutex_lock (&workers_lock);
-    atexit (wait_workers);
+    if (exit_waits < MAX_EXIT_WAITS && atexit (wait_workers) == 0)
+      exit_waits++;
     g_mutex_unlock (&workers_lock);
   }
   bg_tracker_free (live->tracker);

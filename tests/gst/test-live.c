@@ -338,6 +338,26 @@ GST_START_TEST (test_tracking_lost_and_recovered)
 
 GST_END_TEST;
 
+/* message-interval: 500 ms by default, 0 (every estimate) to an hour. */
+GST_START_TEST (test_message_interval_property)
+{
+  GstElement *e = gst_element_factory_make ("boregrid", NULL);
+  guint u = 0;
+
+  g_object_get (e, "message-interval", &u, NULL);
+  fail_unless_equals_int (u, 500);
+  g_object_set (e, "message-interval", 0, NULL);
+  g_object_get (e, "message-interval", &u, NULL);
+  fail_unless_equals_int (u, 0);
+  g_object_set (e, "message-interval", 3600000, NULL);
+  ASSERT_WARNING (g_object_set (e, "message-interval", 3600001, NULL));
+  g_object_get (e, "message-interval", &u, NULL);
+  fail_unless_equals_int (u, 3600000);
+  gst_object_unref (e);
+}
+
+GST_END_TEST;
+
 static Suite *
 boregrid_live_suite (void)
 {
@@ -346,6 +366,7 @@ boregrid_live_suite (void)
 
   tcase_set_timeout (tc, 240);
   suite_add_tcase (s, tc);
+  tcase_add_test (tc, test_message_interval_property);
   tcase_add_test (tc, test_grid_follows_approach);
   tcase_add_loop_test (tc, test_message_rate_limit, 0, 2);
   tcase_add_test (tc, test_tracking_lost_and_recovered);
