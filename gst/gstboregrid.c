@@ -131,6 +131,9 @@ GST_DEBUG_CATEGORY (gst_boregrid_debug);
 #define DEFAULT_LINE_COLOR 0xffffff00   /* opaque yellow */
 #define DEFAULT_LINE_WIDTH 2.0
 #define DEFAULT_SETTLE_FRAMES 5
+/* The session's default target accuracy: a 1-sigma above this fraction of
+ * the distance is short travel. */
+#define SHORT_TRAVEL 0.01
 /* Continuous-travel messages at most this often (ms of stream time). */
 #define DEFAULT_MESSAGE_INTERVAL 500
 /* At EOS, how long to wait for the worker's last estimates. */
@@ -923,8 +926,11 @@ follow_scale (GstBoregrid * self, const BgLiveTrack * tr)
   int samples = 0;
   gboolean approach;
 
+  /* The first millimetres of travel give a fit, but a poor one: it sets
+   * the scale only once as precise as a station must be not to be "short
+   * travel" (1-sigma within SHORT_TRAVEL of the distance). */
   approach = bg_live_approach (self->live, &d, &sigma, &travel,
-      &samples) == BG_OK && d > 0;
+      &samples) == BG_OK && d > 0 && sigma <= SHORT_TRAVEL * d;
   GST_OBJECT_LOCK (self);
   self->tracking = tr->locked;
   if (self->manual_ppm || !tr->locked) {
@@ -943,7 +949,7 @@ follow_scale (GstBoregrid * self, const BgLiveTrack * tr)
   } else if (approach) {
     self->distance_m = d;
     self->uncertainty_m = sigma;
-    self->short_travel = sigma > 0.01 * d;
+    self->short_travel = FALSE;
     if (self->focal_px > 0)
       self->ppm = self->focal_px / (d * 1000.0);
     self->scale_source = "tracked";

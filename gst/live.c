@@ -32,9 +32,13 @@ GST_DEBUG_CATEGORY_EXTERN (gst_boregrid_debug);
 #define SPARE_STATIONS 2
 /* Samples of the continuous approach (the fit merges older ones). */
 #define APPROACH_SAMPLES 600
-/* The anchor frame's scale is exact (1 by definition) but the fit weighs
- * by 1/sigma^2: give it the tracker's typical single-frame error. */
-#define ANCHOR_SIGMA 1e-4
+/* One alignment of a 200 px plane is good to about 1/20 px at 100 px
+ * from the centre: 5e-4 of scale. The fit weighs each frame by at least
+ * that (the tracker's own sigma is its precision, and it was found up to
+ * 5x optimistic on the first frames of a push), and the anchor, exact by
+ * definition, likewise. */
+#define SCALE_SIGMA_FLOOR 5e-4
+#define ANCHOR_SIGMA SCALE_SIGMA_FLOOR
 
 /* Workers still running, abandoned ones included: the process waits for
  * them at exit (bounded), as OpenCV's static state must outlive them.
@@ -602,7 +606,7 @@ bg_live_track (BgLive * live, const BgPlane * small, double position_m,
   }
   if (live->locked) {
     if (bg_approach_add (live->approach, position_m, live->scale,
-            MAX (live->scale_sigma, 1e-6)) == BG_OK) {
+            MAX (live->scale_sigma, SCALE_SIGMA_FLOOR)) == BG_OK) {
       live->min_m = MIN (live->min_m, position_m);
       live->max_m = MAX (live->max_m, position_m);
     }

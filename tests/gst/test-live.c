@@ -156,15 +156,17 @@ GST_START_TEST (test_grid_follows_approach)
   for (d = D0 - STEP; d > D0 - 0.05 - STEP / 2; d -= STEP) {
     ppm = push (&r, d, FALSE);
     truth = FOCAL / (d * 1000.0);
-    /* From the second centimetre on, a scale: within 3 sigma of the fit
-     * (reported as uncertainty-m) and the tracker's own error. */
-    if (D0 - d >= 0.02 - 1e-9) {
+    /* From the second centimetre on, a scale; and any scale shown (it
+     * may come earlier) within 3 sigma of the fit (reported as
+     * uncertainty-m, and under 1 %) and the tracker's own error. */
+    if (D0 - d >= 0.02 - 1e-9)
+      fail_unless (ppm > 0, "no scale at %.3f m", d);
+    if (ppm > 0) {
       double sigma = -1, dist = -1;
 
       g_object_get (r.h->element, "uncertainty-m", &sigma, "distance-m",
           &dist, NULL);
-      fail_unless (ppm > 0, "no scale at %.3f m", d);
-      fail_unless (sigma > 0 && sigma / dist < 0.01, "sigma %.5f at %.4f",
+      fail_unless (sigma > 0 && sigma / dist <= 0.01, "sigma %.5f at %.4f",
           sigma, dist);
       fail_unless (fabs (ppm / truth - 1) <= 3 * sigma / dist + TRACK_REL_TOL,
           "ppm %.4f, truth %.4f at %.3f m (sigma %.5f m)", ppm, truth, d,
@@ -174,7 +176,7 @@ GST_START_TEST (test_grid_follows_approach)
     }
   }
   fail_unless (fitted >= 30);
-  g_print ("continuous fit, from 2 cm on: worst %.3f %% over %u frames\n",
+  g_print ("continuous fit: worst %.3f %% over the %u frames with a scale\n",
       100 * worst_fit, fitted);
   /* Stop at 0.10 m: a station; its estimate comes from the worker. */
   for (i = 0; i < SETTLE + 1; i++)
