@@ -12,6 +12,7 @@ lib_tests = [
   'test-detect',
   'test-features',
   'test-session',
+  'test-track',
 ]
 fs = import('fs')  # TEMP while the suite is being written
 foreach t : lib_tests
@@ -29,3 +30,4 @@ if fs.exists('test-cxx-headers.cpp')
 test('test-cxx-headers', executable('test-cxx-headers', 'test-cxx-headers.cpp',
   dependencies : [boregrid_dep]), suite : 'lib')
 endif
+benchmark('track-cost', executable('track-cost', '../../bench/track-cost.c', dependencies : [synth_dep, glib_dep, math_dep]), timeout : 900)
