@@ -611,9 +611,12 @@ bg_live_track (BgLive * live, const BgPlane * small, double position_m,
       live->max_m = MAX (live->max_m, position_m);
     }
   }
+  t0 = thread_ns () - t0;
+  GST_LOG ("tracked in %.3f ms: %s, scale %.6f", t0 / 1e6,
+      live->locked ? "locked" : "lost", live->scale);
   g_mutex_lock (&live->lock);
   live->stats.track_frames++;
-  live->stats.track_ns += thread_ns () - t0;
+  live->stats.track_ns += t0;
   g_mutex_unlock (&live->lock);
   out->locked = live->locked;
   out->epoch = live->epoch;
