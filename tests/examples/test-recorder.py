@@ -41,7 +41,10 @@ def probe(path):
 
 def sidecar(path):
     with open(path, encoding="utf-8") as f:
-        return [json.loads(l) for l in f if l.strip()]
+        rows = [json.loads(l) for l in f if l.strip()]
+    # Station estimates; not the tracker's (tracking lost at the sample's
+    # cuts, continuous travel): method "tracking".
+    return [r for r in rows if r.get("method") != "tracking"]
 
 
 def check_png(path):
@@ -93,7 +96,8 @@ def test_whole_sample():
         assert row["valid"] is True and row["stations"] == st["index"] + 1
         last = rt
     # Printed on stdout too, one line per row.
-    assert sum(1 for l in p.out if l.startswith("{")) == len(rows)
+    assert sum(1 for l in p.out if l.startswith("{")
+               and json.loads(l).get("method") != "tracking") == len(rows)
 
     for n in (1, 2):
         check_png(os.path.join(TMP, "whole-snapshot-%d.png" % n))

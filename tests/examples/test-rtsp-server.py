@@ -125,7 +125,9 @@ def distance_lines(srv):
     for l in list(srv.out):
         if l.startswith("{"):
             d = json.loads(l)
-            if d.get("message") == "boregrid-distance":
+            # Station estimates; not the tracker's (method "tracking").
+            if (d.get("message") == "boregrid-distance"
+                    and d.get("method") != "tracking"):
                 out.append(d)
     return out
 

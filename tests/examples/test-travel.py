@@ -42,7 +42,10 @@ def messages(stdout):
     for line in stdout.splitlines():
         d = json.loads(line)   # every stdout line is one JSON object
         assert d["message"] == "boregrid-distance", d
-        out.append(d)
+        # Station estimates; not the tracker's (tracking lost at the
+        # sample's cuts, continuous travel): method "tracking".
+        if d["method"] != "tracking":
+            out.append(d)
     return out
 
 
