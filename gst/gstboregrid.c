@@ -211,6 +211,7 @@ typedef struct
   gboolean show_reference;
   guint message_interval;
   gboolean post_messages;
+  gboolean manual_ppm;
 } Snapshot;
 
 static void
@@ -234,6 +235,7 @@ snapshot (GstBoregrid * self, Snapshot * s)
   s->show_reference = self->show_reference;
   s->message_interval = self->message_interval;
   s->post_messages = self->post_messages;
+  s->manual_ppm = self->manual_ppm;
   GST_OBJECT_UNLOCK (self);
 }
 
@@ -362,8 +364,9 @@ gst_boregrid_set_property (GObject * object, guint prop_id,
       break;
     case PROP_PPM:
       self->ppm = g_value_get_double (value);
-      /* Held as set (not tracked) until the next estimate. */
-      self->manual_ppm = TRUE;
+      /* Held as set (not tracked) until the next estimate; 0 is unknown:
+       * tracking and travel may give one. */
+      self->manual_ppm = self->ppm > 0;
       self->scale_source = "manual";
       break;
     case PROP_TRAVEL_M:
@@ -1023,7 +1026,7 @@ process (GstBoregrid * self, const GstVideoFrame * src, GstVideoFrame * dst)
   Snapshot s;
   BgPlane plane, small;
   double small_scale = 1.0;
-  gboolean have_plane = FALSE, have_small = FALSE;
+  gboolean have_plane = FALSE, have_small = FALSE, tracking;
   BgOverlayOutline outline = { FALSE, };
   GstVideoOverlayComposition *comp;
 
@@ -1039,11 +1042,13 @@ process (GstBoregrid * self, const GstVideoFrame * src, GstVideoFrame * dst)
   times.running_time = gst_segment_to_running_time (&trans->segment,
       GST_FORMAT_TIME, ts);
 
-  if (self->live && (s.show_reference || bg_live_can_track (self->live)))
+  /* A hand-set ppm is held, not tracked: no tracking cost then. */
+  tracking = self->live && bg_live_can_track (self->live) && !s.manual_ppm;
+  if (self->live && (s.show_reference || tracking))
     have_small = bg_luma_get_small (&self->luma, src, &small, &small_scale);
   /* Tracked before the station takes the frame: a station records the
    * scale of its last frame. */
-  if (self->live && have_small && bg_live_can_track (self->live))
+  if (tracking && have_small)
     track_scale (self, &s, &small, &times, &s);
   if (self->live)
     track_station (self, &s, src, &times, &plane, &have_plane);
