@@ -53,9 +53,14 @@
  * legend redrawn when the grid's outermost line would move by half a pixel
  * or more. When travel-m changes from frame to frame, every frame is a
  * measurement: the distance is also fitted continuously over (position,
- * tracked scale), and posted at most every #GstBoregrid:message-interval
- * ms. A frame the tracker cannot align holds the scale (the legend says
- * so) until a frame aligns again or a station re-anchors it.
+ * tracked scale); the fit sets the scale (ppm = f / d, with a known focal
+ * length) once its 1-sigma is within 1 % of the distance, until a station
+ * estimate takes over, and is posted at most every
+ * #GstBoregrid:message-interval ms. A frame the tracker cannot align
+ * holds the scale (one `tracking-lost` message when it happens; the
+ * legend says "scale held") until a frame aligns again or a station
+ * re-anchors it. A hand-set #GstBoregrid:ppm is held as set, not tracked,
+ * until the next estimate.
  * At EOS the position in progress is committed (with the frames it has) and
  * EOS is held back until the worker has posted the estimates still due (at
  * most 30 s; a flush or a state change to READY ends the wait), so that an
