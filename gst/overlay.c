@@ -171,7 +171,7 @@ grid_equal (const BgOverlayGrid * a, const BgOverlayGrid * b)
       && a->lens.cx == b->lens.cx && a->lens.cy == b->lens.cy
       && a->lens.norm == b->lens.norm && a->distance_m == b->distance_m
       && a->uncertainty_m == b->uncertainty_m
-      && a->short_travel == b->short_travel;
+      && a->short_travel == b->short_travel && a->held == b->held;
 }
 
 /* The outline follows the detection; sub-pixel jitter does not redraw it. */
@@ -244,6 +244,8 @@ draw_legend (Picture * pic, int width, int height, BgRenderGrid state)
         g->short_travel);
   if (lines[n])
     n++;
+  if (g->held && g->ppm > 0)
+    lines[n++] = g_strdup ("scale held: tracking lost");
   bg_render_legend_box (width, height, lines, n, box);
   if (canvas_begin (&c, width, height, box[0], box[1], box[0] + box[2],
           box[1] + box[3])) {
