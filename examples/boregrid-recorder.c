@@ -1,12 +1,14 @@
 /* boregrid-recorder: how an inspection recorder embeds boregrid.
  *
  *   boregrid-recorder --output inspection.mp4 [--source sample|test|DEVICE]
- *       [--duration S] [--positions T:X,...] [--calibration FILE] ...
+ *       [--container fmp4|mp4|mkv|ts] [--duration S] [--positions T:X,...]
+ *       [--calibration FILE] ...
  *
  * The recorder owns its pipeline:
  *
  *   source ! videoconvert ! boregrid ! tee ! queue ! x264enc ! h264parse
- *       ! mp4mux ! filesink                      (the recording)
+ *       ! MUX ! filesink     (the recording: fragmented MP4 by default,
+ *                             readable up to its last second if killed)
  *                                     tee ! queue ! fakesink (last frame,
  *                                                   for snapshots)
  *
@@ -14,7 +16,8 @@
  * message beside the recording as JSON lines (inspection.distances.jsonl,
  * one row per estimate with its running time), saves a PNG of the current
  * frame with its grid on `snapshot` (stdin) or SIGUSR1, and finishes the
- * MP4 cleanly (EOS) on SIGINT, SIGTERM, `quit` or --duration.
+ * MP4 cleanly (EOS) on SIGINT, SIGTERM, `quit` or --duration. A write
+ * that fails (a full disk) stops it with an error and exit status 1.
  * Lines `travel M`, `grid MM` and `ppm X` on stdin set the element live.
  *
  * It calls libboregrid directly for the calibration file (found through
@@ -52,7 +55,10 @@ typedef struct
   FILE *sidecar;
   gchar *snapshot_base;
   guint snapshots;
-  guint rows;
+  guint rows;                   /* written to the sidecar */
+  guint estimates;              /* received */
+  const gchar *sidecar_path;
+  int sidecar_error;            /* errno of the first failed write */
   gboolean stopping;
   guint eos_timeout;
   gboolean eos;
@@ -157,21 +163,19 @@ on_duration (gpointer user_data)
   return G_SOURCE_REMOVE;
 }
 
-static gboolean
-on_stdin (GIOChannel * ch, GIOCondition cond, gpointer user_data)
+static void
+on_stdin_line (const gchar * line, const gchar * error, gpointer user_data)
 {
   Recorder *rec = user_data;
-  gchar *line = NULL, *err = NULL, *cmd;
+  gchar *err = NULL, *cmd, *what;
   const gchar *prop;
   gdouble value;
-  GIOStatus st;
 
-  st = g_io_channel_read_line (ch, &line, NULL, NULL, NULL);
-  if (st == G_IO_STATUS_AGAIN)
-    return TRUE;
-  if (st != G_IO_STATUS_NORMAL)
-    return FALSE;               /* no more commands; keep recording */
-  cmd = g_strstrip (line);
+  if (error) {
+    g_print ("error: %s\n", error);
+    return;
+  }
+  cmd = g_strstrip (g_strdup (line));
   if (!*cmd) {
     /* a blank line: nothing to do */
   } else if (g_str_equal (cmd, "snapshot")) {
@@ -187,13 +191,33 @@ on_stdin (GIOChannel * ch, GIOCondition cond, gpointer user_data)
       rec->changes++;
     g_object_set (rec->bg, prop, value, NULL);
     g_print ("ok %s=%g\n", prop, value);
+  } else if (err) {
+    g_print ("error: %s\n", err);
   } else {
-    g_print ("error: %s\n", err ? err : "unknown command (snapshot, quit, "
-        "travel M, grid MM, ppm X)");
+    what = bg_control_excerpt (cmd, 40);
+    g_print ("error: unknown command '%s' (snapshot, quit, travel M, "
+        "grid MM, ppm X)\n", what);
+    g_free (what);
   }
   g_free (err);
-  g_free (line);
-  return TRUE;
+  g_free (cmd);
+}
+
+/* A sidecar that cannot be written (disk full, I/O error) ends the
+ * recording: what was written stays, the MP4 is finished, exit 1. */
+static void
+sidecar_failed (Recorder * rec, int err)
+{
+  if (rec->sidecar_error)
+    return;
+  rec->sidecar_error = err;
+  g_printerr ("error: cannot write %s: %s (%u rows written)\n",
+      rec->sidecar_path, g_strerror (err), rec->rows);
+  rec->status = 1;
+  if (rec->eos)
+    g_main_loop_quit (rec->loop);
+  else
+    stop (rec, "sidecar not writable");
 }
 
 static void
@@ -201,13 +225,18 @@ write_row (Recorder * rec, const GstStructure * s)
 {
   gchar *json = bg_message_json (s);
 
-  fprintf (rec->sidecar, "%s\n", json);
-  /* Flushed per row: a recorder that dies keeps what it measured. */
-  fflush (rec->sidecar);
-  rec->rows++;
   g_print ("%s\n", json);
+  if (!rec->sidecar_error) {
+    /* Flushed per row: a recorder that dies keeps what it measured. */
+    errno = 0;
+    if (fprintf (rec->sidecar, "%s\n", json) < 0 || fflush (rec->sidecar) != 0)
+      sidecar_failed (rec, errno ? errno : EIO);
+    else
+      rec->rows++;
+  }
   g_free (json);
-  if (rec->eos && rec->rows >= rec->due)
+  rec->estimates++;
+  if (rec->eos && rec->estimates >= rec->due)
     g_main_loop_quit (rec->loop);
 }
 
@@ -217,7 +246,7 @@ on_drain_timeout (gpointer user_data)
   Recorder *rec = user_data;
 
   g_printerr ("warning: %u of %u estimates came within %d s of the end\n",
-      rec->rows, rec->due, DRAIN_TIMEOUT_S);
+      rec->estimates, rec->due, DRAIN_TIMEOUT_S);
   g_main_loop_quit (rec->loop);
   return G_SOURCE_REMOVE;
 }
@@ -250,7 +279,7 @@ on_eos (Recorder * rec)
     }
     g_list_free (values);
   }
-  if (rec->rows >= rec->due)
+  if (rec->estimates >= rec->due || rec->sidecar_error)
     g_main_loop_quit (rec->loop);
   else
     g_timeout_add_seconds (DRAIN_TIMEOUT_S, on_drain_timeout, rec);
@@ -386,14 +415,19 @@ main (int argc, char *argv[])
 {
   gchar *output = NULL, *sidecar = NULL, *source = NULL;
   gchar *clip = NULL, *positions = NULL;
-  gchar *calibration = NULL, *snapshot_base = NULL;
+  gchar *calibration = NULL, *snapshot_base = NULL, *container = NULL;
+  const gchar *muxer;
   gdouble duration = 0, grid_mm = NAN, reference_mm = NAN, ppm = NAN;
   gdouble focal_px = NAN;
   GOptionEntry entries[] = {
     {"output", 'o', 0, G_OPTION_ARG_FILENAME, &output,
         "MP4 file to record (required)", "FILE"},
+    {"container", 0, 0, G_OPTION_ARG_STRING, &container,
+          "fmp4 (default: fragmented MP4, readable up to its last second "
+          "if the recorder dies), mp4 (finished only at the end), mkv or ts",
+        "FORMAT"},
     {"sidecar", 0, 0, G_OPTION_ARG_FILENAME, &sidecar,
-          "JSON lines of distance estimates (default: OUTPUT.distances.jsonl)",
+          "JSON lines of distance estimates (default: BASE.distances.jsonl)",
         "FILE"},
     {"source", 0, 0, G_OPTION_ARG_STRING, &source,
           "sample (default), test, or a V4L2 device such as /dev/video0",
@@ -414,7 +448,8 @@ main (int argc, char *argv[])
     {"calibration", 'c', 0, G_OPTION_ARG_FILENAME, &calibration,
         "Calibration file (focal length) from boregrid-measure", "FILE"},
     {"snapshot-base", 0, 0, G_OPTION_ARG_FILENAME, &snapshot_base,
-          "Snapshots go to BASE-snapshot-N.png (default: OUTPUT without .mp4)",
+          "Snapshots go to BASE-snapshot-N.png (default: OUTPUT without "
+          ".mp4, .mkv or .ts)",
         "BASE"},
     {NULL}
   };
@@ -425,7 +460,6 @@ main (int argc, char *argv[])
   GstElement *e;
   GstBus *bus;
   GstPad *pad;
-  GIOChannel *in;
   BgStatus st;
   guint i;
   struct
@@ -453,6 +487,25 @@ main (int argc, char *argv[])
   if (argc > 1 || !output) {
     usage_error (ctx, argc > 1 ? "unexpected arguments" : "--output is "
         "required");
+    rec.status = 2;
+    goto out;
+  }
+  if (!container)
+    container = g_strdup ("fmp4");
+  /* A recorder killed (power, SIGKILL, a full disk) keeps its file: a
+   * fragmented MP4 is a playable file after each 1 s fragment, as are
+   * Matroska and MPEG-TS after each cluster or packet; a plain MP4 is one
+   * only once its index is written at the end. */
+  if (g_str_equal (container, "fmp4"))
+    muxer = "mp4mux fragment-duration=1000";
+  else if (g_str_equal (container, "mp4"))
+    muxer = "mp4mux";
+  else if (g_str_equal (container, "mkv"))
+    muxer = "matroskamux";
+  else if (g_str_equal (container, "ts"))
+    muxer = "mpegtsmux";
+  else {
+    usage_error (ctx, "--container takes fmp4, mp4, mkv or ts");
     rec.status = 2;
     goto out;
   }
@@ -485,22 +538,25 @@ main (int argc, char *argv[])
         rec.cal.focal_px, rec.cal.width, rec.cal.height);
   }
 
+  /* inspection.mp4 (.mkv, .ts): inspection.distances.jsonl beside it. */
+  if (!snapshot_base) {
+    const gchar *dot = strrchr (output, '.');
+
+    snapshot_base = dot && (g_str_equal (dot, ".mp4")
+        || g_str_equal (dot, ".mkv") || g_str_equal (dot, ".ts")) ?
+        g_strndup (output, dot - output) : g_strdup (output);
+  }
   if (!sidecar)
-    sidecar = g_str_has_suffix (output, ".mp4") ?
-        g_strdup_printf ("%.*s.distances.jsonl", (int) strlen (output) - 4,
-        output) : g_strdup_printf ("%s.distances.jsonl", output);
-  if (!snapshot_base)
-    snapshot_base = g_str_has_suffix (output, ".mp4") ?
-        g_strndup (output, strlen (output) - 4) : g_strdup (output);
+    sidecar = g_strdup_printf ("%s.distances.jsonl", snapshot_base);
   rec.snapshot_base = snapshot_base;
 
   src_desc = source_description (source);
   desc = g_strdup_printf ("%s ! videoconvert ! " BG_ELEMENT_FACTORY
       " name=bg ! tee name=t "
       "t. ! queue ! videoconvert ! x264enc speed-preset=veryfast "
-      "key-int-max=60 ! h264parse ! mp4mux ! filesink name=out "
+      "key-int-max=60 ! h264parse ! %s ! filesink name=out "
       "t. ! queue leaky=downstream max-size-buffers=2 ! "
-      "fakesink name=last sync=false async=false", src_desc);
+      "fakesink name=last sync=false async=false", src_desc, muxer);
   rec.pipeline = gst_parse_launch (desc, &error);
   g_free (src_desc);
   g_free (desc);
@@ -557,6 +613,7 @@ main (int argc, char *argv[])
     gst_object_unref (pad);
   }
 
+  rec.sidecar_path = sidecar;
   rec.sidecar = fopen (sidecar, "w");
   if (!rec.sidecar) {
     g_printerr ("error: cannot write %s: %s\n", sidecar, g_strerror (errno));
@@ -568,9 +625,8 @@ main (int argc, char *argv[])
   bus = gst_element_get_bus (rec.pipeline);
   gst_bus_add_watch (bus, on_message, &rec);
   gst_object_unref (bus);
-  in = g_io_channel_unix_new (0);
-  g_io_add_watch (in, G_IO_IN | G_IO_HUP | G_IO_ERR, on_stdin, &rec);
-  g_io_channel_unref (in);
+  /* At end of input: no more commands; the recording goes on. */
+  bg_line_reader_watch_fd (0, on_stdin_line, NULL, &rec);
   g_unix_signal_add (SIGINT, on_sigint, &rec);
   g_unix_signal_add (SIGTERM, on_sigint, &rec);
   g_unix_signal_add (SIGUSR1, on_sigusr1, &rec);
@@ -584,10 +640,21 @@ main (int argc, char *argv[])
   }
   g_printerr ("recording %s, distances to %s\n", output, sidecar);
   g_main_loop_run (rec.loop);
-  g_printerr ("%s: %u distance rows, %u snapshots\n", output, rec.rows,
-      rec.snapshots);
   if (!rec.eos && rec.status == 0)
     rec.status = 1;
+  /* The last rows are on disk only once the file closes without error. */
+  if (rec.sidecar) {
+    errno = 0;
+    if (fclose (rec.sidecar) != 0 && !rec.sidecar_error) {
+      g_printerr ("error: cannot write %s: %s\n", sidecar,
+          g_strerror (errno ? errno : EIO));
+      rec.status = 1;
+    }
+    rec.sidecar = NULL;
+  }
+  g_printerr ("%s: %u distance rows written%s, %u snapshots%s\n", output,
+      rec.rows, rec.sidecar_error ? " (then the sidecar failed)" : "",
+      rec.snapshots, rec.status ? "; exit 1" : "");
 
 out:
   g_clear_pointer (&ctx, g_option_context_free);
@@ -610,5 +677,6 @@ out:
   g_free (positions);
   g_free (calibration);
   g_free (snapshot_base);
+  g_free (container);
   return rec.status;
 }

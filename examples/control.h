@@ -35,5 +35,38 @@ gchar *bg_control_status (GstElement * element);
  * the class stays referenced for the life of the program. */
 GObjectClass *bg_control_element_class (void);
 
+/* The longest control line taken, in bytes, newline excluded. A longer
+ * one is refused whole (one error) and the input goes on after its
+ * newline; nothing longer is ever held in memory. */
+#define BG_CONTROL_LINE_MAX 4096
+
+/* Splits a byte stream into control lines, bounded. */
+typedef struct _BgLineReader BgLineReader;
+
+/* Called once per line: @line is printable ASCII (tabs allowed, "\r\n"
+ * taken as "\n") with *@error NULL, or @line is NULL and @error says why
+ * the line was refused (too long, a byte that is not printable ASCII). */
+typedef void (*BgLineFunc) (const gchar * line, const gchar * error,
+    gpointer user_data);
+
+BgLineReader *bg_line_reader_new (BgLineFunc func, gpointer user_data);
+/* Takes @len bytes of input, calling the BgLineFunc for each line they
+ * complete. */
+void bg_line_reader_feed (BgLineReader * reader, const gchar * data,
+    gsize len);
+/* At end of input: a last line without newline is still a line. */
+void bg_line_reader_finish (BgLineReader * reader);
+void bg_line_reader_free (BgLineReader * reader);
+
+/* Reads lines from file descriptor @fd (made non-blocking) in the default
+ * main context, calling @func for each; @eof, if not NULL, once at end of
+ * input or on a read error. Returns the source id. */
+guint bg_line_reader_watch_fd (gint fd, BgLineFunc func, GDestroyNotify eof,
+    gpointer user_data);
+
+/* @text cut to at most @max bytes, with "..." when cut, for echoing a
+ * line the user sent back in an error. Free with g_free(). */
+gchar *bg_control_excerpt (const gchar * text, gsize max);
+
 G_END_DECLS
 #endif

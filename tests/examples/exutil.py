@@ -140,6 +140,11 @@ def main(tests):
     failure (meson reads the exit code)."""
     failed = 0
     skip = os.environ.get("BG_SKIP_TESTS", "").split()
+    # BG_ONLY_TESTS="test_a test_b": run just these (by hand, when
+    # working on them).
+    only = os.environ.get("BG_ONLY_TESTS", "").split()
+    if only:
+        skip += [t.__name__ for t in tests if t.__name__ not in only]
     warm_registry()
     for t in tests:
         if t.__name__ in skip:

@@ -18,7 +18,7 @@ import time
 import cv2
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from exutil import Proc, main, run  # noqa: E402
+from exutil import SLOW, Proc, main, run  # noqa: E402
 
 RECORDER, SAMPLE = os.path.abspath(sys.argv[1]), sys.argv[2]
 CLIP = os.path.join(SAMPLE, "approach.mp4")
@@ -101,9 +101,11 @@ def test_whole_sample():
 
 def test_sigint_finalises():
     """SIGINT mid-recording: EOS reaches mp4mux, the file decodes and its
-    header's frame count agrees with the frames that decode."""
+    header's frame count agrees with the frames that decode (a plain MP4:
+    a fragmented one has no such count in its header)."""
     out = os.path.join(TMP, "cut.mp4")
-    p = Proc([RECORDER, "--output", out, "--source", "test"])
+    p = Proc([RECORDER, "--output", out, "--source", "test", "--container",
+              "mp4"])
     try:
         time.sleep(2.5)
         p.p.send_signal(signal.SIGINT)
@@ -135,7 +137,7 @@ def test_quit_and_duration():
 
     out = os.path.join(TMP, "timed.mp4")
     r = run([RECORDER, "--output", out, "--source", "test", "--duration",
-             "1.5"], 30, stdin=subprocess.DEVNULL)
+             "1.5", "--container", "mp4"], 30, stdin=subprocess.DEVNULL)
     assert r.returncode == 0, r.stderr
     st = probe(out)
     n = int(st["nb_read_frames"])
@@ -190,7 +192,8 @@ def test_bad_input():
                  ["--output", out, "--duration", "-1"],
                  ["--output", out, "--grid-mm", "0"],
                  ["--output", out, "--ppm", "-2"],
-                 ["--output", out, "--positions", "1:abc"]):
+                 ["--output", out, "--positions", "1:abc"],
+                 ["--output", out, "--container", "avi"]):
         r = run([RECORDER] + args, 20, stdin=subprocess.DEVNULL)
         assert r.returncode == 2, (args, r.returncode, r.stderr)
         assert r.stderr.strip(), args
@@ -208,6 +211,134 @@ def test_bad_input():
     assert r.returncode == 1 and "/nonexistent.mp4" in r.stderr, r.stderr
 
 
+def sidecar_lines(path):
+    """Every line of a sidecar is one JSON object (none cut short)."""
+    with open(path, "rb") as f:
+        data = f.read()
+    assert not data or data.endswith(b"\n"), data[-200:]
+    return [json.loads(l) for l in data.decode().splitlines()]
+
+
+def test_killed():
+    """kill -9 mid-recording: the file decodes up to its last second or
+    so, in each container, and every sidecar line is whole JSON."""
+    for container, ext in (("fmp4", "mp4"), ("mkv", "mkv"), ("ts", "ts")):
+        out = os.path.join(TMP, "killed-%s.%s" % (container, ext))
+        p = Proc([RECORDER, "--output", out, "--input", CLIP, "--container",
+                  container, "--reference-mm", "27",
+                  "--positions", "0:0,1.5:0.02,3:0.04"])
+        try:
+            row = p.expect(lambda l: l.startswith("{"), 30 * SLOW,
+                           "the first estimate")
+            # The first station closes at 1.5 s; its estimate comes after,
+            # a frame at 1.5 s or later is through the element by now.
+            t0 = time.monotonic()
+            time.sleep(1.0)
+            p.p.send_signal(signal.SIGKILL)
+            p.wait(10)
+            waited = time.monotonic() - t0
+        finally:
+            p.kill()
+        rt = json.loads(row)["running-time"] / 1e9
+        rows = sidecar_lines(os.path.join(TMP, "killed-%s.distances.jsonl"
+                                          % container))
+        assert len(rows) >= 1 and rows[0]["running-time"] == \
+            json.loads(row)["running-time"], rows
+        st = probe(out)
+        n = int(st["nb_read_frames"])
+        # At the kill the stream was past rt + waited; a fragment (1 s),
+        # x264's lookahead and the queues (under 1 s) may be lost: "the
+        # last few seconds" is 2 here. Never more than the clip.
+        assert (rt + waited - 2) * FPS <= n <= TRUTH["frames"], \
+            (container, n, rt, waited)
+        print("%s: %d frames decode after kill -9 at %.1f s of stream or "
+              "later" % (container, n, rt + waited))
+
+
+def tmpfs(size):
+    """A small tmpfs, or None with the reason it could not be had."""
+    d = tempfile.mkdtemp(prefix="bg-full-")
+    r = run(["mount", "-t", "tmpfs", "-o", "size=%s" % size, "tmpfs", d], 20)
+    if r.returncode != 0:
+        os.rmdir(d)
+        return None, (r.stderr.strip() or "mount failed")
+    return d, None
+
+
+def test_full_disk():
+    """A sidecar that cannot be written (/dev/full) and a recording on a
+    full disk (a 256 KB tmpfs): a clear error, exit 1, what was written
+    kept and readable."""
+    out = os.path.join(TMP, "full-sidecar.mp4")
+    r = run([RECORDER, "--output", out, "--input", CLIP, "--sidecar",
+             "/dev/full", "--reference-mm", "27",
+             "--positions", "0:0,1.5:0.02,3:0.04"], 60 * SLOW,
+            stdin=subprocess.DEVNULL)
+    assert r.returncode == 1, (r.returncode, r.stderr)
+    assert "cannot write /dev/full: No space left on device" in r.stderr, \
+        r.stderr
+    assert "0 distance rows written" in r.stderr, r.stderr
+    # It stopped at the first row (or, if that came after the end of the
+    # clip, finished anyway): the recording holds every frame up to there.
+    st = probe(out)
+    assert 1.5 * FPS <= int(st["nb_read_frames"]) <= TRUTH["frames"], st
+
+    d, why = tmpfs("256k")
+    if not d:
+        print("SKIP full-disk recording: cannot mount a tmpfs (%s)" % why)
+        return
+    try:
+        out = os.path.join(d, "full.mp4")
+        r = run([RECORDER, "--output", out, "--input", CLIP], 60 * SLOW,
+                stdin=subprocess.DEVNULL)
+        assert r.returncode == 1, (r.returncode, r.stderr)
+        assert "No space left on device" in r.stderr, r.stderr
+        # The fragments that fitted decode.
+        st = probe(out)
+        n = int(st["nb_read_frames"])
+        assert 0 < n < TRUTH["frames"], st
+        assert os.path.getsize(out) > 128 * 1024, os.path.getsize(out)
+        print("full disk: %d frames kept in %d bytes" %
+              (n, os.path.getsize(out)))
+    finally:
+        run(["umount", d], 20)
+        os.rmdir(d)
+
+
+def test_control_bounds():
+    """stdin takes bytes and bounded lines: 16 MB of NULs without a
+    newline, a 1 MB line, a \xe9, bad numbers, each one clear error; then
+    `quit` still finishes the recording."""
+    out = os.path.join(TMP, "bounds.mp4")
+    p = Proc([RECORDER, "--output", out, "--source", "test"])
+    try:
+        time.sleep(1.0)
+        w = p.p.stdin.buffer
+        for _ in range(16):
+            w.write(b"\0" * (1 << 20))
+        w.write(b"\n" + b"y" * (1 << 20) + b"\ntravel \xe9\ntravel 0x10\n"
+                b"travel 0.01\0junk\ntravel nan\ntravel 1e400\ntravel 0.01\n")
+        w.flush()
+        p.expect(lambda l: l.startswith("ok travel-m=0.01"), 20,
+                 "the reply to the good line")
+        errs = [l for l in p.out if l.startswith("error: ")]
+        assert len(errs) == 7, errs
+        assert errs[0] == errs[1] == ("error: line longer than 4096 bytes "
+                                      "refused (skipped to its end)"), errs
+        assert "byte 0xe9 at column 8" in errs[2], errs
+        assert "byte 0x00 at column 12" in errs[4], errs
+        for e in errs[3:4] + errs[5:]:
+            assert "not a number" in e, errs
+        assert all(len(l) < 400 for l in p.out)
+        p.send("quit")
+        rc = p.wait(20)
+    finally:
+        p.kill()
+    assert rc == 0, (rc, p.err)
+    assert int(probe(out)["nb_read_frames"]) > 0
+
+
 if __name__ == "__main__":
     main([test_whole_sample, test_sigint_finalises, test_quit_and_duration,
-          test_calibration, test_bad_input])
+          test_calibration, test_bad_input, test_killed, test_full_disk,
+          test_control_bounds])

@@ -13,6 +13,7 @@ import json
 import os
 import re
 import socket
+import stat
 import subprocess
 import sys
 import tempfile
@@ -28,8 +29,8 @@ CLIENT_TIMEOUT = 45 * exutil.SLOW
 WIDTH, HEIGHT, FPS = 640, 480, 30
 
 
-def start_server(*args):
-    srv = Proc([SERVER, "--port", "0"] + list(args))
+def start_server(*args, env=None):
+    srv = Proc([SERVER, "--port", "0"] + list(args), env=env)
     line = srv.expect(lambda l: l.startswith("stream ready at "), 20,
                       "the ready line")
     url = re.search(r"rtsp://\S+", line).group(0)
@@ -155,7 +156,9 @@ def test_bad_arguments():
              ["--mount", "boregrid"], ["--mount", "/"], ["--bogus"],
              ["stray"], ["--address", "not-an-address"],
              ["--grid-mm", "0"], ["--reference-mm", "-3"],
-             ["--session-timeout", "0"], ["--session-timeout", "x"]]
+             ["--session-timeout", "0"], ["--session-timeout", "x"],
+             ["--rtp-ports", "5000"], ["--rtp-ports", "6000-5000"],
+             ["--rtp-ports", "80-90"], ["--rtp-ports", "5000-5000"]]
     for args in cases:
         r = run([SERVER] + args, 20, stdin=subprocess.DEVNULL)
         assert r.returncode == 2, (args, r.returncode, r.stderr)
@@ -290,7 +293,8 @@ def clients_rounds(rounds):
                  lambda: "a boregrid-distance line per travel change; "
                  "server stdout %s, stderr %s, status %s" % (
                      srv.out[-6:], srv.err[-6:], control(sock, "status")))
-        assert ffprobe_result(watcher) >= 18 * FPS
+        n = ffprobe_result(watcher)
+        assert n >= 18 * FPS, (n, control(sock, "status"), srv.err[-5:])
         served += 6
         assert srv.alive()
 
@@ -349,6 +353,374 @@ def clients_rounds(rounds):
         srv.kill()
 
 
+# ---- clean streams for clients that join ---------------------------------
+
+# What ffmpeg says of a broken H.264 stream: concealed or corrupt frames,
+# missing references or parameter sets, timestamps that go back.
+BAD_STREAM = re.compile(r"conceal|corrupt|error while decoding|missing|"
+                        r"non-existing|decode_slice_header|no frame|"
+                        r"non.monoton|invalid dts|invalid pts|faulty|"
+                        r"Invalid timestamps", re.I)
+
+
+def first_packet(line):
+    """ffmpeg's -c copy of any RTSP stream: the first packet has no
+    timestamp yet ("unset"), is given 0, and the next at 0 is moved up."""
+    return ("Timestamps are unset in a packet" in line
+            or re.search(r"Non-monotonous DTS.*previous: 0, current: 0;",
+                         line))
+
+
+def ffmpeg_warnings(url, seconds, out, keep_lead=False):
+    """ffmpeg over TCP for `seconds` of stream, -c copy into the MP4 `out`
+    or decoding (out None). keep_lead: copy the frames before the first key
+    frame too (-copyinkf; ffmpeg drops them by default)."""
+    tail = (["-c", "copy"] + (["-copyinkf"] if keep_lead else [])
+            + ["-y", out] if out else ["-f", "null", "-"])
+    return Proc(["ffmpeg", "-nostdin", "-v", "warning", "-rtsp_transport",
+                 "tcp", "-i", url, "-t", str(seconds)] + tail, stdin=None)
+
+
+# Not asserted: the decoding ffmpeg's own null muxer, about one run in
+# three on this loaded machine, says "non monotonically increasing dts to
+# muxer" once or twice in its first 0.2 s (e.g. "2 >= 2"), while the copy
+# clients joining at the same moment, the same packets, report nothing and
+# the packets in their MP4s are strictly increasing. Not reproduced with
+# -debug_ts or a framemd5 output; not understood (README, open items).
+DECODER_MUXER = re.compile(r"^\[null @ [^]]*\] Application provided invalid, "
+                           r"non monotonically increasing dts to muxer")
+
+
+def bad_lines(p, decoder=False):
+    rc = p.wait(CLIENT_TIMEOUT)
+    assert rc == 0, (rc, p.err[-5:])
+    bad = [l for l in p.err if BAD_STREAM.search(l) and not first_packet(l)]
+    if decoder:
+        noted = [l for l in bad if DECODER_MUXER.match(l)]
+        if noted:
+            print("note (not asserted): %s" % noted)
+        bad = [l for l in bad if l not in noted]
+    return bad
+
+
+def increasing_dts(path):
+    """The packets of a copy, after its first, have strictly increasing
+    DTS: what ffmpeg received, not what it guessed for the first."""
+    r = run(["ffprobe", "-v", "error", "-select_streams", "v",
+             "-show_entries", "packet=dts", "-of", "csv=p=0", path], 60)
+    assert r.returncode == 0, r.stderr
+    dts = [int(x) for x in r.stdout.split() if x.strip() not in ("N/A", "")]
+    assert all(b > a for a, b in zip(dts[1:], dts[2:])), dts[:40]
+    return len(dts)
+
+
+def lead_frames(path):
+    """Frames of a copy before its first key frame."""
+    r = run(["ffprobe", "-v", "error", "-select_streams", "v",
+             "-show_entries", "packet=flags", "-of", "csv=p=0", path], 60)
+    assert r.returncode == 0, r.stderr
+    flags = [l[:1] for l in r.stdout.split()]
+    assert "K" in flags, flags
+    return flags.index("K")
+
+
+# A client joining is held back until a key frame (it asks for one): none
+# before it. Without that: up to a key-frame interval, 30 (measured 4-22);
+# with the request alone, 0-1.
+LEAD_FRAMES_MAX = 0
+
+
+def test_clean_stream():
+    """A recorder's `ffmpeg -c copy` and a decoding ffmpeg see a clean
+    stream, the first client and clients that join a running media alike:
+    no concealment, no DTS going back, beyond the first packet; a client
+    that joins gets a key frame within a few frames."""
+    tmp = tempfile.mkdtemp(prefix="bg-rtsp-")
+    srv, url = start_server()
+    try:
+        first = ffmpeg_warnings(url, 4, os.path.join(tmp, "first.mp4"))
+        # Keeps the media running, so the next ones join it mid-stream
+        # (not on its first IDR; the encoder's next is up to 1 s away).
+        watcher = ffprobe(url, int(20 * exutil.SLOW), "udp")
+        assert bad_lines(first) == [], first.err
+        time.sleep(0.5)
+        leads = []
+        for i in range(3):
+            copy = ffmpeg_warnings(url, 4, os.path.join(tmp, "join%d.mp4" % i))
+            lead = ffmpeg_warnings(url, 2, os.path.join(tmp, "lead%d.mp4" % i),
+                                   keep_lead=True)
+            dec = ffmpeg_warnings(url, 4, None)
+            assert bad_lines(copy) == [], copy.err
+            assert bad_lines(dec, decoder=True) == [], dec.err
+            assert bad_lines(lead) == [], lead.err
+            leads.append(lead_frames(os.path.join(tmp, "lead%d.mp4" % i)))
+            time.sleep(0.3)   # joins at another point of the key frame cycle
+        assert max(leads) <= LEAD_FRAMES_MAX, leads
+        print("frames before the first key frame, per joining client: %s"
+              % leads)
+        # The copies are MP4s that decode whole, without a complaint.
+        for name in ("first", "join0", "join1", "join2"):
+            r = run(["ffprobe", "-v", "warning", "-count_frames",
+                     "-select_streams", "v", "-show_entries",
+                     "stream=nb_read_frames", "-of", "csv=p=0",
+                     os.path.join(tmp, name + ".mp4")], 60)
+            assert r.returncode == 0 and not r.stderr.strip(), (name,
+                                                                r.stderr)
+            assert int(r.stdout.strip()) > 0, (name, r.stdout)
+            increasing_dts(os.path.join(tmp, name + ".mp4"))
+        assert ffprobe_result(watcher) > 0
+    finally:
+        srv.kill()
+
+
+# ---- bounded, byte-safe control input --------------------------------------
+
+def rss_kb(pid):
+    with open("/proc/%d/status" % pid) as f:
+        for l in f:
+            if l.startswith("VmRSS:"):
+                return int(l.split()[1])
+    raise AssertionError("no VmRSS for %d" % pid)
+
+
+# (line sent, what the error says): each refused, the input goes on.
+BAD_NUMBERS = [(b"travel 0x10", b"not a number"),
+               (b"travel 0.01\0junk", b"byte 0x00 at column 12"),
+               (b"travel nan", b"not a number"),
+               (b"travel inf", b"not a number"),
+               (b"travel 1e400", b"not a number"),
+               (b"travel 1e-400", b"not a number"),
+               (b"travel 0.01junk", b"not a number"),
+               (b"travel 1,5", b"not a number"),
+               (b"status \xe9", b"byte 0xe9 at column 8")]
+
+
+def check_bad_replies(replies, status_prefix):
+    """Replies to: a 1 MB line, 'status', '\xff', 'status', BAD_NUMBERS,
+    'travel 0.01': in order, each refusal a clear one-line error, no
+    line echoed whole."""
+    it = iter(replies)
+    r = next(it)
+    assert r.startswith("error: line longer than 4096 bytes"), r
+    assert next(it).startswith(status_prefix)
+    r = next(it)
+    assert r.startswith("error: ") and "byte 0xff at column 1" in r, r
+    assert next(it).startswith(status_prefix)
+    for line, why in BAD_NUMBERS:
+        r = next(it)
+        assert r.startswith("error: ") and why.decode() in r, (line, r)
+    r = next(it)
+    assert r.startswith("ok travel-m=0.01"), r
+    assert all(len(l) < 400 for l in replies), max(replies, key=len)[:100]
+
+
+def bad_input():
+    return (b"x" * (1 << 20) + b"\nstatus\n\xff\nstatus\n"
+            + b"".join(l + b"\n" for l, _ in BAD_NUMBERS)
+            + b"travel 0.01\n")
+
+
+def test_control_bounds():
+    """stdin and the socket take bytes, not text, and bounded lines: 64 MB
+    of NULs without a newline, a 1 MB line, a \xff, bad numbers are each
+    refused with one error; the server stays small and keeps answering."""
+    sock = os.path.join(tempfile.mkdtemp(prefix="bg-rtsp-"), "control")
+    srv, url = start_server("--socket", sock)
+    try:
+        before = rss_kb(srv.p.pid)
+        stdin = srv.p.stdin.buffer
+        zeros = b"\0" * (1 << 20)
+        for _ in range(64):     # head -c 64M /dev/zero, unterminated
+            stdin.write(zeros)
+        stdin.write(b"\nstatus\n")
+        stdin.flush()
+        srv.expect(lambda l: l.startswith("ok source="), 60,
+                   "status after 64 MB of NULs")
+        grown = rss_kb(srv.p.pid) - before
+        # The reader holds one line (4 KB) and one read (64 KB); before
+        # the bound the 64 MB line was held whole (68 MB of RSS).
+        assert grown < 8 * 1024, (before, grown)
+        errs = [l for l in srv.out if l.startswith("error: ")]
+        assert errs == ["error: line longer than 4096 bytes refused "
+                        "(skipped to its end)"], errs
+
+        n = len(srv.out)
+        stdin.write(bad_input())
+        stdin.flush()
+        srv.expect(lambda l: l.startswith("ok travel-m=0.01"), 20,
+                   "the last reply on stdin")
+        check_bad_replies([l for l in srv.out[n:] if not l.startswith("{")],
+                          "ok source=")
+        assert rss_kb(srv.p.pid) - before < 8 * 1024
+
+        # The socket: the same lines, the same replies, in order.
+        s = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+        s.settimeout(20 * exutil.SLOW)
+        s.connect(sock)
+        s.sendall(bad_input())
+        buf = b""
+        while b"ok travel-m=0.01" not in buf:
+            chunk = s.recv(65536)
+            assert chunk, buf[-300:]
+            buf += chunk
+        s.close()
+        check_bad_replies(buf.decode().splitlines(), "ok source=")
+        assert control(sock, "status").startswith("ok source=")
+        srv.send("quit")
+        assert srv.wait(15) == 0, srv.err[-5:]
+    finally:
+        srv.kill()
+
+
+def rtsp_options(url, timeout):
+    """One OPTIONS request: the server's main loop answers within timeout."""
+    m = re.match(r"rtsp://([\d.]+):(\d+)/", url)
+    s = socket.create_connection((m.group(1), int(m.group(2))), timeout)
+    try:
+        s.sendall(("OPTIONS %s RTSP/1.0\r\nCSeq: 1\r\n\r\n" % url).encode())
+        reply = s.recv(4096).decode(errors="replace")
+    finally:
+        s.close()
+    assert reply.startswith("RTSP/1.0 200 OK"), reply
+    return reply
+
+
+def test_slow_peer():
+    """A socket peer that sends ~200 KB of `status` and never reads its
+    replies is dropped; RTSP, streaming and other peers go on meanwhile."""
+    import threading
+    sock = os.path.join(tempfile.mkdtemp(prefix="bg-rtsp-"), "control")
+    srv, url = start_server("--socket", sock)
+    slow = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    sent = [0]
+    try:
+        client = ffmpeg(url, "tcp", frames=90)
+        slow.connect(sock)
+
+        def flood():
+            try:
+                for _ in range(28000):          # 196 KB
+                    slow.sendall(b"status\n")
+                    sent[0] += 7
+            except OSError:
+                pass                            # dropped: reset or EPIPE
+        t = threading.Thread(target=flood, daemon=True)
+        t.start()
+        wait_for(lambda: any("dropped a peer" in l for l in srv.err), 20,
+                 lambda: "the slow peer dropped; stderr %s" % srv.err[-3:])
+        t.join(10)
+        for _ in range(3):
+            rtsp_options(url, 5)
+            assert control(sock, "status").startswith("ok source=")
+        # 3 s of stream, decoded while the peer flooded and after.
+        assert ffmpeg_frames(client) == 90, client.err[-5:]
+        assert ffprobe_result(ffprobe(url, 2)) > 0
+        # The peer's connection is closed: what it reads ends.
+        slow.settimeout(10)
+        try:
+            while slow.recv(65536):
+                pass
+        except ConnectionResetError:
+            pass
+        print("slow peer sent %d bytes before it was dropped" % sent[0])
+    finally:
+        slow.close()
+        srv.kill()
+
+
+# ---- who may connect to the control socket ---------------------------------
+
+def test_socket_path():
+    """--socket refuses a path that is not a stale socket of ours and never
+    removes it; a live socket means another server; the socket is 0600
+    whatever the umask; at exit only its own socket goes."""
+    tmp = tempfile.mkdtemp(prefix="bg-rtsp-")
+    fifo, plain = os.path.join(tmp, "fifo"), os.path.join(tmp, "plain")
+    os.mkfifo(fifo)
+    with open(plain, "w") as f:
+        f.write("keep me\n")
+    for path in (fifo, plain):
+        r = run([SERVER, "--port", "0", "--socket", path], 20,
+                stdin=subprocess.DEVNULL)
+        assert r.returncode == 1, (path, r.returncode, r.stderr)
+        assert "not a socket" in r.stderr and path in r.stderr, r.stderr
+        assert "stream ready" not in r.stdout
+    assert stat.S_ISFIFO(os.lstat(fifo).st_mode)
+    with open(plain) as f:
+        assert f.read() == "keep me\n"
+
+    # A stale socket (a server killed): taken over.
+    sock = os.path.join(tmp, "control")
+    stale = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    stale.bind(sock)
+    stale.close()
+    env = dict(os.environ)
+    srv = Proc(["sh", "-c", 'umask 000; exec "$0" "$@"', SERVER, "--port",
+                "0", "--socket", sock], env=env)
+    try:
+        srv.expect(lambda l: l.startswith("stream ready at "), 20,
+                   "the ready line")
+        assert stat.S_IMODE(os.lstat(sock).st_mode) == 0o600, \
+            oct(os.lstat(sock).st_mode)
+        assert control(sock, "status").startswith("ok ")
+        # A second server on the same live socket refuses, touches nothing.
+        ino = os.lstat(sock).st_ino
+        r = run([SERVER, "--port", "0", "--socket", sock], 20,
+                stdin=subprocess.DEVNULL)
+        assert r.returncode == 1, (r.returncode, r.stderr)
+        assert "another server is listening" in r.stderr, r.stderr
+        assert os.lstat(sock).st_ino == ino
+        assert control(sock, "status").startswith("ok ")
+        # Someone replaces the path: at exit it is not ours to remove.
+        os.unlink(sock)
+        with open(sock, "w") as f:
+            f.write("not the server's\n")
+        srv.send("quit")
+        assert srv.wait(15) == 0, srv.err[-5:]
+        with open(sock) as f:
+            assert f.read() == "not the server's\n"
+    finally:
+        srv.kill()
+
+
+# ---- UDP ports on the server's address only --------------------------------
+
+def listening(pid):
+    """Local addresses of the sockets process `pid` listens on (ss)."""
+    out = []
+    for args in (["-lunpH"], ["-ltnpH"]):
+        r = run(["ss"] + args, 20)
+        assert r.returncode == 0, r.stderr
+        for l in r.stdout.splitlines():
+            if "pid=%d," % pid in l:
+                out.append((args[0][2], l.split()[3]))
+    return out
+
+
+def test_udp_binds_address():
+    """While a UDP client plays, the server's RTP/RTCP ports (and its RTSP
+    port) are bound on the server's address, nothing on 0.0.0.0 or [::]."""
+    srv, url = start_server("--rtp-ports", "41000-41099")
+    try:
+        client = ffprobe(url, 4, "udp")
+        wait_for(lambda: any(k == "u" for k, _ in listening(srv.p.pid)), 15,
+                 "the media's UDP ports")
+        socks = listening(srv.p.pid)
+        udp = [a for k, a in socks if k == "u"]
+        # RTP and RTCP of the one stream, in the range given.
+        assert len(udp) == 2, socks
+        for kind, addr in socks:
+            host, port = addr.rsplit(":", 1)
+            assert host == "127.0.0.1", socks
+            if kind == "u":
+                assert 41000 <= int(port) <= 41099, socks
+        assert ffprobe_result(client) > 0
+    finally:
+        srv.kill()
+
+
 if __name__ == "__main__":
     main([test_bad_arguments, test_busy_port, test_missing_sample,
-          test_bad_device_falls_back, test_clients, test_clients_and_travel])
+          test_bad_device_falls_back, test_clients, test_clients_and_travel,
+          test_clean_stream, test_control_bounds, test_slow_peer,
+          test_socket_path, test_udp_binds_address])
