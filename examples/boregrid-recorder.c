@@ -58,6 +58,8 @@ typedef struct
   guint rows;                   /* written to the sidecar */
   guint estimates;              /* received */
   const gchar *sidecar_path;
+  const gchar *output;
+  gboolean fragmented;          /* readable while written */
   int sidecar_error;            /* errno of the first failed write */
   gboolean stopping;
   guint eos_timeout;
@@ -309,7 +311,16 @@ on_message (GstBus * bus, GstMessage * msg, gpointer user_data)
       break;
     case GST_MESSAGE_ERROR:
       gst_message_parse_error (msg, &err, &dbg);
-      g_printerr ("error: %s: %s\n", GST_OBJECT_NAME (msg->src), err->message);
+      /* The recording's own file: say which, and what is left of it. */
+      if (g_str_equal (GST_OBJECT_NAME (msg->src), "out")
+          && err->domain == GST_RESOURCE_ERROR)
+        g_printerr ("error: cannot write %s: %s (what was written is kept%s)"
+            "\n", rec->output, err->code == GST_RESOURCE_ERROR_NO_SPACE_LEFT ?
+            g_strerror (ENOSPC) : err->message, rec->fragmented ?
+            ", readable up to its last whole fragment" : "");
+      else
+        g_printerr ("error: %s: %s\n", GST_OBJECT_NAME (msg->src),
+            err->message);
       if (dbg)
         g_printerr ("  (%s)\n", dbg);
       rec->status = 1;
@@ -614,6 +625,8 @@ main (int argc, char *argv[])
   }
 
   rec.sidecar_path = sidecar;
+  rec.output = output;
+  rec.fragmented = !g_str_equal (container, "mp4");
   rec.sidecar = fopen (sidecar, "w");
   if (!rec.sidecar) {
     g_printerr ("error: cannot write %s: %s\n", sidecar, g_strerror (errno));

@@ -292,7 +292,8 @@ def test_full_disk():
         r = run([RECORDER, "--output", out, "--input", CLIP], 60 * SLOW,
                 stdin=subprocess.DEVNULL)
         assert r.returncode == 1, (r.returncode, r.stderr)
-        assert "No space left on device" in r.stderr, r.stderr
+        assert ("error: cannot write %s: No space left on device (what was "
+                "written is kept" % out) in r.stderr, r.stderr
         # The fragments that fitted decode.
         st = probe(out)
         n = int(st["nb_read_frames"])
