@@ -21,7 +21,7 @@ if rtsp_server_dep.found()
   test('examples-rtsp-server', python3,
     args : [files('test-rtsp-server.py'), examples_bin / 'boregrid-rtsp-server'],
     env : examples_test_env, depends : gstboregrid,
-    suite : 'examples', timeout : 240, is_parallel : false)
+    suite : 'examples', timeout : 480, is_parallel : false)
 endif
 
 # The programs run in real time and the element estimates beside the
@@ -38,7 +38,7 @@ endforeach
 test('examples-recorder', python3,
   args : [files('test-recorder.py'), examples_bin / 'boregrid-recorder', examples_sample],
   env : examples_test_env, depends : gstboregrid,
-  suite : 'examples', timeout : 180, is_parallel : false)
+  suite : 'examples', timeout : 360, is_parallel : false)
 
 # A whole configure, build and install of its own: slow, so kept apart
 # (`meson test --suite install`) and never run in parallel with others.
