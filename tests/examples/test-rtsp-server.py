@@ -381,26 +381,10 @@ def ffmpeg_warnings(url, seconds, out, keep_lead=False):
                  "tcp", "-i", url, "-t", str(seconds)] + tail, stdin=None)
 
 
-# Not asserted: the decoding ffmpeg's own null muxer, about one run in
-# three on this loaded machine, says "non monotonically increasing dts to
-# muxer" once or twice in its first 0.2 s (e.g. "2 >= 2"), while the copy
-# clients joining at the same moment, the same packets, report nothing and
-# the packets in their MP4s are strictly increasing. Not reproduced with
-# -debug_ts or a framemd5 output; not understood (README, open items).
-DECODER_MUXER = re.compile(r"^\[null @ [^]]*\] Application provided invalid, "
-                           r"non monotonically increasing dts to muxer")
-
-
-def bad_lines(p, decoder=False):
+def bad_lines(p):
     rc = p.wait(CLIENT_TIMEOUT)
     assert rc == 0, (rc, p.err[-5:])
-    bad = [l for l in p.err if BAD_STREAM.search(l) and not first_packet(l)]
-    if decoder:
-        noted = [l for l in bad if DECODER_MUXER.match(l)]
-        if noted:
-            print("note (not asserted): %s" % noted)
-        bad = [l for l in bad if l not in noted]
-    return bad
+    return [l for l in p.err if BAD_STREAM.search(l) and not first_packet(l)]
 
 
 def increasing_dts(path):
@@ -451,7 +435,7 @@ def test_clean_stream():
                                    keep_lead=True)
             dec = ffmpeg_warnings(url, 4, None)
             assert bad_lines(copy) == [], copy.err
-            assert bad_lines(dec, decoder=True) == [], dec.err
+            assert bad_lines(dec) == [], dec.err
             assert bad_lines(lead) == [], lead.err
             leads.append(lead_frames(os.path.join(tmp, "lead%d.mp4" % i)))
             time.sleep(0.3)   # joins at another point of the key frame cycle
