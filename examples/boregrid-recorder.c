@@ -1,12 +1,14 @@
 /* boregrid-recorder: how an inspection recorder embeds boregrid.
  *
  *   boregrid-recorder --output inspection.mp4 [--source sample|test|DEVICE]
- *       [--duration S] [--positions T:X,...] [--calibration FILE] ...
+ *       [--container fmp4|mp4|mkv|ts] [--duration S] [--positions T:X,...]
+ *       [--calibration FILE] ...
  *
  * The recorder owns its pipeline:
  *
  *   source ! videoconvert ! boregrid ! tee ! queue ! x264enc ! h264parse
- *       ! mp4mux ! filesink                      (the recording)
+ *       ! MUX ! filesink     (the recording: fragmented MP4 by default,
+ *                             readable up to its last second if killed)
  *                                     tee ! queue ! fakesink (last frame,
  *                                                   for snapshots)
  *
@@ -14,7 +16,8 @@
  * message beside the recording as JSON lines (inspection.distances.jsonl,
  * one row per estimate with its running time), saves a PNG of the current
  * frame with its grid on `snapshot` (stdin) or SIGUSR1, and finishes the
- * MP4 cleanly (EOS) on SIGINT, SIGTERM, `quit` or --duration.
+ * MP4 cleanly (EOS) on SIGINT, SIGTERM, `quit` or --duration. A write
+ * that fails (a full disk) stops it with an error and exit status 1.
  * Lines `travel M`, `grid MM` and `ppm X` on stdin set the element live.
  *
  * It calls libboregrid directly for the calibration file (found through
@@ -55,6 +58,8 @@ typedef struct
   guint rows;                   /* written to the sidecar */
   guint estimates;              /* received */
   const gchar *sidecar_path;
+  const gchar *output;
+  gboolean fragmented;          /* readable while written */
   int sidecar_error;            /* errno of the first failed write */
   gboolean stopping;
   guint eos_timeout;
@@ -226,8 +231,7 @@ write_row (Recorder * rec, const GstStructure * s)
   if (!rec->sidecar_error) {
     /* Flushed per row: a recorder that dies keeps what it measured. */
     errno = 0;
-    if (fprintf (rec->sidecar, "%s\n", json) < 0
-        || fflush (rec->sidecar) != 0)
+    if (fprintf (rec->sidecar, "%s\n", json) < 0 || fflush (rec->sidecar) != 0)
       sidecar_failed (rec, errno ? errno : EIO);
     else
       rec->rows++;
@@ -307,7 +311,16 @@ on_message (GstBus * bus, GstMessage * msg, gpointer user_data)
       break;
     case GST_MESSAGE_ERROR:
       gst_message_parse_error (msg, &err, &dbg);
-      g_printerr ("error: %s: %s\n", GST_OBJECT_NAME (msg->src), err->message);
+      /* The recording's own file: say which, and what is left of it. */
+      if (g_str_equal (GST_OBJECT_NAME (msg->src), "out")
+          && err->domain == GST_RESOURCE_ERROR)
+        g_printerr ("error: cannot write %s: %s (what was written is kept%s)"
+            "\n", rec->output, err->code == GST_RESOURCE_ERROR_NO_SPACE_LEFT ?
+            g_strerror (ENOSPC) : err->message, rec->fragmented ?
+            ", readable up to its last whole fragment" : "");
+      else
+        g_printerr ("error: %s: %s\n", GST_OBJECT_NAME (msg->src),
+            err->message);
       if (dbg)
         g_printerr ("  (%s)\n", dbg);
       rec->status = 1;
@@ -434,7 +447,7 @@ main (int argc, char *argv[])
           "if the recorder dies), mp4 (finished only at the end), mkv or ts",
         "FORMAT"},
     {"sidecar", 0, 0, G_OPTION_ARG_FILENAME, &sidecar,
-          "JSON lines of distance estimates (default: OUTPUT.distances.jsonl)",
+          "JSON lines of distance estimates (default: BASE.distances.jsonl)",
         "FILE"},
     {"source", 0, 0, G_OPTION_ARG_STRING, &source,
           "sample (default), test, or a V4L2 device such as /dev/video0",
@@ -455,7 +468,8 @@ main (int argc, char *argv[])
     {"calibration", 'c', 0, G_OPTION_ARG_FILENAME, &calibration,
         "Calibration file (focal length) from boregrid-measure", "FILE"},
     {"snapshot-base", 0, 0, G_OPTION_ARG_FILENAME, &snapshot_base,
-          "Snapshots go to BASE-snapshot-N.png (default: OUTPUT without .mp4)",
+          "Snapshots go to BASE-snapshot-N.png (default: OUTPUT without "
+          ".mp4, .mkv or .ts)",
         "BASE"},
     {NULL}
   };
@@ -544,13 +558,16 @@ main (int argc, char *argv[])
         rec.cal.focal_px, rec.cal.width, rec.cal.height);
   }
 
+  /* inspection.mp4 (.mkv, .ts): inspection.distances.jsonl beside it. */
+  if (!snapshot_base) {
+    const gchar *dot = strrchr (output, '.');
+
+    snapshot_base = dot && (g_str_equal (dot, ".mp4")
+        || g_str_equal (dot, ".mkv") || g_str_equal (dot, ".ts")) ?
+        g_strndup (output, dot - output) : g_strdup (output);
+  }
   if (!sidecar)
-    sidecar = g_str_has_suffix (output, ".mp4") ?
-        g_strdup_printf ("%.*s.distances.jsonl", (int) strlen (output) - 4,
-        output) : g_strdup_printf ("%s.distances.jsonl", output);
-  if (!snapshot_base)
-    snapshot_base = g_str_has_suffix (output, ".mp4") ?
-        g_strndup (output, strlen (output) - 4) : g_strdup (output);
+    sidecar = g_strdup_printf ("%s.distances.jsonl", snapshot_base);
   rec.snapshot_base = snapshot_base;
 
   src_desc = source_description (source);
@@ -617,6 +634,8 @@ main (int argc, char *argv[])
   }
 
   rec.sidecar_path = sidecar;
+  rec.output = output;
+  rec.fragmented = !g_str_equal (container, "mp4");
   rec.sidecar = fopen (sidecar, "w");
   if (!rec.sidecar) {
     g_printerr ("error: cannot write %s: %s\n", sidecar, g_strerror (errno));

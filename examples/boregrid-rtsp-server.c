@@ -3,15 +3,19 @@
  *
  *   boregrid-rtsp-server [--device /dev/video0] [--port 8554]
  *       [--mount /boregrid] [--address 127.0.0.1] [--socket PATH]
- *       [--session-timeout 60]
+ *       [--session-timeout 60] [--rtp-ports 50000-50999]
  *       [--grid-mm MM] [--reference-mm MM] [--focal-px PX]
  *
  * Without a camera (no --device, or it cannot be opened) it serves the
  * bundled sample clip, looped. Lines on stdin, or on the unix socket given
  * with --socket, set the element on the running server:
  *   travel 0.05   grid 2   ppm 4.2   reference 27   focal 480   status   quit
- * each answered with "ok ..." or "error: ...". Every boregrid-distance
- * message of the media is printed on stdout as one JSON line.
+ * each answered with "ok ..." or "error: ...": lines of at most
+ * BG_CONTROL_LINE_MAX bytes of printable ASCII, anything else refused line
+ * by line. The socket is its owner's only (0600), and a peer that does not
+ * read its replies is dropped rather than waited for. Every
+ * boregrid-distance message of the media is printed on stdout as one JSON
+ * line. Everything it listens on (RTSP, RTP/RTCP) is on --address.
  *
  * Modelled on gst-rtsp-server's examples/test-launch.c.
  * SPDX-License-Identifier: LGPL-2.1-or-later */
@@ -82,6 +86,11 @@ typedef struct
   gint dropped;                 /* by the last media, when it went */
   GstClockTime last_pts;        /* of the last sample frame pushed */
 
+  /* Clients that joined a running media, held back until a key frame
+   * (Gated). */
+  GMutex gate_lock;
+  GList *gated;
+
   /* The control socket, as made: unlinked at exit only if still ours. */
   dev_t socket_dev;
   ino_t socket_ino;
@@ -105,16 +114,21 @@ print_line (const gchar * line)
 
 /* ---- the fallback source: the sample decoded and looped ---------------- */
 
-/* Locked. The running time of a frame pushed now, on the clip's frame grid: a
- * stamp taken at push time jitters with the load, and two frames stamped
- * within one frame period made ffmpeg see equal DTS. Strictly increasing,
- * one frame apart at least; a frame that comes late keeps its slot late. */
+/* Locked. The running time of a frame pushed now, on the clip's frame
+ * grid, or GST_CLOCK_TIME_NONE to drop it. A stamp taken at push time
+ * (do-timestamp) jitters with the load, and two frames stamped within one
+ * frame period made ffmpeg see equal DTS; so frames are one period apart
+ * at least. A frame of a burst (the loaded producer catching up) would
+ * then be stamped ahead of the clock, and each burst would push the
+ * stamps further ahead, the media further behind (seen: 169 of 450 frames
+ * dropped): at most one period ahead, what comes faster is dropped, as a
+ * live source drops what it cannot place. */
 static GstClockTime
-frame_time (App * app, GstAppSrc * src, GstBuffer * buf)
+frame_time (App * app, GstAppSrc * src, GstClockTime dur)
 {
   GstClock *clock = gst_element_get_clock (GST_ELEMENT (src));
   GstClockTime base = gst_element_get_base_time (GST_ELEMENT (src));
-  GstClockTime dur = GST_BUFFER_DURATION (buf), now, t;
+  GstClockTime now, t;
 
   if (!clock)
     return GST_CLOCK_TIME_NONE;
@@ -126,6 +140,8 @@ frame_time (App * app, GstAppSrc * src, GstBuffer * buf)
   t = gst_util_uint64_scale_round (now, 1, dur) * dur;
   if (GST_CLOCK_TIME_IS_VALID (app->last_pts) && t <= app->last_pts)
     t = app->last_pts + dur;
+  if (t > now + dur)
+    return GST_CLOCK_TIME_NONE;
   app->last_pts = t;
   return t;
 }
@@ -160,10 +176,15 @@ on_sample_frame (GstAppSink * sink, gpointer user_data)
      * across loops of the clip. */
     buf = gst_buffer_copy (gst_sample_get_buffer (sample));
     g_mutex_lock (&app->lock);
-    GST_BUFFER_PTS (buf) = GST_BUFFER_DTS (buf) = frame_time (app, src, buf);
+    GST_BUFFER_PTS (buf) = GST_BUFFER_DTS (buf) =
+        frame_time (app, src, GST_BUFFER_DURATION (buf));
     g_mutex_unlock (&app->lock);
+    /* Counted either way: one not pushed is one dropped (status). */
     g_atomic_int_inc (&app->pushed);
-    gst_app_src_push_buffer (src, buf);
+    if (GST_BUFFER_PTS_IS_VALID (buf))
+      gst_app_src_push_buffer (src, buf);
+    else
+      gst_buffer_unref (buf);
     gst_object_unref (src);
   }
   gst_sample_unref (sample);
@@ -404,18 +425,210 @@ on_tcp_sender_data (GstPad * pad, GstPadProbeInfo * info, gpointer user_data)
   return rtcp ? GST_PAD_PROBE_DROP : GST_PAD_PROBE_OK;
 }
 
+/* ---- a clean start for every client -----------------------------------
+ *
+ * A client that joins a running media would get the frames up to the next
+ * key frame, which it cannot decode (ffmpeg: "Missing reference picture",
+ * concealment). Each one asks the encoder for a key frame (on_play_request)
+ * and is held back until that frame reaches its sender: a UDP client is
+ * taken out of the RTP multiudpsink as it is added and put back at the key
+ * frame's first packet (both in that sink's streaming thread or before its
+ * first packet: nothing earlier reaches it); a TCP client's transport is
+ * made inactive once PLAY is answered and active again one packet into the
+ * key frame, because the TCP sender's appsink may still hold the packet
+ * before (it holds one): the first the client gets is then the key frame's
+ * first or second packet (its access unit delimiter, SPS or PPS, all of
+ * which the SDP carries too). */
+typedef struct
+{
+  GstRTSPClient *client;        /* TCP: whose transport */
+  GstRTSPStreamTransport *transport;    /* TCP */
+  gchar *host;                  /* UDP */
+  gint port;
+  gboolean armed;               /* TCP: the key frame's first packet seen */
+  gboolean released;            /* UDP: being put back */
+} Gated;
+
+static void
+gated_free (Gated * g)
+{
+  g_clear_object (&g->client);
+  g_clear_object (&g->transport);
+  g_free (g->host);
+  g_free (g);
+}
+
+static gboolean
+is_rtp_sink (GstPad * pad)
+{
+  GstCaps *caps = gst_pad_get_current_caps (pad);
+  gboolean rtp = caps && gst_structure_has_name (gst_caps_get_structure (caps,
+          0), "application/x-rtp");
+
+  gst_clear_caps (&caps);
+  return rtp;
+}
+
+/* Nonzero if the data starts a key frame (rtph264pay flags only the first
+ * packet of a key frame's access unit as no delta unit). */
+static gboolean
+starts_key_frame (GstPadProbeInfo * info)
+{
+  GstBuffer *buf;
+
+  if (info->type & GST_PAD_PROBE_TYPE_BUFFER_LIST) {
+    GstBufferList *list = GST_PAD_PROBE_INFO_BUFFER_LIST (info);
+    buf = gst_buffer_list_length (list) ? gst_buffer_list_get (list, 0) : NULL;
+  } else {
+    buf = GST_PAD_PROBE_INFO_BUFFER (info);
+  }
+  return buf && !GST_BUFFER_FLAG_IS_SET (buf, GST_BUFFER_FLAG_DELTA_UNIT);
+}
+
+static GstPadProbeReturn
+on_sender_gate (GstPad * pad, GstPadProbeInfo * info, gpointer user_data)
+{
+  App *app = user_data;
+  GstElement *sink;
+  gboolean udp, key;
+  GList *l, *release = NULL;
+
+  g_mutex_lock (&app->gate_lock);
+  key = app->gated != NULL;
+  g_mutex_unlock (&app->gate_lock);
+  if (!key || !is_rtp_sink (pad))
+    return GST_PAD_PROBE_OK;
+  sink = GST_ELEMENT (gst_pad_get_parent (pad));
+  udp = !GST_IS_APP_SINK (sink);
+  key = starts_key_frame (info);
+  g_mutex_lock (&app->gate_lock);
+  for (l = app->gated; l;) {
+    Gated *g = l->data;
+    GList *next = l->next;
+
+    if (g->released) {
+      /* being put back by an earlier call: its own */
+    } else if (udp && g->host && key) {
+      /* Stays listed while put back, so that its client-added passes. */
+      g->released = TRUE;
+      release = g_list_prepend (release, g);
+    } else if (!udp && g->transport) {
+      if (g->armed) {
+        release = g_list_prepend (release, g);
+        app->gated = g_list_delete_link (app->gated, l);
+      } else if (key) {
+        g->armed = TRUE;
+      }
+    }
+    l = next;
+  }
+  g_mutex_unlock (&app->gate_lock);
+  for (l = release; l; l = l->next) {
+    Gated *g = l->data;
+    if (g->host) {
+      g_signal_emit_by_name (sink, "add", g->host, g->port);
+      g_mutex_lock (&app->gate_lock);
+      app->gated = g_list_remove (app->gated, g);
+      g_mutex_unlock (&app->gate_lock);
+    } else {
+      gst_rtsp_stream_transport_set_active (g->transport, TRUE);
+    }
+    gated_free (g);
+  }
+  g_list_free (release);
+  gst_object_unref (sink);
+  return GST_PAD_PROBE_OK;
+}
+
+/* Locked. */
+static gboolean
+udp_client_gated (App * app, const gchar * host, gint port)
+{
+  GList *l;
+
+  for (l = app->gated; l; l = l->next) {
+    Gated *g = l->data;
+    if (g->host && g->port == port && g_str_equal (g->host, host))
+      return TRUE;
+  }
+  return FALSE;
+}
+
+/* A UDP client joining: out again at once, until the key frame. The one
+ * on_sender_gate puts back passes (listed, being released). */
+static void
+on_udp_client_added (GstElement * sink, const gchar * host, gint port,
+    gpointer user_data)
+{
+  App *app = user_data;
+  GstPad *pad = gst_element_get_static_pad (sink, "sink");
+  gboolean hold;
+
+  if (!is_rtp_sink (pad)) {
+    gst_object_unref (pad);
+    return;
+  }
+  gst_object_unref (pad);
+  g_mutex_lock (&app->gate_lock);
+  hold = !udp_client_gated (app, host, port);
+  if (hold) {
+    Gated *g = g_new0 (Gated, 1);
+    g->host = g_strdup (host);
+    g->port = port;
+    app->gated = g_list_prepend (app->gated, g);
+  }
+  g_mutex_unlock (&app->gate_lock);
+  if (hold)
+    g_signal_emit_by_name (sink, "remove", host, port);
+}
+
+/* Forgets what a client that goes had held back. */
+static void
+ungate_client (App * app, GstRTSPClient * client)
+{
+  GList *l;
+
+  if (!client)
+    return;
+  g_mutex_lock (&app->gate_lock);
+  for (l = app->gated; l;) {
+    Gated *g = l->data;
+    GList *next = l->next;
+
+    if (g->client == client && !g->released) {
+      gated_free (g);
+      app->gated = g_list_delete_link (app->gated, l);
+    }
+    l = next;
+  }
+  g_mutex_unlock (&app->gate_lock);
+}
+
 static void
 on_media_element_added (GstBin * bin, GstBin * sub_bin, GstElement * element,
     gpointer user_data)
 {
+  App *app = user_data;
+  const gchar *factory;
   GstPad *pad;
 
-  if (!GST_IS_APP_SINK (element))
-    return;
-  pad = gst_element_get_static_pad (element, "sink");
-  gst_pad_add_probe (pad, GST_PAD_PROBE_TYPE_BUFFER |
-      GST_PAD_PROBE_TYPE_BUFFER_LIST, on_tcp_sender_data, NULL, NULL);
-  gst_object_unref (pad);
+  factory = gst_element_get_factory (element) ?
+      gst_plugin_feature_get_name (gst_element_get_factory (element)) : "";
+  if (GST_IS_APP_SINK (element)) {
+    pad = gst_element_get_static_pad (element, "sink");
+    gst_pad_add_probe (pad, GST_PAD_PROBE_TYPE_BUFFER |
+        GST_PAD_PROBE_TYPE_BUFFER_LIST, on_tcp_sender_data, NULL, NULL);
+    gst_pad_add_probe (pad, GST_PAD_PROBE_TYPE_BUFFER |
+        GST_PAD_PROBE_TYPE_BUFFER_LIST, on_sender_gate, app, NULL);
+    gst_object_unref (pad);
+  } else if (g_str_equal (factory, "multiudpsink")) {
+    pad = gst_element_get_static_pad (element, "sink");
+    gst_pad_add_probe (pad, GST_PAD_PROBE_TYPE_BUFFER |
+        GST_PAD_PROBE_TYPE_BUFFER_LIST, on_sender_gate, app, NULL);
+    gst_object_unref (pad);
+    g_signal_connect (element, "client-added",
+        G_CALLBACK (on_udp_client_added), app);
+  }
 }
 
 static void
@@ -460,7 +673,7 @@ on_media_configure (GstRTSPMediaFactory * factory, GstRTSPMedia * media,
   pipeline = gst_object_get_parent (GST_OBJECT (bin));
   if (pipeline) {
     g_signal_connect (pipeline, "deep-element-added",
-        G_CALLBACK (on_media_element_added), NULL);
+        G_CALLBACK (on_media_element_added), app);
     gst_object_unref (pipeline);
   }
 
@@ -474,6 +687,8 @@ static void
 on_client_closed (GstRTSPClient * client, gpointer user_data)
 {
   App *app = user_data;
+
+  ungate_client (app, client);
 
   g_mutex_lock (&app->lock);
   app->clients--;
@@ -508,11 +723,46 @@ static void
 on_play_request (GstRTSPClient * client, GstRTSPContext * ctx,
     gpointer user_data)
 {
+  App *app = user_data;
   GstElement *bin, *pay;
   GstPad *pad;
+  guint i;
 
   if (!ctx->media)
     return;
+  for (i = 0; ctx->sessmedia && i < gst_rtsp_media_n_streams (ctx->media); i++) {
+    GstRTSPStreamTransport *tr =
+        gst_rtsp_session_media_get_transport (ctx->sessmedia, i);
+    const GstRTSPTransport *t;
+    Gated *g;
+
+    if (!tr)
+      continue;
+    t = gst_rtsp_stream_transport_get_transport (tr);
+    if (t->lower_transport != GST_RTSP_LOWER_TRANS_TCP) {
+      GList *l;
+
+      /* Held since it was added: note whose, so it is forgotten if the
+       * client leaves before its key frame. */
+      g_mutex_lock (&app->gate_lock);
+      for (l = app->gated; l; l = l->next) {
+        g = l->data;
+        if (g->host && !g->client && t->destination
+            && g_str_equal (g->host, t->destination)
+            && g->port == t->client_port.min)
+          g->client = g_object_ref (client);
+      }
+      g_mutex_unlock (&app->gate_lock);
+      continue;
+    }
+    gst_rtsp_stream_transport_set_active (tr, FALSE);
+    g = g_new0 (Gated, 1);
+    g->client = g_object_ref (client);
+    g->transport = g_object_ref (tr);
+    g_mutex_lock (&app->gate_lock);
+    app->gated = g_list_prepend (app->gated, g);
+    g_mutex_unlock (&app->gate_lock);
+  }
   bin = gst_rtsp_media_get_element (ctx->media);
   pay = gst_bin_get_by_name (GST_BIN (bin), "pay0");
   if (pay) {
@@ -533,8 +783,9 @@ on_client_connected (GstRTSPServer * server, GstRTSPClient * client,
   App *app = user_data;
 
   g_signal_connect (client, "new-session", G_CALLBACK (on_new_session), app);
-  g_signal_connect (client, "play-request", G_CALLBACK (on_play_request),
-      app);
+  g_signal_connect (client, "play-request", G_CALLBACK (on_play_request), app);
+  g_signal_connect_swapped (client, "teardown-request",
+      G_CALLBACK (ungate_client), app);
 
   g_mutex_lock (&app->lock);
   app->clients++;
@@ -924,7 +1175,7 @@ main (int argc, char *argv[])
     {"socket", 's', 0, G_OPTION_ARG_FILENAME, &socket_path,
         "Also take commands on this unix socket", "PATH"},
     {"rtp-ports", 0, 0, G_OPTION_ARG_STRING, &rtp_ports,
-          "UDP ports for RTP/RTCP, bound on --address only (default: "
+        "UDP ports for RTP/RTCP, bound on --address only (default: "
           "50000-50999)", "MIN-MAX"},
     {"session-timeout", 0, 0, G_OPTION_ARG_INT, &session_timeout,
         "Seconds a client may go silent before its session is dropped "
@@ -1016,6 +1267,7 @@ main (int argc, char *argv[])
   app.loop = g_main_loop_new (NULL, FALSE);
   app.settings = gst_structure_new_empty ("settings");
   g_mutex_init (&app.lock);
+  g_mutex_init (&app.gate_lock);
   app.bg_class = bg_control_element_class ();
   if (!app.bg_class) {
     g_printerr ("error: no '%s' element: install the plugin or set "

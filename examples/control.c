@@ -149,8 +149,8 @@ bg_control_parse (GObjectClass * klass, const gchar * line,
   if (!parse_decimal (words[1], &v)) {
     gchar *what = bg_control_excerpt (words[1], 40);
 
-    *error = g_strdup_printf ("%s: '%s' is not a decimal number", words[0],
-        what);
+    *error = g_strdup_printf ("%s: '%s' is not a number (a plain decimal "
+        "such as 0.05)", words[0], what);
     g_free (what);
     goto out;
   }
