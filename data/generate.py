@@ -10,6 +10,7 @@ benchmark and demo. See data/README.md.
   generate.py hard --out DIR        issue 5's hard cases
   generate.py video --out FILE.mp4  a clip of the scope advancing in steps
   generate.py sample --out DIR      regenerate the bundled data/sample
+  generate.py motion --out DIR      a moving scope: videos + per-frame truth
 """
 
 import argparse
@@ -129,6 +130,12 @@ def main(argv=None):
     p.add_argument("--out", required=True)
     p.add_argument("--seed", type=int, default=1)
     p.set_defaults(fn=cmd_sample)
+
+    from bgsynth import motion
+    p = sub.add_parser("motion", help="a moving scope (approach, stops, shake, "
+                       "withdraw, exposure): videos with per-frame truth")
+    motion.add_arguments(p)
+    p.set_defaults(fn=motion.cmd)
 
     a = ap.parse_args(argv)
     try:
