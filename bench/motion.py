@@ -1,0 +1,485 @@
+#!/usr/bin/python3
+"""boregrid motion benchmark: a moving scope fed through the element in real
+time, the scale in use compared with the exact truth of every frame.
+
+  bench/motion.py [--build DIR] [--work DIR] [--runs NAME,...] [--cores 0]
+                  [--md FILE] [--plot FILE] [--json FILE] [--before FILE]
+
+The clips come from `data/generate.py motion` (generated once into WORK,
+default out/motion). Each run is its own process, pinned to --cores
+(taskset) with OpenCV on one thread:
+
+  appsrc (the clip decoded beforehand, 30 fps timestamps) !
+  boregrid reference-mm=27 ! fakesink sync=true
+
+travel-m follows a GstController step curve (as a position encoder or a
+motorised feeder would set it, exact at each frame): on every frame
+(`every`), only at the first frame of each stop (`stops`), or at three
+moments while moving (`sparse`: frames 0, 30, 60). The `ppm` property is
+read as each frame leaves the element (a probe on its src pad); the
+boregrid-distance messages and the element's warnings are taken as they are
+posted (a bus sync handler); the element's own time per frame comes from
+GStreamer's latency tracer (flags=element). See bench/README.md.
+"""
+
+import argparse
+import json
+import os
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+GENERATE = os.path.join(ROOT, "data", "generate.py")
+
+# (run name, clip, how travel is set)
+RUNS = [
+    ("steady, travel every frame", "steady", "every"),
+    ("steady, travel at 3 moments", "steady", "sparse"),
+    ("stop-and-go, travel every frame", "stop-go", "every"),
+    ("stop-and-go, travel at stops", "stop-go", "stops"),
+    ("shake, travel every frame", "shake", "every"),
+    ("withdraw, travel every frame", "withdraw", "every"),
+    ("exposure jumps, travel every frame", "exposure", "every"),
+    ("six stations, travel at each", "stations", "stops"),
+]
+RUN_IDS = {f"{clip}:{mode}": (name, clip, mode) for name, clip, mode in RUNS}
+
+LINE_RE = re.compile(r"element-latency, element-id=\(string\)\S+, "
+                     r"element=\(string\)([^,]+), src=\(string\)[^,]+, "
+                     r"time=\(guint64\)(\d+)")
+# Properties and message fields of the tracking element (issue 9), used
+# when present.
+OPTIONAL_PROPS = ("message-interval",)
+OPTIONAL_FIELDS = ("scale-source", "tracking", "reason")
+
+
+def travel_points(truth, mode):
+    """(frame, travel) where the curve changes."""
+    fr = truth["frame_truth"]
+    if mode == "every":
+        ks = range(len(fr))
+    elif mode == "stops":
+        ks = [s["frame_start"] for s in truth["stops"]] or [0]
+    elif mode == "sparse":
+        fps = int(round(truth["fps"]))
+        ks = [k for k in (0, fps, 2 * fps) if k < len(fr)]
+    else:
+        raise ValueError(mode)
+    pts, last = [], None
+    for k in ks:
+        x = fr[k]["travel_m"]
+        if x != last:
+            pts.append((k, x))
+            last = x
+    return pts
+
+
+# --- one run, in its own process ---------------------------------------------
+
+def decode(Gst, path):
+    """All frames of the clip, decoded (I420) into memory before the run,
+    so that the run's streaming thread does nothing but the element."""
+    pipe = Gst.parse_launch(
+        f'filesrc location="{path}" ! matroskademux ! h264parse ! '
+        "avdec_h264 ! video/x-raw,format=I420 ! appsink name=sink sync=false")
+    sink = pipe.get_by_name("sink")
+    pipe.set_state(Gst.State.PLAYING)
+    frames, caps = [], None
+    while True:
+        sample = sink.emit("pull-sample")
+        if sample is None:
+            break
+        caps = sample.get_caps()
+        buf = sample.get_buffer().copy_deep()     # out of the decoder's pool
+        frames.append(buf)
+    pipe.set_state(Gst.State.NULL)
+    return frames, caps
+
+
+def child(spec):
+    import gi
+    gi.require_version("Gst", "1.0")
+    gi.require_version("GstController", "1.0")
+    from gi.repository import Gst, GstController
+    Gst.init(None)
+
+    truth = json.load(open(spec["truth"]))
+    fps = truth["fps"]
+    nframes = truth["frames"]
+    frames, caps = decode(Gst, spec["video"])
+    if len(frames) != nframes:
+        raise RuntimeError(f"{spec['video']}: {len(frames)} frames, truth says {nframes}")
+    pipe = Gst.parse_launch(
+        "appsrc name=src format=time is-live=false block=false max-bytes=0 ! "
+        "boregrid name=bg ! fakesink name=sink sync=true")
+    src = pipe.get_by_name("src")
+    src.set_property("caps", caps)
+    # Our references go, so that each buffer is writable in place (no copy
+    # inside the element's measured time).
+    while frames:
+        src.emit("push-buffer", frames.pop(0))
+    src.emit("end-of-stream")
+    bg = pipe.get_by_name("bg")
+    for k, v in spec["props"].items():
+        Gst.util_set_object_arg(bg, k, str(v))
+    props = {p: bg.get_property(p) for p in OPTIONAL_PROPS if bg.find_property(p)}
+
+    # Step curve; each point half a frame early, so that a container's
+    # rounded timestamps (Matroska: 1 ms) still pick the right frame.
+    points = travel_points(truth, spec["mode"])
+    cs = GstController.InterpolationControlSource()
+    cs.set_property("mode", GstController.InterpolationMode.NONE)
+    bg.add_control_binding(
+        GstController.DirectControlBinding.new_absolute(bg, "travel-m", cs))
+    for k, x in points:
+        cs.set(max(0, int((k - 0.5) * Gst.SECOND / fps)), x)
+    bg.set_property("travel-m", points[0][1])
+
+    def frame_of(buf):
+        return int(round(buf.pts * fps / Gst.SECOND))
+
+    t_in, t_out, ppm_out, dist_out = {}, {}, {}, {}
+
+    def on_sink(pad, info):
+        t_in[frame_of(info.get_buffer())] = time.monotonic()
+        return Gst.PadProbeReturn.OK
+
+    def on_src(pad, info):
+        k = frame_of(info.get_buffer())
+        t_out[k] = time.monotonic()
+        ppm_out[k] = bg.get_property("ppm")
+        dist_out[k] = bg.get_property("distance-m")
+        return Gst.PadProbeReturn.OK
+
+    bg.get_static_pad("sink").add_probe(Gst.PadProbeType.BUFFER, on_sink)
+    bg.get_static_pad("src").add_probe(Gst.PadProbeType.BUFFER, on_src)
+
+    messages, warnings = [], []
+
+    def on_bus(bus, msg):
+        t = time.monotonic()
+        if msg.type == Gst.MessageType.ELEMENT:
+            s = msg.get_structure()
+            if s and s.get_name() == "boregrid-distance":
+                d = {"t": t}
+                for i in range(s.n_fields()):
+                    f = s.nth_field_name(i)
+                    v = s.get_value(f)
+                    d[f] = v if isinstance(v, (bool, int, float, str)) else str(v)
+                if isinstance(d.get("timestamp"), int) and d["timestamp"] < 2**63:
+                    d["frame"] = int(round(d["timestamp"] * fps / Gst.SECOND))
+                messages.append(d)
+        elif msg.type == Gst.MessageType.WARNING:
+            warnings.append({"t": t, "text": msg.parse_warning()[0].message})
+        return Gst.BusSyncReply.PASS
+
+    bus = pipe.get_bus()
+    bus.set_sync_handler(on_bus)
+    t_start = time.monotonic()
+    pipe.set_state(Gst.State.PLAYING)
+    msg = bus.timed_pop_filtered(
+        int((nframes / fps + 60) * Gst.SECOND),
+        Gst.MessageType.EOS | Gst.MessageType.ERROR)
+    t_eos = time.monotonic()
+    error = None
+    if msg is None:
+        error = "no EOS"
+    elif msg.type == Gst.MessageType.ERROR:
+        error = msg.parse_error()[0].message
+    time.sleep(0.5)          # estimates that would come after EOS
+    final_ppm = bg.get_property("ppm")
+    final_dist = bg.get_property("distance-m")
+    t0 = time.monotonic()
+    pipe.set_state(Gst.State.NULL)
+    t_null = time.monotonic() - t0
+    return {"error": error, "props": props, "points": points,
+            "frames": nframes, "t_start": t_start, "t_eos": t_eos,
+            "t_in": t_in, "t_out": t_out, "ppm": ppm_out, "distance": dist_out,
+            "messages": messages, "warnings": warnings,
+            "final_ppm": final_ppm, "final_distance_m": final_dist,
+            "stop_s": t_null}
+
+
+def run_child(spec, build, cores):
+    env = os.environ.copy()
+    env["GST_PLUGIN_PATH"] = os.path.join(os.path.abspath(build), "gst")
+    env["OPENCV_FOR_THREADS_NUM"] = "1"
+    env["GST_TRACERS"] = "latency(flags=element)"
+    env["GST_DEBUG"] = "GST_TRACER:7"
+    env["GST_DEBUG_NO_COLOR"] = "1"
+    with tempfile.TemporaryDirectory() as tmp:
+        env["GST_DEBUG_FILE"] = os.path.join(tmp, "trace.log")
+        spec_file = os.path.join(tmp, "spec.json")
+        out_file = os.path.join(tmp, "out.json")
+        json.dump(dict(spec, out=out_file), open(spec_file, "w"))
+        cmd = [sys.executable, os.path.abspath(__file__), "--child", spec_file]
+        if cores:
+            cmd = ["taskset", "-c", cores] + cmd
+        p = subprocess.run(cmd, env=env, capture_output=True, text=True)
+        if p.returncode != 0 or not os.path.exists(out_file):
+            raise RuntimeError(f"run {spec['clip']}:{spec['mode']} failed "
+                               f"({p.returncode}): {p.stderr[-2000:]}")
+        res = json.load(open(out_file))
+        cost = {}
+        with open(env["GST_DEBUG_FILE"], errors="replace") as f:
+            for m in LINE_RE.finditer(f.read()):
+                cost.setdefault(m.group(1), []).append(int(m.group(2)) / 1e6)
+        res["cost_ms"] = cost
+    for key in ("t_in", "t_out", "ppm", "distance"):
+        res[key] = {int(k): v for k, v in res[key].items()}
+    return res
+
+
+# --- figures -------------------------------------------------------------------
+
+def pct(x):
+    return 100.0 * x
+
+
+def analyse(name, clip, mode, truth, res):
+    fr = truth["frame_truth"]
+    n = len(fr)
+    err = [None] * n
+    for k in range(n):
+        p = res["ppm"].get(k, 0.0)
+        if p > 0:
+            err[k] = p / fr[k]["ppm"] - 1.0
+    first = next((k for k in range(n) if err[k] is not None), None)
+    after = [abs(e) for e in err[first:] if e is not None] if first is not None else []
+    noscale = sum(1 for e in err if e is None)
+    noscale_after = sum(1 for e in err[first:] if e is None) if first is not None else 0
+    final = (res["final_ppm"] / fr[-1]["ppm"] - 1.0) if res["final_ppm"] > 0 else None
+
+    # travel changes -> the station messages that answer them
+    points = res["points"]
+    change_at = {}
+    for k, x in points:
+        change_at[x] = k                 # last change to each value
+    msgs = res["messages"]
+    station_msgs = [m for m in msgs if m.get("scale-source", "station") == "station"]
+    lat_msg, lat_grid = [], []
+    t_in, t_out = res["t_in"], res["t_out"]
+    for m in station_msgs:
+        k = m.get("frame")
+        if k is None or k >= n:
+            continue
+        start = max((kk for kk, _ in points if kk <= k), default=None)
+        if start is None or start not in t_in:
+            continue
+        lat_msg.append(m["t"] - t_in[start])
+        if m.get("valid") and m.get("ppm", 0) > 0:
+            ks = [kk for kk in sorted(t_out) if t_out[kk] >= m["t"] and
+                  abs(res["ppm"][kk] - m["ppm"]) < 1e-9 * m["ppm"]]
+            if ks:
+                lat_grid.append(t_out[ks[0]] - t_in[start])
+    sources = {}
+    for m in msgs:
+        src = m.get("scale-source", "-")
+        sources[src] = sources.get(src, 0) + 1
+    dropped = [w for w in res["warnings"] if "dropped" in w["text"]]
+    last_valid = next((m for m in reversed(msgs) if m.get("valid")), None)
+    lost = sum(1 for m in msgs if m.get("tracking") is False or
+               m.get("reason") == "tracking-lost")
+    cost = res["cost_ms"].get("bg", [])
+    ks = sorted(t_in)
+    stream_s = (t_in[ks[-1]] - t_in[ks[0]]) if ks else None
+    return {
+        "name": name, "clip": clip, "mode": mode, "frames": n,
+        "travel_changes": len(points), "first_scale_frame": first,
+        "median_err_pct": pct(statistics.median(after)) if after else None,
+        "max_err_pct": pct(max(after)) if after else None,
+        "no_scale": noscale, "no_scale_after_first": noscale_after,
+        "final_err_pct": pct(final) if final is not None else None,
+        "lat_msg_ms": [1e3 * v for v in lat_msg],
+        "lat_grid_ms": [1e3 * v for v in lat_grid],
+        "messages": len(msgs), "station_messages": len(station_msgs),
+        "sources": sources, "dropped": len(dropped),
+        "warnings": [w["text"] for w in res["warnings"]][:5],
+        "last_stations": last_valid.get("stations") if last_valid else None,
+        "tracking_lost": lost,
+        "cost_median_ms": statistics.median(cost) if cost else None,
+        "cost_p95_ms": sorted(cost)[int(0.95 * (len(cost) - 1))] if cost else None,
+        "cost_max_ms": max(cost) if cost else None,
+        "stream_s": stream_s, "clip_s": (n - 1) / truth["fps"],
+        "eos_after_s": res["t_eos"] - res["t_start"],
+        "stop_s": res["stop_s"], "props": res["props"], "error": res["error"],
+        "err_pct": [pct(e) if e is not None else None for e in err],
+    }
+
+
+def f1(v, fmt="%.2f", none="-"):
+    return none if v is None else fmt % v
+
+
+def table(rows, label=None):
+    out = []
+    if label:
+        out += [f"**{label}**", ""]
+    out += ["| run | frames | no scale | scale error median / max (%) | final error (%) "
+            "| travel change -> message, median / max (ms) | travel positions set "
+            "| messages (station) | stations dropped | stations in last estimate "
+            "| element ms/frame median / p95 |",
+            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in rows:
+        lat = r["lat_msg_ms"]
+        msgs = str(r["messages"])
+        if set(r["sources"]) - {"-"}:
+            msgs += " (" + ", ".join(f"{k} {v}" for k, v in sorted(r["sources"].items())) + ")"
+        out.append(
+            "| %s | %d | %d | %s / %s | %s | %s | %d | %s | %d | %s | %s / %s |" % (
+                r["name"], r["frames"], r["no_scale"],
+                f1(r["median_err_pct"]), f1(r["max_err_pct"]),
+                f1(r["final_err_pct"], "%+.2f"),
+                ("%.0f / %.0f" % (statistics.median(lat), max(lat))) if lat else "-",
+                r["travel_changes"], msgs, r["dropped"],
+                r["last_stations"] if r["last_stations"] is not None else "-",
+                f1(r["cost_median_ms"]), f1(r["cost_p95_ms"])))
+    return out
+
+
+def plot(rows, path, before=None):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    n = len(rows)
+    cols = 2
+    fig, axes = plt.subplots((n + cols - 1) // cols, cols, figsize=(11, 2.3 * ((n + 1) // 2)),
+                             dpi=100, sharey=True, squeeze=False)
+    prev = {(r["clip"], r["mode"]): r for r in (before or [])}
+    for ax, r in zip(axes.flat, rows):
+        def draw(row, style, lab, col, tick_y=60):
+            xs = [k for k, e in enumerate(row["err_pct"]) if e is not None]
+            ys = [max(1e-3, abs(row["err_pct"][k])) for k in xs]
+            ax.plot(xs, ys, style, color=col, lw=1.2, ms=2, label=lab)
+            none = [k for k, e in enumerate(row["err_pct"]) if e is None]
+            if none:
+                ax.plot(none, [tick_y] * len(none), "|", color=col, ms=5)
+            if row["final_err_pct"] is not None:     # after EOS
+                ax.plot([len(row["err_pct"]) + 2], [max(1e-3, abs(row["final_err_pct"]))],
+                        "D", color=col, ms=5)
+        b = prev.get((r["clip"], r["mode"]))
+        if b:
+            draw(b, "-", "before", "tab:red", tick_y=25)
+            draw(r, "-", "after", "tab:blue")
+        else:
+            draw(r, "-", None, "tab:red")
+        ax.axhline(0.25, color="grey", lw=0.7, ls=":")
+        ax.set_yscale("log")
+        ax.set_ylim(1e-3, 100)
+        ax.set_title(r["name"], fontsize=9)
+        ax.grid(True, which="major", alpha=0.3)
+        if b:
+            ax.legend(fontsize=7, loc="lower left")
+    for ax in axes.flat[n:]:
+        ax.axis("off")
+    for ax in axes[-1]:
+        ax.set_xlabel("frame (30 fps)")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("|scale error| (%)")
+    fig.suptitle("boregrid: error of the scale in use (ppm read as each frame leaves), "
+                 "1600x1200, real time;\nticks at the top: frames with no scale; diamond: after EOS; "
+                 "dotted: 0.25 %", fontsize=10)
+    fig.tight_layout()
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    fig.savefig(path)
+
+
+def ensure_clips(work, clips):
+    missing = [c for c in clips if not os.path.exists(os.path.join(work, c + ".json"))]
+    if missing:
+        print(f"generating {', '.join(missing)} into {work} ...", file=sys.stderr)
+        subprocess.run([sys.executable, GENERATE, "motion", "--out", work,
+                        "--case", ",".join(missing)], check=True)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--child", help=argparse.SUPPRESS)
+    ap.add_argument("--build", default=os.path.join(ROOT, "build"))
+    ap.add_argument("--work", default=os.path.join(ROOT, "out", "motion"))
+    ap.add_argument("--runs", default="all",
+                   help="comma-separated CLIP:MODE (%s) or 'all'" % ", ".join(RUN_IDS))
+    ap.add_argument("--cores", default="0", help="taskset CPU list ('' = no pinning)")
+    ap.add_argument("--reference-mm", type=float, default=27.0,
+                    help="the plate's long side (the first estimate calibrates "
+                    "the focal length); 0 = give --focal-px instead")
+    ap.add_argument("--focal-px", type=float, default=0.0)
+    ap.add_argument("--set", action="append", default=[], metavar="PROP=VALUE",
+                    help="another boregrid property (e.g. message-interval=0)")
+    ap.add_argument("--label", default=None, help="a title for the table")
+    ap.add_argument("--md", help="write the Markdown table here")
+    ap.add_argument("--plot", help="write the plot (PNG) here")
+    ap.add_argument("--json", help="write every figure (and per-frame errors) here")
+    ap.add_argument("--before", help="a --json of an earlier run: its table and "
+                    "curves are shown beside this one")
+    a = ap.parse_args()
+
+    if a.child:
+        spec = json.load(open(a.child))
+        res = child(spec)
+        json.dump(res, open(spec["out"], "w"))
+        return 0
+
+    runs = list(RUN_IDS.values()) if a.runs == "all" else [RUN_IDS[r] for r in a.runs.split(",")]
+    ensure_clips(a.work, sorted({c for _, c, _ in runs}))
+    props = {"show-reference": "true"}
+    if a.reference_mm > 0:
+        props["reference-mm"] = a.reference_mm
+    if a.focal_px > 0:
+        props["focal-px"] = a.focal_px
+    for s in a.set:
+        k, _, v = s.partition("=")
+        props[k] = v
+    # the element's code: the last commit that touched gst/ or lib/
+    git = subprocess.run(["git", "-C", ROOT, "log", "-1", "--format=%h %s", "--",
+                          "gst", "lib"], capture_output=True, text=True).stdout.strip()
+    load0 = os.getloadavg()[0]
+    rows = []
+    for name, clip, mode in runs:
+        truth_file = os.path.join(a.work, clip + ".json")
+        truth = json.load(open(truth_file))
+        spec = {"video": os.path.join(a.work, truth["video"]), "truth": truth_file,
+                "mode": mode, "clip": clip, "props": props}
+        print(f"{name} ...", file=sys.stderr, flush=True)
+        res = run_child(spec, a.build, a.cores)
+        if res["error"]:
+            print(f"  pipeline error: {res['error']}", file=sys.stderr)
+        r = analyse(name, clip, mode, truth, res)
+        rows.append(r)
+        print("  " + table([r])[-1], file=sys.stderr, flush=True)
+    before = json.load(open(a.before))["rows"] if a.before else None
+    head = (f"Element at `{git}`; properties {json.dumps(props)}"
+            + (f"; tracking properties present: {json.dumps(rows[0]['props'])}"
+               if rows and rows[0]["props"] else "") +
+            f"; pinned to CPU {a.cores or 'none'}, OPENCV_FOR_THREADS_NUM=1; "
+            f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, load average "
+            f"{load0:.1f} at the start and {os.getloadavg()[0]:.1f} at the end "
+            f"on {os.cpu_count()} cores (shared machine).")
+    md = []
+    if before:
+        md += table(before, "before") + [""]
+        md += table(rows, a.label or "after") + [""]
+    else:
+        md += table(rows, a.label) + [""]
+    md.append(head)
+    print("\n".join(md))
+    if a.md:
+        with open(a.md, "w") as f:
+            f.write("\n".join(md) + "\n")
+    if a.json:
+        with open(a.json, "w") as f:
+            json.dump({"head": head, "rows": rows}, f, indent=0)
+            f.write("\n")
+    if a.plot:
+        plot(rows, a.plot, before)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
