@@ -10,7 +10,7 @@ default out/motion). Each run is its own process, pinned to --cores
 (taskset) with OpenCV on one thread:
 
   appsrc (the clip decoded beforehand, 30 fps timestamps) !
-  boregrid reference-mm=27 ! fakesink sync=true
+  boregrid focal-px=1200 ! fakesink sync=true
 
 travel-m follows a GstController step curve (as a position encoder or a
 motorised feeder would set it, exact at each frame): on every frame
@@ -49,6 +49,10 @@ RUNS = [
 ]
 RUN_IDS = {f"{clip}:{mode}": (name, clip, mode) for name, clip, mode in RUNS}
 
+# What the element logs at stop (issue 9's element, boregrid:4), when it does.
+STATS_RE = re.compile(r"stations committed (\d+), estimated (\d+), (\d+) still "
+                      r"waiting \((\d+) thinned[^)]*\); tracked (\d+) frames, "
+                      r"([\d.]+) ms each")
 LINE_RE = re.compile(r"element-latency, element-id=\(string\)\S+, "
                      r"element=\(string\)([^,]+), src=\(string\)[^,]+, "
                      r"time=\(guint64\)(\d+)")
@@ -210,7 +214,7 @@ def run_child(spec, build, cores):
     env["GST_PLUGIN_PATH"] = os.path.join(os.path.abspath(build), "gst")
     env["OPENCV_FOR_THREADS_NUM"] = "1"
     env["GST_TRACERS"] = "latency(flags=element)"
-    env["GST_DEBUG"] = "GST_TRACER:7"
+    env["GST_DEBUG"] = "GST_TRACER:7,boregrid:4"
     env["GST_DEBUG_NO_COLOR"] = "1"
     with tempfile.TemporaryDirectory() as tmp:
         env["GST_DEBUG_FILE"] = os.path.join(tmp, "trace.log")
@@ -227,9 +231,15 @@ def run_child(spec, build, cores):
         res = json.load(open(out_file))
         cost = {}
         with open(env["GST_DEBUG_FILE"], errors="replace") as f:
-            for m in LINE_RE.finditer(f.read()):
-                cost.setdefault(m.group(1), []).append(int(m.group(2)) / 1e6)
+            log = f.read()
+        for m in LINE_RE.finditer(log):
+            cost.setdefault(m.group(1), []).append(int(m.group(2)) / 1e6)
         res["cost_ms"] = cost
+        m = STATS_RE.search(log)
+        res["live_stats"] = None if not m else {
+            "committed": int(m.group(1)), "estimated": int(m.group(2)),
+            "waiting": int(m.group(3)), "thinned": int(m.group(4)),
+            "tracked_frames": int(m.group(5)), "track_ms_mean": float(m.group(6))}
     for key in ("t_in", "t_out", "ppm", "distance"):
         res[key] = {int(k): v for k, v in res[key].items()}
     return res
@@ -282,7 +292,11 @@ def analyse(name, clip, mode, truth, res):
         src = m.get("scale-source", "-")
         sources[src] = sources.get(src, 0) + 1
     dropped = [w for w in res["warnings"] if "dropped" in w["text"]]
-    last_valid = next((m for m in reversed(msgs) if m.get("valid")), None)
+    last_valid = next((m for m in reversed(station_msgs) if m.get("valid")), None)
+    ls = res.get("live_stats") or {}
+    # travel positions the final estimate used: its stations, or the
+    # samples of a continuous fit
+    used = [m.get("stations") or m.get("samples") or 0 for m in msgs if m.get("valid")]
     lost = sum(1 for m in msgs if m.get("tracking") is False or
                m.get("reason") == "tracking-lost")
     cost = res["cost_ms"].get("bg", [])
@@ -301,7 +315,9 @@ def analyse(name, clip, mode, truth, res):
         "sources": sources, "dropped": len(dropped),
         "warnings": [w["text"] for w in res["warnings"]][:5],
         "last_stations": last_valid.get("stations") if last_valid else None,
-        "tracking_lost": lost,
+        "tracking_lost": lost, "positions_used": used[-1] if used else 0,
+        "committed": ls.get("committed"), "estimated": ls.get("estimated"),
+        "track_ms_mean": ls.get("track_ms_mean"),
         "cost_median_ms": statistics.median(cost) if cost else None,
         "cost_p95_ms": sorted(cost)[int(0.95 * (len(cost) - 1))] if cost else None,
         "cost_max_ms": max(cost) if cost else None,
@@ -309,6 +325,10 @@ def analyse(name, clip, mode, truth, res):
         "eos_after_s": res["t_eos"] - res["t_start"],
         "stop_s": res["stop_s"], "props": res["props"], "error": res["error"],
         "err_pct": [pct(e) if e is not None else None for e in err],
+        "message_log": [{k: m.get(k) for k in (
+            "frame", "valid", "distance-m", "uncertainty-m", "ppm", "stations", "samples",
+            "method", "reason", "scale-source", "tracking") if k in m}
+            | {"t_s": round(m["t"] - res["t_start"], 3)} for m in msgs],
     }
 
 
@@ -322,23 +342,55 @@ def table(rows, label=None):
         out += [f"**{label}**", ""]
     out += ["| run | frames | no scale | scale error median / max (%) | final error (%) "
             "| travel change -> message, median / max (ms) | travel positions set "
-            "| messages (station) | stations dropped | stations in last estimate "
+            "| messages (by scale-source) | stations dropped (warnings) "
+            "| stations committed / estimated (element) | stations in last station estimate "
             "| element ms/frame median / p95 |",
-            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
         lat = r["lat_msg_ms"]
         msgs = str(r["messages"])
         if set(r["sources"]) - {"-"}:
             msgs += " (" + ", ".join(f"{k} {v}" for k, v in sorted(r["sources"].items())) + ")"
         out.append(
-            "| %s | %d | %d | %s / %s | %s | %s | %d | %s | %d | %s | %s / %s |" % (
+            "| %s | %d | %d | %s / %s | %s | %s | %d | %s | %d | %s | %s | %s / %s |" % (
                 r["name"], r["frames"], r["no_scale"],
                 f1(r["median_err_pct"]), f1(r["max_err_pct"]),
                 f1(r["final_err_pct"], "%+.2f"),
                 ("%.0f / %.0f" % (statistics.median(lat), max(lat))) if lat else "-",
                 r["travel_changes"], msgs, r["dropped"],
+                "%d / %d" % (r["committed"], r["estimated"])
+                if r.get("committed") is not None else "-",
                 r["last_stations"] if r["last_stations"] is not None else "-",
                 f1(r["cost_median_ms"]), f1(r["cost_p95_ms"])))
+    return out
+
+
+def summary(rows, before=None):
+    """The README's table: per run, the scale error, frames with no scale,
+    the final error and the stations, before and after side by side."""
+    prev = {(r["clip"], r["mode"]): r for r in (before or [])}
+
+    def cells(r):
+        if r is None:
+            return ["-"] * 4
+        st = f"{r['travel_changes']} / {r.get('positions_used', 0)}"
+        return ["%s / %s" % (f1(r["median_err_pct"]), f1(r["max_err_pct"])),
+                "%d of %d" % (r["no_scale"], r["frames"]),
+                f1(r["final_err_pct"], "%+.2f"), st]
+
+    hdr = ["scale error median / max (%)", "frames with no scale", "final error (%)",
+           "travel positions set / used"]
+    if before:
+        out = ["| run | " + " | ".join("before: " + h for h in hdr) + " | "
+               + " | ".join("after: " + h for h in hdr) + " |",
+               "|---|" + "---:|" * 8]
+        for r in rows:
+            out.append("| %s | %s | %s |" % (r["name"], " | ".join(
+                cells(prev.get((r["clip"], r["mode"])))), " | ".join(cells(r))))
+    else:
+        out = ["| run | " + " | ".join(hdr) + " |", "|---|" + "---:|" * 4]
+        for r in rows:
+            out.append("| %s | %s |" % (r["name"], " | ".join(cells(r))))
     return out
 
 
@@ -390,6 +442,21 @@ def plot(rows, path, before=None):
     fig.savefig(path)
 
 
+def reanalyse(saved):
+    """Rows of a saved --json, recomputed from its raw results when it has
+    them (so that a newer analysis applies to an older run)."""
+    if not saved.get("raw"):
+        return saved["rows"]
+    rows = []
+    for x in saved["raw"]:
+        res = x["res"]
+        for key in ("t_in", "t_out", "ppm", "distance"):
+            res[key] = {int(k): v for k, v in res[key].items()}
+        rows.append(analyse(x["name"], x["clip"], x["mode"], json.load(open(x["truth"])),
+                            res))
+    return rows
+
+
 def ensure_clips(work, clips):
     missing = [c for c in clips if not os.path.exists(os.path.join(work, c + ".json"))]
     if missing:
@@ -406,10 +473,13 @@ def main():
     ap.add_argument("--runs", default="all",
                    help="comma-separated CLIP:MODE (%s) or 'all'" % ", ".join(RUN_IDS))
     ap.add_argument("--cores", default="0", help="taskset CPU list ('' = no pinning)")
-    ap.add_argument("--reference-mm", type=float, default=27.0,
-                    help="the plate's long side (the first estimate calibrates "
-                    "the focal length); 0 = give --focal-px instead")
-    ap.add_argument("--focal-px", type=float, default=0.0)
+    ap.add_argument("--focal-px", type=float, default=None,
+                    help="the camera's focal length, as a calibration file "
+                    "would give it (default: the clips' true one, 1200 px); "
+                    "0 = unknown")
+    ap.add_argument("--reference-mm", type=float, default=0.0,
+                    help="the plate's long side: the first station estimate "
+                    "calibrates the focal length from it (use with --focal-px 0)")
     ap.add_argument("--set", action="append", default=[], metavar="PROP=VALUE",
                     help="another boregrid property (e.g. message-interval=0)")
     ap.add_argument("--label", default=None, help="a title for the table")
@@ -429,6 +499,9 @@ def main():
     runs = list(RUN_IDS.values()) if a.runs == "all" else [RUN_IDS[r] for r in a.runs.split(",")]
     ensure_clips(a.work, sorted({c for _, c, _ in runs}))
     props = {"show-reference": "true"}
+    if a.focal_px is None:
+        a.focal_px = json.load(open(os.path.join(a.work, runs[0][1] + ".json")))[
+            "camera"]["focal_px"]
     if a.reference_mm > 0:
         props["reference-mm"] = a.reference_mm
     if a.focal_px > 0:
@@ -440,7 +513,7 @@ def main():
     git = subprocess.run(["git", "-C", ROOT, "log", "-1", "--format=%h %s", "--",
                           "gst", "lib"], capture_output=True, text=True).stdout.strip()
     load0 = os.getloadavg()[0]
-    rows = []
+    rows, raw = [], []
     for name, clip, mode in runs:
         truth_file = os.path.join(a.work, clip + ".json")
         truth = json.load(open(truth_file))
@@ -452,18 +525,24 @@ def main():
             print(f"  pipeline error: {res['error']}", file=sys.stderr)
         r = analyse(name, clip, mode, truth, res)
         rows.append(r)
+        raw.append({"name": name, "clip": clip, "mode": mode, "truth": truth_file,
+                    "res": res})
         print("  " + table([r])[-1], file=sys.stderr, flush=True)
-    before = json.load(open(a.before))["rows"] if a.before else None
-    head = (f"Element at `{git}`; properties {json.dumps(props)}"
+    before, before_head = None, None
+    if a.before:
+        b = json.load(open(a.before))
+        before, before_head = reanalyse(b), b.get("head")
+    head = (f"Element at `{git}` (built in `{os.path.relpath(os.path.abspath(a.build), ROOT)}`); "
+            f"properties {json.dumps(props)}"
             + (f"; tracking properties present: {json.dumps(rows[0]['props'])}"
                if rows and rows[0]["props"] else "") +
             f"; pinned to CPU {a.cores or 'none'}, OPENCV_FOR_THREADS_NUM=1; "
             f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, load average "
             f"{load0:.1f} at the start and {os.getloadavg()[0]:.1f} at the end "
             f"on {os.cpu_count()} cores (shared machine).")
-    md = []
+    md = summary(rows, before) + [""]
     if before:
-        md += table(before, "before") + [""]
+        md += table(before, "before") + ["", before_head or "", ""]
         md += table(rows, a.label or "after") + [""]
     else:
         md += table(rows, a.label) + [""]
@@ -474,7 +553,7 @@ def main():
             f.write("\n".join(md) + "\n")
     if a.json:
         with open(a.json, "w") as f:
-            json.dump({"head": head, "rows": rows}, f, indent=0)
+            json.dump({"head": head, "rows": rows, "raw": raw}, f, indent=0)
             f.write("\n")
     if a.plot:
         plot(rows, a.plot, before)
