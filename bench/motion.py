@@ -53,6 +53,8 @@ RUN_IDS = {f"{clip}:{mode}": (name, clip, mode) for name, clip, mode in RUNS}
 STATS_RE = re.compile(r"stations committed (\d+), estimated (\d+), (\d+) still "
                       r"waiting \((\d+) thinned[^)]*\); tracked (\d+) frames, "
                       r"([\d.]+) ms each")
+# Per frame, at LOG level, when the element tracks: its thread CPU time.
+TRACK_RE = re.compile(r"tracked in ([\d.]+) ms: (locked|lost)")
 LINE_RE = re.compile(r"element-latency, element-id=\(string\)\S+, "
                      r"element=\(string\)([^,]+), src=\(string\)[^,]+, "
                      r"time=\(guint64\)(\d+)")
@@ -214,7 +216,7 @@ def run_child(spec, build, cores):
     env["GST_PLUGIN_PATH"] = os.path.join(os.path.abspath(build), "gst")
     env["OPENCV_FOR_THREADS_NUM"] = "1"
     env["GST_TRACERS"] = "latency(flags=element)"
-    env["GST_DEBUG"] = "GST_TRACER:7,boregrid:4"
+    env["GST_DEBUG"] = "GST_TRACER:7,boregrid:6"
     env["GST_DEBUG_NO_COLOR"] = "1"
     with tempfile.TemporaryDirectory() as tmp:
         env["GST_DEBUG_FILE"] = os.path.join(tmp, "trace.log")
@@ -235,6 +237,9 @@ def run_child(spec, build, cores):
         for m in LINE_RE.finditer(log):
             cost.setdefault(m.group(1), []).append(int(m.group(2)) / 1e6)
         res["cost_ms"] = cost
+        res["track_ms"] = [float(m.group(1)) for m in TRACK_RE.finditer(log)]
+        res["track_lost_frames"] = sum(1 for m in TRACK_RE.finditer(log)
+                                       if m.group(2) == "lost")
         m = STATS_RE.search(log)
         res["live_stats"] = None if not m else {
             "committed": int(m.group(1)), "estimated": int(m.group(2)),
@@ -318,6 +323,9 @@ def analyse(name, clip, mode, truth, res):
         "tracking_lost": lost, "positions_used": used[-1] if used else 0,
         "committed": ls.get("committed"), "estimated": ls.get("estimated"),
         "track_ms_mean": ls.get("track_ms_mean"),
+        "track_ms_median": statistics.median(res["track_ms"]) if res.get("track_ms") else None,
+        "track_ms_max": max(res["track_ms"]) if res.get("track_ms") else None,
+        "track_lost_frames": res.get("track_lost_frames"),
         "cost_median_ms": statistics.median(cost) if cost else None,
         "cost_p95_ms": sorted(cost)[int(0.95 * (len(cost) - 1))] if cost else None,
         "cost_max_ms": max(cost) if cost else None,
@@ -341,7 +349,8 @@ def table(rows, label=None):
     if label:
         out += [f"**{label}**", ""]
     out += ["| run | frames | no scale | scale error median / max (%) | final error (%) "
-            "| travel change -> message, median / max (ms) | travel positions set "
+            "| travel change -> station message, median / max (ms) (-> first frame out "
+            "with its scale, median) | travel positions set "
             "| messages (by scale-source) | stations dropped (warnings) "
             "| stations committed / estimated (element) | stations in last station estimate "
             "| element ms/frame median / p95 |",
@@ -356,7 +365,9 @@ def table(rows, label=None):
                 r["name"], r["frames"], r["no_scale"],
                 f1(r["median_err_pct"]), f1(r["max_err_pct"]),
                 f1(r["final_err_pct"], "%+.2f"),
-                ("%.0f / %.0f" % (statistics.median(lat), max(lat))) if lat else "-",
+                (("%.0f / %.0f" % (statistics.median(lat), max(lat))) if lat else "-")
+                + ((" (grid %.0f)" % statistics.median(r["lat_grid_ms"]))
+                   if r["lat_grid_ms"] else ""),
                 r["travel_changes"], msgs, r["dropped"],
                 "%d / %d" % (r["committed"], r["estimated"])
                 if r.get("committed") is not None else "-",
