@@ -348,21 +348,21 @@ def table(rows, label=None):
     out = []
     if label:
         out += [f"**{label}**", ""]
-    out += ["| run | frames | no scale | scale error median / max (%) | final error (%) "
+    out += ["| run | frames (stream s / clip s) | no scale | scale error median / max (%) | final error (%) "
             "| travel change -> station message, median / max (ms) (-> first frame out "
             "with its scale, median) | travel positions set "
             "| messages (by scale-source) | stations dropped (warnings) "
             "| stations committed / estimated (element) | stations in last station estimate "
-            "| element ms/frame median / p95 |",
-            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+            "| element ms/frame median / p95 | tracker ms/frame (thread CPU) median / max |",
+            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
         lat = r["lat_msg_ms"]
         msgs = str(r["messages"])
         if set(r["sources"]) - {"-"}:
             msgs += " (" + ", ".join(f"{k} {v}" for k, v in sorted(r["sources"].items())) + ")"
         out.append(
-            "| %s | %d | %d | %s / %s | %s | %s | %d | %s | %d | %s | %s | %s / %s |" % (
-                r["name"], r["frames"], r["no_scale"],
+            "| %s | %d (%.1f / %.1f) | %d | %s / %s | %s | %s | %d | %s | %d | %s | %s | %s / %s | %s |" % (
+                r["name"], r["frames"], r["stream_s"] or 0, r["clip_s"], r["no_scale"],
                 f1(r["median_err_pct"]), f1(r["max_err_pct"]),
                 f1(r["final_err_pct"], "%+.2f"),
                 (("%.0f / %.0f" % (statistics.median(lat), max(lat))) if lat else "-")
@@ -372,7 +372,9 @@ def table(rows, label=None):
                 "%d / %d" % (r["committed"], r["estimated"])
                 if r.get("committed") is not None else "-",
                 r["last_stations"] if r["last_stations"] is not None else "-",
-                f1(r["cost_median_ms"]), f1(r["cost_p95_ms"])))
+                f1(r["cost_median_ms"]), f1(r["cost_p95_ms"]),
+                ("%.2f / %.2f" % (r["track_ms_median"], r["track_ms_max"]))
+                if r.get("track_ms_median") is not None else "-"))
     return out
 
 
@@ -497,6 +499,7 @@ def main():
     ap.add_argument("--md", help="write the Markdown table here")
     ap.add_argument("--plot", help="write the plot (PNG) here")
     ap.add_argument("--json", help="write every figure (and per-frame errors) here")
+    ap.add_argument("--from-json", help="no runs: the tables and plot of a saved --json")
     ap.add_argument("--before", help="a --json of an earlier run: its table and "
                     "curves are shown beside this one")
     a = ap.parse_args()
@@ -508,14 +511,17 @@ def main():
         return 0
 
     runs = list(RUN_IDS.values()) if a.runs == "all" else [RUN_IDS[r] for r in a.runs.split(",")]
-    ensure_clips(a.work, sorted({c for _, c, _ in runs}))
+    if a.from_json:
+        runs = []
+    else:
+        ensure_clips(a.work, sorted({c for _, c, _ in runs}))
     props = {"show-reference": "true"}
-    if a.focal_px is None:
+    if a.focal_px is None and runs:
         a.focal_px = json.load(open(os.path.join(a.work, runs[0][1] + ".json")))[
             "camera"]["focal_px"]
     if a.reference_mm > 0:
         props["reference-mm"] = a.reference_mm
-    if a.focal_px > 0:
+    if a.focal_px:
         props["focal-px"] = a.focal_px
     for s in a.set:
         k, _, v = s.partition("=")
@@ -551,6 +557,9 @@ def main():
             f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, load average "
             f"{load0:.1f} at the start and {os.getloadavg()[0]:.1f} at the end "
             f"on {os.cpu_count()} cores (shared machine).")
+    if a.from_json:
+        saved = json.load(open(a.from_json))
+        rows, raw, head = reanalyse(saved), saved.get("raw"), saved["head"]
     md = summary(rows, before) + [""]
     if before:
         md += table(before, "before") + ["", before_head or "", ""]
