@@ -91,8 +91,8 @@ def decode(Gst, path):
     """All frames of the clip, decoded (I420) into memory before the run,
     so that the run's streaming thread does nothing but the element."""
     pipe = Gst.parse_launch(
-        f'filesrc location="{path}" ! matroskademux ! h264parse ! '
-        "avdec_h264 ! video/x-raw,format=I420 ! appsink name=sink sync=false")
+        f'filesrc location="{path}" ! decodebin ! videoconvert ! '
+        "video/x-raw,format=I420 ! appsink name=sink sync=false")
     sink = pipe.get_by_name("sink")
     pipe.set_state(Gst.State.PLAYING)
     frames, caps = [], None
@@ -510,6 +510,9 @@ def main():
         json.dump(res, open(spec["out"], "w"))
         return 0
 
+    unknown = [r for r in a.runs.split(",") if a.runs != "all" and r not in RUN_IDS]
+    if unknown:
+        ap.error(f"unknown run {unknown[0]!r}; one of {', '.join(RUN_IDS)}")
     runs = list(RUN_IDS.values()) if a.runs == "all" else [RUN_IDS[r] for r in a.runs.split(",")]
     if a.from_json:
         runs = []

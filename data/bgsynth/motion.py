@@ -68,6 +68,13 @@ class MotionSpec:
         self.check()
 
     def check(self):
+        nums = [self.distance_m, self.end_m, self.speed_mps, self.fps, self.stop_every_m,
+                self.stop_s, self.withdraw_m, self.shake_shift, self.shake_roll_deg,
+                self.step_m, self.focal_px or 1.0] + [v for e in self.exposure for v in e]
+        if not all(math.isfinite(v) for v in nums):
+            raise ValueError("motion parameters must be finite numbers")
+        if self.focal_px is not None and self.focal_px <= 0:
+            raise ValueError("--focal-px must be > 0")
         if not (self.width >= 64 and self.height >= 48):
             raise ValueError("the image must be at least 64x48")
         if not (self.fps > 0 and self.distance_m > 0):
@@ -202,6 +209,8 @@ def _gain_at(spec, t):
 def frames_truth(spec):
     """Poses and the truth of every frame, without rendering."""
     w = spec.waypoints()
+    if w[-1][0] * spec.fps > 100000:
+        raise ValueError(f"the motion lasts {w[-1][0]:.0f} s: over 100000 frames")
     nframes = int(round(w[-1][0] * spec.fps))
     shift_px, roll = _shake(spec, nframes)
     f = spec.focal
