@@ -149,14 +149,21 @@ def child(spec):
     def frame_of(buf):
         return int(round(buf.pts * fps / Gst.SECOND))
 
-    t_in, t_out, ppm_out, dist_out = {}, {}, {}, {}
+    t_in, t_out, ppm_out, dist_out, cpu_in, cpu = {}, {}, {}, {}, {}, {}
 
+    # The element's CPU time per frame: its streaming thread's CPU clock
+    # (the probes run in it) from the sink pad to the src pad; unlike the
+    # wall time it does not count the time other processes take the core.
     def on_sink(pad, info):
-        t_in[frame_of(info.get_buffer())] = time.monotonic()
+        k = frame_of(info.get_buffer())
+        t_in[k] = time.monotonic()
+        cpu_in[k] = time.thread_time()
         return Gst.PadProbeReturn.OK
 
     def on_src(pad, info):
         k = frame_of(info.get_buffer())
+        if k in cpu_in:
+            cpu[k] = time.thread_time() - cpu_in[k]
         t_out[k] = time.monotonic()
         ppm_out[k] = bg.get_property("ppm")
         dist_out[k] = bg.get_property("distance-m")
@@ -206,6 +213,7 @@ def child(spec):
     return {"error": error, "props": props, "points": points,
             "frames": nframes, "t_start": t_start, "t_eos": t_eos,
             "t_in": t_in, "t_out": t_out, "ppm": ppm_out, "distance": dist_out,
+            "cpu_ms": [1e3 * v for _, v in sorted(cpu.items())],
             "messages": messages, "warnings": warnings,
             "final_ppm": final_ppm, "final_distance_m": final_dist,
             "stop_s": t_null}
@@ -305,6 +313,7 @@ def analyse(name, clip, mode, truth, res):
     lost = sum(1 for m in msgs if m.get("tracking") is False or
                m.get("reason") == "tracking-lost")
     cost = res["cost_ms"].get("bg", [])
+    cpu_ms = res.get("cpu_ms") or []
     ks = sorted(t_in)
     stream_s = (t_in[ks[-1]] - t_in[ks[0]]) if ks else None
     return {
@@ -329,6 +338,8 @@ def analyse(name, clip, mode, truth, res):
         "cost_median_ms": statistics.median(cost) if cost else None,
         "cost_p95_ms": sorted(cost)[int(0.95 * (len(cost) - 1))] if cost else None,
         "cost_max_ms": max(cost) if cost else None,
+        "cpu_median_ms": statistics.median(cpu_ms) if cpu_ms else None,
+        "cpu_p95_ms": sorted(cpu_ms)[int(0.95 * (len(cpu_ms) - 1))] if cpu_ms else None,
         "stream_s": stream_s, "clip_s": (n - 1) / truth["fps"],
         "eos_after_s": res["t_eos"] - res["t_start"],
         "stop_s": res["stop_s"], "props": res["props"], "error": res["error"],
@@ -353,15 +364,16 @@ def table(rows, label=None):
             "with its scale, median) | travel positions set "
             "| messages (by scale-source) | stations dropped (warnings) "
             "| stations committed / estimated (element) | stations in last station estimate "
-            "| element ms/frame median / p95 | tracker ms/frame (thread CPU) median / max |",
-            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+            "| element ms/frame, wall (latency tracer) median / p95 "
+            "| element ms/frame, CPU of the streaming thread, median / p95 | tracker ms/frame (thread CPU) median / max |",
+            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
         lat = r["lat_msg_ms"]
         msgs = str(r["messages"])
         if set(r["sources"]) - {"-"}:
             msgs += " (" + ", ".join(f"{k} {v}" for k, v in sorted(r["sources"].items())) + ")"
         out.append(
-            "| %s | %d (%.1f / %.1f) | %d | %s / %s | %s | %s | %d | %s | %d | %s | %s | %s / %s | %s |" % (
+            "| %s | %d (%.1f / %.1f) | %d | %s / %s | %s | %s | %d | %s | %d | %s | %s | %s / %s | %s / %s | %s |" % (
                 r["name"], r["frames"], r["stream_s"] or 0, r["clip_s"], r["no_scale"],
                 f1(r["median_err_pct"]), f1(r["max_err_pct"]),
                 f1(r["final_err_pct"], "%+.2f"),
@@ -373,6 +385,7 @@ def table(rows, label=None):
                 if r.get("committed") is not None else "-",
                 r["last_stations"] if r["last_stations"] is not None else "-",
                 f1(r["cost_median_ms"]), f1(r["cost_p95_ms"]),
+                f1(r.get("cpu_median_ms")), f1(r.get("cpu_p95_ms")),
                 ("%.2f / %.2f" % (r["track_ms_median"], r["track_ms_max"]))
                 if r.get("track_ms_median") is not None else "-"))
     return out
@@ -499,6 +512,8 @@ def main():
     ap.add_argument("--md", help="write the Markdown table here")
     ap.add_argument("--plot", help="write the plot (PNG) here")
     ap.add_argument("--json", help="write every figure (and per-frame errors) here")
+    ap.add_argument("--rev", help="what the build is (default: the last commit of "
+                    "this tree that touched gst/ or lib/)")
     ap.add_argument("--from-json", help="no runs: the tables and plot of a saved --json")
     ap.add_argument("--before", help="a --json of an earlier run: its table and "
                     "curves are shown beside this one")
@@ -532,6 +547,7 @@ def main():
     # the element's code: the last commit that touched gst/ or lib/
     git = subprocess.run(["git", "-C", ROOT, "log", "-1", "--format=%h %s", "--",
                           "gst", "lib"], capture_output=True, text=True).stdout.strip()
+    git = a.rev or git
     load0 = os.getloadavg()[0]
     rows, raw = [], []
     for name, clip, mode in runs:
