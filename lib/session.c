@@ -19,6 +19,13 @@
  * (BgFeatureParams.max_side, 800 by default) and the finest alignment level
  * work on, so nothing is lost, at a quarter of a full frame's memory. */
 #define KEPT_SIDE 800
+/* AUTO's keypoints only seed the alignment, which needs them good to a
+ * percent and a few pixels (they give ~1e-4): extracted on a smaller plane
+ * and fewer, they cost half (AKAZE's time goes with the pixels, matching
+ * with the square of the count). FEATURES, whose answer they are, uses
+ * BgFeatureParams as given. */
+#define SEED_SIDE 600
+#define SEED_FEATURES 1000
 /* Feature matches with fewer inliers than this are not trusted in AUTO. */
 #define AUTO_MIN_INLIERS 20
 /* Relative sigma floor of an alignment seeded by references (see auto_pair). */
@@ -70,6 +77,7 @@ typedef struct
   /* the kept frame, reduced (KEPT_SIDE); NULL once given up */
   guint8 *plane;
   BgFeatures *features;         /* of plane, lazily extracted */
+  gboolean seed_features;       /* features are AUTO's seeds (SEED_SIDE) */
   BgReference ref;              /* the kept frame's reference, full-frame
                                  * coordinates, if has_ref */
   int has_ref;
@@ -219,6 +227,18 @@ take_plane (const BgSession * s, const BgPlane * plane, guint8 * out)
   if (k == 1) {
     for (y = 0; y < h; y++)
       memcpy (out + (gsize) y * w, plane->data + (gsize) y * plane->stride, w);
+    return;
+  }
+  if (k == 2) {
+    /* the common case (1600x1200 and below 1600 px), unrolled */
+    for (y = 0; y < h; y++) {
+      const guint8 *r0 = plane->data + (gsize) 2 * y * plane->stride;
+      const guint8 *r1 = r0 + plane->stride;
+      guint8 *o = out + (gsize) y * w;
+
+      for (x = 0; x < w; x++)
+        o[x] = (r0[2 * x] + r0[2 * x + 1] + r1[2 * x] + r1[2 * x + 1] + 2) >> 2;
+    }
     return;
   }
   for (y = 0; y < h; y++) {
@@ -455,28 +475,37 @@ kept_plane (const BgSession * s, const Station * st)
 }
 
 static BgFeatures *
-station_features (BgSession * s, Station * st)
+station_features (BgSession * s, Station * st, gboolean seed)
 {
+  if (st->features != NULL && st->seed_features != seed)
+    g_clear_pointer (&st->features, bg_features_free);
   if (st->features == NULL && st->plane != NULL) {
     BgPlane p = kept_plane (s, st);
+    BgFeatureParams fp = s->config.features;
 
-    st->features = bg_features_extract (&p, &s->config.features);
+    if (seed) {
+      fp.max_side = fp.max_side > 0 ? MIN (fp.max_side, SEED_SIDE) : SEED_SIDE;
+      fp.max_features = MIN (fp.max_features, SEED_FEATURES);
+    }
+    st->features = bg_features_extract (&p, &fp);
+    st->seed_features = seed;
   }
   return st->features;
 }
 
 /* Keypoint scale from station a to b, on their kept planes. */
 static BgStatus
-features_pair (BgSession * s, Station * a, Station * b, BgScale * sc)
+features_pair (BgSession * s, Station * a, Station * b, gboolean seed,
+    BgScale * sc)
 {
   BgFeatures *xa, *xb;
 
   if (is_cancelled (s))
     return BG_E_CANCELLED;
-  xa = station_features (s, a);
+  xa = station_features (s, a, seed);
   if (is_cancelled (s))
     return BG_E_CANCELLED;
-  xb = station_features (s, b);
+  xb = station_features (s, b, seed);
   if (is_cancelled (s))
     return BG_E_CANCELLED;
   if (xa == NULL || xb == NULL)
@@ -514,7 +543,7 @@ auto_pair (BgSession * s, Station * a, Station * b, ScaleCache * out)
 {
   BgPlane pa = kept_plane (s, a), pb = kept_plane (s, b);
   BgScale sc, r;
-  BgStatus status = features_pair (s, a, b, &sc);
+  BgStatus status = features_pair (s, a, b, TRUE, &sc);
 
   out->seeded_by_features = out->aligned = 0;
   if (status == BG_E_CANCELLED)
@@ -576,7 +605,7 @@ station_scale (BgSession * s, Station * s0, Station * prev, Station * st,
   else {
     BgScale sc;
 
-    status = features_pair (s, s0, st, &sc);
+    status = features_pair (s, s0, st, FALSE, &sc);
     if (status == BG_OK) {
       fresh.scale = sc.scale;
       fresh.sigma = sc.scale_sigma;
@@ -586,7 +615,7 @@ station_scale (BgSession * s, Station * s0, Station * prev, Station * st,
         && prev->feature_cache.status == BG_OK && prev->plane != NULL) {
       const ScaleCache *pc = &prev->feature_cache;
 
-      status = features_pair (s, prev, st, &sc);
+      status = features_pair (s, prev, st, FALSE, &sc);
       if (status == BG_OK) {
         fresh.scale = pc->scale * sc.scale;
         fresh.sigma = hypot (pc->sigma * sc.scale, pc->scale * sc.scale_sigma);

@@ -214,10 +214,16 @@ scale_rel_sigma (const Level & from, const Level & to, const cv::Matx33d & H,
       a[8] = iw[x];
       a[9] = 1.0;
       double r = t[x] - alpha * iw[x] - beta;
-      AtA += a * a.t ();
+      /* the upper triangle only: half the work of a * a.t () */
+      for (int i = 0; i < P; i++)
+        for (int j = i; j < P; j++)
+          AtA (i, j) += a[i] * a[j];
       g[(size_t) (y / BLOCK) * bx + x / BLOCK] += r * a;
     }
   }
+  for (int i = 0; i < P; i++)
+    for (int j = 0; j < i; j++)
+      AtA (i, j) = AtA (j, i);
   /* columns differ by orders of magnitude: invert the equilibrated matrix */
   cv::Vec < double, P > d;
   for (int i = 0; i < P; i++)
@@ -352,9 +358,15 @@ bg_refine_scale_cancellable (const BgPlane * from, const BgPlane * to,
     cv::Matx33d H = G.inv ();
 
     thread_local Level la, lb;
-    /* coarse: half the fine level; then the fine level */
+    /* Coarse (half the fine level), then fine. A keypoint seed is good to
+     * ~1e-4 in scale and a pixel: a few coarse iterations take it into the
+     * fine level's basin, where two converge (a third moves the scale by
+     * under 1e-6, and each costs ~30 ms at 800 x 600). A contour seed (a
+     * textureless plane, one object to align) may be off by a percent
+     * and several pixels and converges slowly: it gets 40 and 15. */
+    bool good_seed = s0.method == BG_METHOD_FEATURES && s0.inliers >= 20;
     const int ks[2] = { 2 * kf, kf };
-    const int iters[2] = { 40, 15 };
+    const int iters[2] = { good_seed ? 5 : 40, good_seed ? 2 : 15 };
     for (int l = 0; l < 2; l++) {
       double cut = std::max (1.0, s0.scale);
       if (cancelled (cancel))
