@@ -4,6 +4,7 @@
  *
  *   OPENCV_FOR_THREADS_NUM=1 taskset -c 0 build/bench/bench-station-time \
  *       [--stations N] [--frames N] [--step-m M] [--method auto|contour|features]
+ *       [--cancel N] [--parts N]
  *
  * Frames are rendered first (not timed). Per station it times adding the
  * station's frames (bg_session_add_frame: contour detection plus what the
@@ -20,6 +21,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <pthread.h>
 #include <glib.h>
 
 #include "synth.h"
@@ -124,13 +126,88 @@ time_parts (int repeats)
   g_free (tr);
 }
 
+typedef struct
+{
+  BgSession *session;
+  BgStatus status;
+  struct timespec cpu_end;      /* the thread's CPU clock at return */
+} Job;
+
+static void *
+estimate_thread (void *data)
+{
+  Job *job = data;
+  BgEstimate e;
+
+  job->status = bg_session_estimate (job->session, &e);
+  clock_gettime (CLOCK_THREAD_CPUTIME_ID, &job->cpu_end);
+  return NULL;
+}
+
+static double
+ts_ms (const struct timespec *t)
+{
+  return t->tv_sec * 1e3 + t->tv_nsec / 1e6;
+}
+
+/* --cancel: @trials estimates over two fresh stations, each cancelled
+ * from this thread after 0 to 180 ms; from bg_session_cancel() to the
+ * estimate's return, the estimating thread's CPU time (the work it had
+ * left, independent of the load) and the wall time (what a caller
+ * waits, inflated on a loaded machine). */
+static void
+time_cancel (uint8_t *** frames, int n_frames, double step_m, int trials)
+{
+  double *lat = g_new0 (double, trials), worst = 0;
+  double *cpu = g_new0 (double, trials), cpu_worst = 0;
+  int t, n = 0, k;
+
+  for (t = 0; t < trials; t++) {
+    BgSynthScene s;
+    Job job;
+    pthread_t th;
+    clockid_t clock;
+    struct timespec c0;
+    gint64 t0;
+
+    bg_synth_scene_init (&s);
+    job.session = bg_session_new (NULL);
+    for (k = 0; k < 2; k++) {
+      BgPlane p = bg_synth_plane (&s, frames[k][n_frames - 1]);
+      bg_session_add_frame (job.session, &p, k * step_m, NULL);
+    }
+    pthread_create (&th, NULL, estimate_thread, &job);
+    pthread_getcpuclockid (th, &clock);
+    g_usleep (1000 * ((t * 37) % 180));
+    clock_gettime (clock, &c0);
+    t0 = g_get_monotonic_time ();
+    bg_session_cancel (job.session);
+    pthread_join (th, NULL);
+    if (job.status == BG_E_CANCELLED) {
+      lat[n] = (g_get_monotonic_time () - t0) / 1e3;
+      cpu[n] = ts_ms (&job.cpu_end) - ts_ms (&c0);
+      worst = MAX (worst, lat[n]);
+      cpu_worst = MAX (cpu_worst, cpu[n]);
+      n++;
+    }
+    bg_session_free (job.session);
+  }
+  if (n > 0)
+    printf ("cancel: %d of %d estimates cancelled (the others had ended); "
+        "cancel to return: CPU median %.1f ms, max %.1f ms; wall median "
+        "%.1f ms, max %.1f ms\n", n, trials, median (cpu, n), cpu_worst,
+        median (lat, n), worst);
+  g_free (lat);
+  g_free (cpu);
+}
+
 int
 main (int argc, char **argv)
 {
   int n_stations = 6, n_frames = 5;
   double step_m = 0.02, d0 = 0.30;
   gchar *method_nick = NULL;
-  int parts = 0;
+  int parts = 0, cancel_trials = 0;
   GOptionEntry entries[] = {
     {"stations", 0, 0, G_OPTION_ARG_INT, &n_stations, "stations (2..50)",
         "N"},
@@ -140,6 +217,8 @@ main (int argc, char **argv)
         "M"},
     {"parts", 0, 0, G_OPTION_ARG_INT, &parts,
         "time the stages of one pair N times instead", "N"},
+    {"cancel", 0, 0, G_OPTION_ARG_INT, &cancel_trials,
+        "then time N cancelled estimates", "N"},
     {"method", 0, 0, G_OPTION_ARG_STRING, &method_nick,
         "auto, contour or features", "NAME"},
     {NULL}
@@ -222,6 +301,9 @@ main (int argc, char **argv)
   printf ("median over %d stations of %d frames: add-frames %.1f ms, "
       "estimate %.1f ms, sum %.1f ms\n", n_est, n_frames,
       median (t_add, n_est), median (t_est, n_est), median (t_sum, n_est));
+
+  if (cancel_trials > 0)
+    time_cancel (frames, n_frames, step_m, cancel_trials);
 
   for (i = 0; i < n_stations; i++) {
     for (k = 0; k < n_frames; k++)

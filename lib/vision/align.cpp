@@ -279,7 +279,17 @@ scale_rel_sigma (const Level & from, const Level & to, const cv::Matx33d & H,
 }
 
 static bool
-run_ecc (const Level & from, const Level & to, cv::Matx33d & H, int iters)
+cancelled (const int *cancel)
+{
+  return cancel && __atomic_load_n (cancel, __ATOMIC_RELAXED);
+}
+
+/* ECC from @H, in calls of at most @chunk iterations so that a cancel is
+ * seen between them (a fine-level iteration costs ~30 ms); stops, as one
+ * call would, once the correlation gains less than 1e-6. */
+static BgStatus
+run_ecc (const Level & from, const Level & to, cv::Matx33d & H, int iters,
+    int chunk, const int *cancel)
 {
   cv::Mat mask;
   if (!from.glare.empty ())
@@ -295,24 +305,29 @@ run_ecc (const Level & from, const Level & to, cv::Matx33d & H, int iters)
   }
   cv::Mat W;
   cv::Mat (H).convertTo (W, CV_32F);
-  cv::findTransformECC (to.img, from.img, W, cv::MOTION_HOMOGRAPHY,
-      cv::TermCriteria (cv::TermCriteria::COUNT | cv::TermCriteria::EPS,
-          iters, 1e-6), mask, 3);
+  double rho = -2.0;
+  for (int done = 0; done < iters;) {
+    int n = std::min (chunk, iters - done);
+    if (cancelled (cancel))
+      return BG_E_CANCELLED;
+    double r = cv::findTransformECC (to.img, from.img, W,
+        cv::MOTION_HOMOGRAPHY,
+        cv::TermCriteria (cv::TermCriteria::COUNT | cv::TermCriteria::EPS,
+            n, 1e-6), mask, 3);
+    done += n;
+    if (std::fabs (r - rho) < 1e-6)
+      break;
+    rho = r;
+  }
   cv::Matx33d out;
   for (int i = 0; i < 3; i++)
     for (int j = 0; j < 3; j++)
       out (i, j) = W.at < float >(i, j);
   for (int i = 0; i < 9; i++)
     if (!std::isfinite (out.val[i]))
-      return false;
+      return BG_E_NOT_FOUND;
   H = out;
-  return true;
-}
-
-static bool
-cancelled (const int *cancel)
-{
-  return cancel && __atomic_load_n (cancel, __ATOMIC_RELAXED);
+  return BG_OK;
 }
 
 BgStatus
@@ -377,8 +392,9 @@ bg_refine_scale_cancellable (const BgPlane * from, const BgPlane * to,
         return BG_E_CANCELLED;
       cv::Matx33d D = level_to_full (la);
       cv::Matx33d Hl = D.inv () * H * D;
-      if (!run_ecc (la, lb, Hl, iters[l]))
-        return BG_E_NOT_FOUND;
+      BgStatus st = run_ecc (la, lb, Hl, iters[l], l == 0 ? 10 : 1, cancel);
+      if (st != BG_OK)
+        return st;
       H = D * Hl * D.inv ();
     }
 
