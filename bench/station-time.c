@@ -4,7 +4,7 @@
  *
  *   OPENCV_FOR_THREADS_NUM=1 taskset -c 0 build/bench/bench-station-time \
  *       [--stations N] [--frames N] [--step-m M] [--method auto|contour|features]
- *       [--cancel N] [--parts N]
+ *       [--cancel N] [--parts N] [--soak FRAMES]
  *
  * Frames are rendered first (not timed). Per station it times adding the
  * station's frames (bg_session_add_frame: contour detection plus what the
@@ -21,6 +21,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
 #include <pthread.h>
 #include <glib.h>
 
@@ -201,6 +202,70 @@ time_cancel (uint8_t *** frames, int n_frames, double step_m, int trials)
   g_free (cpu);
 }
 
+static long
+rss_kb (void)
+{
+  long pages = 0, resident = 0;
+  FILE *f = fopen ("/proc/self/statm", "r");
+
+  if (f) {
+    if (fscanf (f, "%ld %ld", &pages, &resident) != 2)
+      resident = 0;
+    fclose (f);
+  }
+  return resident * (sysconf (_SC_PAGESIZE) / 1024);
+}
+
+/* --soak: @n_total frames of a small camera (320x240, f = 280 px), the
+ * travel changing every 30 frames (0.05 mm a station, so 10^5 frames
+ * span 0.17 m), an estimate after every station as the element runs them;
+ * RSS and what the session says it holds, at ten points. */
+static void
+soak (long n_total)
+{
+  BgSynthScene s;
+  uint8_t *frame[4];
+  BgSession *session = bg_session_new (NULL);
+  long i, every = MAX (1, n_total / 10);
+  int k;
+
+  for (k = 0; k < 4; k++) {
+    bg_synth_scene_init (&s);
+    s.width = 320;
+    s.height = 240;
+    s.focal_px = 280;
+    s.noise_sigma = 2.0;
+    s.noise_seed = k + 1;
+    s.distance_m = 0.30 - 0.01 * k;
+    frame[k] = bg_synth_render (&s);
+  }
+  printf
+      ("frames  stations kept  dropped  frames held  session bytes  RSS kB\n");
+  for (i = 0; i < n_total; i++) {
+    /* the content cycles through four views: what is measured here is
+     * memory, not the distance */
+    BgPlane p = bg_synth_plane (&s, frame[(i / 30) % 4]);
+    double pos = 5e-5 * (i / 30);
+
+    bg_session_add_frame (session, &p, pos, NULL);
+    if (i % 30 == 29 && i > 30) {
+      BgEstimate e;
+      bg_session_estimate (session, &e);
+    }
+    if ((i + 1) % every == 0) {
+      BgSessionStats st;
+
+      bg_session_stats (session, &st);
+      printf ("%7ld  %13d  %7" G_GUINT64_FORMAT "  %11d  %13zu  %6ld\n",
+          i + 1, st.stations, (guint64) st.stations_dropped, st.frames_held,
+          st.bytes, rss_kb ());
+    }
+  }
+  for (k = 0; k < 4; k++)
+    g_free (frame[k]);
+  bg_session_free (session);
+}
+
 int
 main (int argc, char **argv)
 {
@@ -208,6 +273,7 @@ main (int argc, char **argv)
   double step_m = 0.02, d0 = 0.30;
   gchar *method_nick = NULL;
   int parts = 0, cancel_trials = 0;
+  gint64 soak_frames = 0;
   GOptionEntry entries[] = {
     {"stations", 0, 0, G_OPTION_ARG_INT, &n_stations, "stations (2..50)",
         "N"},
@@ -217,6 +283,8 @@ main (int argc, char **argv)
         "M"},
     {"parts", 0, 0, G_OPTION_ARG_INT, &parts,
         "time the stages of one pair N times instead", "N"},
+    {"soak", 0, 0, G_OPTION_ARG_INT64, &soak_frames,
+        "instead, add N small frames and report memory", "N"},
     {"cancel", 0, 0, G_OPTION_ARG_INT, &cancel_trials,
         "then time N cancelled estimates", "N"},
     {"method", 0, 0, G_OPTION_ARG_STRING, &method_nick,
@@ -237,6 +305,10 @@ main (int argc, char **argv)
     return 2;
   }
   g_option_context_free (ctx);
+  if (soak_frames > 0) {
+    soak (soak_frames);
+    return 0;
+  }
   if (parts > 0) {
     time_parts (parts);
     return 0;
