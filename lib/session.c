@@ -24,7 +24,7 @@
  * and fewer, they cost half (AKAZE's time goes with the pixels, matching
  * with the square of the count). FEATURES, whose answer they are, uses
  * BgFeatureParams as given. */
-#define SEED_SIDE 600
+#define SEED_SIDE 500
 #define SEED_FEATURES 1000
 /* Feature matches with fewer inliers than this are not trusted in AUTO. */
 #define AUTO_MIN_INLIERS 20

@@ -76,7 +76,7 @@ BG_API BgStatus bg_contour_scale (const BgReference * from,
  * untouched) when the alignment diverges or leaves its start by more than
  * 5 %. The planes must have the same size. Costs ~0.12 s at 1600x1200
  * seeded by keypoints (@scale->method FEATURES with 20 inliers or more: a
- * few coarse iterations, two fine), ~0.3 s from a contour seed. */
+ * few coarse iterations, three fine), ~0.3 s from a contour seed. */
 BG_API BgStatus bg_refine_scale (const BgPlane * from, const BgPlane * to,
     const BgFeatureParams * params, BgScale * scale);
 

@@ -375,13 +375,14 @@ bg_refine_scale_cancellable (const BgPlane * from, const BgPlane * to,
     thread_local Level la, lb;
     /* Coarse (half the fine level), then fine. A keypoint seed is good to
      * ~1e-4 in scale and a pixel: a few coarse iterations take it into the
-     * fine level's basin, where two converge (a third moves the scale by
-     * under 1e-6, and each costs ~30 ms at 800 x 600). A contour seed (a
-     * textureless plane, one object to align) may be off by a percent
-     * and several pixels and converges slowly: it gets 40 and 15. */
+     * fine level's basin, where three converge (the correlation then
+     * gains under 1e-6, and the scale moves by a few 1e-6, a tenth of its
+     * sigma, back and forth; each costs ~30 ms at 800 x 600). A contour
+     * seed (a textureless plane, one object to align) may be off by a
+     * percent and several pixels and converges slowly: it gets 40 and 15. */
     bool good_seed = s0.method == BG_METHOD_FEATURES && s0.inliers >= 20;
     const int ks[2] = { 2 * kf, kf };
-    const int iters[2] = { good_seed ? 5 : 40, good_seed ? 2 : 15 };
+    const int iters[2] = { good_seed ? 5 : 40, good_seed ? 3 : 15 };
     for (int l = 0; l < 2; l++) {
       double cut = std::max (1.0, s0.scale);
       if (cancelled (cancel))

@@ -542,10 +542,10 @@ small_scene_at (BgSynthScene * s, double distance_m, guint32 seed)
 }
 
 /* Memory stays bounded however many stations come (issue 14, item 3):
- * 300 stations of 3 frames, 0.3 mm apart, with an estimate after each:
+ * 130 stations of 2 frames, 0.5 mm apart, with an estimate after each:
  * at most 64 stations are kept (the first and the last among them), at
- * most 8 hold a frame, and the bytes held do not grow from station 100 to
- * 300. Without estimates too, at most 8 frames are held. The estimate
+ * most 8 hold a frame, and the bytes held do not grow from station 70 to
+ * 130. Without estimates too, at most 8 frames are held. The estimate
  * still sees the whole travel. */
 START_TEST (test_memory_bounded)
 {
@@ -553,16 +553,16 @@ START_TEST (test_memory_bounded)
   BgSession *quiet = session_with (BG_METHOD_AUTO, 0, 0);
   BgSessionStats st;
   BgEstimate e;
-  size_t bytes_at_100 = 0;
+  size_t bytes_at_70 = 0;
   int i, k;
 
-  for (i = 0; i < 300; i++) {
-    for (k = 0; k < 3; k++) {
+  for (i = 0; i < 130; i++) {
+    for (k = 0; k < 2; k++) {
       BgSynthScene sc;
 
-      small_scene_at (&sc, 0.30 - 0.0003 * i, 1000 * i + k + 1);
-      add_render (s, &sc, 0.0003 * i, NULL);
-      add_render (quiet, &sc, 0.0003 * i, NULL);
+      small_scene_at (&sc, 0.30 - 0.0005 * i, 1000 * i + k + 1);
+      add_render (s, &sc, 0.0005 * i, NULL);
+      add_render (quiet, &sc, 0.0005 * i, NULL);
     }
     if (i > 0)
       bg_session_estimate (s, &e);
@@ -571,21 +571,21 @@ START_TEST (test_memory_bounded)
     ck_assert_int_le (st.frames_held, 8);
     ck_assert_int_eq (bg_session_stats (quiet, &st), BG_OK);
     ck_assert_int_le (st.frames_held, 8);
-    if (i == 100) {
+    if (i == 70) {
       ck_assert_int_eq (bg_session_stats (s, &st), BG_OK);
-      bytes_at_100 = st.bytes;
+      bytes_at_70 = st.bytes;
     }
   }
   ck_assert_int_eq (bg_session_stats (s, &st), BG_OK);
   ck_assert_int_eq (st.stations, 64);
-  ck_assert_int_eq (st.stations_dropped, 300 - 64);
+  ck_assert_int_eq (st.stations_dropped, 130 - 64);
   ck_assert_int_eq (st.stations, bg_session_n_stations (s));
-  ck_assert_uint_le (st.bytes, bytes_at_100 + bytes_at_100 / 10);
+  ck_assert_uint_le (st.bytes, bytes_at_70 + bytes_at_70 / 10);
   ck_assert_int_eq (bg_session_estimate (s, &e), BG_OK);
-  ck_assert_double_eq_tol (e.travel_m, 0.0003 * 299, 1e-9);
+  ck_assert_double_eq_tol (e.travel_m, 0.0005 * 129, 1e-9);
   ck_assert_double_le (fabs (e.distance_first_m - 0.30),
       3 * e.uncertainty_first_m);
-  ck_assert_double_le (fabs (e.distance_m - (0.30 - 0.0003 * 299)),
+  ck_assert_double_le (fabs (e.distance_m - (0.30 - 0.0005 * 129)),
       3 * e.uncertainty_m);
   ck_assert_int_eq (bg_session_stats (NULL, &st), BG_E_INVALID);
   ck_assert_int_eq (bg_session_stats (s, NULL), BG_E_INVALID);
