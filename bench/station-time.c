@@ -239,6 +239,8 @@ soak (long n_total)
     s.distance_m = 0.30 - 0.01 * k;
     frame[k] = bg_synth_render (&s);
   }
+  /* a line at a time: a long soak is watched */
+  setvbuf (stdout, NULL, _IOLBF, 0);
   printf
       ("frames  stations kept  dropped  frames held  session bytes  RSS kB\n");
   for (i = 0; i < n_total; i++) {
