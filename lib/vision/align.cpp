@@ -214,10 +214,16 @@ scale_rel_sigma (const Level & from, const Level & to, const cv::Matx33d & H,
       a[8] = iw[x];
       a[9] = 1.0;
       double r = t[x] - alpha * iw[x] - beta;
-      AtA += a * a.t ();
+      /* the upper triangle only: half the work of a * a.t () */
+      for (int i = 0; i < P; i++)
+        for (int j = i; j < P; j++)
+          AtA (i, j) += a[i] * a[j];
       g[(size_t) (y / BLOCK) * bx + x / BLOCK] += r * a;
     }
   }
+  for (int i = 0; i < P; i++)
+    for (int j = 0; j < i; j++)
+      AtA (i, j) = AtA (j, i);
   /* columns differ by orders of magnitude: invert the equilibrated matrix */
   cv::Vec < double, P > d;
   for (int i = 0; i < P; i++)
@@ -273,7 +279,17 @@ scale_rel_sigma (const Level & from, const Level & to, const cv::Matx33d & H,
 }
 
 static bool
-run_ecc (const Level & from, const Level & to, cv::Matx33d & H, int iters)
+cancelled (const int *cancel)
+{
+  return cancel && __atomic_load_n (cancel, __ATOMIC_RELAXED);
+}
+
+/* ECC from @H, in calls of at most @chunk iterations so that a cancel is
+ * seen between them (a fine-level iteration costs ~30 ms); stops, as one
+ * call would, once the correlation gains less than 1e-6. */
+static BgStatus
+run_ecc (const Level & from, const Level & to, cv::Matx33d & H, int iters,
+    int chunk, const int *cancel)
 {
   cv::Mat mask;
   if (!from.glare.empty ())
@@ -289,24 +305,29 @@ run_ecc (const Level & from, const Level & to, cv::Matx33d & H, int iters)
   }
   cv::Mat W;
   cv::Mat (H).convertTo (W, CV_32F);
-  cv::findTransformECC (to.img, from.img, W, cv::MOTION_HOMOGRAPHY,
-      cv::TermCriteria (cv::TermCriteria::COUNT | cv::TermCriteria::EPS,
-          iters, 1e-6), mask, 3);
+  double rho = -2.0;
+  for (int done = 0; done < iters;) {
+    int n = std::min (chunk, iters - done);
+    if (cancelled (cancel))
+      return BG_E_CANCELLED;
+    double r = cv::findTransformECC (to.img, from.img, W,
+        cv::MOTION_HOMOGRAPHY,
+        cv::TermCriteria (cv::TermCriteria::COUNT | cv::TermCriteria::EPS,
+            n, 1e-6), mask, 3);
+    done += n;
+    if (std::fabs (r - rho) < 1e-6)
+      break;
+    rho = r;
+  }
   cv::Matx33d out;
   for (int i = 0; i < 3; i++)
     for (int j = 0; j < 3; j++)
       out (i, j) = W.at < float >(i, j);
   for (int i = 0; i < 9; i++)
     if (!std::isfinite (out.val[i]))
-      return false;
+      return BG_E_NOT_FOUND;
   H = out;
-  return true;
-}
-
-static bool
-cancelled (const int *cancel)
-{
-  return cancel && __atomic_load_n (cancel, __ATOMIC_RELAXED);
+  return BG_OK;
 }
 
 BgStatus
@@ -352,9 +373,16 @@ bg_refine_scale_cancellable (const BgPlane * from, const BgPlane * to,
     cv::Matx33d H = G.inv ();
 
     thread_local Level la, lb;
-    /* coarse: half the fine level; then the fine level */
+    /* Coarse (half the fine level), then fine. A keypoint seed is good to
+     * ~1e-4 in scale and a pixel: a few coarse iterations take it into the
+     * fine level's basin, where three converge (the correlation then
+     * gains under 1e-6, and the scale moves by a few 1e-6, a tenth of its
+     * sigma, back and forth; each costs ~30 ms at 800 x 600). A contour
+     * seed (a textureless plane, one object to align) may be off by a
+     * percent and several pixels and converges slowly: it gets 40 and 15. */
+    bool good_seed = s0.method == BG_METHOD_FEATURES && s0.inliers >= 20;
     const int ks[2] = { 2 * kf, kf };
-    const int iters[2] = { 40, 15 };
+    const int iters[2] = { good_seed ? 5 : 40, good_seed ? 3 : 15 };
     for (int l = 0; l < 2; l++) {
       double cut = std::max (1.0, s0.scale);
       if (cancelled (cancel))
@@ -365,8 +393,9 @@ bg_refine_scale_cancellable (const BgPlane * from, const BgPlane * to,
         return BG_E_CANCELLED;
       cv::Matx33d D = level_to_full (la);
       cv::Matx33d Hl = D.inv () * H * D;
-      if (!run_ecc (la, lb, Hl, iters[l]))
-        return BG_E_NOT_FOUND;
+      BgStatus st = run_ecc (la, lb, Hl, iters[l], l == 0 ? 10 : 1, cancel);
+      if (st != BG_OK)
+        return st;
       H = D * Hl * D.inv ();
     }
 
