@@ -13,7 +13,7 @@ if rtsp_server_dep.found()
   boregrid_rtsp_server = executable('boregrid-rtsp-server',
     'boregrid-rtsp-server.c', examples_common,
     c_args : examples_c_args,
-    dependencies : [rtsp_server_dep, gst_dep, gstapp_dep, gstvideo_dep, giounix_dep, json_dep, math_dep])
+    dependencies : [boregrid_dep, rtsp_server_dep, gst_dep, gstapp_dep, gstvideo_dep, giounix_dep, json_dep, math_dep])
 endif
 
 boregrid_recorder = executable('boregrid-recorder',

@@ -3,6 +3,7 @@
 #include "message-json.h"
 
 #include <json-glib/json-glib.h>
+#include <boregrid/boregrid.h>
 #include <math.h>
 
 static gboolean
@@ -67,6 +68,8 @@ bg_message_json (const GstStructure * s)
   gen = json_generator_new ();
   json_generator_set_root (gen, root);
   out = json_generator_to_data (gen, NULL);
+  /* json-glib 1.6 writes 1e17 as "1e+17.0": no JSON parser takes that */
+  bg_json_repair_numbers (out);
 
   json_node_unref (root);
   g_object_unref (gen);
