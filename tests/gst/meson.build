@@ -29,8 +29,11 @@ if get_option('b_sanitize').contains('thread')
   # uninstrumented system libraries themselves are theirs (tsan.supp).
   gst_test_env.set('TSAN_OPTIONS', 'suppressions=' +
     meson.project_source_root() / 'tests' / 'tsan.supp' +
-    ' halt_on_error=0 second_deadlock_stack=1')
+    ' halt_on_error=0 second_deadlock_stack=1 history_size=7')
   gst_test_env.set('GST_REGISTRY_FORK', 'no')
+  # GSlice's magazines pass blocks between threads under libglib's own
+  # locks: plain malloc, which TSan intercepts (as valgrind is run).
+  gst_test_env.set('G_SLICE', 'always-malloc')
 endif
 
 foreach t, link : gst_tests

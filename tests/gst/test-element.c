@@ -1043,6 +1043,12 @@ GST_START_TEST (test_passthrough_when_idle)
 
 GST_END_TEST;
 
+#ifdef __SANITIZE_THREAD__
+#define RSS_FACTOR 5
+#else
+#define RSS_FACTOR 1
+#endif
+
 static glong
 max_rss_kb (void)
 {
@@ -1096,9 +1102,10 @@ GST_START_TEST (test_grid_refused_bounded)
   gst_video_frame_unmap (&fo);
   gst_buffer_unref (out);
   /* A copy of the frame (50 MB) and the harness' own: 300 MB is far below
-   * what drawing the fill took, far above the frames. */
-  fail_unless (max_rss_kb () - before < 300 * 1024, "RSS grew %ld kB",
-      max_rss_kb () - before);
+   * what drawing the fill took, far above the frames. ThreadSanitizer
+   * shadows every byte written (4x, with its history): the bound with it. */
+  fail_unless (max_rss_kb () - before < RSS_FACTOR * 300 * 1024,
+      "RSS grew %ld kB", max_rss_kb () - before);
   gst_buffer_unref (in);
   gst_harness_teardown (h);
 }

@@ -14,12 +14,15 @@
 void __tsan_acquire (void *addr);
 void __tsan_release (void *addr);
 
+/* The real function, looked up once; atomic, since two threads may be
+ * first at once. */
 #define REAL(name, ret, args) \
   static ret (*real_##name) args; \
-  if (!real_##name) { \
-    real_##name = (ret (*) args) dlsym (RTLD_NEXT, #name); \
-    if (!real_##name) \
+  if (!__atomic_load_n (&real_##name, __ATOMIC_ACQUIRE)) { \
+    ret (*found) args = (ret (*) args) dlsym (RTLD_NEXT, #name); \
+    if (!found) \
       abort (); \
+    __atomic_store_n (&real_##name, found, __ATOMIC_RELEASE); \
   }
 
 void
@@ -254,4 +257,47 @@ g_async_queue_timeout_pop (GAsyncQueue * q, guint64 timeout)
   r = real_g_async_queue_timeout_pop (q, timeout);
   __tsan_acquire (q);
   return r;
+}
+
+/* GThreadPool hands each item to its thread through a GAsyncQueue inside
+ * libglib: the item is released as it is pushed, acquired as the pool's
+ * thread takes it (a trampoline around the pool's function). */
+typedef struct
+{
+  GFunc func;
+  gpointer user_data;
+} PoolFunc;
+
+static void
+pool_trampoline (gpointer data, gpointer user_data)
+{
+  PoolFunc *pf = user_data;
+
+  __tsan_acquire (data);
+  pf->func (data, pf->user_data);
+}
+
+GThreadPool *
+g_thread_pool_new (GFunc func, gpointer user_data, gint max_threads,
+    gboolean exclusive, GError ** error)
+{
+  /* one per pool, kept for the process: pools are few */
+  PoolFunc *pf = malloc (sizeof (PoolFunc));
+
+  REAL (g_thread_pool_new, GThreadPool *, (GFunc, gpointer, gint, gboolean,
+          GError **));
+  if (!pf)
+    abort ();
+  pf->func = func;
+  pf->user_data = user_data;
+  return real_g_thread_pool_new (pool_trampoline, pf, max_threads, exclusive,
+      error);
+}
+
+gboolean
+g_thread_pool_push (GThreadPool * pool, gpointer data, GError ** error)
+{
+  REAL (g_thread_pool_push, gboolean, (GThreadPool *, gpointer, GError **));
+  __tsan_release (data);
+  return real_g_thread_pool_push (pool, data, error);
 }
