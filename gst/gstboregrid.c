@@ -66,6 +66,10 @@
  *   last station, 0 when unknown (no focal length and no reference).
  * * `focal-px` (#gdouble): focal length in pixels, given or calibrated
  *   from the reference, 0 when unknown.
+ * * `ppm-sigma` (#gdouble): 1-sigma of `ppm` (the focal length's and the
+ *   distance's errors), 0 when unknown.
+ * * `focal-sigma-px` (#gdouble): 1-sigma of `focal-px` when calibrated
+ *   from the reference, 0 when given or unknown.
  * * `object-mm` (#gdouble): real long side of the detected reference in
  *   millimetres; present only when known.
  * * `method` (#gchararray): the estimator used: "contour" or "features".
@@ -130,7 +134,8 @@ GST_DEBUG_CATEGORY (gst_boregrid_debug);
     "distance-m, uncertainty-m (gdouble, metres, 1-sigma; 0 when not " \
     "valid); travel-m (gdouble, first to last station used); stations " \
     "(gint); ppm (gdouble, px/mm at the last station, 0 = unknown); " \
-    "focal-px (gdouble, 0 = unknown); object-mm (gdouble, the reference's " \
+    "focal-px (gdouble, 0 = unknown); ppm-sigma, focal-sigma-px " \
+    "(gdouble, 1-sigma, 0 = unknown); object-mm (gdouble, the reference's " \
     "long side, only when known); method (string: contour, features); " \
     "reason (string, only when not valid: not-found, no-change, " \
     "direction, no-travel, too-few, invalid); short-travel (gboolean: " \
@@ -284,6 +289,9 @@ on_estimate (const BgEstimate * est, const BgFrameTimes * t, gpointer data)
         "focal-px", G_TYPE_DOUBLE, est->focal_px,
         "method", G_TYPE_STRING, bg_method_nick (est->method),
         "short-travel", G_TYPE_BOOLEAN, est->short_travel, NULL);
+    gst_structure_set (s,
+        "ppm-sigma", G_TYPE_DOUBLE, est->valid ? est->ppm_sigma : 0.0,
+        "focal-sigma-px", G_TYPE_DOUBLE, est->focal_sigma_px, NULL);
     if (est->valid && est->object_mm > 0)
       gst_structure_set (s, "object-mm", G_TYPE_DOUBLE, est->object_mm, NULL);
     if (!est->valid)

@@ -67,6 +67,7 @@ typedef struct
   GArray *sizes;                /* long_px of the last frames with a reference */
   guint next_size;              /* ring position once sizes is full */
   int reference_frames;
+  int coarse_frames;            /* of those, sizes from the coarse box */
   /* the kept frame, reduced (KEPT_SIDE); NULL once given up */
   guint8 *plane;
   BgFeatures *features;         /* of plane, lazily extracted */
@@ -89,6 +90,7 @@ struct BgSession
   int kept_width;
   int kept_height;
   double calibrated_focal_px;
+  double calibrated_focal_sigma_px;
   guint64 stations_dropped;
   gint cancelled;               /* atomic: bg_session_cancel() */
 };
@@ -252,8 +254,10 @@ station_keep_frame (BgSession * s, Station * st, const BgPlane * plane,
 }
 
 static void
-station_add_size (Station * st, double long_px)
+station_add_size (Station * st, double long_px, int refined)
 {
+  if (!refined)
+    st->coarse_frames++;
   if (st->sizes->len < MAX_SIZES)
     g_array_append_val (st->sizes, long_px);
   else {
@@ -340,7 +344,7 @@ bg_session_add_frame (BgSession * session, const BgPlane * plane,
 
   status = bg_detect_reference (plane, &session->config.detect, &found);
   if (status == BG_OK) {
-    station_add_size (st, found.long_px);
+    station_add_size (st, found.long_px, found.refined);
     if (ref)
       *ref = found;
   }
@@ -705,31 +709,50 @@ fill_contour_stations (BgSession * s, BgStation * fit_in)
   return BG_OK;
 }
 
-/* Eq. 4 at every station where the reference was seen, f_i = a_i d_i / h,
- * combined with weights 1/var(f_i): the distance of each station is known
- * from the fit, and a reference lost at the last station still calibrates. */
-static double
-calibrate_focal (const BgSession * s, const BgFit * fit)
+/* What the focal length came with, for ppm's sigma. */
+typedef struct
 {
-  double sum = 0, wsum = 0, x0, rel_d;
+  double f, sigma;
+  double size_rel_var;          /* of f, from the sizes' noise alone */
+  double mean_inv_d;            /* <1/d_i>, weighted as f */
+} Focal;
+
+/* Eq. 4 at every station where the reference was refined (a coarse box is
+ * off by up to a coarse pixel), f_i = a_i d_i / h with d_i from the fit:
+ * the weighted least-squares f of a_i = f h / d_i, weights from the size
+ * noise alone. The distance fit's own error moves every d_i alike
+ * (df/dD = f <1/d>), so it is added once, never averaged over stations.
+ * A reference lost at the last station still calibrates. */
+static gboolean
+calibrate_focal (const BgSession * s, const BgFit * fit, Focal * out)
+{
+  double sum = 0, wsum = 0, wid = 0, x0;
   guint i;
 
   x0 = ((Station *) g_ptr_array_index (s->stations, 0))->position_m;
-  rel_d = fit->sigma_first_m / fit->distance_first_m;
   for (i = 0; i < s->stations->len; i++) {
     const Station *st = g_ptr_array_index (s->stations, i);
     double px, sigma, d = fit->distance_first_m - (st->position_m - x0), f, w;
 
+    if (2 * st->coarse_frames >= st->reference_frames)
+      continue;
     station_reference (s, st, &px, &sigma);
     if (px <= 0 || bg_focal_from_reference (px, d, s->config.reference_mm,
             &f) != BG_OK)
       continue;
-    /* The distance error is shared by every station; the size error not. */
-    w = 1.0 / (f * f * (pow (sigma / px, 2) + pow (rel_d, 2)));
+    w = 1.0 / pow (f * sigma / px, 2);
     sum += w * f;
     wsum += w;
+    wid += w / d;
   }
-  return wsum > 0 ? sum / wsum : 0;
+  if (!(wsum > 0))
+    return FALSE;
+  out->f = sum / wsum;
+  out->mean_inv_d = wid / wsum;
+  out->size_rel_var = 1.0 / (wsum * out->f * out->f);
+  out->sigma = out->f * sqrt (out->size_rel_var +
+      pow (out->mean_inv_d * fit->sigma_first_m, 2));
+  return isfinite (out->sigma);
 }
 
 static void
@@ -737,27 +760,49 @@ fill_scale (BgSession * s, const BgFit * fit, BgEstimate * e)
 {
   const Station *last = g_ptr_array_index (s->stations,
       s->stations->len - 1);
-  double ref_px, ref_sigma, f, v;
-  gboolean focal_given = s->config.focal_px > 0;
+  double ref_px, ref_sigma, f, v, rel_ppm = 0;
+  gboolean focal_given = s->config.focal_px > 0, fresh = FALSE;
+  Focal cal;
 
   station_reference (s, last, &ref_px, &ref_sigma);
   e->reference_px = ref_px;
 
-  if (!focal_given && s->config.reference_mm > 0) {
-    f = calibrate_focal (s, fit);
-    if (f > 0) {
-      s->calibrated_focal_px = f;
-      e->focal_calibrated = 1;
-    }
+  if (!focal_given && s->config.reference_mm > 0
+      && calibrate_focal (s, fit, &cal)) {
+    s->calibrated_focal_px = cal.f;
+    s->calibrated_focal_sigma_px = cal.sigma;
+    e->focal_calibrated = 1;
+    fresh = TRUE;
   }
   f = focal_given ? s->config.focal_px : s->calibrated_focal_px;
   e->focal_px = f;
-  if (f > 0 && bg_ppm_from_focal (f, fit->distance_last_m, &v) == BG_OK)
+  e->focal_sigma_px = focal_given ? 0 : s->calibrated_focal_sigma_px;
+  if (fresh) {
+    /* ppm = f / d_L: a distance error dD moves f by f <1/d> dD and d_L by
+     * dD, so it enters as (<1/d> - 1/d_L) dD (nothing when the reference
+     * was seen at the last station only: ppm is then its size / h). */
+    rel_ppm = sqrt (cal.size_rel_var +
+        pow ((cal.mean_inv_d - 1.0 / fit->distance_last_m) *
+            fit->sigma_last_m, 2));
+  } else if (f > 0) {
+    /* f given (its sigma unknown: 0) or calibrated before */
+    rel_ppm = sqrt (pow (e->focal_sigma_px / f, 2) +
+        pow (fit->sigma_last_m / fit->distance_last_m, 2));
+  }
+  if (f > 0 && bg_ppm_from_focal (f, fit->distance_last_m, &v) == BG_OK) {
     e->ppm = v;
-  /* Eq. 5: the reference's real size, a check when f came from elsewhere. */
+    e->ppm_sigma = v * rel_ppm;
+  }
+  /* Eq. 5: the reference's real size, a check when f came from elsewhere;
+   * its sigma treats the size and ppm as independent, which overstates it
+   * when ppm was calibrated on this very reference. */
   if (f > 0 && ref_px > 0 &&
-      bg_object_size (ref_px, fit->distance_last_m, f, &v) == BG_OK)
+      bg_object_size (ref_px, fit->distance_last_m, f, &v) == BG_OK) {
     e->object_mm = v;
+    if (e->ppm > 0)
+      e->object_sigma_mm = v * sqrt (pow (ref_sigma / ref_px, 2) +
+          pow (rel_ppm, 2));
+  }
 }
 
 BgStatus

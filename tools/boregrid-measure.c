@@ -181,6 +181,9 @@ print_result (const BgEstimate * e, const BgSession * session,
   add_number_or_null (b, "ppm", e->ppm);
   add_number_or_null (b, "focal_px", e->focal_px);
   add_number_or_null (b, "object_mm", e->object_mm);
+  add_number_or_null (b, "focal_sigma_px", e->focal_sigma_px);
+  add_number_or_null (b, "ppm_sigma", e->ppm_sigma);
+  add_number_or_null (b, "object_sigma_mm", e->object_sigma_mm);
   json_builder_set_member_name (b, "method");
   json_builder_add_string_value (b, bg_method_nick (e->method));
   json_builder_set_member_name (b, "stations");

@@ -34,6 +34,9 @@ typedef struct
   double angle_deg;             /* of the long side, from the x axis */
   double area_px;               /* contour area */
   double corners[8];            /* rotated box corners x0,y0,...,x3,y3 */
+  int refined;                  /* sides refined to sub-pixel; 0: the coarse
+                                 * box (within ~1.5 coarse px), not to
+                                 * calibrate a focal length on */
 } BgReference;
 
 /* Finds the largest contour and measures its rotated box.

@@ -97,6 +97,12 @@ typedef struct
   int focal_calibrated;         /* focal_px came from reference_mm now */
   int aligned;                  /* stations whose scale AUTO refined by direct
                                  * image alignment (bg_refine_scale) */
+  double focal_sigma_px;        /* 1-sigma of focal_px when calibrated here
+                                 * (sizes' noise and the distance fit's own
+                                 * error, shared by all stations); 0 when
+                                 * given or unknown */
+  double ppm_sigma;             /* 1-sigma of ppm, 0 = unknown */
+  double object_sigma_mm;       /* 1-sigma of object_mm, 0 = unknown */
 } BgEstimate;
 
 /* Estimates the distance over all stations so far. Always fills @estimate;

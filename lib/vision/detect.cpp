@@ -336,7 +336,7 @@ fit_rim (const std::vector < double >&t, const std::vector < double >&p,
  * inside of the main edge is brighter. */
 static double
 rim_offset (const View & v, cv::Point2d a, cv::Point2d b, cv::Point2d n,
-    int sign, double reach)
+    int sign, double reach, double *main_edge)
 {
   const double h = 0.25, t0 = -4.0;
   const int K = (int) std::floor ((reach - t0) / h) + 1;
@@ -437,6 +437,8 @@ rim_offset (const View & v, cv::Point2d a, cv::Point2d b, cv::Point2d n,
           && q[4] > q[3] + 0.3 && q[4] < t2 + 2.0 && q[4] > 0.3
           && rms < 0.25 * step_out))
     return 0.0;
+  if (main_edge)
+    *main_edge = q[3];
   return q[4];
 }
 
@@ -505,9 +507,13 @@ refine_box (const View & v, const cv::Point2d in[4], double search,
   int rims = 0, rim_sign = 0;
   for (int i = 0; i < 4; i++) {
     double other = cv::norm (out[(i + 2) % 4] - out[(i + 1) % 4]);
-    double reach = std::min (0.25 * other, 32.0);
+    /* at least 8 px: on a small plate (a 1.6 px rim at 640x480, 30 cm)
+     * the main edge sits up to 2 px inside the rim's inner edge (the
+     * rim's dip falls into its area), and the outer edge and the level
+     * beyond it must still be in reach */
+    double reach = std::clamp (0.25 * other, 8.0, 32.0);
     off[i] = rim_offset (v, out[i], out[(i + 1) % 4], normals[i], signs[i],
-        reach);
+        reach, NULL);
     if (!std::isfinite (off[i]))
       off[i] = 0.0;
     if (off[i] > 0.0) {
@@ -518,6 +524,36 @@ refine_box (const View & v, const cv::Point2d in[4], double search,
   int outer = 0;
   for (int i = 0; i < 4; i++)
     outer += off[i] > 0.0 || (rims > 0 && signs[i] == -rim_sign);
+  /* Or the main edge is the rim's outer edge already, and the rim's
+   * inner edge lies within reach inside: when the rim is only a few
+   * pixels wide (a far plate, a small frame) that edge's blur reaches
+   * the levels the single-step estimate takes for the rim, and pulls the
+   * side inward (0.9 px a side on the 640x480 sample's 4.8 px rim, 1.4 %
+   * of its length). The same two-step fit, looking inward, places the
+   * outer edge with the inner one's blur accounted for. All round, or
+   * not at all, as above. */
+  if (rims == 0) {
+    double main_off[4];
+    int inner = 0;
+    for (int i = 0; i < 4; i++) {
+      double other = cv::norm (out[(i + 2) % 4] - out[(i + 1) % 4]);
+      double reach = std::min (0.25 * other, 32.0);
+      main_off[i] = 0.0;
+      double r = rim_offset (v, out[i], out[(i + 1) % 4], -normals[i],
+          -signs[i], reach, &main_off[i]);
+      if (std::isfinite (r) && r > 0.0 && std::isfinite (main_off[i])
+          && std::fabs (main_off[i]) < 2.0)
+        inner++;
+    }
+    if (inner == 4) {
+      for (int i = 0; i < 4; i++)
+        lines[i].p -= main_off[i] * normals[i];
+      for (int i = 0; i < 4; i++)
+        if (!intersect (lines[(i + 3) % 4], lines[i], out[i]))
+          return false;
+    }
+    return true;
+  }
   if (rims > 0 && outer == 4) {
     for (int i = 0; i < 4; i++)
       lines[i].p += off[i] * normals[i];
@@ -777,6 +813,7 @@ bg_detect_reference (const BgPlane * plane, const BgDetectParams * params,
     r.center_y = 0.25 * (q[0].y + q[1].y + q[2].y + q[3].y);
     r.angle_deg = angle;
     r.area_px = best_area / (kx * ky);
+    r.refined = have_refined;
     for (int i = 0; i < 4; i++) {
       r.corners[2 * i] = q[i].x;
       r.corners[2 * i + 1] = q[i].y;
