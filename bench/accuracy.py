@@ -41,8 +41,10 @@ def generate(work, which, seed):
     return out
 
 
-def measure(tool, seq, truth, method):
+def measure(tool, seq, truth, method, reference_mm=None):
     args = [tool, "--no-calibration"]
+    if reference_mm:
+        args += ["--reference-mm", f"{reference_mm:g}"]
     if method:
         args += ["--method", method]
     args += [f"{os.path.join(seq, s['file'])}@{s['travel_m']:.6f}"
@@ -77,6 +79,7 @@ def element_run(seq, truth, settle=5, timeout_s=120.0):
         f"appsrc name=src format=time is-live=false block=true "
         f"caps={caps},width={w},height={h},framerate=30/1 ! {dec} ! "
         f"videoconvert ! boregrid name=bg settle-frames={settle} "
+        f"reference-mm={truth['plate']['long_mm']:g} "
         f"show-reference=false ! fakesink sync=false")
     src = pipe.get_by_name("src")
     bg = pipe.get_by_name("bg")
@@ -135,6 +138,14 @@ def pct(x):
     return "—" if x is None else f"{x:+.3f}"
 
 
+def sig_txt(x):
+    return "—" if x is None else f"{x:.3f}"
+
+
+def yn(x):
+    return "—" if x is None else ("y" if x else "**n**")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--build", default=os.path.join(ROOT, "build"),
@@ -174,7 +185,11 @@ def main(argv=None):
                 st = truth["stations"]
                 d_true = st[0]["distance_m"]
                 con = measure(tool, seq, truth, "contour")
-                dft = measure(tool, seq, truth, None)
+                # the plate calibrates f (eq. 4); the distance needs none
+                dft = measure(tool, seq, truth, None,
+                              truth["plate"]["long_mm"])
+                f_true = truth["camera"]["focal_px"]
+                ppm_true = st[-1]["ppm_at_plate"]
                 r = {"case": name, "seed": seed, "d_true": d_true,
                      "stations": len(st),
                      "travel": st[-1]["travel_m"] - st[0]["travel_m"],
@@ -191,8 +206,19 @@ def main(argv=None):
                 else:
                     r["default"] = r["sigma"] = r["within3"] = None
                     r["method"] = dft.get("reason_code")
+                r["f"] = r["f_sigma"] = r["ppm"] = r["ppm_sigma"] = None
+                if dft["valid"] and dft.get("focal_px"):
+                    r["f"] = 100 * (dft["focal_px"] - f_true) / f_true
+                    r["f_sigma"] = 100 * (dft.get("focal_sigma_px") or 0) / f_true
+                if dft["valid"] and dft.get("ppm"):
+                    r["ppm"] = 100 * (dft["ppm"] - ppm_true) / ppm_true
+                    r["ppm_sigma"] = 100 * (dft.get("ppm_sigma") or 0) / ppm_true
+                r["f_within3"] = (None if r["f"] is None else
+                                  abs(r["f"]) <= 3 * r["f_sigma"])
+                r["ppm_within3"] = (None if r["ppm"] is None else
+                                    abs(r["ppm"]) <= 3 * r["ppm_sigma"])
                 r["tool_s"] = dft["seconds"]
-                r["element"] = None
+                r["element"] = r["element_ppm"] = None
                 if not a.no_element:
                     m = element_run(seq, truth, a.settle_frames)
                     if m and m.get("valid"):
@@ -200,12 +226,16 @@ def main(argv=None):
                         # first is that plus the travel between them
                         d_first = m["distance-m"] + m["travel-m"]
                         r["element"] = 100 * (d_first - d_true) / d_true
+                        if m.get("ppm"):
+                            r["element_ppm"] = 100 * (m["ppm"] - ppm_true) / ppm_true
                     r["element_reason"] = (m or {}).get("reason", "no message")
                 rows.append(r)
                 sig = "—" if r["sigma"] is None else f"{r['sigma']:.3f}"
                 print(f"{name:13s} seed {seed}: contour {pct(r['contour'])} "
                       f"default {pct(r['default'])} +- {sig} "
-                      f"element {pct(r['element'])}", file=sys.stderr)
+                      f"element {pct(r['element'])}; f {pct(r['f'])} "
+                      f"ppm {pct(r['ppm'])} +- {sig_txt(r['ppm_sigma'])} "
+                      f"element ppm {pct(r['element_ppm'])}", file=sys.stderr)
 
     md = render_table(rows, a.seeds, not a.no_element)
     print(md)
@@ -216,13 +246,19 @@ def main(argv=None):
     bad = sum(1 for r in rows if r["within3"] is False or r["default"] is None)
     print(f"\nrows outside 3 sigma (or no estimate): {bad} of {len(rows)}; "
           f"table in {a.md}, plot in {a.plot}", file=sys.stderr)
+    bad_s = sum(1 for r in rows if not r["ppm_within3"] or not r["f_within3"])
+    print(f"rows with f or ppm outside 3 sigma (or none): {bad_s} of "
+          f"{len(rows)}", file=sys.stderr)
     return 0
 
 
 def render_table(rows, seeds, element):
     out = ["| case | seed | true d (cm) | stations x travel | paper's method (contour) error % "
-           "| our default error % | reported 1-sigma % | within 3 sigma | element error % |",
-           "|---|---|---|---|---|---|---|---|---|"]
+           "| our default error % | reported 1-sigma % | within 3 sigma | element error % "
+           "| f error % | f 1-sigma % | f within 3 sigma "
+           "| ppm (last station) error % | ppm 1-sigma % | ppm within 3 sigma "
+           "| element ppm error % |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         con = pct(r["contour"]) if r["contour"] is not None else \
             f"no estimate ({r['contour_reason']})"
@@ -237,13 +273,21 @@ def render_table(rows, seeds, element):
         else:
             el = pct(r["element"])
         case = r["case"] + (f" ({r['size']})" if r["size"] != "1600x1200" else "")
+        eppm = "not run" if not element else pct(r.get("element_ppm"))
         out.append(f"| {case} | {r['seed']} | {100 * r['d_true']:g} | "
                    f"{r['stations']} x {100 * r['travel'] / max(1, r['stations'] - 1):g} cm | "
-                   f"{con} | {dft} | {sig} | {w3} | {el} |")
+                   f"{con} | {dft} | {sig} | {w3} | {el} | "
+                   f"{pct(r['f'])} | {sig_txt(r['f_sigma'])} | {yn(r['f_within3'])} | "
+                   f"{pct(r['ppm'])} | {sig_txt(r['ppm_sigma'])} | {yn(r['ppm_within3'])} | "
+                   f"{eppm} |")
     out.append("")
     out.append("Errors are of the distance at the first station (the paper's d), "
                "signed, in % of the true distance. The paper's Table 2 for comparison: "
-               + ", ".join(f"{e} % at {d:g} cm" for d, e in PAPER) + ".")
+               + ", ".join(f"{e} % at {d:g} cm" for d, e in PAPER) + ". "
+               "f: the focal length calibrated from the 27 mm plate (eq. 4, "
+               "all stations), against the generator's; ppm: pixels per mm at "
+               "the plate at the last station (f / d), against the truth's "
+               "ppm_at_plate; sigmas as reported (focal_sigma_px, ppm_sigma).")
     out.append("")
     return "\n".join(out)
 

@@ -122,6 +122,64 @@ START_TEST (test_sizes)
 
 END_TEST;
 
+/* A plate with a dark rim (the generator's and the sample's: 1 mm round a
+ * 27 x 13 mm plate) on a plane brighter than the rim: the strongest edge
+ * is the rim's outer one, the plate's size. At 640x480, f = 480 px, the
+ * rim is 4.8 px wide at 10 cm (the bundled sample's first station, once
+ * off by 1.8 px) and 1.6 px at 30 cm: the levels beside the outer edge
+ * then see the inner one, which the two-step fit accounts for. The same
+ * noise-derived tolerance as above, for the outer step's contrast (plane
+ * at its darkest against the rim). Not yet: 2.4 and 1.6 px rims this
+ * much darker than the plane (20 and 30 cm here), where the rim's dip
+ * falls into the inner edge's area and moves it by more than the rim
+ * search reaches (the generator's blurred 1.6 px rim at 30 cm is within
+ * 0.3 %, bench/accuracy.md). */
+static const double rim_distances[] = { 0.10 };
+
+START_TEST (test_rim)
+{
+  BgSynthScene s;
+  BgReference r;
+  uint8_t *data;
+  BgPlane p;
+  guint a;
+  const double rim_angles[] = { 0.0, 17.0 };
+
+  for (a = 0; a < G_N_ELEMENTS (rim_angles); a++) {
+    double want, tol;
+
+    scene (&s, rim_distances[_i], rim_angles[a]);
+    s.width = 640;
+    s.height = 480;
+    s.focal_px = 480.0;
+    s.background = 140.0;
+    s.texture = 25.0;
+    s.plate_level = 30.0;
+    s.n_shapes = 1;
+    s.shapes[0].kind = BG_SYNTH_RECT;
+    s.shapes[0].x_mm = s.plate_x_mm;
+    s.shapes[0].y_mm = s.plate_y_mm;
+    s.shapes[0].long_mm = s.plate_long_mm - 2.0;
+    s.shapes[0].short_mm = s.plate_short_mm - 2.0;
+    s.shapes[0].angle_deg = s.plate_angle_deg;
+    s.shapes[0].level = 200.0;
+    data = bg_synth_render (&s);
+    p = bg_synth_plane (&s, data);
+    ck_assert_int_eq (bg_detect_reference (&p, NULL, &r), BG_OK);
+    ck_assert (r.refined);
+    want = bg_synth_plate_long_px (&s);
+    /* size_tolerance's contrast, for the outer step */
+    s.plate_level = 2.0 * s.background - 30.0;
+    tol = size_tolerance (&s, bg_synth_plate_short_px (&s));
+    ck_assert_msg (fabs (r.long_px - want) <= tol,
+        "d=%g angle=%g: long %.4f px, want %.4f +- %.3f", s.distance_m,
+        rim_angles[a], r.long_px, want, tol);
+    g_free (data);
+  }
+}
+
+END_TEST;
+
 /* Without refinement the paper's method stands: the box around the closed
  * edge outline (or the inside of it, for a hole), which sits up to about
  * 1.5 coarse pixels from each edge (Canny's peak +- 0.5, closing +- 1). At
@@ -528,6 +586,7 @@ detect_suite (void)
   TCase *ti = tcase_create ("stills");
 
   tcase_add_loop_test (tc, test_sizes, 0, G_N_ELEMENTS (distances));
+  tcase_add_loop_test (tc, test_rim, 0, G_N_ELEMENTS (rim_distances));
   tcase_add_test (tc, test_coarse);
   tcase_add_test (tc, test_shift_roll);
   tcase_add_test (tc, test_stride);
