@@ -247,13 +247,35 @@ class Travel:
                   flush=True)
         return True
 
+    def print_spacing(self, d):
+        """The grid's spacing in px, measured (ppm x grid-mm, with its
+        1-sigma) and, with --truth, the generator's at the last station."""
+        ppm = d.get("ppm") or 0
+        if not d.get("valid") or ppm <= 0:
+            return
+        grid = self.args.grid_mm or 5.0
+        text = "grid %g mm = %.3f +- %.3f px" % (
+            grid, ppm * grid, (d.get("ppm-sigma") or 0) * grid)
+        truth = getattr(self.args, "truth_stations", None)
+        if truth:
+            # the last station: travel-m on from the first (the first
+            # station is the truth's first)
+            x = truth[0]["travel_m"] + (d.get("travel-m") or 0)
+            st = min(truth, key=lambda t: abs(t["travel_m"] - x))
+            true_px = st["ppm_at_plate"] * grid
+            text += ", true %.3f px (%+.3f %%) at travel %.3f m" % (
+                true_px, 100 * (ppm * grid / true_px - 1), st["travel_m"])
+        warn(text)
+
     def on_message(self, bus, msg):
         t = msg.type
         if t == Gst.MessageType.ELEMENT:
             s = msg.get_structure()
             if s and s.get_name() == "boregrid-distance":
                 self.count += 1
-                print(json.dumps(structure_to_dict(s)), flush=True)
+                d = structure_to_dict(s)
+                print(json.dumps(d), flush=True)
+                self.print_spacing(d)
                 if self.eos_expected is not None and \
                         self.count >= self.eos_expected:
                     self.loop.quit()
@@ -343,6 +365,10 @@ def main(argv=None):
     p.add_argument("--start", type=float, default=0.0,
                    help="travel-m before the first position (default 0)")
     p.add_argument("--output", help="also write an MP4 with the grid")
+    p.add_argument("--truth", metavar="JSON",
+                   help="a data/generate.py truth file (its stations' "
+                   "travel_m and ppm_at_plate): print the grid's true "
+                   "spacing beside the measured one")
     p.add_argument("--drain", type=float, default=15.0,
                    help="seconds to wait after the end for estimates still "
                    "running (default 15)")
@@ -367,6 +393,17 @@ def main(argv=None):
     if a.positions_file is not None and not a.pairs:
         p.error("%s has no positions" % a.positions_file)
 
+    a.truth_stations = None
+    if a.truth:
+        try:
+            with open(a.truth) as f:
+                a.truth_stations = [
+                    {"travel_m": float(t["travel_m"]),
+                     "ppm_at_plate": float(t["ppm_at_plate"])}
+                    for t in json.load(f)["stations"]]
+        except (OSError, ValueError, KeyError, TypeError) as e:
+            p.error("--truth %s: not a generator truth file (%s)"
+                    % (a.truth, e))
     Gst.init(None)
     try:
         travel = Travel(a)

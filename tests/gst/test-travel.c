@@ -209,6 +209,12 @@ check_valid_estimate (const GstStructure * s, double distance, double travel,
         "ppm %.4f, truth %.4f", get_double (s, "ppm"), ppm_true);
     fail_unless (fabs (get_double (s, "focal-px") / FOCAL - 1) <
         FOCAL_REL_TOL, "focal %.2f", get_double (s, "focal-px"));
+    /* the scale's uncertainty: there, and covering the truth */
+    fail_unless (get_double (s, "ppm-sigma") > 0);
+    fail_unless (fabs (get_double (s, "ppm") - ppm_true) <=
+        3 * get_double (s, "ppm-sigma"), "ppm %.5f +- %.5f, truth %.5f",
+        get_double (s, "ppm"), get_double (s, "ppm-sigma"), ppm_true);
+    fail_unless (get_double (s, "focal-sigma-px") >= 0);
   }
 }
 
@@ -303,6 +309,11 @@ GST_START_TEST (test_two_stations)
   check_valid_estimate (s, D0 - TRAVEL, TRAVEL, 2, TRUE);
   fail_unless (get_double (s, "object-mm") > 27.0 * 0.96
       && get_double (s, "object-mm") < 27.0 * 1.04);
+  /* calibrated here: f's sigma is reported, and covers the truth */
+  fail_unless (get_double (s, "focal-sigma-px") > 0);
+  fail_unless (fabs (get_double (s, "focal-px") - FOCAL) <=
+      3 * get_double (s, "focal-sigma-px"), "focal %.3f +- %.3f",
+      get_double (s, "focal-px"), get_double (s, "focal-sigma-px"));
   /* The station opened at frame SETTLE + 1 and completed SETTLE frames on. */
   check_times (s, 2 * SETTLE);
 

@@ -290,6 +290,69 @@ START_TEST (test_reference_calibrates_focal)
 }
 
 END_TEST
+/* f's reported sigma covers the truth, seed after seed: the sizes' noise
+ * (0.5 px a frame, the config's) and the distance fit's error, which moves
+ * every station's d alike and so is counted once. ppm = f / d_L and the
+ * plate's size carry sigmas that cover theirs. Eight approaches, each
+ * within 3 sigma; and the sigma is the geometry's: at least the size term
+ * of the best-measured station alone, at most the two terms added. */
+START_TEST (test_focal_sigma_covers)
+{
+  const double pos[] = { 0.0, 0.05 };
+  int seed;
+
+  for (seed = 0; seed < 8; seed++) {
+    BgSession *s = session_with (BG_METHOD_CONTOUR, 0, PLATE_MM);
+    BgEstimate e;
+    double ppm_true = FOCAL / (1000.0 * 0.25), size_rel, dist_rel;
+    int i;
+
+    for (i = 0; i < 2; i++) {
+      BgSynthScene sc;
+
+      scene_at (&sc, 0.30 - pos[i]);
+      sc.noise_seed = 7919 * seed + i + 1;
+      sc.texture_seed = seed + 1;
+      add_render (s, &sc, pos[i], NULL);
+    }
+    ck_assert_int_eq (bg_session_estimate (s, &e), BG_OK);
+    ck_assert (e.focal_calibrated);
+    ck_assert (isfinite (e.focal_sigma_px) && e.focal_sigma_px > 0);
+    ck_assert_msg (fabs (e.focal_px - FOCAL) <= 3 * e.focal_sigma_px,
+        "seed %d: f %.3f +- %.3f", seed, e.focal_px, e.focal_sigma_px);
+    size_rel = 0.5 / 151.2;
+    dist_rel = e.uncertainty_first_m / e.distance_first_m;
+    ck_assert_double_ge (e.focal_sigma_px / e.focal_px, size_rel / G_SQRT2);
+    ck_assert_double_le (e.focal_sigma_px / e.focal_px,
+        0.5 / 126.0 + dist_rel);
+    ck_assert (isfinite (e.ppm_sigma) && e.ppm_sigma > 0);
+    ck_assert_msg (fabs (e.ppm - ppm_true) <= 3 * e.ppm_sigma,
+        "seed %d: ppm %.5f +- %.5f, true %.5f", seed, e.ppm, e.ppm_sigma,
+        ppm_true);
+    ck_assert (isfinite (e.object_sigma_mm) && e.object_sigma_mm > 0);
+    ck_assert_double_le (fabs (e.object_mm - PLATE_MM),
+        3 * e.object_sigma_mm);
+    bg_session_free (s);
+  }
+}
+
+END_TEST
+/* A focal length given has no sigma here (0): ppm's is the distance's. */
+START_TEST (test_ppm_sigma_given_focal)
+{
+  const double pos[] = { 0.0, 0.05 };
+  BgSession *s = session_with (BG_METHOD_CONTOUR, FOCAL, 0);
+  BgEstimate e;
+
+  add_approach (s, 0.30, pos, 2, 1);
+  ck_assert_int_eq (bg_session_estimate (s, &e), BG_OK);
+  ck_assert_double_eq (e.focal_sigma_px, 0);
+  ck_assert_double_eq_tol (e.ppm_sigma,
+      e.ppm * e.uncertainty_m / e.distance_m, 1e-12 * e.ppm);
+  bg_session_free (s);
+}
+
+END_TEST
 /* With f known, eq. 5 measures the plate: h = a d / f, within the relative
  * error of d plus that of a. */
 START_TEST (test_object_size_from_focal)
@@ -601,6 +664,8 @@ session_suite (void)
 
   tcase_set_timeout (tc, 240);
   tcase_add_test (tc, test_contour_two_stations);
+  tcase_add_test (tc, test_focal_sigma_covers);
+  tcase_add_test (tc, test_ppm_sigma_given_focal);
   tcase_add_test (tc, test_contour_frames_per_station);
   tcase_add_test (tc, test_features_six_stations);
   tcase_add_test (tc, test_auto_picks_features);

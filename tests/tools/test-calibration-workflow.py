@@ -72,6 +72,21 @@ with tempfile.TemporaryDirectory() as home:
     tol = rel_tol(j, a)
     check(abs(j["focal_px"] / F_TRUE - 1) <= tol,
           f"focal_px {j['focal_px']:.2f} within {100 * tol:.2f} % of {F_TRUE}")
+    # the focal length's sigma, and the scale's and the size's, cover the
+    # truth (the generator's f; ppm at the last station; the 27 mm plate)
+    check(j["focal_sigma_px"] is not None and j["focal_sigma_px"] > 0 and
+          abs(j["focal_px"] - F_TRUE) <= 3 * j["focal_sigma_px"],
+          f"focal_px {j['focal_px']:.3f} within 3 x focal_sigma_px "
+          f"{j['focal_sigma_px']}")
+    ppm_true = truth["stations"][-1]["ppm_at_plate"]
+    check(j["ppm_sigma"] is not None and
+          abs(j["ppm"] - ppm_true) <= 3 * j["ppm_sigma"],
+          f"ppm {j['ppm']:.5f} within 3 x ppm_sigma {j['ppm_sigma']} of "
+          f"{ppm_true}")
+    check(j["object_sigma_mm"] is not None and
+          abs(j["object_mm"] - 27.0) <= 3 * j["object_sigma_mm"],
+          f"object_mm {j['object_mm']:.4f} within 3 x object_sigma_mm "
+          f"{j['object_sigma_mm']}")
     check(os.path.isfile(path), f"saved to the default path {path}")
     check(err.count(path) == 1, "the tool says (once) where it saved")
     kf = configparser.ConfigParser()
