@@ -226,8 +226,14 @@ def main(argv=None):
                         # first is that plus the travel between them
                         d_first = m["distance-m"] + m["travel-m"]
                         r["element"] = 100 * (d_first - d_true) / d_true
+                        # ppm at the message's last station (the drain
+                        # may end before the last station's estimate)
+                        x = st[0]["travel_m"] + m["travel-m"]
+                        sl = min(st, key=lambda t: abs(t["travel_m"] - x))
+                        r["element_stations"] = m["stations"]
                         if m.get("ppm"):
-                            r["element_ppm"] = 100 * (m["ppm"] - ppm_true) / ppm_true
+                            p_t = sl["ppm_at_plate"]
+                            r["element_ppm"] = 100 * (m["ppm"] - p_t) / p_t
                     r["element_reason"] = (m or {}).get("reason", "no message")
                 rows.append(r)
                 sig = "—" if r["sigma"] is None else f"{r['sigma']:.3f}"
@@ -274,6 +280,8 @@ def render_table(rows, seeds, element):
             el = pct(r["element"])
         case = r["case"] + (f" ({r['size']})" if r["size"] != "1600x1200" else "")
         eppm = "not run" if not element else pct(r.get("element_ppm"))
+        if element and r.get("element_stations") not in (None, r["stations"]):
+            eppm += f" ({r['element_stations']} stations)"
         out.append(f"| {case} | {r['seed']} | {100 * r['d_true']:g} | "
                    f"{r['stations']} x {100 * r['travel'] / max(1, r['stations'] - 1):g} cm | "
                    f"{con} | {dft} | {sig} | {w3} | {el} | "

@@ -323,15 +323,13 @@ START_TEST (test_focal_sigma_covers)
     size_rel = 0.5 / 151.2;
     dist_rel = e.uncertainty_first_m / e.distance_first_m;
     ck_assert_double_ge (e.focal_sigma_px / e.focal_px, size_rel / G_SQRT2);
-    ck_assert_double_le (e.focal_sigma_px / e.focal_px,
-        0.5 / 126.0 + dist_rel);
+    ck_assert_double_le (e.focal_sigma_px / e.focal_px, 0.5 / 126.0 + dist_rel);
     ck_assert (isfinite (e.ppm_sigma) && e.ppm_sigma > 0);
     ck_assert_msg (fabs (e.ppm - ppm_true) <= 3 * e.ppm_sigma,
         "seed %d: ppm %.5f +- %.5f, true %.5f", seed, e.ppm, e.ppm_sigma,
         ppm_true);
     ck_assert (isfinite (e.object_sigma_mm) && e.object_sigma_mm > 0);
-    ck_assert_double_le (fabs (e.object_mm - PLATE_MM),
-        3 * e.object_sigma_mm);
+    ck_assert_double_le (fabs (e.object_mm - PLATE_MM), 3 * e.object_sigma_mm);
     bg_session_free (s);
   }
 }
