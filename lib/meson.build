@@ -13,6 +13,7 @@ bg_headers = files(
   'boregrid/bg-track.h',
   'boregrid/bg-text.h',
   'boregrid/bg-chessboard.h',
+  'boregrid/bg-measure.h',
 )
 
 bg_sources = files(
@@ -26,6 +27,7 @@ bg_sources = files(
   'camera.c',
   'session.c',
   'approach.c',
+  'measure.c',
 )
 
 # OpenCV stays here, behind the C API of bg-image.h, bg-detect.h and bg-scale.h.

@@ -18,5 +18,6 @@
 #include <boregrid/bg-lens.h>
 #include <boregrid/bg-track.h>
 #include <boregrid/bg-chessboard.h>
+#include <boregrid/bg-measure.h>
 
 #endif

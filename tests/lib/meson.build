@@ -16,6 +16,7 @@ lib_tests = [
   'test-features',
   'test-session',
   'test-track',
+  'test-measure',
 ]
 # Every test listed must exist: a missing one fails the configure step.
 foreach t : lib_tests

@@ -1,0 +1,110 @@
+/* boregrid: measurements an inspector points at (length, polyline,
+ * point-to-line, area) in image pixels, to millimetres with the frame's
+ * scale and a 1-sigma uncertainty. Plain values; thread-safe; no
+ * allocation.
+ * SPDX-License-Identifier: LGPL-2.1-or-later */
+#ifndef BG_MEASURE_H
+#define BG_MEASURE_H
+
+#include <boregrid/bg-status.h>
+#include <boregrid/bg-grid.h>
+
+BG_BEGIN_DECLS
+/* A measurement takes at most this many points; more is refused
+ * (BG_MEASURE_E_TOO_MANY), never truncated. */
+#define BG_MEASURE_MAX_POINTS 256
+/* The default 1-sigma of a placed point, pixels, each coordinate: a click
+ * or a typed coordinate on a feature's edge is good to about half a pixel. */
+#define BG_MEASURE_POINT_SIGMA_PX 0.5
+    typedef enum
+{
+  BG_MEASURE_LENGTH,            /* 2 points: their distance */
+  BG_MEASURE_POLYLINE,          /* n >= 2 points: total and per segment */
+  BG_MEASURE_POINT_TO_LINE,     /* 3 points: distance of the third from the
+                                 * line through the first two */
+  BG_MEASURE_AREA,              /* n >= 3 points: a simple polygon's area,
+                                 * and its perimeter */
+} BgMeasureKind;
+
+typedef enum
+{
+  BG_MEASURE_OK = 0,
+  BG_MEASURE_E_SYNTAX,          /* the text spec does not parse */
+  BG_MEASURE_E_KIND,            /* no such kind */
+  BG_MEASURE_E_TOO_FEW,         /* fewer points than the kind needs (or
+                                 * more than 2 for length, 3 for
+                                 * point-to-line) */
+  BG_MEASURE_E_TOO_MANY,        /* over BG_MEASURE_MAX_POINTS */
+  BG_MEASURE_E_NOT_FINITE,      /* a NaN or infinite coordinate */
+  BG_MEASURE_E_OUTSIDE,         /* a point outside [0, width] x [0, height] */
+  BG_MEASURE_E_NO_SCALE,        /* ppm unknown (0): no number */
+  BG_MEASURE_E_DEGENERATE,      /* point-to-line through two equal points,
+                                 * an area whose edges cross */
+  BG_MEASURE_E_LENS,            /* a point past the lens model's fold */
+  BG_MEASURE_E_INVALID,         /* NULL, bad sigma or frame size */
+} BgMeasureStatus;
+
+typedef struct
+{
+  BgMeasureKind kind;
+  int n_points;
+  double points[2 * BG_MEASURE_MAX_POINTS];     /* x0, y0, x1, y1, ...:
+                                                 * continuous image pixels
+                                                 * (grid.c's convention) */
+} BgMeasurement;
+
+typedef struct
+{
+  double value;                 /* mm; mm^2 for an area */
+  double sigma;                 /* its 1-sigma, same unit */
+  double perimeter_mm;          /* area only (0 otherwise) */
+  double perimeter_sigma;
+  double value_px;              /* the same in undistorted pixels (px^2) */
+  int n_segments;               /* polyline: n - 1; area: n edges; else 0 */
+  double segment_mm[BG_MEASURE_MAX_POINTS];
+  double segment_sigma[BG_MEASURE_MAX_POINTS];
+  double ppm;                   /* the scale used */
+  double ppm_sigma;
+} BgMeasureResult;
+
+/* "length", "polyline", "point-to-line", "area"; NULL for no kind. */
+BG_API const char *bg_measure_kind_nick (BgMeasureKind kind);
+/* A stable token ("ok", "no-scale", "outside-frame", ...) for JSON and bus
+ * messages, and a sentence; never NULL. */
+BG_API const char *bg_measure_status_nick (BgMeasureStatus status);
+BG_API const char *bg_measure_status_message (BgMeasureStatus status);
+
+/* Parses "KIND:X1,Y1,X2,Y2,..." (kind as bg_measure_kind_nick, numbers as
+ * bg_parse_double, no blanks), checking the count for the kind; the frame
+ * is not known here (see bg_measure_check). @m untouched on error. */
+BG_API BgMeasureStatus bg_measure_parse (const char *spec, BgMeasurement * m);
+
+/* Whether @m's points are usable on a @width x @height frame: count,
+ * finite, inside [0, width] x [0, height]. */
+BG_API BgMeasureStatus bg_measure_check (const BgMeasurement * m, int width,
+    int height);
+
+/* Measures @m on a @width x @height frame at @ppm (pixels per mm at the
+ * object plane, 1-sigma @ppm_sigma >= 0), each point placed to
+ * @point_sigma_px (>= 0, each coordinate, independent; see
+ * BG_MEASURE_POINT_SIGMA_PX). With @lens (NULL or all zero: pinhole) the
+ * points are undistorted first (grid.c's radial model, inverted).
+ * The sigma is first order: the points' share through the analytic
+ * gradient of the value (chained through the lens' Jacobian), plus the
+ * scale's (relative sigma of ppm, twice that for an area), in quadrature.
+ * BG_MEASURE_E_NO_SCALE when ppm is 0 (the check of the points comes
+ * first). @res written only on BG_MEASURE_OK. */
+BG_API BgMeasureStatus bg_measure_compute (const BgMeasurement * m,
+    int width, int height, double ppm, double ppm_sigma,
+    double point_sigma_px, const BgLens * lens, BgMeasureResult * res);
+
+/* Maps @in's points by the similarity from a reference frame to this one
+ * (x' = c + t + s R(deg) (x - c), c = the frame centre (@cx, @cy)), into
+ * @out (may be @in): how a measurement placed at a station follows the
+ * plane as the scope moves. */
+BG_API void bg_measure_transform (const BgMeasurement * in, double cx,
+    double cy, double scale, double rotation_deg, double tx, double ty,
+    BgMeasurement * out);
+
+BG_END_DECLS
+#endif
