@@ -575,3 +575,47 @@ bg_measure_transform (const BgMeasurement * in, double cx, double cy,
     out->points[2 * i + 1] = cy + ty + s * x + c * y;
   }
 }
+
+static void
+lens_distort (const Lens * l, const double u[2], double out[2])
+{
+  double dx, dy, r2, f;
+
+  if (l->pinhole) {
+    out[0] = u[0];
+    out[1] = u[1];
+    return;
+  }
+  dx = (u[0] - l->cx) / l->norm;
+  dy = (u[1] - l->cy) / l->norm;
+  r2 = dx * dx + dy * dy;
+  f = 1 + l->k1 * r2 + l->k2 * r2 * r2;
+  out[0] = l->cx + dx * f * l->norm;
+  out[1] = l->cy + dy * f * l->norm;
+}
+
+BgMeasureStatus
+bg_measure_segment (const BgLens * lens, int width, int height,
+    const double a[2], const double b[2], int n, double *xy)
+{
+  double ua[2], ub[2];
+  Lens l;
+  int i;
+
+  if (a == NULL || b == NULL || xy == NULL || n < 2 || width <= 0
+      || height <= 0 || !isfinite (a[0]) || !isfinite (a[1])
+      || !isfinite (b[0]) || !isfinite (b[1])
+      || !lens_init (&l, lens, width, height))
+    return BG_MEASURE_E_INVALID;
+  if (!lens_undistort (&l, a[0], a[1], ua)
+      || !lens_undistort (&l, b[0], b[1], ub))
+    return BG_MEASURE_E_LENS;
+  for (i = 0; i < n; i++) {
+    double t = (double) i / (n - 1), u[2];
+
+    u[0] = ua[0] + t * (ub[0] - ua[0]);
+    u[1] = ua[1] + t * (ub[1] - ua[1]);
+    lens_distort (&l, u, xy + 2 * i);
+  }
+  return BG_MEASURE_OK;
+}

@@ -75,3 +75,25 @@ bg_legend_distance (double distance_m, double sigma_m, gboolean short_travel)
       fixed (d, sizeof (d), dmm, decimals),
       fixed (s, sizeof (s), smm, decimals), suffix);
 }
+
+gchar *
+bg_legend_value (double value, double sigma, const gchar * unit)
+{
+  gchar v[G_ASCII_DTOSTR_BUF_SIZE], s[G_ASCII_DTOSTR_BUF_SIZE];
+  int place, decimals;
+
+  if (!isfinite (value) || value < 0)
+    return NULL;
+  if (!isfinite (sigma) || !(sigma > 0))
+    return g_strdup_printf ("%s %s", fixed (v, sizeof (v), value, 2), unit);
+  place = last_place (sigma);
+  decimals = MAX (0, -place);
+  if (place > 0) {
+    double u = pow (10.0, place);
+    value = round (value / u) * u;
+    sigma = round (sigma / u) * u;
+  }
+  return g_strdup_printf ("%s \xc2\xb1 %s %s",
+      fixed (v, sizeof (v), value, decimals),
+      fixed (s, sizeof (s), sigma, decimals), unit);
+}

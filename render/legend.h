@@ -19,5 +19,10 @@ G_BEGIN_DECLS
 gchar *bg_legend_distance (double distance_m, double sigma_m,
     gboolean short_travel);
 
+/* A measured value as the distance line is: "12.41 Â± 0.03 mm",
+ * "100.0 Â± 0.7 mmÂ²" (@unit as given); "12.41 mm" with no sigma. NULL
+ * when @value is negative or not finite. Free with g_free(). */
+gchar *bg_legend_value (double value, double sigma, const gchar * unit);
+
 G_END_DECLS
 #endif

@@ -6,7 +6,7 @@ legend_lib = static_library('bglegend', 'legend.c',
   gnu_symbol_visibility : 'hidden',
   pic : true)
 
-render_lib = static_library('bgrender', 'render.c',
+render_lib = static_library('bgrender', 'render.c', 'measure.c',
   link_with : legend_lib,
   dependencies : [boregrid_dep, glib_dep, cairo_dep, math_dep],
   gnu_symbol_visibility : 'hidden',

@@ -57,5 +57,19 @@ void bg_render_legend (cairo_t * cr, int height, gchar ** lines, int n,
 
 void bg_render_set_argb (cairo_t * cr, guint32 argb);
 
+/* -- measurements (render/measure.c) -- */
+/* The label of a measurement: its value with unit and 1-sigma
+ * ("12.41 Â± 0.03 mm", an area in mmÂ²), or "no scale" / the reason's
+ * nick when @status is not OK. Free with g_free(). */
+gchar *bg_render_measure_text (const BgMeasurement * m, BgMeasureStatus status,
+    const BgMeasureResult * res);
+/* Draws @m on a @width x @height frame: its lines (straight at the object
+ * plane: curved through @lens, NULL for a pinhole), a dark outline under
+ * each, cross marks on its points, and @text in @argb on a 60 % black box
+ * beside it, legible on bright and dark video. */
+void bg_render_measurement (cairo_t * cr, int width, int height,
+    const BgMeasurement * m, const BgLens * lens, const gchar * text,
+    guint32 argb, double line_width);
+
 G_END_DECLS
 #endif

@@ -3,7 +3,14 @@
  *
  *   boregrid-measure [--focal-px F] [--reference-mm L] [--method M]
  *                    [--grid-mm G] [--overlay OUT.png]
- *                    [--calibration FILE | --camera NAME] IMAGE@TRAVEL_M ...
+ *                    [--calibration FILE | --camera NAME]
+ *                    [--measure KIND:X1,Y1,X2,Y2,...]... IMAGE@TRAVEL_M ...
+ *
+ * --measure (repeatable: length, polyline, point-to-line, area, points in
+ * pixels of the last image) is measured at the last station's scale; each
+ * value, its 1-sigma (the scale's and BG_MEASURE_POINT_SIGMA_PX per point)
+ * or the reason there is none goes in the JSON's "measurements", and is
+ * drawn in --overlay.
  *
  * A calibration made at another size of the same aspect ratio is scaled;
  * one for another aspect ratio is not used (a warning, and the JSON's
@@ -53,6 +60,19 @@ static double opt_focal = 0, opt_reference = 0, opt_grid = 5;
 static char *opt_method = NULL, *opt_overlay = NULL, *opt_calibration = NULL;
 static char *opt_camera = NULL;
 static gboolean opt_no_calibration = FALSE;
+static char **opt_measure = NULL;
+
+/* A --measure and what became of it. */
+typedef struct
+{
+  const char *spec;
+  BgMeasurement m;
+  BgMeasureStatus status;
+  BgMeasureResult res;
+} MeasureUse;
+
+static MeasureUse *measures = NULL;
+static int n_measures = 0;
 
 static GOptionEntry entries[] = {
   {"focal-px", 'f', 0, G_OPTION_ARG_DOUBLE, &opt_focal,
@@ -78,6 +98,12 @@ static GOptionEntry entries[] = {
       "NAME"},
   {"no-calibration", 0, 0, G_OPTION_ARG_NONE, &opt_no_calibration,
       "Neither load nor save a calibration file", NULL},
+  {"measure", 0, 0, G_OPTION_ARG_STRING_ARRAY, &opt_measure,
+        "Measure on the last image, points in its pixels (repeatable): "
+        "length:X1,Y1,X2,Y2, polyline:X1,Y1,..., point-to-line:X1,Y1,X2,Y2,"
+        "X3,Y3 (the third from the line through the first two), area:X1,Y1,"
+        "... (3 to 256 points)",
+      "KIND:X1,Y1,..."},
   {NULL}
 };
 
@@ -157,6 +183,67 @@ add_calibration (JsonBuilder * b, const CalibrationUse * cu)
 }
 
 static void
+add_measurements (JsonBuilder * b)
+{
+  int i, j;
+
+  json_builder_set_member_name (b, "measurements");
+  json_builder_begin_array (b);
+  for (i = 0; i < n_measures; i++) {
+    const MeasureUse *u = &measures[i];
+    gboolean area = u->m.kind == BG_MEASURE_AREA;
+
+    json_builder_begin_object (b);
+    json_builder_set_member_name (b, "kind");
+    json_builder_add_string_value (b, bg_measure_kind_nick (u->m.kind));
+    json_builder_set_member_name (b, "points");
+    json_builder_begin_array (b);
+    for (j = 0; j < u->m.n_points; j++) {
+      json_builder_begin_array (b);
+      json_builder_add_double_value (b, u->m.points[2 * j]);
+      json_builder_add_double_value (b, u->m.points[2 * j + 1]);
+      json_builder_end_array (b);
+    }
+    json_builder_end_array (b);
+    json_builder_set_member_name (b, "valid");
+    json_builder_add_boolean_value (b, u->status == BG_MEASURE_OK);
+    if (u->status != BG_MEASURE_OK) {
+      json_builder_set_member_name (b, "reason");
+      json_builder_add_string_value (b, bg_measure_status_message (u->status));
+      json_builder_set_member_name (b, "reason_code");
+      json_builder_add_string_value (b, bg_measure_status_nick (u->status));
+      json_builder_end_object (b);
+      continue;
+    }
+    json_builder_set_member_name (b, area ? "area_mm2" : "value_mm");
+    json_builder_add_double_value (b, u->res.value);
+    json_builder_set_member_name (b, area ? "sigma_mm2" : "sigma_mm");
+    json_builder_add_double_value (b, u->res.sigma);
+    if (area) {
+      json_builder_set_member_name (b, "perimeter_mm");
+      json_builder_add_double_value (b, u->res.perimeter_mm);
+      json_builder_set_member_name (b, "perimeter_sigma_mm");
+      json_builder_add_double_value (b, u->res.perimeter_sigma);
+    }
+    if (u->res.n_segments > 0) {
+      json_builder_set_member_name (b, "segments_mm");
+      json_builder_begin_array (b);
+      for (j = 0; j < u->res.n_segments; j++)
+        json_builder_add_double_value (b, u->res.segment_mm[j]);
+      json_builder_end_array (b);
+    }
+    json_builder_set_member_name (b, "ppm");
+    json_builder_add_double_value (b, u->res.ppm);
+    json_builder_set_member_name (b, "ppm_sigma");
+    json_builder_add_double_value (b, u->res.ppm_sigma);
+    json_builder_set_member_name (b, "point_sigma_px");
+    json_builder_add_double_value (b, BG_MEASURE_POINT_SIGMA_PX);
+    json_builder_end_object (b);
+  }
+  json_builder_end_array (b);
+}
+
+static void
 print_result (const BgEstimate * e, const BgSession * session,
     const Shot * shots, int n_shots, const CalibrationUse * cu)
 {
@@ -194,6 +281,8 @@ print_result (const BgEstimate * e, const BgSession * session,
   json_builder_set_member_name (b, "aligned_stations");
   json_builder_add_int_value (b, e->aligned);
   add_calibration (b, cu);
+  if (n_measures > 0)
+    add_measurements (b);
 
   json_builder_set_member_name (b, "images");
   json_builder_begin_array (b);
@@ -311,6 +400,9 @@ main (int argc, char **argv)
   BgMethod method = BG_METHOD_AUTO;
   Shot *shots = NULL;
   CalibrationUse cu = { 0 };
+  BgCalibration cal;
+  BgLens lens = { 0 };
+  int ret_png;
   char *cal_path = NULL;
   int n_shots, i, ret = EXIT_USAGE, width = 0, height = 0;
 
@@ -359,6 +451,19 @@ main (int argc, char **argv)
     if (!parse_shot (argv[i + 1], &shots[i])) {
       ret = usage_error ("'%s' is not IMAGE@TRAVEL_M (travel in metres, "
           "at most %g in magnitude)", argv[i + 1], BG_POSITION_MAX_M);
+      goto out;
+    }
+  }
+
+  n_measures = opt_measure ? g_strv_length (opt_measure) : 0;
+  measures = g_new0 (MeasureUse, MAX (n_measures, 1));
+  for (i = 0; i < n_measures; i++) {
+    BgMeasureStatus ms = bg_measure_parse (opt_measure[i], &measures[i].m);
+
+    measures[i].spec = opt_measure[i];
+    if (ms != BG_MEASURE_OK) {
+      ret = usage_error ("--measure '%s': %s", opt_measure[i],
+          bg_measure_status_message (ms));
       goto out;
     }
   }
@@ -426,6 +531,23 @@ main (int argc, char **argv)
   }
 
   bg_session_estimate (session, &est);
+  /* The lens: the calibration's, when there is one for this size. */
+  if (!opt_no_calibration && bg_calibration_load (cal_path, &cal,
+          NULL) == BG_OK && bg_calibration_check_size (&cal, width,
+          height) == BG_OK)
+    lens = cal.lens;
+  for (i = 0; i < n_measures; i++) {
+    double ppm = est.valid ? est.ppm : 0;
+    /* ppm = f / d: the distance's relative sigma is the scale's. */
+    double ppm_sigma = ppm > 0 && est.distance_m > 0 ?
+        ppm * est.uncertainty_m / est.distance_m : 0;
+
+    measures[i].status = bg_measure_compute (&measures[i].m, width, height,
+        ppm, ppm_sigma, BG_MEASURE_POINT_SIGMA_PX, &lens, &measures[i].res);
+    if (measures[i].status != BG_MEASURE_OK)
+      fprintf (stderr, "boregrid-measure: --measure %s: %s\n",
+          measures[i].spec, bg_measure_status_message (measures[i].status));
+  }
   print_result (&est, session, shots, n_shots, &cu);
   ret = est.valid ? EXIT_VALID : EXIT_NO_ESTIMATE;
   if (!est.valid)
@@ -444,17 +566,21 @@ main (int argc, char **argv)
 
   if (opt_overlay) {
     char *err = NULL;
-    BgCalibration cal;
-    BgLens lens = { 0 };
     gboolean drawn = FALSE;
+    BgOverlayMeasure *om = g_new0 (BgOverlayMeasure, MAX (n_measures, 1));
 
-    /* The grid through the calibrated lens, when there is one. */
-    if (!opt_no_calibration && bg_calibration_load (cal_path, &cal,
-            NULL) == BG_OK
-        && bg_calibration_check_size (&cal, width, height) == BG_OK)
-      lens = cal.lens;
-    if (bg_overlay_png_write (shots[n_shots - 1].path, opt_overlay,
-            est.ppm, opt_grid, &lens, &est, &drawn, &err) != 0) {
+    /* The grid (and measurements) through the calibrated lens, if any. */
+    for (i = 0; i < n_measures; i++) {
+      om[i].m = &measures[i].m;
+      om[i].text = bg_render_measure_text (&measures[i].m,
+          measures[i].status, &measures[i].res);
+    }
+    ret_png = bg_overlay_png_write (shots[n_shots - 1].path, opt_overlay,
+        est.ppm, opt_grid, &lens, &est, om, n_measures, &drawn, &err);
+    for (i = 0; i < n_measures; i++)
+      g_free (om[i].text);
+    g_free (om);
+    if (ret_png != 0) {
       fprintf (stderr, "boregrid-measure: %s\n", err);
       g_free (err);
       ret = EXIT_USAGE;
@@ -475,6 +601,8 @@ out:
   g_free (cal_path);
   g_free (cu.file);
   g_free (cu.note);
+  g_free (measures);
+  g_strfreev (opt_measure);
   bg_session_free (session);
   g_option_context_free (ctx);
   return ret;

@@ -34,7 +34,8 @@ draw_grid (cairo_t * cr, int width, int height, double spacing_px,
 int
 bg_overlay_png_write (const char *in, const char *out, double ppm,
     double grid_mm, const BgLens * lens, const BgEstimate * est,
-    gboolean * drawn, char **error)
+    const BgOverlayMeasure * measures, int n_measures, gboolean * drawn,
+    char **error)
 {
   BgStatus st;
   BgImage *img = bg_image_load_bgrx (in, &st);
@@ -42,7 +43,7 @@ bg_overlay_png_write (const char *in, const char *out, double ppm,
   cairo_status_t cst;
   cairo_t *cr;
   uint8_t *px;
-  int w, h, stride, channels, n = 0;
+  int w, h, stride, channels, n = 0, i;
   gchar *lines[2] = { NULL, NULL };
   BgRenderGrid state;
   double box[4];
@@ -66,6 +67,9 @@ bg_overlay_png_write (const char *in, const char *out, double ppm,
         est->short_travel);
   if (lines[n])
     n++;
+  for (i = 0; i < n_measures; i++)
+    bg_render_measurement (cr, w, h, measures[i].m, lens, measures[i].text,
+        LINE_COLOR, LINE_WIDTH);
   bg_render_legend_box (w, h, lines, n, box);
   bg_render_legend (cr, h, lines, n, LINE_COLOR, box);
   g_free (lines[0]);

@@ -11,8 +11,16 @@
  * element draws them; *@drawn tells whether the grid lines were drawn
  * (no scale, under 2 px, or lines that would fill it: not). 0 on
  * success; otherwise *@error gets a message (g_free). */
+typedef struct
+{
+  const BgMeasurement *m;
+  char *text;                   /* its label (bg_render_measure_text) */
+} BgOverlayMeasure;
+
+/* ... and the @n_measures measurements of @measures with their labels. */
 int bg_overlay_png_write (const char *in, const char *out, double ppm,
     double grid_mm, const BgLens * lens, const BgEstimate * est,
-    gboolean * drawn, char **error);
+    const BgOverlayMeasure * measures, int n_measures, gboolean * drawn,
+    char **error);
 
 #endif

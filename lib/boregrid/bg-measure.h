@@ -106,5 +106,12 @@ BG_API void bg_measure_transform (const BgMeasurement * in, double cx,
     double cy, double scale, double rotation_deg, double tx, double ty,
     BgMeasurement * out);
 
+/* @n >= 2 image points, into @xy (2n), along the object-plane straight
+ * segment between image points @a and @b seen through @lens (NULL or all
+ * zero: the straight segment): how a measurement's line is drawn.
+ * BG_MEASURE_E_LENS past the fold, BG_MEASURE_E_INVALID on bad input. */
+BG_API BgMeasureStatus bg_measure_segment (const BgLens * lens, int width,
+    int height, const double a[2], const double b[2], int n, double *xy);
+
 BG_END_DECLS
 #endif

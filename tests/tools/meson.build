@@ -27,3 +27,9 @@ test('tool-overlay', python3,
   args : [files('test-overlay.py'), boregrid_measure,
     meson.project_source_root() / 'data' / 'sample'],
   suite : 'tools', timeout : 120)
+# --measure (issue 12): length, polyline, point-to-line and area of the
+# sample's plate against its truth, the refusals, and the drawn overlay.
+test('tool-measure', python3,
+  args : [files('test-measure.py'), boregrid_measure,
+    meson.project_source_root() / 'data' / 'sample'],
+  suite : 'tools', timeout : 120)

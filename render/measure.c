@@ -1,0 +1,166 @@
+/* boregrid: measurements drawn, by the element and boregrid-measure alike.
+ * Every stroke is laid twice, dark and wide under the colour, and the
+ * value sits on a dark box: legible on bright and dark video.
+ * SPDX-License-Identifier: LGPL-2.1-or-later */
+#include "render.h"
+#include "legend.h"
+
+#include <math.h>
+
+/* Points per drawn segment through a lens (a pinhole's are straight). */
+#define LENS_SAMPLES 24
+
+static gboolean
+is_pinhole (const BgLens * lens)
+{
+  return lens == NULL || (lens->k1 == 0.0 && lens->k2 == 0.0);
+}
+
+gchar *
+bg_render_measure_text (const BgMeasurement * m, BgMeasureStatus status,
+    const BgMeasureResult * res)
+{
+  if (status == BG_MEASURE_E_NO_SCALE)
+    return g_strdup ("no scale");
+  if (status != BG_MEASURE_OK || res == NULL)
+    return g_strdup (bg_measure_status_nick (status));
+  if (m->kind == BG_MEASURE_AREA)
+    return bg_legend_value (res->value, res->sigma, "mm\xc2\xb2");
+  return bg_legend_value (res->value, res->sigma, "mm");
+}
+
+/* The object-straight segment a-b as an image path. */
+static void
+path_segment (cairo_t * cr, int width, int height, const BgLens * lens,
+    const double *a, const double *b, gboolean first)
+{
+  double xy[2 * LENS_SAMPLES];
+  int n = is_pinhole (lens) ? 2 : LENS_SAMPLES, i;
+
+  if (bg_measure_segment (lens, width, height, a, b, n, xy) != BG_MEASURE_OK) {
+    /* Past the lens' fold: the chord, not nothing. */
+    xy[0] = a[0];
+    xy[1] = a[1];
+    xy[2] = b[0];
+    xy[3] = b[1];
+    n = 2;
+  }
+  if (first)
+    cairo_move_to (cr, xy[0], xy[1]);
+  for (i = 1; i < n; i++)
+    cairo_line_to (cr, xy[2 * i], xy[2 * i + 1]);
+}
+
+static void
+build_path (cairo_t * cr, int width, int height, const BgMeasurement * m,
+    const BgLens * lens)
+{
+  const double *p = m->points;
+  int n = m->n_points, i;
+
+  if (m->kind == BG_MEASURE_POINT_TO_LINE) {
+    /* The line, then the perpendicular from the point to its foot (in the
+     * image: exact for a pinhole). */
+    double ex = p[2] - p[0], ey = p[3] - p[1], l2 = ex * ex + ey * ey, t,
+        foot[2];
+
+    path_segment (cr, width, height, lens, p, p + 2, TRUE);
+    if (l2 > 0) {
+      t = ((p[4] - p[0]) * ex + (p[5] - p[1]) * ey) / l2;
+      foot[0] = p[0] + t * ex;
+      foot[1] = p[1] + t * ey;
+      cairo_move_to (cr, p[4], p[5]);
+      cairo_line_to (cr, foot[0], foot[1]);
+    }
+    return;
+  }
+  for (i = 0; i + 1 < n; i++)
+    path_segment (cr, width, height, lens, p + 2 * i, p + 2 * i + 2, i == 0);
+  if (m->kind == BG_MEASURE_AREA && n >= 3) {
+    path_segment (cr, width, height, lens, p + 2 * (n - 1), p, FALSE);
+    cairo_close_path (cr);
+  }
+}
+
+static void
+build_marks (cairo_t * cr, const BgMeasurement * m, double size)
+{
+  int i;
+
+  for (i = 0; i < m->n_points; i++) {
+    double x = m->points[2 * i], y = m->points[2 * i + 1];
+
+    cairo_move_to (cr, x - size, y - size);
+    cairo_line_to (cr, x + size, y + size);
+    cairo_move_to (cr, x - size, y + size);
+    cairo_line_to (cr, x + size, y - size);
+  }
+}
+
+/* Where the label goes: beside the first segment's middle (the point's
+ * foot for point-to-line, the centroid of an area's corners). */
+static void
+anchor (const BgMeasurement * m, double *x, double *y)
+{
+  const double *p = m->points;
+  int i;
+
+  if (m->kind == BG_MEASURE_AREA) {
+    *x = *y = 0;
+    for (i = 0; i < m->n_points; i++) {
+      *x += p[2 * i] / m->n_points;
+      *y += p[2 * i + 1] / m->n_points;
+    }
+  } else if (m->kind == BG_MEASURE_POINT_TO_LINE) {
+    *x = p[4];
+    *y = p[5];
+  } else {
+    *x = (p[0] + p[2]) / 2;
+    *y = (p[1] + p[3]) / 2;
+  }
+}
+
+void
+bg_render_measurement (cairo_t * cr, int width, int height,
+    const BgMeasurement * m, const BgLens * lens, const gchar * text,
+    guint32 argb, double line_width)
+{
+  double fs = CLAMP (height / 36.0, 9.0, 28.0), mark = MAX (4.0, fs * 0.4);
+  double x, y, pad = fs * 0.3;
+  cairo_text_extents_t ext;
+
+  if (m == NULL || m->n_points < 2 || m->n_points > BG_MEASURE_MAX_POINTS)
+    return;
+  cairo_save (cr);
+  cairo_set_line_join (cr, CAIRO_LINE_JOIN_ROUND);
+  cairo_set_line_cap (cr, CAIRO_LINE_CAP_ROUND);
+  build_path (cr, width, height, m, lens);
+  build_marks (cr, m, mark);
+  cairo_set_source_rgba (cr, 0, 0, 0, 0.7);
+  cairo_set_line_width (cr, line_width + 2.0);
+  cairo_stroke_preserve (cr);
+  bg_render_set_argb (cr, argb | 0xff000000);
+  cairo_set_line_width (cr, line_width);
+  cairo_stroke (cr);
+
+  if (text && *text) {
+    cairo_select_font_face (cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL,
+        CAIRO_FONT_WEIGHT_BOLD);
+    cairo_set_font_size (cr, fs);
+    cairo_text_extents (cr, text, &ext);
+    anchor (m, &x, &y);
+    x += mark + pad;
+    y -= mark + pad;
+    /* Kept inside the frame. */
+    x = CLAMP (x, pad, MAX (pad, width - ext.x_advance - 2 * pad));
+    y = CLAMP (y, fs + 2 * pad, MAX (fs + 2 * pad, height - pad));
+    cairo_set_source_rgba (cr, 0, 0, 0, 0.6);
+    cairo_rectangle (cr, x - pad, y - fs - pad, ext.x_advance + 2 * pad,
+        fs * 1.3 + 2 * pad);
+    cairo_fill (cr);
+    bg_render_set_argb (cr, argb | 0xff000000);
+    cairo_move_to (cr, x, y);
+    cairo_show_text (cr, text);
+  }
+  cairo_restore (cr);
+}
