@@ -113,6 +113,48 @@
  *   set by hand; held, not tracked).
  * * `tracking` (#gboolean): whether the tracker held the last frame.
  *
+ * ## Measurements
+ *
+ * #GstBoregrid:measurements holds what an inspector measures, in pixels of
+ * the frame (continuous coordinates: the frame is [0, width] x [0,
+ * height]): `KIND:X1,Y1,X2,Y2,...`, several separated by `;`, at most 16,
+ * each at most 256 points. Kinds: `length` (2 points), `polyline` (2 or
+ * more: the total, and each segment), `point-to-line` (3: the distance of
+ * the third from the line through the first two), `area` (3 or more, a
+ * simple polygon: its area and perimeter). Empty means none; the
+ * `clear-measurements` action signal empties it. A string that does not
+ * parse is refused whole (a warning message says why) and the measurements
+ * before are kept.
+ *
+ * Each frame they are measured at its scale (through the calibration's
+ * lens, when one is loaded) and drawn: their lines (dark-outlined), a
+ * cross on each point and the value with its 1-sigma, e.g. `12.41 ± 0.03
+ * mm`, on a dark box. The 1-sigma carries the scale's (the distance's
+ * relative 1-sigma) and the points' placement (0.5 px per coordinate),
+ * to first order. The points stay fixed in the image: they do not yet
+ * follow the tracked motion of the plane.
+ *
+ * When the shown value of any changes (and at once when the measurements
+ * are set), one `boregrid-measurement` element message per measurement,
+ * at most every #GstBoregrid:message-interval ms of stream time:
+ *
+ * * `index` (#gint): its place in the list.
+ * * `kind` (#gchararray): "length", "polyline", "point-to-line", "area".
+ * * `points` (#GstValueArray of #gdouble): x0, y0, x1, y1, ... (pixels).
+ * * `valid` (#gboolean): whether it has a value.
+ * * `value-mm`, `uncertainty-mm` (#gdouble): the value and its 1-sigma
+ *   (not for an area).
+ * * `area-mm2`, `uncertainty-mm2`, `perimeter-mm`,
+ *   `perimeter-uncertainty-mm` (#gdouble): an area's.
+ * * `ppm` (#gdouble): the scale it used (0 when none).
+ * * `distance-m` (#gdouble): the working distance then (0 = unknown).
+ * * `point-sigma-px` (#gdouble): the placement 1-sigma assumed.
+ * * `timestamp`, `stream-time`, `running-time` (#GstClockTime): of the
+ *   frame measured.
+ * * `reason` (#gchararray): when not valid, and no number then:
+ *   "no-scale" (no scale yet), "outside-frame", "degenerate" (a line
+ *   through two equal points, polygon edges that cross), "lens-fold".
+ *
  * ## Formats
  *
  * Taken in place: I420, YV12, NV12, NV21, Y42B, NV16, NV61, Y444, YUY2,
@@ -148,6 +190,7 @@
  */
 
 #include "gstboregrid.h"
+#include "measurements.h"
 
 #include <math.h>
 #include <string.h>
@@ -174,7 +217,13 @@ GST_DEBUG_CATEGORY (gst_boregrid_debug);
     "NV21, Y42B, NV16, NV61, Y444, YUY2, UYVY, YVYU, GRAY8, 8-bit RGB with " \
     "or without alpha, I420_10LE, in place. The grid is not drawn (the " \
     "legend says why, with a warning) under 2 px spacing, at a spacing " \
-    "under 2 line widths + 2 px, or on frames above 4096x2304 pixels"
+    "under 2 line widths + 2 px, or on frames above 4096x2304 pixels. " \
+    "Measurements (the measurements property) post \"boregrid-measurement\" " \
+    "messages: index, kind, points (array of x, y, ...), valid, value-mm " \
+    "or area-mm2 and uncertainty-mm or uncertainty-mm2 (1-sigma), " \
+    "perimeter-mm (area), ppm, distance-m, point-sigma-px, timestamp, " \
+    "stream-time, running-time; reason (no-scale, outside-frame, ...) " \
+    "and no number when not valid"
 
 #define DEFAULT_GRID_MM 5.0
 #define DEFAULT_LINE_COLOR 0xffffff00   /* opaque yellow */
@@ -209,6 +258,7 @@ enum
   PROP_SETTLE_FRAMES,
   PROP_CALIBRATION_FILE,
   PROP_MESSAGE_INTERVAL,
+  PROP_MEASUREMENTS,
 };
 
 /* What decoders and cameras give, taken in place: 4:2:2 JPEG from a UVC
@@ -271,6 +321,7 @@ typedef struct
   guint message_interval;
   gboolean post_messages;
   gboolean manual_ppm;
+  gboolean have_measurements;
 } Snapshot;
 
 static void
@@ -295,6 +346,7 @@ snapshot (GstBoregrid * self, Snapshot * s)
   s->message_interval = self->message_interval;
   s->post_messages = self->post_messages;
   s->manual_ppm = self->manual_ppm;
+  s->have_measurements = self->n_measures > 0;
   GST_OBJECT_UNLOCK (self);
 }
 
@@ -449,6 +501,11 @@ gst_boregrid_set_property (GObject * object, guint prop_id,
       && g_value_get_string (value)[0])
     cal_status = read_calibration (g_value_get_string (value), &cal,
         &cal_error);
+  /* Parsed, and refused with a warning, outside the lock. */
+  if (prop_id == PROP_MEASUREMENTS) {
+    gst_boregrid_set_measurements (self, g_value_get_string (value));
+    return;
+  }
 
   GST_OBJECT_LOCK (self);
   switch (prop_id) {
@@ -579,6 +636,9 @@ gst_boregrid_get_property (GObject * object, guint prop_id, GValue * value,
       break;
     case PROP_MESSAGE_INTERVAL:
       g_value_set_uint (value, self->message_interval);
+      break;
+    case PROP_MEASUREMENTS:
+      g_value_set_string (value, self->measurements_spec);
       break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
@@ -755,6 +815,7 @@ gst_boregrid_set_info (GstVideoFilter * filter, GstCaps * incaps,
     apply_calibration (self, width, height);
 
   bg_overlay_set_info (self->overlay, out_info);
+  gst_boregrid_measurements_reset_drawn (self);
   if (resized || !self->live) {
     BgLive *live;
     Snapshot s;
@@ -917,7 +978,7 @@ update_passthrough (GstBoregrid * self)
   }
   if (!self->convert)
     idle = !s.show_reference && !s.grid.show_labels
-        && state != BG_RENDER_GRID_DRAWN;
+        && state != BG_RENDER_GRID_DRAWN && !s.have_measurements;
   if (idle != gst_base_transform_is_passthrough (trans)) {
     GST_DEBUG_OBJECT (self, "%s passthrough", idle ? "entering" : "leaving");
     gst_base_transform_set_passthrough (trans, idle);
@@ -1232,6 +1293,9 @@ process (GstBoregrid * self, const GstVideoFrame * src, GstVideoFrame * dst)
     }
   }
 
+  /* At this frame's scale, before the redraw is throttled. */
+  gst_boregrid_measure_frame (self, &s.grid, &times, s.post_messages,
+      s.message_interval);
   throttle_redraw (self, &s.grid);
   /* Read-only then, and nothing to draw. */
   if (gst_base_transform_is_passthrough (trans))
@@ -1273,6 +1337,7 @@ gst_boregrid_finalize (GObject * object)
   bg_overlay_free (self->overlay);
   g_free (self->calibration_file);
   g_free (self->calibration_error);
+  gst_boregrid_measurements_free (self);
   G_OBJECT_CLASS (parent_class)->finalize (object);
 }
 
@@ -1290,6 +1355,8 @@ gst_boregrid_init (GstBoregrid * self)
   self->message_interval = DEFAULT_MESSAGE_INTERVAL;
   self->scale_source = "manual";
   self->last_message = GST_CLOCK_TIME_NONE;
+  self->measure_last_message = GST_CLOCK_TIME_NONE;
+  self->measurements_spec = g_strdup ("");
   bg_luma_init (&self->luma);
   self->overlay = bg_overlay_new ();
   bg_detect_params_init (&self->detect);
@@ -1397,6 +1464,26 @@ gst_boregrid_class_init (GstBoregridClass * klass)
           "milliseconds of stream time (0 = every frame's estimate); station "
           "estimates and EOS always post", 0, 3600000,
           DEFAULT_MESSAGE_INTERVAL, RW_FLAGS));
+  g_object_class_install_property (gobject_class, PROP_MEASUREMENTS,
+      g_param_spec_string ("measurements", "Measurements",
+          "What to measure, in pixels of the frame: KIND:X1,Y1,X2,Y2,... "
+          "separated by ';' (length: 2 points; polyline: 2 to 256; "
+          "point-to-line: 3, the third's distance from the line through "
+          "the first two; area: 3 to 256, a simple polygon), at most 16; "
+          "empty = none. Drawn with the value and its 1-sigma (mm, mm2), "
+          "posted as boregrid-measurement messages when the shown value "
+          "changes (at most every message-interval ms). A bad string is "
+          "refused whole with a warning", "", RW_FLAGS));
+
+  /**
+   * GstBoregrid::clear-measurements:
+   *
+   * Removes every measurement (the measurements property becomes "").
+   */
+  g_signal_new_class_handler ("clear-measurements", G_TYPE_FROM_CLASS (klass),
+      G_SIGNAL_RUN_LAST | G_SIGNAL_ACTION,
+      G_CALLBACK (gst_boregrid_clear_measurements), NULL, NULL, NULL,
+      G_TYPE_NONE, 0);
 
   gst_element_class_set_static_metadata (element_class,
       "Borescope measuring grid", "Filter/Effect/Video/Analyzer",

@@ -76,6 +76,18 @@ G_DECLARE_FINAL_TYPE (GstBoregrid, gst_boregrid, GST, BOREGRID, GstVideoFilter)
        GstClockTime last_message;       /* stream time of the last continuous one */
        BgFrameTimes last_frame; /* of the last frame tracked */
        BgOverlayGrid drawn;     /* the grid last handed to the overlay */
+
+       /* Measurements (measurements.c): set under the lock ... */
+       gchar *measurements_spec;
+       BgMeasurement *measures;
+       gint n_measures;
+       guint measures_gen;      /* bumped on every change */
+       /* ... drawn and posted on the streaming thread. */
+       guint measures_drawn_gen;
+       gchar **measures_texts;  /* the labels drawn and posted last */
+       gchar **measures_posted; /* the labels of the last messages */
+       guint measures_posted_gen;
+       GstClockTime measure_last_message;
      };
 
 GST_ELEMENT_REGISTER_DECLARE (boregrid);

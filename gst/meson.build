@@ -6,6 +6,7 @@ gst_sources = files(
   'blend.c',
   'live.c',
   'luma.c',
+  'measurements.c',
 )
 
 gstboregrid = library('gstboregrid', gst_sources,

@@ -66,6 +66,8 @@ struct _BgOverlay
   gboolean have_outline;
   BgOverlayOutline outline;
   Piece *outline_rect;
+  GPtrArray *measures;          /* Piece, one per measurement */
+  gboolean measures_changed;
   GstVideoOverlayComposition *comp;
 
   /* Under lock: the painter's input and output. */
@@ -360,6 +362,7 @@ bg_overlay_new (void)
   g_cond_init (&ov->idle_cond);
   /* One thread: requests are drawn in order, one at a time. */
   ov->painter = g_thread_pool_new (painter_job, ov, 1, FALSE, NULL);
+  ov->measures = g_ptr_array_new_with_free_func ((GDestroyNotify) piece_free);
   return ov;
 }
 
@@ -395,6 +398,7 @@ bg_overlay_set_info (BgOverlay * ov, const GstVideoInfo * info)
   g_clear_pointer (&ov->current, picture_free);
   ov->have_outline = FALSE;
   g_clear_pointer (&ov->outline_rect, piece_free);
+  g_ptr_array_set_size (ov->measures, 0);
   g_clear_pointer (&ov->comp, gst_video_overlay_composition_unref);
 }
 
@@ -406,6 +410,7 @@ bg_overlay_free (BgOverlay * ov)
   bg_overlay_set_info (ov, NULL);
   /* Idle now: returns at once. */
   g_thread_pool_free (ov->painter, FALSE, TRUE);
+  g_ptr_array_unref (ov->measures);
   g_mutex_clear (&ov->lock);
   g_cond_clear (&ov->idle_cond);
   g_free (ov);
@@ -533,6 +538,10 @@ bg_overlay_get (BgOverlay * ov, const BgOverlayGrid * grid,
     draw_outline (ov, &ov->current->grid, outline);
     changed = TRUE;
   }
+  if (ov->measures_changed) {
+    ov->measures_changed = FALSE;
+    changed = TRUE;
+  }
   if (!changed)
     return ov->comp;
 
@@ -551,6 +560,14 @@ bg_overlay_get (BgOverlay * ov, const BgOverlayGrid * grid,
     else
       gst_video_overlay_composition_add_rectangle (ov->comp,
           ov->outline_rect->rect);
+  }
+  for (i = 0; i < ov->measures->len; i++) {
+    GstVideoOverlayRectangle *r =
+        ((Piece *) g_ptr_array_index (ov->measures, i))->rect;
+    if (!ov->comp)
+      ov->comp = gst_video_overlay_composition_new (r);
+    else
+      gst_video_overlay_composition_add_rectangle (ov->comp, r);
   }
   return ov->comp;
 }
@@ -601,6 +618,37 @@ bg_overlay_blend (BgOverlay * ov, GstVideoFrame * frame)
   /* The outline moves with the detection: a small box, blended as is. */
   if (ov->outline_rect)
     blend_piece (ov->outline_rect, frame);
+  for (i = 0; i < ov->measures->len; i++)
+    blend_piece (g_ptr_array_index (ov->measures, i), frame);
+}
+
+void
+bg_overlay_set_measurements (BgOverlay * ov, const BgMeasurement * ms,
+    gchar ** texts, int n, const BgLens * lens, guint32 color,
+    double line_width)
+{
+  int width, height, i;
+
+  g_ptr_array_set_size (ov->measures, 0);
+  ov->measures_changed = TRUE;
+  if (!ov->have_info)
+    return;
+  width = GST_VIDEO_INFO_WIDTH (&ov->info);
+  height = GST_VIDEO_INFO_HEIGHT (&ov->info);
+  for (i = 0; i < n; i++) {
+    double box[4];
+    Canvas c;
+
+    bg_render_measurement_bounds (width, height, &ms[i], lens, texts[i],
+        line_width, box);
+    if (!(box[2] > 0 && box[3] > 0)
+        || !canvas_begin (&c, width, height, box[0] - 1, box[1] - 1,
+            box[0] + box[2] + 1, box[1] + box[3] + 1))
+      continue;
+    bg_render_measurement (c.cr, width, height, &ms[i], lens, texts[i],
+        color, line_width);
+    g_ptr_array_add (ov->measures, canvas_end (&c));
+  }
 }
 
 BgRenderGrid

@@ -56,6 +56,14 @@ GstVideoOverlayComposition *bg_overlay_get (BgOverlay * overlay,
  * touching only the samples it covers. */
 void bg_overlay_blend (BgOverlay * overlay, GstVideoFrame * frame);
 
+/* The measurements drawn from the next get on: @n (0 clears) of @ms with
+ * their labels @texts, through @lens, in @color, @line_width px wide.
+ * Drawn here, at once (streaming thread), one small box each; forgotten
+ * at set_info. */
+void bg_overlay_set_measurements (BgOverlay * overlay,
+    const BgMeasurement * ms, gchar ** texts, int n, const BgLens * lens,
+    guint32 color, double line_width);
+
 /* Number of times the grid was drawn (for tests of the cache). */
 guint bg_overlay_redraws (BgOverlay * overlay);
 

@@ -164,3 +164,19 @@ bg_render_measurement (cairo_t * cr, int width, int height,
   }
   cairo_restore (cr);
 }
+
+void
+bg_render_measurement_bounds (int width, int height, const BgMeasurement * m,
+    const BgLens * lens, const gchar * text, double line_width, double box[4])
+{
+  cairo_surface_t *rec =
+      cairo_recording_surface_create (CAIRO_CONTENT_COLOR_ALPHA, NULL);
+  cairo_t *cr = cairo_create (rec);
+
+  /* Drawn where nothing clips: its ink is its extent. */
+  bg_render_measurement (cr, width, height, m, lens, text, 0xffffffff,
+      line_width);
+  cairo_destroy (cr);
+  cairo_recording_surface_ink_extents (rec, &box[0], &box[1], &box[2], &box[3]);
+  cairo_surface_destroy (rec);
+}

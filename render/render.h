@@ -70,6 +70,11 @@ gchar *bg_render_measure_text (const BgMeasurement * m, BgMeasureStatus status,
 void bg_render_measurement (cairo_t * cr, int width, int height,
     const BgMeasurement * m, const BgLens * lens, const gchar * text,
     guint32 argb, double line_width);
+/* What bg_render_measurement() would cover: @box (x, y, w, h), w = 0 when
+ * nothing. */
+void bg_render_measurement_bounds (int width, int height,
+    const BgMeasurement * m, const BgLens * lens, const gchar * text,
+    double line_width, double box[4]);
 
 G_END_DECLS
 #endif

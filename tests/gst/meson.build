@@ -17,6 +17,7 @@ gst_tests = {
   'test-live' : [synth_lib],
   'test-pipeline' : [],
   'test-legend' : [render_lib],
+  'test-measurements' : [],
 }
 
 gst_tsan_link = []

@@ -1,0 +1,236 @@
+/* boregrid element: measurements an inspector points at.
+ *
+ * The points stay fixed in the image (the tracker's per-frame similarity is
+ * not exposed by live.h yet), and each is measured at the frame's scale.
+ * SPDX-License-Identifier: LGPL-2.1-or-later */
+#include "measurements.h"
+
+#include <math.h>
+#include <string.h>
+
+GST_DEBUG_CATEGORY_EXTERN (gst_boregrid_debug);
+#define GST_CAT_DEFAULT gst_boregrid_debug
+
+gboolean
+bg_measurements_parse (const gchar * spec, BgMeasurement ** out, int *n,
+    gchar ** error)
+{
+  gchar **parts;
+  BgMeasurement *ms;
+  int count = 0, i;
+
+  *out = NULL;
+  *n = 0;
+  if (spec == NULL || spec[0] == '\0')
+    return TRUE;
+  parts = g_strsplit (spec, ";", -1);
+  for (i = 0; parts[i]; i++)
+    if (parts[i][0])
+      count++;
+  if (count > BG_MAX_MEASUREMENTS) {
+    *error = g_strdup_printf ("%d measurements, at most %d", count,
+        BG_MAX_MEASUREMENTS);
+    g_strfreev (parts);
+    return FALSE;
+  }
+  ms = g_new0 (BgMeasurement, MAX (count, 1));
+  count = 0;
+  for (i = 0; parts[i]; i++) {
+    BgMeasureStatus st;
+
+    /* A trailing ';' is no measurement. */
+    if (!parts[i][0])
+      continue;
+    st = bg_measure_parse (g_strstrip (parts[i]), &ms[count]);
+    if (st != BG_MEASURE_OK) {
+      *error = g_strdup_printf ("'%.60s': %s", parts[i],
+          bg_measure_status_message (st));
+      g_free (ms);
+      g_strfreev (parts);
+      return FALSE;
+    }
+    count++;
+  }
+  g_strfreev (parts);
+  *out = ms;
+  *n = count;
+  return TRUE;
+}
+
+void
+gst_boregrid_set_measurements (GstBoregrid * self, const gchar * spec)
+{
+  BgMeasurement *ms = NULL, *old;
+  gchar *error = NULL;
+  int n = 0;
+
+  if (!bg_measurements_parse (spec, &ms, &n, &error)) {
+    GST_WARNING_OBJECT (self, "measurements refused: %s", error);
+    GST_ELEMENT_WARNING (self, RESOURCE, SETTINGS,
+        ("measurements refused: %s", error),
+        ("KIND:X1,Y1,X2,Y2,... separated by ';' (kinds: length, polyline, "
+            "point-to-line, area; at most %d, each at most %d points); the "
+            "measurements before are kept", BG_MAX_MEASUREMENTS,
+            BG_MEASURE_MAX_POINTS));
+    g_free (error);
+    return;
+  }
+  GST_OBJECT_LOCK (self);
+  old = self->measures;
+  self->measures = ms;
+  self->n_measures = n;
+  g_free (self->measurements_spec);
+  self->measurements_spec = g_strdup (n > 0 ? spec : "");
+  self->measures_gen++;
+  GST_OBJECT_UNLOCK (self);
+  g_free (old);
+  GST_DEBUG_OBJECT (self, "%d measurements", n);
+}
+
+void
+gst_boregrid_clear_measurements (GstBoregrid * self)
+{
+  gst_boregrid_set_measurements (self, NULL);
+}
+
+void
+gst_boregrid_measurements_free (GstBoregrid * self)
+{
+  g_clear_pointer (&self->measures, g_free);
+  g_clear_pointer (&self->measurements_spec, g_free);
+  g_clear_pointer (&self->measures_posted, g_strfreev);
+  g_clear_pointer (&self->measures_texts, g_strfreev);
+  self->n_measures = 0;
+}
+
+void
+gst_boregrid_measurements_reset_drawn (GstBoregrid * self)
+{
+  self->measures_drawn_gen = 0;
+  g_clear_pointer (&self->measures_texts, g_strfreev);
+}
+
+static void
+post_measurement (GstBoregrid * self, int index, const BgMeasurement * m,
+    BgMeasureStatus st, const BgMeasureResult * r, double distance_m,
+    const BgFrameTimes * t)
+{
+  gboolean area = m->kind == BG_MEASURE_AREA;
+  GValue points = G_VALUE_INIT, v = G_VALUE_INIT;
+  GstStructure *s;
+  int i;
+
+  gst_value_array_init (&points, 2 * m->n_points);
+  g_value_init (&v, G_TYPE_DOUBLE);
+  for (i = 0; i < 2 * m->n_points; i++) {
+    g_value_set_double (&v, m->points[i]);
+    gst_value_array_append_value (&points, &v);
+  }
+  g_value_unset (&v);
+  s = gst_structure_new ("boregrid-measurement",
+      "index", G_TYPE_INT, index,
+      "kind", G_TYPE_STRING, bg_measure_kind_nick (m->kind),
+      "valid", G_TYPE_BOOLEAN, st == BG_MEASURE_OK,
+      "ppm", G_TYPE_DOUBLE, st == BG_MEASURE_OK ? r->ppm : 0.0,
+      "distance-m", G_TYPE_DOUBLE, distance_m,
+      "point-sigma-px", G_TYPE_DOUBLE, BG_MEASURE_POINT_SIGMA_PX,
+      "timestamp", G_TYPE_UINT64, t->timestamp,
+      "stream-time", G_TYPE_UINT64, t->stream_time,
+      "running-time", G_TYPE_UINT64, t->running_time, NULL);
+  gst_structure_take_value (s, "points", &points);
+  if (st == BG_MEASURE_OK) {
+    gst_structure_set (s, area ? "area-mm2" : "value-mm", G_TYPE_DOUBLE,
+        r->value, area ? "uncertainty-mm2" : "uncertainty-mm", G_TYPE_DOUBLE,
+        r->sigma, NULL);
+    if (area)
+      gst_structure_set (s, "perimeter-mm", G_TYPE_DOUBLE, r->perimeter_mm,
+          "perimeter-uncertainty-mm", G_TYPE_DOUBLE, r->perimeter_sigma, NULL);
+  } else {
+    gst_structure_set (s, "reason", G_TYPE_STRING,
+        bg_measure_status_nick (st), NULL);
+  }
+  gst_element_post_message (GST_ELEMENT (self),
+      gst_message_new_element (GST_OBJECT (self), s));
+}
+
+void
+gst_boregrid_measure_frame (GstBoregrid * self, const BgOverlayGrid * grid,
+    const BgFrameTimes * times, gboolean post, guint interval_ms)
+{
+  BgMeasurement *ms = NULL;
+  BgMeasureResult *res;
+  BgMeasureStatus *st;
+  gchar **texts;
+  gboolean redraw, due, set_changed;
+  double ppm = grid->ppm, ppm_sigma = 0;
+  guint gen;
+  int n, i, width, height;
+
+  GST_OBJECT_LOCK (self);
+  gen = self->measures_gen;
+  n = CLAMP (self->n_measures, 0, BG_MAX_MEASUREMENTS);
+  width = self->width;
+  height = self->height;
+  if (n > 0)
+    ms = g_memdup2 (self->measures, n * sizeof (BgMeasurement));
+  GST_OBJECT_UNLOCK (self);
+
+  set_changed = gen != self->measures_drawn_gen;
+  if (n <= 0) {
+    if (set_changed) {
+      bg_overlay_set_measurements (self->overlay, NULL, NULL, 0, NULL, 0, 0);
+      self->measures_drawn_gen = gen;
+      g_clear_pointer (&self->measures_texts, g_strfreev);
+    }
+    return;
+  }
+  /* ppm = f / d: the distance's relative sigma is the scale's. */
+  if (ppm > 0 && grid->distance_m > 0 && grid->uncertainty_m > 0)
+    ppm_sigma = ppm * grid->uncertainty_m / grid->distance_m;
+  res = g_new0 (BgMeasureResult, n);
+  st = g_new0 (BgMeasureStatus, n);
+  texts = g_new0 (gchar *, n + 1);
+  for (i = 0; i < n; i++) {
+    st[i] = bg_measure_compute (&ms[i], width, height, ppm, ppm_sigma,
+        BG_MEASURE_POINT_SIGMA_PX, &grid->lens, &res[i]);
+    texts[i] = bg_render_measure_text (&ms[i], st[i], &res[i]);
+  }
+  /* What is drawn changes with the shown (rounded) value only. */
+  redraw = set_changed || self->measures_texts == NULL
+      || !g_strv_equal ((const gchar * const *) texts,
+      (const gchar * const *) self->measures_texts);
+  if (redraw) {
+    bg_overlay_set_measurements (self->overlay, ms, texts, n, &grid->lens,
+        grid->color, grid->line_width);
+    g_strfreev (self->measures_texts);
+    self->measures_texts = g_strdupv (texts);
+    self->measures_drawn_gen = gen;
+  }
+  /* Messages: a new set at once; a changed value at most every
+   * message-interval ms of stream time (a change held back is posted
+   * when due). */
+  set_changed = gen != self->measures_posted_gen;
+  due = set_changed || (self->measures_posted != NULL
+      && !g_strv_equal ((const gchar * const *) texts,
+          (const gchar * const *) self->measures_posted)
+      && (!GST_CLOCK_TIME_IS_VALID (self->measure_last_message)
+          || !GST_CLOCK_TIME_IS_VALID (times->stream_time)
+          || times->stream_time < self->measure_last_message
+          || times->stream_time >= self->measure_last_message +
+          interval_ms * GST_MSECOND));
+  if (due) {
+    if (post)
+      for (i = 0; i < n; i++)
+        post_measurement (self, i, &ms[i], st[i], &res[i], grid->distance_m,
+            times);
+    self->measure_last_message = times->stream_time;
+    self->measures_posted_gen = gen;
+    g_strfreev (self->measures_posted);
+    self->measures_posted = texts;
+    texts = NULL;
+  }
+  g_strfreev (texts);
+  g_free (res);
+  g_free (st);
+  g_free (ms);
+}

@@ -1,0 +1,33 @@
+/* boregrid element: measurements an inspector points at (issue 12): the
+ * `measurements` property, the `clear-measurements` signal, their drawing
+ * and their `boregrid-measurement` messages.
+ * SPDX-License-Identifier: LGPL-2.1-or-later */
+#ifndef BG_MEASUREMENTS_H
+#define BG_MEASUREMENTS_H
+
+#include "gstboregrid.h"
+
+G_BEGIN_DECLS
+/* A `measurements` string takes at most this many measurements. */
+#define BG_MAX_MEASUREMENTS 16
+/* Parses "SPEC;SPEC;..." (bg_measure_parse each; empty or NULL: none).
+ * TRUE with *@out (g_free) and *@n; FALSE with *@error (g_free). */
+    gboolean bg_measurements_parse (const gchar * spec, BgMeasurement ** out,
+    int *n, gchar ** error);
+
+/* Any thread: replaces the measurements (a bad @spec is refused whole,
+ * with a warning message, and the old ones kept); clears them. */
+void gst_boregrid_set_measurements (GstBoregrid * self, const gchar * spec);
+void gst_boregrid_clear_measurements (GstBoregrid * self);
+void gst_boregrid_measurements_free (GstBoregrid * self);
+
+/* Streaming thread, once a frame: measures at @ppm (1-sigma from the
+ * distance's relative uncertainty), redraws what changed, posts. */
+void gst_boregrid_measure_frame (GstBoregrid * self,
+    const BgOverlayGrid * grid, const BgFrameTimes * times,
+    gboolean post, guint interval_ms);
+/* The overlay forgot what it drew (new caps): draw again. */
+void gst_boregrid_measurements_reset_drawn (GstBoregrid * self);
+
+G_END_DECLS
+#endif

@@ -1,0 +1,276 @@
+/* GstHarness tests of the element's measurements (issue 12): values at a
+ * known scale, the message's fields, no scale, the overlay, bad strings.
+ * SPDX-License-Identifier: LGPL-2.1-or-later */
+#include <math.h>
+#include <string.h>
+#include <gst/gst.h>
+#include <gst/check/gstcheck.h>
+#include <gst/check/gstharness.h>
+#include <gst/video/video.h>
+
+#define W 320
+#define H 240
+#define PPM 4.0
+/* Placement 1-sigma per coordinate the element documents. */
+#define POINT_SIGMA 0.5
+
+static GstHarness *
+measure_harness (GstBus ** bus)
+{
+  GstHarness *h = gst_harness_new ("boregrid");
+
+  /* The grid off (no lines to tell apart from the measurement's). */
+  g_object_set (h->element, "ppm", PPM, "grid-mm", 1000.0, "show-labels",
+      FALSE, "show-reference", FALSE, NULL);
+  gst_harness_set_src_caps_str (h,
+      "video/x-raw,format=GRAY8,width=320,height=240,framerate=30/1");
+  *bus = gst_bus_new ();
+  gst_element_set_bus (h->element, *bus);
+  return h;
+}
+
+/* A mid-grey frame at @i / 30 s. */
+static GstBuffer *
+frame (gint i)
+{
+  GstBuffer *b = gst_buffer_new_allocate (NULL, W * H, NULL);
+
+  gst_buffer_memset (b, 0, 128, W * H);
+  GST_BUFFER_PTS (b) = i * GST_SECOND / 30;
+  GST_BUFFER_DURATION (b) = GST_SECOND / 30;
+  return b;
+}
+
+/* The boregrid-measurement messages waiting, in order (a GList of
+ * GstStructure copies); warnings counted into *@warnings. */
+static GList *
+pop_measurements (GstBus * bus, gint * warnings)
+{
+  GList *l = NULL;
+  GstMessage *m;
+
+  while ((m = gst_bus_pop (bus))) {
+    const GstStructure *s = gst_message_get_structure (m);
+
+    if (GST_MESSAGE_TYPE (m) == GST_MESSAGE_WARNING && warnings)
+      (*warnings)++;
+    if (GST_MESSAGE_TYPE (m) == GST_MESSAGE_ELEMENT
+        && gst_structure_has_name (s, "boregrid-measurement"))
+      l = g_list_append (l, gst_structure_copy (s));
+    gst_message_unref (m);
+  }
+  return l;
+}
+
+static void
+free_list (GList * l)
+{
+  g_list_free_full (l, (GDestroyNotify) gst_structure_free);
+}
+
+static gdouble
+get_double (const GstStructure * s, const gchar * name)
+{
+  gdouble v = NAN;
+
+  fail_unless (gst_structure_get_double (s, name, &v), "no %s in %"
+      GST_PTR_FORMAT, name, s);
+  return v;
+}
+
+/* A 200 px length (3-4-5) at 4 px/mm is 50 mm; set by hand the scale has
+ * no sigma, so the 1-sigma is the points' alone: 0.5 sqrt 2 / 4 mm. An
+ * area of a 100 px square is 625 mm^2, 1-sigma 0.5 * 100 sqrt 2 / 16. */
+GST_START_TEST (test_length_and_area)
+{
+  GstBus *bus;
+  GstHarness *h = measure_harness (&bus);
+  GstBuffer *out;
+  GstMapInfo map;
+  const GValue *pts;
+  GList *l;
+  const GstStructure *s;
+  gchar *spec;
+  gboolean valid = FALSE;
+  GstClockTime ts = 0;
+  gint index = -1;
+
+  g_object_set (h->element, "measurements",
+      "length:10,20,130,180;area:200,50,300,50,300,150,200,150", NULL);
+  g_object_get (h->element, "measurements", &spec, NULL);
+  fail_unless_equals_string (spec,
+      "length:10,20,130,180;area:200,50,300,50,300,150,200,150");
+  g_free (spec);
+  out = gst_harness_push_and_pull (h, frame (3));
+  l = pop_measurements (bus, NULL);
+  fail_unless_equals_int (g_list_length (l), 2);
+
+  s = l->data;
+  fail_unless (gst_structure_get_boolean (s, "valid", &valid) && valid);
+  fail_unless (gst_structure_get_int (s, "index", &index) && index == 0);
+  fail_unless_equals_string (gst_structure_get_string (s, "kind"), "length");
+  fail_unless (fabs (get_double (s, "value-mm") - 50.0) < 1e-9);
+  fail_unless (fabs (get_double (s, "uncertainty-mm") -
+          POINT_SIGMA * G_SQRT2 / PPM) < 1e-9);
+  fail_unless_equals_float (get_double (s, "ppm"), PPM);
+  fail_unless_equals_float (get_double (s, "point-sigma-px"), POINT_SIGMA);
+  get_double (s, "distance-m");
+  fail_unless (gst_structure_get_uint64 (s, "timestamp", &ts));
+  fail_unless_equals_uint64 (ts, 3 * GST_SECOND / 30);
+  fail_unless (gst_structure_get_uint64 (s, "stream-time", &ts));
+  fail_unless (gst_structure_get_uint64 (s, "running-time", &ts));
+  pts = gst_structure_get_value (s, "points");
+  fail_unless (pts && GST_VALUE_HOLDS_ARRAY (pts));
+  fail_unless_equals_int (gst_value_array_get_size (pts), 4);
+  fail_unless_equals_float (g_value_get_double (gst_value_array_get_value
+          (pts, 3)), 180.0);
+  fail_if (gst_structure_has_field (s, "reason"));
+
+  s = l->next->data;
+  fail_unless_equals_string (gst_structure_get_string (s, "kind"), "area");
+  fail_unless (fabs (get_double (s, "area-mm2") - 625.0) < 1e-9);
+  fail_unless (fabs (get_double (s, "uncertainty-mm2") -
+          POINT_SIGMA * 100 * G_SQRT2 / (PPM * PPM)) < 1e-9);
+  fail_unless (fabs (get_double (s, "perimeter-mm") - 100.0) < 1e-9);
+  fail_if (gst_structure_has_field (s, "value-mm"));
+  free_list (l);
+
+  /* Drawn: the middle of the length (70, 100) is no longer mid-grey, a
+   * corner far from both is. */
+  fail_unless (gst_buffer_map (out, &map, GST_MAP_READ));
+  fail_unless (map.data[100 * W + 70] != 128);
+  fail_unless_equals_int (map.data[230 * W + 10], 128);
+  gst_buffer_unmap (out, &map);
+  gst_buffer_unref (out);
+
+  /* The same value next frame: no new message. */
+  gst_buffer_unref (gst_harness_push_and_pull (h, frame (4)));
+  l = pop_measurements (bus, NULL);
+  fail_unless_equals_int (g_list_length (l), 0);
+
+  /* Another scale: the value changes; posted once the interval allows
+   * (default 500 ms: frame 4 was posted at 0.1 s, frame 19 is 0.63 s). */
+  g_object_set (h->element, "ppm", 8.0, NULL);
+  gst_buffer_unref (gst_harness_push_and_pull (h, frame (5)));
+  l = pop_measurements (bus, NULL);
+  fail_unless_equals_int (g_list_length (l), 0);
+  gst_buffer_unref (gst_harness_push_and_pull (h, frame (19)));
+  l = pop_measurements (bus, NULL);
+  fail_unless_equals_int (g_list_length (l), 2);
+  fail_unless (fabs (get_double (l->data, "value-mm") - 25.0) < 1e-9);
+  free_list (l);
+
+  /* Cleared by the action signal: nothing posted, the property empty. */
+  g_signal_emit_by_name (h->element, "clear-measurements");
+  g_object_get (h->element, "measurements", &spec, NULL);
+  fail_unless_equals_string (spec, "");
+  g_free (spec);
+  gst_buffer_unref (gst_harness_push_and_pull (h, frame (40)));
+  l = pop_measurements (bus, NULL);
+  fail_unless_equals_int (g_list_length (l), 0);
+
+  gst_harness_teardown (h);
+  gst_object_unref (bus);
+}
+
+GST_END_TEST;
+
+/* No scale yet: the reason, and no number. Outside the frame: its reason. */
+GST_START_TEST (test_no_scale)
+{
+  GstBus *bus;
+  GstHarness *h = measure_harness (&bus);
+  GList *l;
+  const GstStructure *s;
+  gboolean valid = TRUE;
+
+  g_object_set (h->element, "ppm", 0.0, "measurements",
+      "point-to-line:10,10,100,10,50,60;length:0,0,400,10", NULL);
+  gst_buffer_unref (gst_harness_push_and_pull (h, frame (0)));
+  l = pop_measurements (bus, NULL);
+  fail_unless_equals_int (g_list_length (l), 2);
+  s = l->data;
+  fail_unless (gst_structure_get_boolean (s, "valid", &valid) && !valid);
+  fail_unless_equals_string (gst_structure_get_string (s, "reason"),
+      "no-scale");
+  fail_if (gst_structure_has_field (s, "value-mm"));
+  fail_if (gst_structure_has_field (s, "uncertainty-mm"));
+  fail_unless_equals_float (get_double (s, "ppm"), 0.0);
+  s = l->next->data;
+  fail_unless_equals_string (gst_structure_get_string (s, "reason"),
+      "outside-frame");
+  free_list (l);
+  gst_harness_teardown (h);
+  gst_object_unref (bus);
+}
+
+GST_END_TEST;
+
+static const gchar *bad_strings[] = {
+  "length:1,2", "length:1,2,3", "circle:1,2,3,4", "length:nan,1,2,3",
+  "area:1,2,3,4", "length:1,2,3,4;polyline:5", ";;length:1,2,3,x",
+  "length:1e999,0,1,1", "length 1 2 3 4",
+  "length:1,2,3,4;length:1,2,3,4;length:1,2,3,4;length:1,2,3,4;"
+      "length:1,2,3,4;length:1,2,3,4;length:1,2,3,4;length:1,2,3,4;"
+      "length:1,2,3,4;length:1,2,3,4;length:1,2,3,4;length:1,2,3,4;"
+      "length:1,2,3,4;length:1,2,3,4;length:1,2,3,4;length:1,2,3,4;"
+      "length:1,2,3,4",
+};
+
+/* A bad string is refused whole, with a warning; the measurements before
+ * are kept and still measured. */
+GST_START_TEST (test_bad_strings)
+{
+  GstBus *bus;
+  GstHarness *h = measure_harness (&bus);
+  GString *many = g_string_new ("polyline:");
+  gint warnings = 0, i;
+  gchar *spec;
+  GList *l;
+
+  g_object_set (h->element, "measurements", "length:10,10,110,10", NULL);
+  gst_buffer_unref (gst_harness_push_and_pull (h, frame (0)));
+  free_list (pop_measurements (bus, NULL));
+
+  for (i = 0; i < 10000; i++)
+    g_string_append_printf (many, "%s%d,%d", i ? "," : "", i % W, i % H);
+  for (i = 0; i <= (gint) G_N_ELEMENTS (bad_strings); i++) {
+    warnings = 0;
+    g_object_set (h->element, "measurements",
+        i < (gint) G_N_ELEMENTS (bad_strings) ? bad_strings[i] : many->str,
+        NULL);
+    gst_buffer_unref (gst_harness_push_and_pull (h, frame (1 + i)));
+    l = pop_measurements (bus, &warnings);
+    fail_unless_equals_int (warnings, 1);
+    /* Kept, unchanged: no new message. */
+    fail_unless_equals_int (g_list_length (l), 0);
+    g_object_get (h->element, "measurements", &spec, NULL);
+    fail_unless_equals_string (spec, "length:10,10,110,10");
+    g_free (spec);
+  }
+  g_string_free (many, TRUE);
+  /* Empty is none. */
+  g_object_set (h->element, "measurements", NULL, NULL);
+  g_object_get (h->element, "measurements", &spec, NULL);
+  fail_unless_equals_string (spec, "");
+  g_free (spec);
+  gst_harness_teardown (h);
+  gst_object_unref (bus);
+}
+
+GST_END_TEST;
+
+static Suite *
+measure_suite (void)
+{
+  Suite *s = suite_create ("boregrid-measure");
+  TCase *tc = tcase_create ("measure");
+
+  suite_add_tcase (s, tc);
+  tcase_add_test (tc, test_length_and_area);
+  tcase_add_test (tc, test_no_scale);
+  tcase_add_test (tc, test_bad_strings);
+  return s;
+}
+
+GST_CHECK_MAIN (measure);
