@@ -131,8 +131,13 @@
  * cross on each point and the value with its 1-sigma, e.g. `12.41 ± 0.03
  * mm`, on a dark box. The 1-sigma carries the scale's (the distance's
  * relative 1-sigma) and the points' placement (0.5 px per coordinate),
- * to first order. The points stay fixed in the image: they do not yet
- * follow the tracked motion of the plane.
+ * to first order. The points are fixed to the object: while the tracker
+ * holds the plane (travel, no hand-set ppm), they follow its tracked
+ * similarity (scale, roll, shift) from the frame they were set at, so a
+ * line on a crack stays on it as the scope moves (the property keeps the
+ * points as set; the messages carry them as shown). A frame the tracker
+ * loses keeps them where they were; without tracking they stay fixed in
+ * the image.
  *
  * When the shown value of any changes (and at once when the measurements
  * are set), one `boregrid-measurement` element message per measurement,
@@ -1194,6 +1199,9 @@ track_scale (GstBoregrid * self, const Snapshot * s, const BgPlane * small,
   gboolean moved = self->tracked_before && s->travel_m != self->last_travel_m;
 
   bg_live_track (self->live, small, s->travel_m, &tr);
+  /* For the measurements, which follow the plane. */
+  self->track = tr;
+  self->track_valid = TRUE;
   if (tr.epoch == 0)
     return;
   if (!tr.locked && self->tracked_before)
@@ -1256,6 +1264,7 @@ process (GstBoregrid * self, const GstVideoFrame * src, GstVideoFrame * dst)
   GstVideoOverlayComposition *comp;
 
   snapshot (self, &s);
+  self->track_valid = FALSE;
   if (self->check_allocation) {
     self->attach_meta = downstream_takes_meta (self);
     self->check_allocation = FALSE;
@@ -1273,8 +1282,10 @@ process (GstBoregrid * self, const GstVideoFrame * src, GstVideoFrame * dst)
     have_small = bg_luma_get_small (&self->luma, src, &small, &small_scale);
   /* Tracked before the station takes the frame: a station records the
    * scale of its last frame. */
-  if (tracking && have_small)
+  if (tracking && have_small) {
+    self->track_small_scale = small_scale;
     track_scale (self, &s, &small, &times, &s);
+  }
   if (self->live)
     track_station (self, &s, src, &times, &plane, &have_plane);
 

@@ -85,9 +85,20 @@ G_DECLARE_FINAL_TYPE (GstBoregrid, gst_boregrid, GST, BOREGRID, GstVideoFilter)
        /* ... drawn and posted on the streaming thread. */
        guint measures_drawn_gen;
        gchar **measures_texts;  /* the labels drawn and posted last */
-       gchar **measures_posted; /* the labels of the last messages */
+       gboolean measures_dirty; /* shown changed since the last post */
        guint measures_posted_gen;
        GstClockTime measure_last_message;
+       /* Following the plane: the points at the reference frame (base),
+        * as shown now (cur), and the reference's similarity (live.h). */
+       BgMeasurement *follow_base;
+       BgMeasurement *follow_cur;
+       BgMeasurement *drawn_points;     /* as last drawn */
+       guint follow_gen;
+       guint follow_epoch;      /* 0: no reference yet */
+       gdouble follow_ref[4];   /* scale, rotation_deg, tx, ty (frame px) */
+       BgLiveTrack track;       /* of this frame, when track_valid */
+       gboolean track_valid;
+       gdouble track_small_scale;       /* frame px per tracked-plane px */
      };
 
 GST_ELEMENT_REGISTER_DECLARE (boregrid);

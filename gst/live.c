@@ -120,6 +120,9 @@ struct _BgLive
   double key_scale;             /* the tracker's anchor, in the epoch */
   double scale;                 /* last good scale, in the epoch */
   double scale_sigma;
+  double rotation_deg;          /* against the anchor, last good */
+  double tx;
+  double ty;
   gboolean locked;
   gboolean relock_due;          /* a station was committed while lost */
   double min_m;
@@ -535,6 +538,7 @@ anchor (BgLive * live, const BgPlane * small, gboolean new_epoch)
     bg_approach_reset (live->approach);
   }
   live->key_scale = live->scale;
+  live->rotation_deg = live->tx = live->ty = 0;
   live->locked = TRUE;
   return TRUE;
 }
@@ -599,6 +603,9 @@ bg_live_track (BgLive * live, const BgPlane * small, double position_m,
   } else if (status == BG_OK && res.locked) {
     live->scale = live->key_scale * res.scale;
     live->scale_sigma = live->key_scale * res.scale_sigma;
+    live->rotation_deg = res.rotation_deg;
+    live->tx = res.tx;
+    live->ty = res.ty;
     live->locked = TRUE;
   } else {
     /* Lost: the scale is held; a frame that aligns again re-locks. */
@@ -622,6 +629,9 @@ bg_live_track (BgLive * live, const BgPlane * small, double position_m,
   out->epoch = live->epoch;
   out->scale = live->scale;
   out->scale_sigma = live->scale_sigma;
+  out->rotation_deg = live->rotation_deg;
+  out->tx = live->tx;
+  out->ty = live->ty;
 }
 
 BgStatus

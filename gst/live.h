@@ -51,6 +51,13 @@ typedef struct
   double scale;                 /* size in this frame / size at the epoch's
                                  * first anchor; the last good one when lost */
   double scale_sigma;
+  /* The similarity of this frame against the epoch's first frame (the
+   * tracker's anchor): x' = c + t + scale R(rotation_deg) (x - c), c the
+   * plane's centre, t (tx, ty) in pixels of the tracked plane; the last
+   * good one when lost. How points fixed to the object follow it. */
+  double rotation_deg;
+  double tx;
+  double ty;
 } BgLiveTrack;
 
 typedef struct

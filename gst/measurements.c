@@ -1,7 +1,10 @@
 /* boregrid element: measurements an inspector points at.
  *
- * The points stay fixed in the image (the tracker's per-frame similarity is
- * not exposed by live.h yet), and each is measured at the frame's scale.
+ * The points are fixed to the object: while the tracker holds the plane
+ * they follow its similarity (scale, roll, shift) from the frame they were
+ * set at (or the first tracked one after it); without tracking (a hand-set
+ * ppm, no travel) they stay fixed in the image. Each frame they are
+ * measured at its scale.
  * SPDX-License-Identifier: LGPL-2.1-or-later */
 #include "measurements.h"
 
@@ -98,7 +101,9 @@ gst_boregrid_measurements_free (GstBoregrid * self)
 {
   g_clear_pointer (&self->measures, g_free);
   g_clear_pointer (&self->measurements_spec, g_free);
-  g_clear_pointer (&self->measures_posted, g_strfreev);
+  g_clear_pointer (&self->follow_base, g_free);
+  g_clear_pointer (&self->follow_cur, g_free);
+  g_clear_pointer (&self->drawn_points, g_free);
   g_clear_pointer (&self->measures_texts, g_strfreev);
   self->n_measures = 0;
 }
@@ -108,6 +113,73 @@ gst_boregrid_measurements_reset_drawn (GstBoregrid * self)
 {
   self->measures_drawn_gen = 0;
   g_clear_pointer (&self->measures_texts, g_strfreev);
+  /* Another frame size: the points are the property's again. */
+  self->follow_gen = 0;
+}
+
+/* Moves the points with the plane: @ms (the set's, @n) replace what is
+ * followed when the set changed; then mapped by the similarity from the
+ * reference frame to this one. Returns the points to show. */
+static const BgMeasurement *
+follow (GstBoregrid * self, const BgMeasurement * ms, int n, guint gen,
+    int width, int height)
+{
+  const BgLiveTrack *t = self->track_valid ? &self->track : NULL;
+  double k = self->track_small_scale > 0 ? self->track_small_scale : 1.0;
+  int i;
+
+  if (gen != self->follow_gen || self->follow_cur == NULL) {
+    g_free (self->follow_base);
+    g_free (self->follow_cur);
+    self->follow_base = g_memdup2 (ms, n * sizeof (BgMeasurement));
+    self->follow_cur = g_memdup2 (ms, n * sizeof (BgMeasurement));
+    self->follow_gen = gen;
+    self->follow_epoch = 0;
+  }
+  if (t == NULL || t->epoch == 0 || !(t->scale > 0))
+    return self->follow_cur;
+  if (t->epoch != self->follow_epoch) {
+    /* A reference: this frame, the points as shown. */
+    memcpy (self->follow_base, self->follow_cur, n * sizeof (BgMeasurement));
+    self->follow_epoch = t->epoch;
+    self->follow_ref[0] = t->scale;
+    self->follow_ref[1] = t->rotation_deg;
+    self->follow_ref[2] = t->tx * k;
+    self->follow_ref[3] = t->ty * k;
+  } else if (t->locked) {
+    /* T_now o T_ref^-1: scale s_n / s_r, roll r_n - r_r, and the shift
+     * t_n - a t_r (a the relative linear part). */
+    double s = t->scale / self->follow_ref[0];
+    double r = t->rotation_deg - self->follow_ref[1];
+    double c = cos (r * G_PI / 180.0) * s, sn = sin (r * G_PI / 180.0) * s;
+    double tx = t->tx * k - (c * self->follow_ref[2] -
+        sn * self->follow_ref[3]);
+    double ty = t->ty * k - (sn * self->follow_ref[2] +
+        c * self->follow_ref[3]);
+
+    for (i = 0; i < n; i++)
+      bg_measure_transform (&self->follow_base[i], width / 2.0, height / 2.0,
+          s, r, tx, ty, &self->follow_cur[i]);
+  }
+  return self->follow_cur;
+}
+
+/* Whether @a and @b (@n each) differ by a quarter pixel anywhere. */
+static gboolean
+points_moved (const BgMeasurement * a, const BgMeasurement * b, int n)
+{
+  int i, j;
+
+  if (a == NULL || b == NULL)
+    return TRUE;
+  for (i = 0; i < n; i++) {
+    if (a[i].n_points != b[i].n_points)
+      return TRUE;
+    for (j = 0; j < 2 * a[i].n_points; j++)
+      if (fabs (a[i].points[j] - b[i].points[j]) > 0.25)
+        return TRUE;
+  }
+  return FALSE;
 }
 
 static void
@@ -187,6 +259,10 @@ gst_boregrid_measure_frame (GstBoregrid * self, const BgOverlayGrid * grid,
   /* ppm = f / d: the distance's relative sigma is the scale's. */
   if (ppm > 0 && grid->distance_m > 0 && grid->uncertainty_m > 0)
     ppm_sigma = ppm * grid->uncertainty_m / grid->distance_m;
+  {
+    const BgMeasurement *shown = follow (self, ms, n, gen, width, height);
+    memcpy (ms, shown, n * sizeof (BgMeasurement));
+  }
   res = g_new0 (BgMeasureResult, n);
   st = g_new0 (BgMeasureStatus, n);
   texts = g_new0 (gchar *, n + 1);
@@ -197,6 +273,7 @@ gst_boregrid_measure_frame (GstBoregrid * self, const BgOverlayGrid * grid,
   }
   /* What is drawn changes with the shown (rounded) value only. */
   redraw = set_changed || self->measures_texts == NULL
+      || points_moved (ms, self->drawn_points, n)
       || !g_strv_equal ((const gchar * const *) texts,
       (const gchar * const *) self->measures_texts);
   if (redraw) {
@@ -204,15 +281,17 @@ gst_boregrid_measure_frame (GstBoregrid * self, const BgOverlayGrid * grid,
         grid->color, grid->line_width);
     g_strfreev (self->measures_texts);
     self->measures_texts = g_strdupv (texts);
+    g_free (self->drawn_points);
+    self->drawn_points = g_memdup2 (ms, n * sizeof (BgMeasurement));
     self->measures_drawn_gen = gen;
   }
-  /* Messages: a new set at once; a changed value at most every
-   * message-interval ms of stream time (a change held back is posted
-   * when due). */
+  /* Messages: a new set at once; a change of what is shown (value or
+   * points) at most every message-interval ms of stream time (a change
+   * held back is posted when due). */
+  if (redraw)
+    self->measures_dirty = TRUE;
   set_changed = gen != self->measures_posted_gen;
-  due = set_changed || (self->measures_posted != NULL
-      && !g_strv_equal ((const gchar * const *) texts,
-          (const gchar * const *) self->measures_posted)
+  due = set_changed || (self->measures_dirty
       && (!GST_CLOCK_TIME_IS_VALID (self->measure_last_message)
           || !GST_CLOCK_TIME_IS_VALID (times->stream_time)
           || times->stream_time < self->measure_last_message
@@ -225,9 +304,7 @@ gst_boregrid_measure_frame (GstBoregrid * self, const BgOverlayGrid * grid,
             times);
     self->measure_last_message = times->stream_time;
     self->measures_posted_gen = gen;
-    g_strfreev (self->measures_posted);
-    self->measures_posted = texts;
-    texts = NULL;
+    self->measures_dirty = FALSE;
   }
   g_strfreev (texts);
   g_free (res);

@@ -17,7 +17,7 @@ gst_tests = {
   'test-live' : [synth_lib],
   'test-pipeline' : [],
   'test-legend' : [render_lib],
-  'test-measurements' : [],
+  'test-measurements' : [synth_lib],
 }
 
 gst_tsan_link = []

@@ -8,6 +8,8 @@
 #include <gst/check/gstharness.h>
 #include <gst/video/video.h>
 
+#include "synth.h"
+
 #define W 320
 #define H 240
 #define PPM 4.0
@@ -260,6 +262,72 @@ GST_START_TEST (test_bad_strings)
 
 GST_END_TEST;
 
+/* The points follow the plane: the camera slides sideways 0.5 mm a frame
+ * at 0.15 m (f 560 px: 3.733 px/mm), so the scene, and the measurement's
+ * points, move the other way by 1.867 px a frame. Tolerance: the tracker
+ * aligns to about 1/20 px of its 200 px plane (0.16 px here), plus half a
+ * pixel of the tracked plane's centre convention (1.6 px): 2 px. */
+#define FOLLOW_TOL 2.0
+
+GST_START_TEST (test_follows_plane)
+{
+  GstHarness *h = gst_harness_new ("boregrid");
+  GstBus *bus = gst_bus_new ();
+  const double ppm = 560.0 / 150.0;
+  double x0 = -1, len0 = -1;
+  gint i, n = 0;
+
+  gst_element_set_bus (h->element, bus);
+  g_object_set (h->element, "focal-px", 560.0, "show-reference", FALSE,
+      "message-interval", 0, "measurements", "length:300,200,340,230", NULL);
+  gst_harness_set_src_caps_str (h, "video/x-raw,format=GRAY8,width=640,"
+      "height=480,framerate=30/1");
+  for (i = 0; i < 20; i++) {
+    BgSynthScene sc;
+    GstBuffer *buf;
+    GList *l, *it;
+
+    bg_synth_scene_init (&sc);
+    sc.width = 640;
+    sc.height = 480;
+    sc.focal_px = 560.0;
+    sc.distance_m = 0.15;
+    sc.shift_x_mm = 0.5 * i;
+    sc.noise_sigma = 1.0;
+    sc.noise_seed = 100 + i;
+    buf = gst_buffer_new_wrapped (bg_synth_render (&sc), 640 * 480);
+    GST_BUFFER_PTS (buf) = gst_util_uint64_scale (i, GST_SECOND, 30);
+    gst_buffer_unref (gst_harness_push_and_pull (h, buf));
+    l = pop_measurements (bus, NULL);
+    for (it = l; it; it = it->next) {
+      const GValue *p = gst_structure_get_value (it->data, "points");
+      double xa = g_value_get_double (gst_value_array_get_value (p, 0));
+      double ya = g_value_get_double (gst_value_array_get_value (p, 1));
+      double xb = g_value_get_double (gst_value_array_get_value (p, 2));
+      double yb = g_value_get_double (gst_value_array_get_value (p, 3));
+
+      x0 = xa;
+      len0 = hypot (xb - xa, yb - ya);
+      fail_unless (fabs (ya - 200) < FOLLOW_TOL, "frame %d: y %g", i, ya);
+      n++;
+    }
+    free_list (l);
+  }
+  /* The last message: frame 19, 9.5 mm of slide. */
+  g_print ("follow: x %.3f px (truth %.3f), length %.3f px (50), %d "
+      "messages\n", x0, 300 - 9.5 * ppm, len0, n);
+  fail_unless (n >= 2, "%d messages", n);
+  fail_unless (fabs (x0 - (300 - 9.5 * ppm)) < FOLLOW_TOL,
+      "x %g, expected %g", x0, 300 - 9.5 * ppm);
+  /* Same distance: the same size in the image. */
+  fail_unless (fabs (len0 - 50) < FOLLOW_TOL, "length %g px", len0);
+  gst_harness_teardown (h);
+  gst_bus_set_flushing (bus, TRUE);
+  gst_object_unref (bus);
+}
+
+GST_END_TEST;
+
 static Suite *
 measure_suite (void)
 {
@@ -270,6 +338,7 @@ measure_suite (void)
   tcase_add_test (tc, test_length_and_area);
   tcase_add_test (tc, test_no_scale);
   tcase_add_test (tc, test_bad_strings);
+  tcase_add_test (tc, test_follows_plane);
   return s;
 }
 
