@@ -15,7 +15,10 @@
  * one row per estimate with its running time), saves a PNG of the current
  * frame with its grid on `snapshot` (stdin) or SIGUSR1, and finishes the
  * MP4 cleanly (EOS) on SIGINT, SIGTERM, `quit` or --duration.
- * Lines `travel M`, `grid MM` and `ppm X` on stdin set the element live.
+ * Lines `travel M`, `grid MM` and `ppm X` on stdin set the element live;
+ * `measure KIND X1 Y1 X2 Y2 ...` (length, polyline, point-to-line, area;
+ * frame pixels) adds a measurement and `measure clear` removes them: each
+ * boregrid-measurement message goes in the sidecar beside the distances.
  *
  * It calls libboregrid directly for the calibration file (found through
  * pkg-config, boregrid.pc) and creates the element from the installed
@@ -179,8 +182,24 @@ on_stdin_line (const gchar * line, const gchar * error, gpointer user_data)
     take_snapshot (rec);
   } else if (g_str_equal (cmd, "quit")) {
     stop (rec, "quit");
-  } else if (bg_control_parse (G_OBJECT_GET_CLASS (rec->bg), cmd, &prop,
-          &value, &err)) {
+  } else if (bg_control_measure (cmd, &what, &err) && !err) {
+    gchar *old = NULL, *now = NULL, *want;
+
+    g_object_get (rec->bg, "measurements", &old, NULL);
+    want = bg_control_measure_append (old, what);
+    g_object_set (rec->bg, "measurements", want, NULL);
+    g_object_get (rec->bg, "measurements", &now, NULL);
+    /* The element refuses a bad one (and warns): the old set stays. */
+    if (g_strcmp0 (now, want) == 0)
+      g_print ("ok measurements=%s\n", now);
+    else
+      g_print ("error: measurement refused (see the warning)\n");
+    g_free (old);
+    g_free (now);
+    g_free (want);
+    g_free (what);
+  } else if (!err && bg_control_parse (G_OBJECT_GET_CLASS (rec->bg), cmd,
+          &prop, &value, &err)) {
     gdouble old;
 
     g_object_get (rec->bg, prop, &old, NULL);
@@ -193,7 +212,7 @@ on_stdin_line (const gchar * line, const gchar * error, gpointer user_data)
   } else {
     what = bg_control_excerpt (cmd, 40);
     g_print ("error: unknown command '%s' (snapshot, quit, travel M, "
-        "grid MM, ppm X)\n", what);
+        "grid MM, ppm X, measure KIND X1 Y1 ..., measure clear)\n", what);
     g_free (what);
   }
   g_free (err);
@@ -294,7 +313,8 @@ on_message (GstBus * bus, GstMessage * msg, gpointer user_data)
   switch (GST_MESSAGE_TYPE (msg)) {
     case GST_MESSAGE_ELEMENT:
       s = gst_message_get_structure (msg);
-      if (s && gst_structure_has_name (s, "boregrid-distance"))
+      if (s && (gst_structure_has_name (s, "boregrid-distance")
+              || gst_structure_has_name (s, "boregrid-measurement")))
         write_row (rec, s);
       break;
     case GST_MESSAGE_EOS:

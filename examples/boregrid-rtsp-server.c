@@ -10,8 +10,10 @@
  * bundled sample clip, looped. Lines on stdin, or on the unix socket given
  * with --socket, set the element on the running server:
  *   travel 0.05   grid 2   ppm 4.2   reference 27   focal 480   status   quit
+ *   measure length 812 604 1003 655   measure clear
  * each answered with "ok ..." or "error: ...". Every boregrid-distance
- * message of the media is printed on stdout as one JSON line.
+ * and boregrid-measurement message of the media is printed on stdout as
+ * one JSON line.
  *
  * Modelled on gst-rtsp-server's examples/test-launch.c.
  * SPDX-License-Identifier: LGPL-2.1-or-later */
@@ -73,6 +75,7 @@ typedef struct
   GstElement *bg;               /* boregrid inside it */
   GstAppSrc *appsrc;            /* the sample's way into it */
   GstStructure *settings;       /* last value set for each property */
+  gchar *measurements;          /* last measurements set, NULL = none */
   guint clients;                /* connected now */
   guint clients_served;         /* connected since start */
   guint messages;
@@ -316,7 +319,8 @@ on_media_element_message (GstRTSPMedia * media, GstMessage * msg,
   const GstStructure *s = gst_message_get_structure (msg);
   gchar *json;
 
-  if (!s || !gst_structure_has_name (s, "boregrid-distance"))
+  if (!s || !(gst_structure_has_name (s, "boregrid-distance")
+          || gst_structure_has_name (s, "boregrid-measurement")))
     return TRUE;
   g_mutex_lock (&app->lock);
   app->messages++;
@@ -438,6 +442,8 @@ on_media_configure (GstRTSPMediaFactory * factory, GstRTSPMedia * media,
   g_mutex_lock (&app->lock);
   /* A new media starts from what was last set on the previous one. */
   gst_structure_foreach (app->settings, apply_setting, bg);
+  if (app->measurements)
+    g_object_set (bg, "measurements", app->measurements, NULL);
   app->media = media;
   app->medias++;
   g_atomic_int_set (&app->frames, 0);
@@ -595,7 +601,29 @@ app_command (App * app, const gchar * line)
   } else if (g_str_equal (cmd, "quit")) {
     g_main_loop_quit (app->loop);
     reply = g_strdup ("ok");
-  } else if (bg_control_parse (app->bg_class, cmd, &prop, &value, &err)) {
+  } else if (bg_control_measure (cmd, &props, &err) && !err) {
+    gchar *want, *now = NULL;
+
+    g_mutex_lock (&app->lock);
+    want = bg_control_measure_append (app->measurements, props);
+    if (app->bg) {
+      g_object_set (app->bg, "measurements", want, NULL);
+      g_object_get (app->bg, "measurements", &now, NULL);
+    }
+    /* The element refuses a bad one (and warns): the old set stays. */
+    if (app->bg && g_strcmp0 (now, want) != 0) {
+      reply = g_strdup ("error: measurement refused (see the warning)");
+    } else {
+      g_free (app->measurements);
+      app->measurements = g_strdup (want);
+      reply = g_strdup_printf ("ok measurements=%s%s", want,
+          app->bg ? "" : " (applied when a client connects)");
+    }
+    g_mutex_unlock (&app->lock);
+    g_free (want);
+    g_free (now);
+    g_free (props);
+  } else if (!err && bg_control_parse (app->bg_class, cmd, &prop, &value, &err)) {
     g_mutex_lock (&app->lock);
     gst_structure_set (app->settings, prop, G_TYPE_DOUBLE, value, NULL);
     if (app->bg)
@@ -609,7 +637,8 @@ app_command (App * app, const gchar * line)
     gchar *what = bg_control_excerpt (cmd, 40);
 
     reply = g_strdup_printf ("error: unknown command '%s' (travel M, grid MM, "
-        "ppm PX_PER_MM, reference MM, focal PX, status, quit)", what);
+        "ppm PX_PER_MM, reference MM, focal PX, measure KIND X1 Y1 ..., "
+        "measure clear, status, quit)", what);
     g_free (what);
   }
   g_free (err);
@@ -1149,6 +1178,7 @@ out:
   gst_clear_caps (&app.sample_caps);
   if (app.settings)
     gst_structure_free (app.settings);
+  g_free (app.measurements);
   if (app.loop)
     g_main_loop_unref (app.loop);
   g_free (port);

@@ -330,3 +330,77 @@ bg_line_reader_watch_fd (gint fd, BgLineFunc func, GDestroyNotify eof,
   return g_unix_fd_add_full (G_PRIORITY_DEFAULT, fd,
       G_IO_IN | G_IO_HUP | G_IO_ERR, on_fd_readable, w, fd_watch_free);
 }
+
+gboolean
+bg_control_measure (const gchar * line, gchar ** spec, gchar ** error)
+{
+  static const gchar *kinds[] = { "length", "polyline", "point-to-line",
+    "area"
+  };
+  gchar **words;
+  GString *out;
+  guint i, n;
+  gboolean known = FALSE;
+
+  *spec = NULL;
+  *error = NULL;
+  words = g_strsplit_set (line, " \t", -1);
+  /* Runs of blanks give empty words: drop them. */
+  for (i = 0, n = 0; words[i]; i++) {
+    if (*words[i])
+      words[n++] = words[i];
+    else
+      g_free (words[i]);
+  }
+  words[n] = NULL;
+  if (n == 0 || !g_str_equal (words[0], "measure")) {
+    g_strfreev (words);
+    return FALSE;
+  }
+  if (n == 2 && g_str_equal (words[1], "clear")) {
+    *spec = g_strdup ("");
+    g_strfreev (words);
+    return TRUE;
+  }
+  for (i = 0; n >= 2 && i < G_N_ELEMENTS (kinds); i++)
+    known |= g_str_equal (words[1], kinds[i]);
+  if (!known) {
+    *error = g_strdup ("measure KIND X1 Y1 X2 Y2 ... (KIND: length, "
+        "polyline, point-to-line, area) or measure clear");
+    g_strfreev (words);
+    return FALSE;
+  }
+  if (n < 4 || (n - 2) % 2 != 0) {
+    *error = g_strdup_printf ("measure %s: give x y pairs of pixels", words[1]);
+    g_strfreev (words);
+    return FALSE;
+  }
+  out = g_string_new (words[1]);
+  for (i = 2; i < n; i++) {
+    gdouble v;
+
+    if (!parse_decimal (words[i], &v)) {
+      gchar *what = bg_control_excerpt (words[i], 20);
+
+      *error = g_strdup_printf ("measure: '%s' is not a number", what);
+      g_free (what);
+      g_string_free (out, TRUE);
+      g_strfreev (words);
+      return FALSE;
+    }
+    g_string_append_printf (out, "%c%s", i == 2 ? ':' : ',', words[i]);
+  }
+  g_strfreev (words);
+  *spec = g_string_free (out, FALSE);
+  return TRUE;
+}
+
+gchar *
+bg_control_measure_append (const gchar * current, const gchar * spec)
+{
+  if (!spec || !*spec)
+    return g_strdup ("");
+  if (!current || !*current)
+    return g_strdup (spec);
+  return g_strdup_printf ("%s;%s", current, spec);
+}

@@ -35,6 +35,20 @@ gchar *bg_control_status (GstElement * element);
  * the class stays referenced for the life of the program. */
 GObjectClass *bg_control_element_class (void);
 
+/* "measure KIND X1 Y1 X2 Y2 ..." (KIND: length, polyline, point-to-line,
+ * area; plain decimal pixels of the frame) gives TRUE with *@spec the
+ * element's "KIND:X1,Y1,..." to add to its measurements property;
+ * "measure clear" gives TRUE with *@spec "" (remove them all). Other
+ * "measure" lines: FALSE and a one-line *@error; lines that are not
+ * "measure": FALSE, *@error NULL. Free with g_free(). The element checks
+ * the count of points and the frame. */
+gboolean bg_control_measure (const gchar * line, gchar ** spec,
+    gchar ** error);
+
+/* @current (the measurements property, may be NULL or "") with @spec
+ * appended, or "" when @spec is "". Free with g_free(). */
+gchar *bg_control_measure_append (const gchar * current, const gchar * spec);
+
 /* The longest control line taken, in bytes, newline excluded. A longer
  * one is refused whole (one error) and the input goes on after its
  * newline; nothing longer is ever held in memory. */

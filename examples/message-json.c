@@ -41,6 +41,20 @@ add_field (GQuark field, const GValue * value, gpointer user_data)
       json_builder_add_string_value (b, str);
     else
       json_builder_add_null_value (b);
+  } else if (t == GST_TYPE_ARRAY) {
+    /* A measurement's points: numbers stay numbers. */
+    guint i, n = gst_value_array_get_size (value);
+
+    json_builder_begin_array (b);
+    for (i = 0; i < n; i++) {
+      const GValue *v = gst_value_array_get_value (value, i);
+
+      if (G_VALUE_HOLDS_DOUBLE (v) && isfinite (g_value_get_double (v)))
+        json_builder_add_double_value (b, g_value_get_double (v));
+      else
+        json_builder_add_null_value (b);
+    }
+    json_builder_end_array (b);
   } else {
     gchar *str = gst_value_serialize (value);
     json_builder_add_string_value (b, str ? str : "");

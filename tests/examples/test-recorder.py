@@ -219,6 +219,43 @@ def test_bad_input():
     assert r.returncode == 1 and "/nonexistent.mp4" in r.stderr, r.stderr
 
 
+def test_measure():
+    """`measure length ...` on stdin: a boregrid-measurement row on stdout
+    and in the sidecar (100 px at a hand-set 4 px/mm: 25 mm, its 1-sigma
+    the points' 0.5 px sqrt 2 alone); bad lines refused; `measure clear`."""
+    out = os.path.join(TMP, "measure.mp4")
+    p = Proc([RECORDER, "--output", out, "--source", "test", "--ppm", "4"])
+    try:
+        time.sleep(1.0)
+        p.send("measure length 10 10 110 10")
+        p.expect(lambda l: l == "ok measurements=length:10,10,110,10", 10,
+                 "measure accepted")
+        row = json.loads(p.expect(
+            lambda l: l.startswith("{") and "boregrid-measurement" in l,
+            10, "measurement row"))
+        assert row["kind"] == "length" and row["valid"] is True, row
+        assert abs(row["value-mm"] - 25.0) < 1e-9, row
+        assert abs(row["uncertainty-mm"] - 0.5 * 2 ** 0.5 / 4) < 1e-9, row
+        assert row["points"] == [10, 10, 110, 10], row
+        for bad in ("measure circle 1 2 3 4", "measure length 1 2 3",
+                    "measure length 1 2 3 nan", "measure"):
+            p.send(bad)
+            p.expect(lambda l: l.startswith("error: "), 10, bad)
+        # Parsed by the line protocol, refused by the element: kept as was.
+        p.send("measure area 1 2 3 4")
+        p.expect(lambda l: l.startswith("error: measurement refused"), 10,
+                 "area of 2 points")
+        p.send("measure clear")
+        p.expect(lambda l: l == "ok measurements=", 10, "cleared")
+        p.send("quit")
+        rc = p.wait(20)
+    finally:
+        p.kill()
+    assert rc == 0, (rc, p.err)
+    rows = sidecar(os.path.join(TMP, "measure.distances.jsonl"))
+    assert any(r["message"] == "boregrid-measurement" for r in rows), rows
+
+
 if __name__ == "__main__":
     main([test_whole_sample, test_sigint_finalises, test_quit_and_duration,
-          test_calibration, test_bad_input])
+          test_calibration, test_bad_input, test_measure])
