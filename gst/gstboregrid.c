@@ -139,6 +139,18 @@
  * loses keeps them where they were; without tracking they stay fixed in
  * the image.
  *
+ * With the mouse, from any sink that sends navigation events
+ * (`... ! boregrid ! videoconvert ! autovideosink`): a left click places
+ * a point of the measurement being drawn; the keys `l`, `p`, `t` and `a`
+ * choose its kind (length, polyline, point-to-line, area; length until
+ * one is chosen); a length is done at its 2nd click, a point-to-line at
+ * its 3rd; `Return` or a middle click finishes a polyline or area;
+ * `Escape` drops the one being drawn; a right click or `c` clears them
+ * all. Each one done is appended to #GstBoregrid:measurements. Click
+ * coordinates are the frame's pixels (sinks and videoscale map a scaled
+ * window's back), clamped to the frame; the points of one being drawn are
+ * not shown until it is done.
+ *
  * When the shown value of any changes (and at once when the measurements
  * are set), one `boregrid-measurement` element message per measurement,
  * at most every #GstBoregrid:message-interval ms of stream time:
@@ -940,6 +952,16 @@ gst_boregrid_sink_event (GstBaseTransform * trans, GstEvent * event)
   return GST_BASE_TRANSFORM_CLASS (parent_class)->sink_event (trans, event);
 }
 
+/* Clicks and keys from a sink place measurements (measurements.c); the
+ * event goes on upstream all the same. */
+static gboolean
+gst_boregrid_src_event (GstBaseTransform * trans, GstEvent * event)
+{
+  if (GST_EVENT_TYPE (event) == GST_EVENT_NAVIGATION)
+    gst_boregrid_measure_navigation (GST_BOREGRID (trans), event);
+  return GST_BASE_TRANSFORM_CLASS (parent_class)->src_event (trans, event);
+}
+
 static GstStateChangeReturn
 gst_boregrid_change_state (GstElement * element, GstStateChange transition)
 {
@@ -1508,6 +1530,7 @@ gst_boregrid_class_init (GstBoregridClass * klass)
   trans_class->start = GST_DEBUG_FUNCPTR (gst_boregrid_start);
   trans_class->stop = GST_DEBUG_FUNCPTR (gst_boregrid_stop);
   trans_class->sink_event = GST_DEBUG_FUNCPTR (gst_boregrid_sink_event);
+  trans_class->src_event = GST_DEBUG_FUNCPTR (gst_boregrid_src_event);
   trans_class->before_transform =
       GST_DEBUG_FUNCPTR (gst_boregrid_before_transform);
   filter_class->set_info = GST_DEBUG_FUNCPTR (gst_boregrid_set_info);

@@ -99,6 +99,9 @@ G_DECLARE_FINAL_TYPE (GstBoregrid, gst_boregrid, GST, BOREGRID, GstVideoFilter)
        BgLiveTrack track;       /* of this frame, when track_valid */
        gboolean track_valid;
        gdouble track_small_scale;       /* frame px per tracked-plane px */
+       /* Drawn with the mouse (navigation events), under the lock. */
+       BgMeasureKind nav_kind;
+       BgMeasurement *nav;      /* the one being placed, NULL = none */
      };
 
 GST_ELEMENT_REGISTER_DECLARE (boregrid);

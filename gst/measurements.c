@@ -8,6 +8,8 @@
  * SPDX-License-Identifier: LGPL-2.1-or-later */
 #include "measurements.h"
 
+#include <gst/video/navigation.h>
+
 #include <math.h>
 #include <string.h>
 
@@ -104,6 +106,7 @@ gst_boregrid_measurements_free (GstBoregrid * self)
   g_clear_pointer (&self->follow_base, g_free);
   g_clear_pointer (&self->follow_cur, g_free);
   g_clear_pointer (&self->drawn_points, g_free);
+  g_clear_pointer (&self->nav, g_free);
   g_clear_pointer (&self->measures_texts, g_strfreev);
   self->n_measures = 0;
 }
@@ -310,4 +313,114 @@ gst_boregrid_measure_frame (GstBoregrid * self, const BgOverlayGrid * grid,
   g_free (res);
   g_free (st);
   g_free (ms);
+}
+
+/* Adds the measurement being placed to the property's, and forgets it. */
+static void
+nav_finish (GstBoregrid * self, BgMeasurement * m)
+{
+  GString *spec = g_string_new (NULL);
+  gchar buf[G_ASCII_DTOSTR_BUF_SIZE];
+  gchar *cur;
+  int i;
+
+  GST_OBJECT_LOCK (self);
+  cur = g_strdup (self->measurements_spec);
+  GST_OBJECT_UNLOCK (self);
+  if (cur && *cur)
+    g_string_append_printf (spec, "%s;", cur);
+  g_string_append_printf (spec, "%s:", bg_measure_kind_nick (m->kind));
+  for (i = 0; i < 2 * m->n_points; i++)
+    g_string_append_printf (spec, "%s%s", i ? "," : "",
+        g_ascii_formatd (buf, sizeof (buf), "%.2f", m->points[i]));
+  gst_boregrid_set_measurements (self, spec->str);
+  g_string_free (spec, TRUE);
+  g_free (cur);
+}
+
+gboolean
+gst_boregrid_measure_navigation (GstBoregrid * self, GstEvent * event)
+{
+  BgMeasurement *done = NULL;
+  gboolean clear = FALSE;
+  const gchar *key = NULL;
+  gint button = 0;
+  gdouble x = 0, y = 0;
+  int need;
+
+  switch (gst_navigation_event_get_type (event)) {
+    case GST_NAVIGATION_EVENT_MOUSE_BUTTON_PRESS:
+      if (!gst_navigation_event_parse_mouse_button_event (event, &button, &x,
+              &y))
+        return FALSE;
+      break;
+    case GST_NAVIGATION_EVENT_KEY_PRESS:
+      if (!gst_navigation_event_parse_key_event (event, &key) || !key)
+        return FALSE;
+      break;
+    default:
+      return FALSE;
+  }
+
+  GST_OBJECT_LOCK (self);
+  if (key) {
+    if (!g_ascii_strcasecmp (key, "c")) {
+      clear = TRUE;
+    } else if (!g_ascii_strcasecmp (key, "Escape")) {
+      g_clear_pointer (&self->nav, g_free);
+    } else if (!g_ascii_strcasecmp (key, "Return")) {
+      button = 2;
+    } else if (strlen (key) == 1 && strchr ("lpta", g_ascii_tolower (*key))) {
+      static const BgMeasureKind by_key[] = { BG_MEASURE_LENGTH,
+        BG_MEASURE_POLYLINE, BG_MEASURE_POINT_TO_LINE, BG_MEASURE_AREA
+      };
+      self->nav_kind = by_key[strchr ("lpta", g_ascii_tolower (*key)) - "lpta"];
+      g_clear_pointer (&self->nav, g_free);
+    } else {
+      GST_OBJECT_UNLOCK (self);
+      return FALSE;
+    }
+  }
+  if (button == 3) {
+    clear = TRUE;
+  } else if (button == 1 && self->width > 0 && self->height > 0
+      && isfinite (x) && isfinite (y)) {
+    if (!self->nav) {
+      self->nav = g_new0 (BgMeasurement, 1);
+      self->nav->kind = self->nav_kind;
+    }
+    if (self->nav->n_points < BG_MEASURE_MAX_POINTS) {
+      self->nav->points[2 * self->nav->n_points] = CLAMP (x, 0, self->width);
+      self->nav->points[2 * self->nav->n_points + 1] =
+          CLAMP (y, 0, self->height);
+      self->nav->n_points++;
+    }
+    need = self->nav->kind == BG_MEASURE_LENGTH ? 2 :
+        self->nav->kind == BG_MEASURE_POINT_TO_LINE ? 3 : BG_MEASURE_MAX_POINTS;
+    if (self->nav->n_points >= need) {
+      done = self->nav;
+      self->nav = NULL;
+    }
+  } else if (button == 2 && self->nav) {
+    /* Finished by hand: only as many points as the kind takes. */
+    need = self->nav->kind == BG_MEASURE_AREA ? 3 : 2;
+    if (self->nav->n_points >= need
+        && (self->nav->kind == BG_MEASURE_POLYLINE
+            || self->nav->kind == BG_MEASURE_AREA))
+      done = self->nav;
+    else
+      g_free (self->nav);
+    self->nav = NULL;
+  }
+  if (clear)
+    g_clear_pointer (&self->nav, g_free);
+  GST_OBJECT_UNLOCK (self);
+
+  if (clear)
+    gst_boregrid_clear_measurements (self);
+  if (done) {
+    nav_finish (self, done);
+    g_free (done);
+  }
+  return TRUE;
 }

@@ -26,6 +26,17 @@ void gst_boregrid_measurements_free (GstBoregrid * self);
 void gst_boregrid_measure_frame (GstBoregrid * self,
     const BgOverlayGrid * grid, const BgFrameTimes * times,
     gboolean post, guint interval_ms);
+/* A navigation event from downstream (src pad): left click places a point
+ * of the measurement being drawn (kind chosen with the keys l, p, t, a:
+ * length, polyline, point-to-line, area; length by default); a length is
+ * done at its 2nd point, point-to-line at its 3rd; Return or a middle
+ * click finishes a polyline or area; Escape drops the one being drawn;
+ * right click or c clears every measurement. Coordinates are the frame's
+ * pixels (sinks and videoscale map theirs back), clamped to it. TRUE when
+ * the event was one of these (it is passed on all the same). */
+gboolean gst_boregrid_measure_navigation (GstBoregrid * self,
+    GstEvent * event);
+
 /* The overlay forgot what it drew (new caps): draw again. */
 void gst_boregrid_measurements_reset_drawn (GstBoregrid * self);
 

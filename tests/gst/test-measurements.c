@@ -328,6 +328,81 @@ GST_START_TEST (test_follows_plane)
 
 GST_END_TEST;
 
+static void
+click (GstHarness * h, gint button, gdouble x, gdouble y)
+{
+  /* The structure a sink sends (gst_navigation_send_mouse_event). */
+  gst_harness_push_upstream_event (h, gst_event_new_navigation
+      (gst_structure_new ("application/x-gst-navigation", "event",
+              G_TYPE_STRING, "mouse-button-press", "button", G_TYPE_INT,
+              button, "pointer_x", G_TYPE_DOUBLE, x, "pointer_y",
+              G_TYPE_DOUBLE, y, NULL)));
+}
+
+static void
+key (GstHarness * h, const gchar * k)
+{
+  gst_harness_push_upstream_event (h, gst_event_new_navigation
+      (gst_structure_new ("application/x-gst-navigation", "event",
+              G_TYPE_STRING, "key-press", "key", G_TYPE_STRING, k, NULL)));
+}
+
+static void
+assert_spec (GstHarness * h, const gchar * want)
+{
+  gchar *spec;
+
+  g_object_get (h->element, "measurements", &spec, NULL);
+  fail_unless_equals_string (spec, want);
+  g_free (spec);
+}
+
+/* Clicks and keys from a sink place measurements. */
+GST_START_TEST (test_navigation)
+{
+  GstBus *bus;
+  GstHarness *h = measure_harness (&bus);
+  GList *l;
+
+  gst_buffer_unref (gst_harness_push_and_pull (h, frame (0)));
+  /* A length: done at its second click. */
+  click (h, 1, 10, 10);
+  assert_spec (h, "");
+  click (h, 1, 110, 10);
+  assert_spec (h, "length:10.00,10.00,110.00,10.00");
+  gst_buffer_unref (gst_harness_push_and_pull (h, frame (1)));
+  l = pop_measurements (bus, NULL);
+  fail_unless_equals_int (g_list_length (l), 1);
+  fail_unless (fabs (get_double (l->data, "value-mm") - 25.0) < 1e-9);
+  free_list (l);
+  /* An area, finished with Return; a click past the frame is clamped. */
+  key (h, "a");
+  click (h, 1, 100, 100);
+  click (h, 1, 200, 100);
+  click (h, 1, 900, 200);
+  key (h, "Return");
+  assert_spec (h, "length:10.00,10.00,110.00,10.00;"
+      "area:100.00,100.00,200.00,100.00,320.00,200.00");
+  /* A polyline of one point finished: dropped. Escape drops one too. */
+  key (h, "p");
+  click (h, 1, 5, 5);
+  key (h, "Return");
+  key (h, "t");
+  click (h, 1, 5, 5);
+  key (h, "Escape");
+  click (h, 1, 6, 6);
+  click (h, 1, 7, 7);
+  assert_spec (h, "length:10.00,10.00,110.00,10.00;"
+      "area:100.00,100.00,200.00,100.00,320.00,200.00");
+  /* Right click clears them all. */
+  click (h, 3, 0, 0);
+  assert_spec (h, "");
+  gst_harness_teardown (h);
+  gst_object_unref (bus);
+}
+
+GST_END_TEST;
+
 static Suite *
 measure_suite (void)
 {
@@ -339,6 +414,7 @@ measure_suite (void)
   tcase_add_test (tc, test_no_scale);
   tcase_add_test (tc, test_bad_strings);
   tcase_add_test (tc, test_follows_plane);
+  tcase_add_test (tc, test_navigation);
   return s;
 }
 
