@@ -262,65 +262,95 @@ GST_START_TEST (test_bad_strings)
 
 GST_END_TEST;
 
-/* The points follow the plane: the camera slides sideways 0.5 mm a frame
- * at 0.15 m (f 560 px: 3.733 px/mm), so the scene, and the measurement's
- * points, move the other way by 1.867 px a frame. Tolerance: the tracker
- * aligns to about 1/20 px of its 200 px plane (0.16 px here), plus half a
- * pixel of the tracked plane's centre convention (1.6 px): 2 px. */
+/* The points follow the plane: the camera slides, rolls and approaches
+ * (per frame: shift x, shift y in mm, roll in degrees, distance change in
+ * m), and the points placed at frame 0 on two plane points must stay on
+ * them (bg_synth_project: the truth). Tolerance: the tracker aligns to
+ * about 1/20 px of its 200 px plane (0.16 px here), plus half a pixel of
+ * the tracked plane's centre convention (1.6 px): 2 px. */
 #define FOLLOW_TOL 2.0
+
+static const struct
+{
+  const gchar *name;
+  double dx_mm, dy_mm, roll_deg, dd_m;
+} motions[] = {
+  {"slide", 0.5, 0, 0, 0},
+  {"roll", 0, 0, 0.3, 0},
+  {"approach", 0.1, -0.3, 0.2, -0.00075},
+};
+
+static void
+scene_at (BgSynthScene * sc, gint k, gint i)
+{
+  bg_synth_scene_init (sc);
+  sc->width = 640;
+  sc->height = 480;
+  sc->focal_px = 560.0;
+  sc->distance_m = 0.15 + motions[k].dd_m * i;
+  sc->shift_x_mm = motions[k].dx_mm * i;
+  sc->shift_y_mm = motions[k].dy_mm * i;
+  sc->roll_deg = motions[k].roll_deg * i;
+  sc->noise_sigma = 1.0;
+  sc->noise_seed = 100 + i;
+}
 
 GST_START_TEST (test_follows_plane)
 {
   GstHarness *h = gst_harness_new ("boregrid");
   GstBus *bus = gst_bus_new ();
-  const double ppm = 560.0 / 150.0;
-  double x0 = -1, len0 = -1;
+  /* Two plane points, 15 mm apart, off the centre. */
+  const double pa[2] = { -20, -12 }, pb[2] = { -8, -3 };
+  double got[4] = { -1, -1, -1, -1 }, want[4], w0[2], err = 0;
+  BgSynthScene sc;
+  gchar *spec;
   gint i, n = 0;
 
+  scene_at (&sc, __i__, 0);
+  fail_unless (bg_synth_project (&sc, pa[0], pa[1], &want[0], &want[1]));
+  fail_unless (bg_synth_project (&sc, pb[0], pb[1], &want[2], &want[3]));
+  w0[0] = want[0];
+  w0[1] = want[1];
+  spec = g_strdup_printf ("length:%.3f,%.3f,%.3f,%.3f", want[0], want[1],
+      want[2], want[3]);
   gst_element_set_bus (h->element, bus);
   g_object_set (h->element, "focal-px", 560.0, "show-reference", FALSE,
-      "message-interval", 0, "measurements", "length:300,200,340,230", NULL);
+      "message-interval", 0, "measurements", spec, NULL);
+  g_free (spec);
   gst_harness_set_src_caps_str (h, "video/x-raw,format=GRAY8,width=640,"
       "height=480,framerate=30/1");
   for (i = 0; i < 20; i++) {
-    BgSynthScene sc;
     GstBuffer *buf;
     GList *l, *it;
 
-    bg_synth_scene_init (&sc);
-    sc.width = 640;
-    sc.height = 480;
-    sc.focal_px = 560.0;
-    sc.distance_m = 0.15;
-    sc.shift_x_mm = 0.5 * i;
-    sc.noise_sigma = 1.0;
-    sc.noise_seed = 100 + i;
+    scene_at (&sc, __i__, i);
     buf = gst_buffer_new_wrapped (bg_synth_render (&sc), 640 * 480);
     GST_BUFFER_PTS (buf) = gst_util_uint64_scale (i, GST_SECOND, 30);
     gst_buffer_unref (gst_harness_push_and_pull (h, buf));
     l = pop_measurements (bus, NULL);
     for (it = l; it; it = it->next) {
       const GValue *p = gst_structure_get_value (it->data, "points");
-      double xa = g_value_get_double (gst_value_array_get_value (p, 0));
-      double ya = g_value_get_double (gst_value_array_get_value (p, 1));
-      double xb = g_value_get_double (gst_value_array_get_value (p, 2));
-      double yb = g_value_get_double (gst_value_array_get_value (p, 3));
+      gint j;
 
-      x0 = xa;
-      len0 = hypot (xb - xa, yb - ya);
-      fail_unless (fabs (ya - 200) < FOLLOW_TOL, "frame %d: y %g", i, ya);
+      for (j = 0; j < 4; j++)
+        got[j] = g_value_get_double (gst_value_array_get_value (p, j));
       n++;
     }
     free_list (l);
   }
-  /* The last message: frame 19, 9.5 mm of slide. */
-  g_print ("follow: x %.3f px (truth %.3f), length %.3f px (50), %d "
-      "messages\n", x0, 300 - 9.5 * ppm, len0, n);
+  /* The last message is the last frame's (every frame moves them). */
+  fail_unless (bg_synth_project (&sc, pa[0], pa[1], &want[0], &want[1]));
+  fail_unless (bg_synth_project (&sc, pb[0], pb[1], &want[2], &want[3]));
+  for (i = 0; i < 2; i++)
+    err = MAX (err, hypot (got[2 * i] - want[2 * i],
+            got[2 * i + 1] - want[2 * i + 1]));
+  g_print ("follow %s: points off by %.3f px at frame 19 (moved %.1f px), "
+      "%d messages\n", motions[__i__].name, err, hypot (want[0] - w0[0],
+          want[1] - w0[1]), n);
   fail_unless (n >= 2, "%d messages", n);
-  fail_unless (fabs (x0 - (300 - 9.5 * ppm)) < FOLLOW_TOL,
-      "x %g, expected %g", x0, 300 - 9.5 * ppm);
-  /* Same distance: the same size in the image. */
-  fail_unless (fabs (len0 - 50) < FOLLOW_TOL, "length %g px", len0);
+  fail_unless (err < FOLLOW_TOL, "%s: (%g, %g) (%g, %g), truth (%g, %g) "
+      "(%g, %g)", motions[__i__].name, got[0], got[1], got[2], got[3], want[0],
+      want[1], want[2], want[3]);
   gst_harness_teardown (h);
   gst_bus_set_flushing (bus, TRUE);
   gst_object_unref (bus);
@@ -413,7 +443,7 @@ measure_suite (void)
   tcase_add_test (tc, test_length_and_area);
   tcase_add_test (tc, test_no_scale);
   tcase_add_test (tc, test_bad_strings);
-  tcase_add_test (tc, test_follows_plane);
+  tcase_add_loop_test (tc, test_follows_plane, 0, G_N_ELEMENTS (motions));
   tcase_add_test (tc, test_navigation);
   return s;
 }
