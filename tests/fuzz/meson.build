@@ -8,6 +8,7 @@ fuzz_iterations = {
   'fuzz-image' : '20000',
   'fuzz-calibration' : '5000',
   'fuzz-numbers' : '50000',
+  'fuzz-measure' : '50000',
 }
 libfuzzer = get_option('fuzzing').require(cc.get_id() == 'clang',
   error_message : 'libFuzzer needs clang').allowed()
