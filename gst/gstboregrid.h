@@ -76,6 +76,32 @@ G_DECLARE_FINAL_TYPE (GstBoregrid, gst_boregrid, GST, BOREGRID, GstVideoFilter)
        GstClockTime last_message;       /* stream time of the last continuous one */
        BgFrameTimes last_frame; /* of the last frame tracked */
        BgOverlayGrid drawn;     /* the grid last handed to the overlay */
+
+       /* Measurements (measurements.c): set under the lock ... */
+       gchar *measurements_spec;
+       BgMeasurement *measures;
+       gint n_measures;
+       guint measures_gen;      /* bumped on every change */
+       /* ... drawn and posted on the streaming thread. */
+       guint measures_drawn_gen;
+       gchar **measures_texts;  /* the labels drawn and posted last */
+       gboolean measures_dirty; /* shown changed since the last post */
+       guint measures_posted_gen;
+       GstClockTime measure_last_message;
+       /* Following the plane: the points at the reference frame (base),
+        * as shown now (cur), and the reference's similarity (live.h). */
+       BgMeasurement *follow_base;
+       BgMeasurement *follow_cur;
+       BgMeasurement *drawn_points;     /* as last drawn */
+       guint follow_gen;
+       guint follow_epoch;      /* 0: no reference yet */
+       gdouble follow_ref[4];   /* scale, rotation_deg, tx, ty (frame px) */
+       BgLiveTrack track;       /* of this frame, when track_valid */
+       gboolean track_valid;
+       gdouble track_small_scale;       /* frame px per tracked-plane px */
+       /* Drawn with the mouse (navigation events), under the lock. */
+       BgMeasureKind nav_kind;
+       BgMeasurement *nav;      /* the one being placed, NULL = none */
      };
 
 GST_ELEMENT_REGISTER_DECLARE (boregrid);
