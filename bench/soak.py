@@ -8,8 +8,8 @@
 #   /usr/bin/python3 bench/soak.py --build build [--frames 1000000]
 #
 # Frames: videotestsrc's moving ball over a textured background, 160x120
-# GRAY8 (the luma the element measures; small so a million frames take
-# minutes), at an unthrottled rate. travel-m is set from a pad probe on the
+# GRAY8 by default (--size; the luma the element measures; small so a
+# million frames take minutes), at an unthrottled rate. travel-m is set from a pad probe on the
 # element's sink pad (the streaming thread, so it applies to that frame).
 # SPDX-License-Identifier: LGPL-2.1-or-later
 
@@ -37,6 +37,8 @@ def main():
                     help="frames per station (travel changes this often)")
     ap.add_argument("--samples", type=int, default=20,
                     help="RSS samples over the run")
+    ap.add_argument("--size", default="160x120",
+                    help="frame size WxH (small, so that 10^6 frames take minutes)")
     ap.add_argument("--md", help="append the result as Markdown to this file")
     args = ap.parse_args()
 
@@ -48,8 +50,9 @@ def main():
 
     pipe = Gst.parse_launch(
         "videotestsrc num-buffers=%d pattern=ball background-color=0xff406080 "
-        "! video/x-raw,format=GRAY8,width=160,height=120,framerate=1000/1 "
-        "! boregrid name=bg grid-mm=5 ! fakesink sync=false" % args.frames)
+        "! video/x-raw,format=GRAY8,width=%d,height=%d,framerate=1000/1 "
+        "! boregrid name=bg grid-mm=5 ! fakesink sync=false" % ((args.frames,) +
+            tuple(int(v) for v in args.size.split("x"))))
     bg = pipe.get_by_name("bg")
     state = {"frame": 0, "rss": [], "warnings": 0, "errors": 0,
              "messages": 0, "first": []}

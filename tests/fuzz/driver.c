@@ -71,7 +71,9 @@ mutate (GByteArray * buf, const GPtrArray * corpus)
           buf->data[below (len)] = interesting[below (sizeof interesting)];
         break;
       case 2:                  /* delete a run */
-        n = MIN (len - MIN (pos, len), 1 + below (16));
+        /* MIN() evaluates its arguments twice: draw once */
+        n = 1 + below (16);
+        n = MIN (len - MIN (pos, len), n);
         if (pos < len)
           g_byte_array_remove_range (buf, pos, n);
         break;
@@ -80,7 +82,8 @@ mutate (GByteArray * buf, const GPtrArray * corpus)
           gsize from = below (len);
           guint8 *copy;
 
-          n = MIN (len - from, 1 + below (64));
+          n = 1 + below (64);
+          n = MIN (len - from, n);
           copy = g_memdup2 (buf->data + from, n);
           insert (buf, pos, copy, n);
           g_free (copy);

@@ -24,7 +24,7 @@ foreach t, iterations : fuzz_iterations
       dependencies : [boregrid_dep, glib_dep, math_dep])
     test(t, exe, args : ['--iterations', iterations, corpus],
       # OpenCV refuses stills over this many pixels before allocating them
-      env : ['CV_IO_MAX_IMAGE_PIXELS=16777216'],
+      env : ['CV_IO_MAX_IMAGE_PIXELS=16777216', 'G_DEBUG=fatal-criticals'],
       suite : 'fuzz', timeout : 600)
   endif
 endforeach
