@@ -8,6 +8,8 @@ benchmark and demo. See data/README.md.
               [--texture NAME] [--seed N] [--format jpg|png]
   generate.py table2 --out DIR      the paper's Table 2 distances
   generate.py hard --out DIR        issue 5's hard cases
+  generate.py lens --out DIR        through barrel lenses (bgsynth/lens.py),
+                                    with chessboard views of each lens
   generate.py video --out FILE.mp4  a clip of the scope advancing in steps
   generate.py sample --out DIR      regenerate the bundled data/sample
 """
@@ -76,6 +78,26 @@ def cmd_hard(a):
     _stamp(a)
 
 
+def cmd_lens(a):
+    from bgsynth import lens as L
+    for name, ln, kw in L.lens_specs():
+        if a.only and a.only not in name:
+            continue
+        scene = K.make_scene(seed=a.seed, **kw)
+        lens = L.LENSES[ln][0](scene.cam.width, scene.cam.height)
+        scene.cam = type(scene.cam)(lens.width, lens.height, lens.fx)
+        d = os.path.join(a.out, name)
+        meta = L.write_sequence(scene, lens, d, a.format, name)
+        print(f"{d}: {len(meta['stations'])} stations through {ln}")
+    for ln in L.LENSES:
+        if a.only and a.only not in ln:
+            continue
+        lens = L.LENSES[ln][0](1600, 1200)
+        L.write_chessboards(lens, os.path.join(a.out, f"boards-{ln}"), seed=a.seed)
+        print(f"{os.path.join(a.out, 'boards-' + ln)}: chessboard views")
+    _stamp(a)
+
+
 def cmd_video(a):
     from bgsynth import video
     meta = video.write_video(_scene(a), a.out, fps=a.fps, dwell_s=a.dwell_s,
@@ -114,6 +136,14 @@ def main(argv=None):
         p.add_argument("--seed", type=int, default=1)
         p.add_argument("--stamp", help="touch this file when done (for meson)")
         p.set_defaults(fn=fn)
+
+    p = sub.add_parser("lens", help="sequences and chessboards through lenses")
+    p.add_argument("--out", required=True)
+    p.add_argument("--format", choices=("jpg", "png"), default="jpg")
+    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--only", help="only the cases whose name contains this")
+    p.add_argument("--stamp", help="touch this file when done")
+    p.set_defaults(fn=cmd_lens)
 
     p = sub.add_parser("video", help="a clip: the scope dwelling at each station")
     p.add_argument("--out", required=True, help="FILE.mp4, .mkv or .avi (MJPEG)")

@@ -29,6 +29,7 @@ bg_vision_sources = files(
   'vision/detect.cpp',
   'vision/features.cpp',
   'vision/align.cpp',
+  'vision/lens.cpp',
 )
 
 bg_inc = include_directories('.')

@@ -11,6 +11,7 @@
 #include <glib.h>
 
 #include "boregrid/boregrid.h"
+#include "vision/lens-private.h"
 
 /* Frames per station kept for feature matching: several pairs give a median
  * scale robust to one bad match, and bound the memory. */
@@ -66,6 +67,11 @@ struct BgSession
   int height;
   double calibrated_focal_px;
   gint cancelled;               /* atomic: bg_session_cancel() */
+  /* the lens: frames remapped to its pinhole image as they enter */
+  BgUndistorter *undist;
+  guint8 *undist_buf;
+  BgCamera camera;              /* config.camera at the frames' size */
+  BgPlane undist_plane;
 };
 
 void
@@ -76,6 +82,7 @@ bg_session_config_init (BgSessionConfig * config)
   config->method = BG_METHOD_AUTO;
   config->size_sigma_px = 0.5;
   config->target_accuracy = 0.01;
+  config->self_calibrate = 1;
   bg_detect_params_init (&config->detect);
   bg_feature_params_init (&config->features);
 }
@@ -88,7 +95,7 @@ config_valid (const BgSessionConfig * c)
       isfinite (c->reference_mm) && c->reference_mm >= 0 &&
       isfinite (c->size_sigma_px) && c->size_sigma_px > 0 &&
       isfinite (c->target_accuracy) && c->target_accuracy > 0 &&
-      c->target_accuracy < 1;
+      c->target_accuracy < 1 && bg_camera_usable (&c->camera);
 }
 
 static void
@@ -131,6 +138,8 @@ bg_session_free (BgSession * session)
   if (session == NULL)
     return;
   g_ptr_array_unref (session->stations);
+  bg_undistorter_free (session->undist);
+  g_free (session->undist_buf);
   g_free (session);
 }
 
@@ -203,6 +212,47 @@ station_keep_frame (Station * st, const BgPlane * plane,
   st->n_kept = MIN (st->n_kept + 1, STATION_FRAMES);
 }
 
+/* --- the lens --- */
+
+/* No-image pixels (past the fold, off the frame): black for the contour
+ * detector, as a scope's corners are; then, in the kept copy, saturated,
+ * which the feature and alignment estimators mask as glare (dilated past
+ * their kernels' reach), so the fixed rim of the image circle never votes
+ * for scale 1. */
+#define LENS_FILL_DETECT 0
+#define LENS_FILL_KEPT 255
+
+static BgStatus
+lens_remap (BgSession * s, const BgPlane ** plane)
+{
+  const BgPlane *in = *plane;
+
+  if (s->undist && (bg_undistorter_width (s->undist) != in->width
+          || bg_undistorter_height (s->undist) != in->height)) {
+    bg_undistorter_free (s->undist);
+    s->undist = NULL;
+    g_clear_pointer (&s->undist_buf, g_free);
+  }
+  if (s->undist == NULL) {
+    if (!bg_camera_fit_to (&s->config.camera, in->width, in->height,
+            &s->camera))
+      return BG_E_MISMATCH;
+    s->undist = bg_undistorter_new (&s->camera, in->width, in->height);
+    if (s->undist == NULL)
+      return BG_E_INVALID;
+    s->undist_buf = g_malloc ((gsize) in->width * in->height);
+    /* the rim is masked as glare, so that must be on */
+    s->config.features.mask_glare = 1;
+  }
+  if (!bg_undistorter_apply (s->undist, in, s->undist_buf, LENS_FILL_DETECT))
+    return BG_E_INVALID;
+  s->undist_plane.data = s->undist_buf;
+  s->undist_plane.width = s->undist_plane.stride = in->width;
+  s->undist_plane.height = in->height;
+  *plane = &s->undist_plane;
+  return BG_OK;
+}
+
 BgStatus
 bg_session_add_frame (BgSession * session, const BgPlane * plane,
     double position_m, BgReference * ref)
@@ -230,6 +280,11 @@ bg_session_add_frame (BgSession * session, const BgPlane * plane,
   }
   session->width = plane->width;
   session->height = plane->height;
+  if (session->config.camera.model != BG_LENS_NONE) {
+    status = lens_remap (session, &plane);
+    if (status != BG_OK)
+      return status;
+  }
 
   status = bg_detect_reference (plane, &session->config.detect, &found);
   if (status == BG_OK) {
@@ -239,6 +294,10 @@ bg_session_add_frame (BgSession * session, const BgPlane * plane,
   }
   st->frames++;
   station_keep_frame (st, plane, status == BG_OK ? &found : NULL);
+  if (session->undist)
+    bg_undistorter_fill_invalid (session->undist,
+        st->kept[(st->next_kept + STATION_FRAMES - 1) % STATION_FRAMES].data,
+        LENS_FILL_KEPT);
   return status;
 }
 
@@ -600,6 +659,51 @@ fill_scale (BgSession * s, const BgFit * fit, BgEstimate * e)
     e->object_mm = v;
 }
 
+/* bg_fit_stations(), with the lens' own uncertainty in each station's
+ * scale when a lens is used: the scale of station i against station 0
+ * re-measured with the lens perturbed by its sigmas (common to the pair,
+ * split between its two frames as split_ratio_sigmas() does). What it adds
+ * to the distance's sigma goes to e->lens_sigma_rel. */
+static BgStatus
+fit_stations (BgSession * s, BgStation * fit_in, int n, BgFit * fit,
+    BgEstimate * e)
+{
+  BgStation *with;
+  BgFit plain;
+  BgStatus status;
+  double v1 = 0, frac;
+  int i;
+
+  if (s->undist == NULL)
+    return bg_fit_stations (fit_in, n, fit);
+  status = bg_fit_stations (fit_in, n, &plain);
+  if (status != BG_OK)
+    return status;
+  frac = bg_undistorter_valid_fraction (s->undist);
+  with = g_memdup2 (fit_in, sizeof (BgStation) * n);
+  for (i = 1; i < n; i++) {
+    double ratio = fit_in[i].size / fit_in[0].size;
+    double rel = bg_camera_scale_sigma (&s->camera, s->width, s->height,
+        ratio, frac) / ratio;
+    double v = 0.5 * rel * rel;
+
+    if (i == 1)
+      v1 = v;
+    with[i].size_sigma = hypot (fit_in[i].size_sigma,
+        sqrt (v) * fit_in[i].size);
+  }
+  with[0].size_sigma = hypot (fit_in[0].size_sigma, sqrt (v1) * fit_in[0].size);
+  status = bg_fit_stations (with, n, fit);
+  g_free (with);
+  if (status == BG_OK) {
+    e->lens_used = 1;
+    e->lens_sigma_rel = sqrt (MAX (0, fit->sigma_first_m * fit->sigma_first_m
+            - plain.sigma_first_m * plain.sigma_first_m)) /
+        fit->distance_first_m;
+  }
+  return status;
+}
+
 BgStatus
 bg_session_estimate (BgSession * session, BgEstimate * e)
 {
@@ -637,7 +741,7 @@ bg_session_estimate (BgSession * session, BgEstimate * e)
     if (status == BG_OK) {
       e->method = all_features ? BG_METHOD_FEATURES : BG_METHOD_CONTOUR;
       e->aligned = aligned;
-      status = bg_fit_stations (fit_in, n, &fit);
+      status = fit_stations (session, fit_in, n, &fit, e);
     }
     if (status == BG_OK)
       goto fitted;
@@ -647,14 +751,14 @@ bg_session_estimate (BgSession * session, BgEstimate * e)
     status = fill_feature_stations (session, fit_in, &inliers);
     if (status == BG_OK) {
       e->method = BG_METHOD_FEATURES;
-      status = bg_fit_stations (fit_in, n, &fit);
+      status = fit_stations (session, fit_in, n, &fit, e);
     }
   }
   if (method == BG_METHOD_CONTOUR || method == BG_METHOD_AUTO) {
     e->method = BG_METHOD_CONTOUR;
     status = fill_contour_stations (session, fit_in);
     if (status == BG_OK)
-      status = bg_fit_stations (fit_in, n, &fit);
+      status = fit_stations (session, fit_in, n, &fit, e);
   }
 fitted:
   g_free (fit_in);

@@ -35,7 +35,8 @@ typedef struct
 
 static double opt_focal = 0, opt_reference = 0, opt_grid = 5;
 static char *opt_method = NULL, *opt_overlay = NULL, *opt_calibration = NULL;
-static gboolean opt_no_calibration = FALSE;
+static gboolean opt_no_calibration = FALSE, opt_no_selfcal = FALSE;
+static char *opt_lens = NULL;
 
 static GOptionEntry entries[] = {
   {"focal-px", 'f', 0, G_OPTION_ARG_DOUBLE, &opt_focal,
@@ -56,6 +57,13 @@ static GOptionEntry entries[] = {
       "FILE"},
   {"no-calibration", 0, 0, G_OPTION_ARG_NONE, &opt_no_calibration,
       "Neither load nor save a calibration file", NULL},
+  {"lens", 0, 0, G_OPTION_ARG_STRING, &opt_lens,
+        "The lens, in OpenCV's values at the images' size: "
+        "pinhole:fx,fy,cx,cy,k1,k2,p1,p2,k3 or fisheye:fx,fy,cx,cy,k1,k2,k3,k4 "
+        "(pixels); frames are measured undistorted",
+      "MODEL:VALUES"},
+  {"no-self-calibration", 0, 0, G_OPTION_ARG_NONE, &opt_no_selfcal,
+      "With no lens, do not fit one from the travel itself", NULL},
   {NULL}
 };
 
@@ -71,6 +79,64 @@ usage_error (const char *fmt, ...)
   va_end (ap);
   fputc ('\n', stderr);
   return EXIT_USAGE;
+}
+
+/* --lens MODEL:fx,fy,cx,cy,d0,...: four camera values and up to five
+ * coefficients (missing ones 0). */
+static gboolean
+parse_lens (const char *arg, BgCamera * cam)
+{
+  const char *colon = strchr (arg, ':');
+  char **v;
+  int n, i;
+  gboolean ok = TRUE;
+
+  memset (cam, 0, sizeof (*cam));
+  if (colon == NULL)
+    return FALSE;
+  if (strncmp (arg, "pinhole:", 8) == 0)
+    cam->model = BG_LENS_PINHOLE;
+  else if (strncmp (arg, "fisheye:", 8) == 0)
+    cam->model = BG_LENS_FISHEYE;
+  else
+    return FALSE;
+  v = g_strsplit (colon + 1, ",", -1);
+  n = g_strv_length (v);
+  if (n < 4 || n > (cam->model == BG_LENS_FISHEYE ? 8 : 9))
+    ok = FALSE;
+  for (i = 0; ok && i < n; i++) {
+    char *end;
+    double x = g_ascii_strtod (v[i], &end);
+
+    if (end == v[i] || *end != '\0' || !isfinite (x))
+      ok = FALSE;
+    else if (i < 4)
+      (&cam->fx)[i] = x;
+    else
+      cam->dist[i - 4] = x;
+  }
+  g_strfreev (v);
+  return ok && cam->fx > 0 && cam->fy > 0;
+}
+
+static void
+add_lens_result (JsonBuilder * b, const BgEstimate * e)
+{
+  json_builder_set_member_name (b, "lens");
+  json_builder_add_string_value (b, e->lens_used == 1 ? "given" :
+      e->lens_used == 2 ? "self-calibrated" : "none");
+  json_builder_set_member_name (b, "lens_uncertain");
+  json_builder_add_boolean_value (b, e->lens_uncertain);
+  json_builder_set_member_name (b, "distortion_suspected");
+  json_builder_add_boolean_value (b, e->distortion_suspected);
+  json_builder_set_member_name (b, "lens_k1");
+  json_builder_add_double_value (b, e->lens_k1);
+  json_builder_set_member_name (b, "lens_k1_sigma");
+  json_builder_add_double_value (b, e->lens_k1_sigma);
+  json_builder_set_member_name (b, "lens_norm_px");
+  json_builder_add_double_value (b, e->lens_norm_px);
+  json_builder_set_member_name (b, "lens_sigma_rel");
+  json_builder_add_double_value (b, e->lens_sigma_rel);
 }
 
 /* "IMAGE@TRAVEL_M": split at the last '@' so paths may contain one. */
@@ -138,6 +204,7 @@ print_result (const BgEstimate * e, const BgSession * session,
   json_builder_add_boolean_value (b, e->focal_calibrated);
   json_builder_set_member_name (b, "aligned_stations");
   json_builder_add_int_value (b, e->aligned);
+  add_lens_result (b, e);
 
   json_builder_set_member_name (b, "images");
   json_builder_begin_array (b);
@@ -280,10 +347,20 @@ main (int argc, char **argv)
   }
 
   bg_session_config_init (&config);
+  if (opt_lens && !parse_lens (opt_lens, &config.camera)) {
+    ret = usage_error ("--lens '%s' is not MODEL:fx,fy,cx,cy[,k1,...] "
+        "(pinhole or fisheye)", opt_lens);
+    goto out;
+  }
+  config.self_calibrate = !opt_no_selfcal;
   config.method = method;
   config.focal_px = opt_focal;
   config.reference_mm = opt_reference;
   session = bg_session_new (&config);
+  if (session == NULL) {
+    ret = usage_error ("invalid lens values in --lens");
+    goto out;
+  }
 
   for (i = 0; i < n_shots; i++) {
     BgStatus st;

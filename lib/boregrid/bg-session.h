@@ -6,6 +6,7 @@
 #define BG_SESSION_H
 
 #include <boregrid/bg-scale.h>
+#include <boregrid/bg-lens.h>
 
 BG_BEGIN_DECLS
 
@@ -20,6 +21,19 @@ typedef struct
   double target_accuracy;       /* relative 1-sigma of the distance wanted
                                  * (0.01 = 1 %, the default); a less precise
                                  * estimate is flagged short_travel */
+  /* The lens (model NONE: none known). Frames are then remapped to the
+   * ideal pinhole image of the model (its principal point, not the frame
+   * centre, on the optical axis; pixels past the fold or off the frame
+   * ignored) before anything is measured, and the camera's dist_sigma,
+   * f_sigma and c_sigma enter the reported uncertainty. A camera made for
+   * another size of the same aspect ratio is scaled; another aspect ratio
+   * makes bg_session_add_frame() return BG_E_MISMATCH. References are
+   * then given in the remapped image. */
+  BgCamera camera;
+  /* With no lens model: fit the lens from the travel itself (k1, and k2
+   * and the principal point when the matches carry them) and measure
+   * through it when it is significant (default 1). */
+  int self_calibrate;
 } BgSessionConfig;
 
 BG_API void bg_session_config_init (BgSessionConfig * config);
@@ -81,6 +95,20 @@ typedef struct
   int focal_calibrated;         /* focal_px came from reference_mm now */
   int aligned;                  /* stations whose scale AUTO refined by direct
                                  * image alignment (bg_refine_scale) */
+  /* The lens (see BgSessionConfig.camera and self_calibrate). */
+  int lens_used;                /* 1: the given camera, 2: self-calibrated */
+  int lens_uncertain;           /* the travel could not pin the lens down
+                                 * (nested models disagree, or too little
+                                 * scale change): sigma widened; calibrate
+                                 * with a chessboard */
+  int distortion_suspected;     /* no lens used, but the matches show a
+                                 * radial pattern: sigma covers its bias */
+  double lens_k1;               /* self-calibrated k1 (normalised by
+                                 * lens_norm_px), 0 if none */
+  double lens_k1_sigma;
+  double lens_norm_px;          /* the focal the k1 is normalised by */
+  double lens_sigma_rel;        /* relative 1-sigma of the distance that the
+                                 * lens contributes (included) */
 } BgEstimate;
 
 /* Estimates the distance over all stations so far. Always fills @estimate;

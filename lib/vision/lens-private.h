@@ -1,0 +1,45 @@
+/* boregrid: lens helpers private to the library (lib/vision/lens.cpp).
+ * SPDX-License-Identifier: LGPL-2.1-or-later */
+#ifndef BG_LENS_PRIVATE_H
+#define BG_LENS_PRIVATE_H
+
+#include <stdint.h>
+#include "boregrid/bg-image.h"
+#include "boregrid/bg-lens.h"
+
+BG_BEGIN_DECLS
+
+/* 1 when every value of @camera is finite and in range (a stand-in for
+ * bg_camera_check () until lib/camera.c lands). */
+int bg_camera_usable (const BgCamera * camera);
+/* @camera at @width x @height (same aspect within 1 %); 0 otherwise. A
+ * camera with no size is taken as it is. */
+int bg_camera_fit_to (const BgCamera * camera, int width, int height,
+    BgCamera * out);
+
+/* Remaps frames of one camera to its ideal pinhole image (same fx, fy; the
+ * principal point moved to the frame centre), maps built once. */
+typedef struct BgUndistorter BgUndistorter;
+BgUndistorter *bg_undistorter_new (const BgCamera * camera, int width,
+    int height);
+void bg_undistorter_free (BgUndistorter * u);
+int bg_undistorter_width (const BgUndistorter * u);
+int bg_undistorter_height (const BgUndistorter * u);
+/* Sets the no-image pixels of @data (width x height, stride width). */
+void bg_undistorter_fill_invalid (const BgUndistorter * u, uint8_t * data,
+    int fill);
+/* Fraction of the output that has image (inside the frame and the fold). */
+double bg_undistorter_valid_fraction (const BgUndistorter * u);
+/* @out: width x height bytes, stride width; pixels with no image get @fill. */
+int bg_undistorter_apply (const BgUndistorter * u, const BgPlane * in,
+    uint8_t * out, int fill);
+
+/* The 1-sigma of a scale @scale measured through @camera that its
+ * dist_sigma, f_sigma and c_sigma leave (each perturbed by its sigma, the
+ * scale re-measured on a grid of points over the valid part of the frame,
+ * added in quadrature). */
+double bg_camera_scale_sigma (const BgCamera * camera, int width, int height,
+    double scale, double valid_fraction);
+
+BG_END_DECLS
+#endif

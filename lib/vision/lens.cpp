@@ -1,0 +1,550 @@
+/* boregrid: OpenCV's lens models, both ways, and never past the fold.
+ * SPDX-License-Identifier: LGPL-2.1-or-later
+ *
+ * Pinhole (cv::projectPoints): on normalised coordinates x = (u - cx) / fx,
+ * y = (v - cy) / fy, r^2 = x^2 + y^2,
+ *   x_d = x R + 2 p1 x y + p2 (r^2 + 2 x^2),  R = 1 + k1 r^2 + k2 r^4 + k3 r^6
+ *   y_d = y R + p1 (r^2 + 2 y^2) + 2 p2 x y
+ * Fisheye (cv::fisheye): theta = atan r, theta_d = theta (1 + k1 theta^2 +
+ * k2 theta^4 + k3 theta^6 + k4 theta^8), x_d = (theta_d / r) x.
+ * A strong barrel term folds: past the radius where the radial map stops
+ * increasing, two undistorted radii share one image radius and beyond it
+ * there is no image at all (a borescope's black corners). Undistortion is
+ * solved on the monotonic branch only, and anything past it is NAN. */
+#include <algorithm>
+#include <cmath>
+#include <exception>
+#include <new>
+#include <vector>
+
+#include <opencv2/imgproc.hpp>
+
+#include "boregrid/bg-lens.h"
+#include "lens-private.h"
+
+/* Distortion coefficients beyond this are no lens (OpenCV's rational and
+ * thin-prism terms aside, real fits stay well inside). */
+#define MAX_COEF 1e3
+/* The fold is sought up to this normalised radius (84 degrees off axis). */
+#define MAX_RADIUS 10.0
+
+int
+bg_camera_usable (const BgCamera * c)
+{
+  if (!c || c->model < BG_LENS_NONE || c->model > BG_LENS_FISHEYE)
+    return 0;
+  if (c->model == BG_LENS_NONE)
+    return 1;
+  if (!(std::isfinite (c->fx) && std::isfinite (c->fy) && c->fx > 0
+          && c->fy > 0 && std::isfinite (c->cx) && std::isfinite (c->cy)
+          && c->fx < 1e6 && c->fy < 1e6 && std::fabs (c->cx) < 1e6
+          && std::fabs (c->cy) < 1e6))
+    return 0;
+  for (int i = 0; i < 5; i++)
+    if (!(std::isfinite (c->dist[i]) && std::fabs (c->dist[i]) <= MAX_COEF
+            && std::isfinite (c->dist_sigma[i]) && c->dist_sigma[i] >= 0))
+      return 0;
+  if (c->model == BG_LENS_FISHEYE && c->dist[4] != 0)
+    return 0;
+  return std::isfinite (c->f_sigma) && c->f_sigma >= 0
+      && std::isfinite (c->c_sigma) && c->c_sigma >= 0;
+}
+
+int
+bg_camera_fit_to (const BgCamera * c, int width, int height, BgCamera * out)
+{
+  *out = *c;
+  if (c->model == BG_LENS_NONE || c->width <= 0 || c->height <= 0
+      || (c->width == width && c->height == height))
+    return 1;
+  double kx = width / (double) c->width, ky = height / (double) c->height;
+  if (std::fabs (kx / ky - 1.0) > 0.01)
+    return 0;
+  /* pixel centres: x' + 0.5 = k (x + 0.5) */
+  out->fx = c->fx * kx;
+  out->fy = c->fy * ky;
+  out->cx = (c->cx + 0.5) * kx - 0.5;
+  out->cy = (c->cy + 0.5) * ky - 0.5;
+  out->f_sigma = c->f_sigma * std::max (kx, ky);
+  out->c_sigma = c->c_sigma * std::max (kx, ky);
+  out->width = width;
+  out->height = height;
+  return 1;
+}
+
+/* --- the radial part, on r (pinhole) or theta (fisheye) --- */
+
+/* rho(t) and its derivative: the distorted radius of pinhole radius t, or
+ * the distorted angle theta_d of angle t (fisheye). */
+static inline double
+radial (const BgCamera * c, double t, double *deriv)
+{
+  const double *k = c->dist;
+  double t2 = t * t;
+  if (c->model == BG_LENS_FISHEYE) {
+    double p = 1 + t2 * (k[0] + t2 * (k[1] + t2 * (k[2] + t2 * k[3])));
+    if (deriv)
+      *deriv = 1 + t2 * (3 * k[0] + t2 * (5 * k[1] + t2 * (7 * k[2] +
+                  t2 * 9 * k[3])));
+    return t * p;
+  }
+  double p = 1 + t2 * (k[0] + t2 * (k[1] + t2 * k[4]));
+  if (deriv)
+    *deriv = 1 + t2 * (3 * k[0] + t2 * (5 * k[1] + t2 * 7 * k[4]));
+  return t * p;
+}
+
+/* The first t > 0 where d rho / dt reaches 0, in t (radius or angle);
+ * INFINITY when it does not before @t_max. */
+static double
+fold_t (const BgCamera * c, double t_max)
+{
+  const int N = 4000;
+  double prev = 0;
+  for (int i = 1; i <= N; i++) {
+    double t = t_max * i / N, d;
+    radial (c, t, &d);
+    if (d <= 0) {
+      double lo = prev, hi = t;
+      for (int j = 0; j < 60; j++) {
+        double mid = 0.5 * (lo + hi), dm;
+        radial (c, mid, &dm);
+        (dm > 0 ? lo : hi) = mid;
+      }
+      return lo;
+    }
+    prev = t;
+  }
+  return INFINITY;
+}
+
+static double
+fold_radius (const BgCamera * c)
+{
+  if (c->model == BG_LENS_NONE)
+    return INFINITY;
+  if (c->model == BG_LENS_FISHEYE) {
+    double th = fold_t (c, 0.5 * M_PI);
+    return std::isfinite (th) ? std::tan (th) : INFINITY;
+  }
+  return fold_t (c, MAX_RADIUS);
+}
+
+double
+bg_camera_fold_radius (const BgCamera * camera)
+{
+  if (!bg_camera_usable (camera))
+    return NAN;
+  return fold_radius (camera);
+}
+
+/* Normalised undistorted (x, y) -> normalised distorted; 0 past the fold
+ * (@r_fold, on the undistorted radius). */
+static bool
+distort_norm (const BgCamera * c, double r_fold, double x, double y,
+    double *xd, double *yd)
+{
+  double r2 = x * x + y * y, r = std::sqrt (r2);
+  if (!(r < r_fold))
+    return false;
+  if (c->model == BG_LENS_FISHEYE) {
+    if (r < 1e-12) {
+      *xd = x;
+      *yd = y;
+      return true;
+    }
+    double th = std::atan (r), thd = radial (c, th, nullptr);
+    *xd = x * thd / r;
+    *yd = y * thd / r;
+    return true;
+  }
+  const double *k = c->dist;
+  double R = 1 + r2 * (k[0] + r2 * (k[1] + r2 * k[4]));
+  *xd = x * R + 2 * k[2] * x * y + k[3] * (r2 + 2 * x * x);
+  *yd = y * R + k[2] * (r2 + 2 * y * y) + 2 * k[3] * x * y;
+  return true;
+}
+
+/* Inverse of the radial map on [0, t_fold): rho(t) = want. -1 when want
+ * lies beyond the image circle rho(t_fold). Newton, guarded by bisection
+ * (rho is increasing on the branch). */
+static double
+radial_inverse (const BgCamera * c, double want, double t_fold, double t_max)
+{
+  double hi = std::isfinite (t_fold) ? t_fold : t_max;
+  if (!std::isfinite (t_fold)) {
+    /* no fold: grow the bracket while rho stays below want */
+    while (radial (c, hi, nullptr) < want && hi < 1e6)
+      hi *= 2;
+  }
+  if (radial (c, hi, nullptr) < want)
+    return -1;
+  double lo = 0, t = std::min (want, 0.5 * (lo + hi));
+  if (!(t > lo && t < hi))
+    t = 0.5 * (lo + hi);
+  for (int i = 0; i < 100; i++) {
+    double d, f = radial (c, t, &d) - want;
+    if (f > 0)
+      hi = t;
+    else
+      lo = t;
+    double nt = d > 0 ? t - f / d : 0.5 * (lo + hi);
+    if (!(nt > lo && nt < hi))
+      nt = 0.5 * (lo + hi);
+    if (std::fabs (nt - t) < 1e-15 * std::max (1.0, t)) {
+      t = nt;
+      break;
+    }
+    t = nt;
+  }
+  return t;
+}
+
+/* Normalised distorted -> undistorted; false past the fold or outside the
+ * image circle. The radial part is inverted exactly on its branch; the
+ * tangential terms then by Newton on the full 2-D map from there. */
+static bool
+undistort_norm (const BgCamera * c, double r_fold, double xd, double yd,
+    double *xu, double *yu)
+{
+  double rd = std::hypot (xd, yd);
+  if (rd < 1e-15) {
+    *xu = xd;
+    *yu = yd;
+    return true;
+  }
+  double r;
+  if (c->model == BG_LENS_FISHEYE) {
+    double th_fold = std::isfinite (r_fold) ? std::atan (r_fold) : 0.5 * M_PI;
+    double th = radial_inverse (c, rd, th_fold, 0.5 * M_PI);
+    if (th < 0 || th >= 0.5 * M_PI)
+      return false;
+    r = std::tan (th);
+    *xu = xd * r / rd;
+    *yu = yd * r / rd;
+    return r < r_fold;
+  }
+  r = radial_inverse (c, rd, r_fold, MAX_RADIUS);
+  if (r < 0)
+    return false;
+  double x = xd * r / rd, y = yd * r / rd;
+  if (c->dist[2] != 0 || c->dist[3] != 0) {
+    for (int it = 0; it < 50; it++) {
+      double fx, fy;
+      if (!distort_norm (c, r_fold, x, y, &fx, &fy))
+        return false;
+      double ex = fx - xd, ey = fy - yd;
+      if (std::hypot (ex, ey) < 1e-14)
+        break;
+      /* Jacobian by central differences: robust, and cheap enough */
+      const double h = 1e-7;
+      double a[4], px, py, mx, my;
+      if (!distort_norm (c, r_fold, x + h, y, &px, &py)
+          || !distort_norm (c, r_fold, x - h, y, &mx, &my))
+        return false;
+      a[0] = (px - mx) / (2 * h);
+      a[2] = (py - my) / (2 * h);
+      if (!distort_norm (c, r_fold, x, y + h, &px, &py)
+          || !distort_norm (c, r_fold, x, y - h, &mx, &my))
+        return false;
+      a[1] = (px - mx) / (2 * h);
+      a[3] = (py - my) / (2 * h);
+      double det = a[0] * a[3] - a[1] * a[2];
+      if (!(det > 0))
+        return false;           /* at or past a fold of the full map */
+      x -= (a[3] * ex - a[1] * ey) / det;
+      y -= (-a[2] * ex + a[0] * ey) / det;
+    }
+    double fx, fy;
+    if (!distort_norm (c, r_fold, x, y, &fx, &fy)
+        || std::hypot (fx - xd, fy - yd) > 1e-9)
+      return false;
+  }
+  *xu = x;
+  *yu = y;
+  return std::hypot (x, y) < r_fold;
+}
+
+BgStatus
+bg_camera_undistort_points (const BgCamera * camera, double *xy, int n)
+{
+  if (!bg_camera_usable (camera) || n < 0 || (n > 0 && !xy))
+    return BG_E_INVALID;
+  const BgCamera & c = *camera;
+  if (c.model == BG_LENS_NONE)
+    return BG_OK;
+  double rf = fold_radius (&c);
+  for (int i = 0; i < n; i++) {
+    double *p = xy + 2 * i, xu, yu;
+    if (!(std::isfinite (p[0]) && std::isfinite (p[1]))
+        || !undistort_norm (&c, rf, (p[0] - c.cx) / c.fx, (p[1] - c.cy) / c.fy,
+            &xu, &yu)) {
+      p[0] = p[1] = NAN;
+      continue;
+    }
+    p[0] = c.cx + c.fx * xu;
+    p[1] = c.cy + c.fy * yu;
+  }
+  return BG_OK;
+}
+
+BgStatus
+bg_camera_distort_points (const BgCamera * camera, double *xy, int n)
+{
+  if (!bg_camera_usable (camera) || n < 0 || (n > 0 && !xy))
+    return BG_E_INVALID;
+  const BgCamera & c = *camera;
+  if (c.model == BG_LENS_NONE)
+    return BG_OK;
+  double rf = fold_radius (&c);
+  for (int i = 0; i < n; i++) {
+    double *p = xy + 2 * i, xd, yd;
+    if (!(std::isfinite (p[0]) && std::isfinite (p[1]))
+        || !distort_norm (&c, rf, (p[0] - c.cx) / c.fx, (p[1] - c.cy) / c.fy,
+            &xd, &yd)) {
+      p[0] = p[1] = NAN;
+      continue;
+    }
+    p[0] = c.cx + c.fx * xd;
+    p[1] = c.cy + c.fy * yd;
+  }
+  return BG_OK;
+}
+
+/* --- remapping whole frames (lens-private.h) --- */
+
+struct BgUndistorter
+{
+  BgCamera camera;
+  int width, height;
+  cv::Mat map1, map2;           /* fixed-point maps for cv::remap */
+  cv::Mat invalid;              /* 255 where the output has no image */
+  double valid_fraction;
+};
+
+/* Output pixel (u, v) of the ideal pinhole image with the camera's fx, fy
+ * and its principal point moved to the frame centre (so estimators that
+ * take the frame centre for the optical axis are right), sampled from the
+ * distorted frame. A pixel is invalid past the fold (with a margin where
+ * the map is so compressed that the image is mostly blur), or where its
+ * source lies off the frame. */
+BgUndistorter *
+bg_undistorter_new (const BgCamera * camera, int width, int height)
+{
+  if (!bg_camera_usable (camera) || camera->model == BG_LENS_NONE
+      || width < 16 || height < 16)
+    return nullptr;
+  try {
+    BgUndistorter *u = new BgUndistorter;
+    u->camera = *camera;
+    u->width = width;
+    u->height = height;
+    const BgCamera & c = *camera;
+    double rf = fold_radius (&c);
+    /* stop where the radial map has lost 80 % of its slope */
+    double r_use = rf;
+    if (std::isfinite (rf)) {
+      double lo = 0, hi = c.model == BG_LENS_FISHEYE ? std::atan (rf) : rf;
+      for (int j = 0; j < 60; j++) {
+        double mid = 0.5 * (lo + hi), d;
+        radial (&c, mid, &d);
+        (d > 0.2 ? lo : hi) = mid;
+      }
+      r_use = c.model == BG_LENS_FISHEYE ? std::tan (lo) : lo;
+    }
+    cv::Mat mx (height, width, CV_32F), my (height, width, CV_32F);
+    u->invalid = cv::Mat (height, width, CV_8U, cv::Scalar (0));
+    double ocx = 0.5 * (width - 1), ocy = 0.5 * (height - 1);
+    long valid = 0;
+    for (int v = 0; v < height; v++) {
+      float *px = mx.ptr < float >(v), *py = my.ptr < float >(v);
+      uchar *bad = u->invalid.ptr < uchar > (v);
+      for (int x = 0; x < width; x++) {
+        double xn = (x - ocx) / c.fx, yn = (v - ocy) / c.fy, xd, yd;
+        bool ok = std::hypot (xn, yn) < r_use
+            && distort_norm (&c, rf, xn, yn, &xd, &yd);
+        double sx = ok ? c.cx + c.fx * xd : -10, sy = ok ? c.cy + c.fy * yd : -10;
+        if (!(sx >= 0.5 && sy >= 0.5 && sx <= width - 1.5
+                && sy <= height - 1.5)) {
+          ok = false;
+          sx = sy = -10;
+        }
+        px[x] = (float) sx;
+        py[x] = (float) sy;
+        bad[x] = ok ? 0 : 255;
+        valid += ok;
+      }
+    }
+    u->valid_fraction = valid / ((double) width * height);
+    cv::convertMaps (mx, my, u->map1, u->map2, CV_16SC2);
+    return u;
+  } catch (const std::exception &) {
+    return nullptr;
+  }
+}
+
+void
+bg_undistorter_free (BgUndistorter * u)
+{
+  delete u;
+}
+
+int
+bg_undistorter_width (const BgUndistorter * u)
+{
+  return u ? u->width : 0;
+}
+
+int
+bg_undistorter_height (const BgUndistorter * u)
+{
+  return u ? u->height : 0;
+}
+
+void
+bg_undistorter_fill_invalid (const BgUndistorter * u, uint8_t * data,
+    int fill)
+{
+  if (!u || !data)
+    return;
+  cv::Mat m (u->height, u->width, CV_8UC1, data);
+  m.setTo (cv::Scalar (fill), u->invalid);
+}
+
+double
+bg_undistorter_valid_fraction (const BgUndistorter * u)
+{
+  return u ? u->valid_fraction : 0;
+}
+
+int
+bg_undistorter_apply (const BgUndistorter * u, const BgPlane * in,
+    uint8_t * out, int fill)
+{
+  if (!u || bg_plane_check (in) != BG_OK || !out || in->width != u->width
+      || in->height != u->height)
+    return 0;
+  try {
+    const cv::Mat src (in->height, in->width, CV_8UC1,
+        const_cast < uint8_t * >(in->data), (size_t) in->stride);
+    cv::Mat dst (u->height, u->width, CV_8UC1, out);
+    cv::remap (src, dst, u->map1, u->map2, cv::INTER_LINEAR,
+        cv::BORDER_CONSTANT, cv::Scalar (fill));
+    dst.setTo (cv::Scalar (fill), u->invalid);
+    return 1;
+  } catch (const std::exception &) {
+    return 0;
+  }
+}
+
+/* The scale the estimators would measure between two stations @scale apart
+ * if the frames were undistorted with @perturbed while @nominal made them:
+ * a grid over the undistorted frame (out to @rmax_frac of its half
+ * diagonal) and its image at the next station, distorted with the nominal
+ * lens, undistorted with the perturbed one, then a least-squares
+ * similarity. */
+static void
+grid_scale (const BgCamera & nominal, const BgCamera & perturbed,
+    int width, int height, double scale, double rmax_frac, double *out)
+{
+  std::vector < double >p, q;
+  const int G = 24;
+  double rf = fold_radius (&nominal);
+  double cx = nominal.cx, cy = nominal.cy;
+  double half = 0.5 * std::hypot (width, height) * rmax_frac;
+  for (int j = 0; j < G; j++)
+    for (int i = 0; i < G; i++) {
+      double x = (i + 0.5) / G * width - 0.5, y = (j + 0.5) / G * height - 0.5;
+      double dx = x - 0.5 * (width - 1), dy = y - 0.5 * (height - 1);
+      if (std::hypot (dx, dy) > half)
+        continue;
+      double a[2] = { cx + dx, cy + dy };
+      double b[2] = { cx + scale * dx, cy + scale * dy };
+      if (std::hypot (dx / nominal.fx, dy / nominal.fy) * std::max (1.0,
+              scale) >= rf)
+        continue;
+      p.push_back (a[0]);
+      p.push_back (a[1]);
+      q.push_back (b[0]);
+      q.push_back (b[1]);
+    }
+  int n = (int) p.size () / 2;
+  bg_camera_distort_points (&nominal, p.data (), n);
+  bg_camera_distort_points (&nominal, q.data (), n);
+  bg_camera_undistort_points (&perturbed, p.data (), n);
+  bg_camera_undistort_points (&perturbed, q.data (), n);
+  /* similarity about the centroids (as the feature fit does) */
+  double mx = 0, my = 0, nx = 0, ny = 0;
+  int m = 0;
+  for (int i = 0; i < n; i++)
+    if (std::isfinite (p[2 * i]) && std::isfinite (q[2 * i])) {
+      mx += p[2 * i];
+      my += p[2 * i + 1];
+      nx += q[2 * i];
+      ny += q[2 * i + 1];
+      m++;
+    }
+  if (m < 10) {
+    *out = NAN;
+    return;
+  }
+  mx /= m;
+  my /= m;
+  nx /= m;
+  ny /= m;
+  double sxx = 0, sdot = 0, scr = 0;
+  for (int i = 0; i < n; i++)
+    if (std::isfinite (p[2 * i]) && std::isfinite (q[2 * i])) {
+      double ax = p[2 * i] - mx, ay = p[2 * i + 1] - my;
+      double bx = q[2 * i] - nx, by = q[2 * i + 1] - ny;
+      sxx += ax * ax + ay * ay;
+      sdot += ax * bx + ay * by;
+      scr += ax * by - ay * bx;
+    }
+  *out = std::hypot (sdot, scr) / sxx;
+}
+
+double
+bg_camera_scale_sigma (const BgCamera * camera, int width, int height,
+    double scale, double valid_fraction)
+{
+  if (!bg_camera_usable (camera) || camera->model == BG_LENS_NONE
+      || !(scale > 0))
+    return 0;
+  /* the estimators see the image out to about the radius that holds the
+   * valid fraction of its area */
+  double rmax = std::clamp (std::sqrt (std::max (valid_fraction, 0.05)), 0.2,
+      1.0);
+  double s0;
+  grid_scale (*camera, *camera, width, height, scale, rmax, &s0);
+  if (!std::isfinite (s0))
+    return 0;
+  double var = 0;
+  auto add =[&](BgCamera pert) {
+    double s1;
+    grid_scale (*camera, pert, width, height, scale, rmax, &s1);
+    if (std::isfinite (s1))
+      var += (s1 - s0) * (s1 - s0);
+  };
+  for (int i = 0; i < 5; i++)
+    if (camera->dist_sigma[i] > 0) {
+      BgCamera p = *camera;
+      p.dist[i] += camera->dist_sigma[i];
+      add (p);
+    }
+  if (camera->f_sigma > 0) {
+    BgCamera p = *camera;
+    p.fx += camera->f_sigma;
+    p.fy += camera->f_sigma;
+    add (p);
+  }
+  if (camera->c_sigma > 0) {
+    BgCamera p = *camera;
+    p.cx += camera->c_sigma;
+    add (p);
+    p = *camera;
+    p.cy += camera->c_sigma;
+    add (p);
+  }
+  return std::sqrt (var);
+}
