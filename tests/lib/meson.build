@@ -12,6 +12,7 @@ lib_tests = [
   'test-detect',
   'test-features',
   'test-session',
+  'test-lens',
 ]
 fs = import('fs')  # TEMP while the suite is being written
 foreach t : lib_tests
