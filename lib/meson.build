@@ -30,6 +30,7 @@ bg_vision_sources = files(
   'vision/features.cpp',
   'vision/align.cpp',
   'vision/lens.cpp',
+  'vision/selfcal.cpp',
 )
 
 bg_inc = include_directories('.')

@@ -12,6 +12,7 @@
 
 #include "boregrid/boregrid.h"
 #include "vision/lens-private.h"
+#include "vision/selfcal-private.h"
 
 /* Frames per station kept for feature matching: several pairs give a median
  * scale robust to one bad match, and bound the memory. */
@@ -72,6 +73,12 @@ struct BgSession
   guint8 *undist_buf;
   BgCamera camera;              /* config.camera at the frames' size */
   BgPlane undist_plane;
+  /* with no lens: the lens fitted from the stations (cached while their
+   * frames stay the same), and the session that measures through it */
+  BgSelfcal *selfcal;
+  guint selfcal_sig;
+  BgSession *child;
+  const BgSelfcal *child_of;    /* in a child: the parent's fit */
 };
 
 void
@@ -140,6 +147,8 @@ bg_session_free (BgSession * session)
   g_ptr_array_unref (session->stations);
   bg_undistorter_free (session->undist);
   g_free (session->undist_buf);
+  g_free (session->selfcal);
+  bg_session_free (session->child);
   g_free (session);
 }
 
@@ -149,6 +158,8 @@ bg_session_reset (BgSession * session)
   g_return_if_fail (session != NULL);
   g_ptr_array_set_size (session->stations, 0);
   session->width = session->height = 0;
+  g_clear_pointer (&session->selfcal, g_free);
+  g_clear_pointer (&session->child, bg_session_free);
 }
 
 BgStatus
@@ -659,6 +670,37 @@ fill_scale (BgSession * s, const BgFit * fit, BgEstimate * e)
     e->object_mm = v;
 }
 
+/* The 1-sigma in a scale @ratio that the lens leaves: a given camera's
+ * sigmas; a self-calibrated lens' marginal sigma (and, where the nested
+ * models disagree at the top of the ladder, their difference: lens
+ * uncertain); with no lens used, k1's marginal sigma about 0, or where the
+ * fit found a lens the pinhole measurement's whole bias (distortion
+ * suspected). */
+static double
+lens_scale_sigma (BgSession * s, double ratio, double frac, BgEstimate * e)
+{
+  double sig, dis;
+
+  if (s->child_of) {
+    sig = bg_selfcal_scale_sigma (s->child_of, s->width, s->height, ratio,
+        frac, &dis);
+    if (s->child_of->chosen_index == 3 && dis > 3 * sig) {
+      e->lens_uncertain = 1;
+      sig = hypot (sig, dis);
+    }
+    return sig;
+  }
+  if (s->undist)
+    return bg_camera_scale_sigma (&s->camera, s->width, s->height, ratio,
+        frac);
+  if (s->selfcal->chosen_index > 0) {
+    e->distortion_suspected = 1;
+    return bg_selfcal_pinhole_bias (s->selfcal, s->width, s->height, ratio);
+  }
+  return bg_selfcal_scale_sigma (s->selfcal, s->width, s->height, ratio, frac,
+      NULL);
+}
+
 /* bg_fit_stations(), with the lens' own uncertainty in each station's
  * scale when a lens is used: the scale of station i against station 0
  * re-measured with the lens perturbed by its sigmas (common to the pair,
@@ -674,17 +716,16 @@ fit_stations (BgSession * s, BgStation * fit_in, int n, BgFit * fit,
   double v1 = 0, frac;
   int i;
 
-  if (s->undist == NULL)
+  if (s->undist == NULL && !(s->selfcal && s->selfcal->valid))
     return bg_fit_stations (fit_in, n, fit);
   status = bg_fit_stations (fit_in, n, &plain);
   if (status != BG_OK)
     return status;
-  frac = bg_undistorter_valid_fraction (s->undist);
+  frac = s->undist ? bg_undistorter_valid_fraction (s->undist) : 1.0;
   with = g_memdup2 (fit_in, sizeof (BgStation) * n);
   for (i = 1; i < n; i++) {
     double ratio = fit_in[i].size / fit_in[0].size;
-    double rel = bg_camera_scale_sigma (&s->camera, s->width, s->height,
-        ratio, frac) / ratio;
+    double rel = lens_scale_sigma (s, ratio, frac, e) / ratio;
     double v = 0.5 * rel * rel;
 
     if (i == 1)
@@ -696,12 +737,93 @@ fit_stations (BgSession * s, BgStation * fit_in, int n, BgFit * fit,
   status = bg_fit_stations (with, n, fit);
   g_free (with);
   if (status == BG_OK) {
-    e->lens_used = 1;
+    e->lens_used = s->undist ? 1 : 0;
     e->lens_sigma_rel = sqrt (MAX (0, fit->sigma_first_m * fit->sigma_first_m
             - plain.sigma_first_m * plain.sigma_first_m)) /
         fit->distance_first_m;
   }
   return status;
+}
+
+/* Fits the lens to one frame of each station, unless their frames are the
+ * same as at the last fit. */
+static void
+selfcal_update (BgSession * s)
+{
+  const BgPlane **frames;
+  BgPlane *planes;
+  guint sig = s->stations->len, i;
+
+  for (i = 0; i < s->stations->len; i++)
+    sig = sig * 31 + ((Station *) g_ptr_array_index (s->stations, i))->gen;
+  if (s->selfcal && s->selfcal_sig == sig)
+    return;
+  if (s->selfcal == NULL)
+    s->selfcal = g_new0 (BgSelfcal, 1);
+  g_clear_pointer (&s->child, bg_session_free);
+  s->selfcal_sig = sig;
+  planes = g_new0 (BgPlane, s->stations->len);
+  frames = g_new0 (const BgPlane *, s->stations->len);
+  for (i = 0; i < s->stations->len; i++) {
+    Station *st = g_ptr_array_index (s->stations, i);
+    int k = (st->next_kept + STATION_FRAMES - 1) % STATION_FRAMES;
+
+    planes[i].data = st->kept[k].data;
+    planes[i].width = planes[i].stride = s->width;
+    planes[i].height = s->height;
+    frames[i] = &planes[i];
+  }
+  if (!bg_selfcal_fit (frames, s->stations->len, s->config.focal_px,
+          s->selfcal))
+    memset (s->selfcal, 0, sizeof (*s->selfcal));
+  g_free (frames);
+  g_free (planes);
+}
+
+/* The estimate through the self-calibrated lens, by a session that has it
+ * as its camera and the same frames. FALSE when there is no lens to use or
+ * that estimate fails (the pinhole estimate then stands, flagged). */
+static gboolean
+selfcal_estimate (BgSession * s, BgEstimate * e)
+{
+  const BgSelfcal *f = s->selfcal;
+  guint i;
+  int k;
+
+  if (!f->valid || f->chosen_index == 0 || !s->config.self_calibrate)
+    return FALSE;
+  if (s->child == NULL) {
+    BgSessionConfig c = s->config;
+
+    c.camera = f->camera;
+    c.self_calibrate = 0;
+    s->child = bg_session_new (&c);
+    if (s->child == NULL)
+      return FALSE;
+    s->child->child_of = f;
+    for (i = 0; i < s->stations->len; i++) {
+      Station *st = g_ptr_array_index (s->stations, i);
+
+      for (k = 0; k < st->n_kept; k++) {
+        BgPlane p = { st->kept[k].data, s->width, s->height, s->width };
+        bg_session_add_frame (s->child, &p, st->position_m, NULL);
+      }
+    }
+  }
+  if (bg_session_estimate (s->child, e) != BG_OK) {
+    memset (e, 0, sizeof (*e));
+    return FALSE;
+  }
+  for (i = 0; i < s->stations->len; i++)
+    ((Station *) g_ptr_array_index (s->stations, i))->scale =
+        ((Station *) g_ptr_array_index (s->child->stations, i))->scale;
+  e->lens_used = 2;
+  e->lens_k1 = f->camera.dist[0];
+  e->lens_k1_sigma = sqrt (f->cov[f->chosen_index][0][0]);
+  e->lens_norm_px = f->norm_px;
+  if (e->lens_sigma_rel > s->config.target_accuracy)
+    e->lens_uncertain = 1;
+  return TRUE;
 }
 
 BgStatus
@@ -731,6 +853,14 @@ bg_session_estimate (BgSession * session, BgEstimate * e)
   if (g_atomic_int_get (&session->cancelled)) {
     e->reason = BG_E_CANCELLED;
     return e->reason;
+  }
+
+  if (session->config.camera.model == BG_LENS_NONE) {
+    selfcal_update (session);
+    if (selfcal_estimate (session, e))
+      return e->reason;
+    e->stations = n;
+    e->method = method;
   }
 
   fit_in = g_new0 (BgStation, n);
@@ -780,6 +910,11 @@ fitted:
   e->short_travel = fit.sigma_first_m > session->config.target_accuracy *
       fit.distance_first_m;
   fill_scale (session, &fit, e);
+  if (session->selfcal && session->selfcal->valid) {
+    e->lens_k1 = session->selfcal->models[1].dist[0];
+    e->lens_k1_sigma = sqrt (session->selfcal->cov[1][0][0]);
+    e->lens_norm_px = session->selfcal->norm_px;
+  }
   return BG_OK;
 }
 

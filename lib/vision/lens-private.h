@@ -41,5 +41,13 @@ int bg_undistorter_apply (const BgUndistorter * u, const BgPlane * in,
 double bg_camera_scale_sigma (const BgCamera * camera, int width, int height,
     double scale, double valid_fraction);
 
+/* The scale the estimators would measure between stations @scale apart
+ * seen through @nominal if the frames were undistorted with @perturbed
+ * (NAN when too little of the frame is usable). A model of NONE as
+ * @perturbed is the pinhole measurement of distorted frames. */
+double bg_camera_grid_scale (const BgCamera * nominal,
+    const BgCamera * perturbed, int width, int height, double scale,
+    double valid_fraction);
+
 BG_END_DECLS
 #endif

@@ -313,6 +313,23 @@ bg_camera_distort_points (const BgCamera * camera, double *xy, int n)
 
 /* --- remapping whole frames (lens-private.h) --- */
 
+/* Where the radial map has lost 80 % of its slope, short of the fold: the
+ * image there is mostly blur, and the undistortion's sensitivity to the
+ * coefficients grows without bound toward the fold. */
+static double
+usable_radius (const BgCamera * c, double rf)
+{
+  if (!std::isfinite (rf))
+    return rf;
+  double lo = 0, hi = c->model == BG_LENS_FISHEYE ? std::atan (rf) : rf;
+  for (int j = 0; j < 60; j++) {
+    double mid = 0.5 * (lo + hi), d;
+    radial (c, mid, &d);
+    (d > 0.2 ? lo : hi) = mid;
+  }
+  return c->model == BG_LENS_FISHEYE ? std::tan (lo) : lo;
+}
+
 struct BgUndistorter
 {
   BgCamera camera;
@@ -341,17 +358,7 @@ bg_undistorter_new (const BgCamera * camera, int width, int height)
     u->height = height;
     const BgCamera & c = *camera;
     double rf = fold_radius (&c);
-    /* stop where the radial map has lost 80 % of its slope */
-    double r_use = rf;
-    if (std::isfinite (rf)) {
-      double lo = 0, hi = c.model == BG_LENS_FISHEYE ? std::atan (rf) : rf;
-      for (int j = 0; j < 60; j++) {
-        double mid = 0.5 * (lo + hi), d;
-        radial (&c, mid, &d);
-        (d > 0.2 ? lo : hi) = mid;
-      }
-      r_use = c.model == BG_LENS_FISHEYE ? std::tan (lo) : lo;
-    }
+    double r_use = usable_radius (&c, rf);
     cv::Mat mx (height, width, CV_32F), my (height, width, CV_32F);
     u->invalid = cv::Mat (height, width, CV_8U, cv::Scalar (0));
     double ocx = 0.5 * (width - 1), ocy = 0.5 * (height - 1);
@@ -445,11 +452,25 @@ bg_undistorter_apply (const BgUndistorter * u, const BgPlane * in,
  * similarity. */
 static void
 grid_scale (const BgCamera & nominal, const BgCamera & perturbed,
+    int width, int height, double scale, double rmax_frac, double *out);
+
+double
+bg_camera_grid_scale (const BgCamera * nominal, const BgCamera * perturbed,
+    int width, int height, double scale, double valid_fraction)
+{
+  double rmax = std::clamp (std::sqrt (std::max (valid_fraction, 0.05)), 0.2,
+      1.0), out;
+  grid_scale (*nominal, *perturbed, width, height, scale, rmax, &out);
+  return out;
+}
+
+static void
+grid_scale (const BgCamera & nominal, const BgCamera & perturbed,
     int width, int height, double scale, double rmax_frac, double *out)
 {
   std::vector < double >p, q;
   const int G = 24;
-  double rf = fold_radius (&nominal);
+  double r_use = usable_radius (&nominal, fold_radius (&nominal));
   double cx = nominal.cx, cy = nominal.cy;
   double half = 0.5 * std::hypot (width, height) * rmax_frac;
   for (int j = 0; j < G; j++)
@@ -461,7 +482,7 @@ grid_scale (const BgCamera & nominal, const BgCamera & perturbed,
       double a[2] = { cx + dx, cy + dy };
       double b[2] = { cx + scale * dx, cy + scale * dy };
       if (std::hypot (dx / nominal.fx, dy / nominal.fy) * std::max (1.0,
-              scale) >= rf)
+              scale) >= r_use)
         continue;
       p.push_back (a[0]);
       p.push_back (a[1]);

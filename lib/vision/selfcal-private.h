@@ -1,0 +1,49 @@
+/* boregrid: fitting the lens from the travel stations (selfcal.cpp).
+ * Private to the library.
+ * SPDX-License-Identifier: LGPL-2.1-or-later */
+#ifndef BG_SELFCAL_PRIVATE_H
+#define BG_SELFCAL_PRIVATE_H
+
+#include "boregrid/bg-image.h"
+#include "boregrid/bg-lens.h"
+
+BG_BEGIN_DECLS
+
+typedef struct
+{
+  int valid;
+  int chosen;                   /* lens parameters kept: 0, 1 (k1), 2 (k1 k2)
+                                 * or 4 (k1 k2 cx cy) */
+  int chosen_index;             /* 0..3: models[] index of that */
+  BgCamera camera;              /* models[chosen_index] */
+  BgCamera models[4];           /* none, k1, k1 k2, k1 k2 cx cy; fx = fy =
+                                 * norm_px */
+  double cov[4][4][4];          /* covariance of each model's lens
+                                 * parameters (k1, k2, cx, cy order) */
+  double rss[4];                /* residual sums, px^2 */
+  double drop[4];               /* rss drop of each step over the noise
+                                 * variance */
+  double sigma_px;              /* residual 1-sigma of a match */
+  double norm_px;
+  int n_points;
+} BgSelfcal;
+
+/* Fits the lens to the keypoint matches of @frames[i] (one per station,
+ * distorted) against @frames[0]; coefficients normalised by @norm_px (0:
+ * half the diagonal). 0 when too little matches. */
+int bg_selfcal_fit (const BgPlane * const *frames, int n, double norm_px,
+    BgSelfcal * out);
+
+/* The 1-sigma of a scale @scale measured through the fitted lens that the
+ * fit's marginal covariance leaves; *@disagree (may be NULL) the change
+ * of that scale from the next smaller model. */
+double bg_selfcal_scale_sigma (const BgSelfcal * r, int width, int height,
+    double scale, double valid_fraction, double *disagree);
+
+/* How far a pinhole measurement of the distorted frames is off in scale,
+ * by the fitted lens. */
+double bg_selfcal_pinhole_bias (const BgSelfcal * r, int width, int height,
+    double scale);
+
+BG_END_DECLS
+#endif

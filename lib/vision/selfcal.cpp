@@ -1,0 +1,449 @@
+/* boregrid: the lens from the travel itself, with no chessboard.
+ * SPDX-License-Identifier: LGPL-2.1-or-later
+ *
+ * Between two stations of a pure axial travel the undistorted points obey
+ * p2 - c = s (p1 - c); seen through a lens D (on coordinates normalised by
+ * a focal F), p2 = c + F D(s D^-1((p1 - c) / F)). So the keypoint matches
+ * of every station against the first, fitted with one similarity per pair
+ * (shift and roll of a hand-held scope included) in undistorted space and
+ * one lens shared by all, give the lens: the cubic term of that map is
+ * k1 s (s^2 - 1), so k1 is pinned when the scale changes enough; k2 and the
+ * principal point need more change or more stations. Nested models (none,
+ * k1, k1 k2, k1 k2 cx cy) are fitted on the same matches; a term is kept
+ * when the residual drops by far more than the noise alone would drop it.
+ * Only k1/F^2 (k2/F^4) is identified, not F: the fitted lens maps frames to
+ * the true pinhole image whatever F is taken. */
+#include <algorithm>
+#include <cmath>
+#include <exception>
+#include <numeric>
+#include <vector>
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/features2d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "selfcal-private.h"
+#include "lens-private.h"
+
+/* Working size of the keypoint images: finer than the feature estimator's
+ * 800 px, as the lens lives in the residuals of a few tenths of a pixel. */
+#define WORK_SIDE 1200
+#define MIN_MATCHES 40
+/* A term is kept when it lowers the residual sum by this many times the
+ * noise variance per added parameter (a 5-sigma step, for errors that
+ * neighbouring keypoints partly share). */
+#define KEEP_CHI2 25.0
+
+namespace
+{
+
+struct Pair
+{
+  std::vector < cv::Point2d > p1, p2;   /* full-resolution pixels */
+  std::vector < char >use;
+};
+
+struct Model
+{
+  int n_lens;                   /* 0: none, 1: k1, 2: k1 k2, 4: k1 k2 cx cy */
+};
+
+struct Fit
+{
+  std::vector < double >theta;  /* 4 per pair (a, b, tx, ty), then lens */
+  double rss;
+  int n;
+  bool ok;
+};
+
+struct Ctx
+{
+  std::vector < Pair > pairs;
+  int width, height;
+  double F;
+  double cx0, cy0;
+};
+
+static BgCamera
+lens_of (const Ctx & c, const double *lens, int n_lens)
+{
+  BgCamera cam = { };
+  cam.model = BG_LENS_PINHOLE;
+  cam.width = c.width;
+  cam.height = c.height;
+  cam.fx = cam.fy = c.F;
+  cam.cx = c.cx0;
+  cam.cy = c.cy0;
+  if (n_lens >= 1)
+    cam.dist[0] = lens[0];
+  if (n_lens >= 2)
+    cam.dist[1] = lens[1];
+  if (n_lens >= 4) {
+    cam.cx = c.cx0 + lens[2];
+    cam.cy = c.cy0 + lens[3];
+  }
+  return cam;
+}
+
+/* Residuals p2 - D(S(U(p1))) of the used matches, in pixels; a point the
+ * lens cannot map (past a fold) gets a large residual. */
+static void
+residuals (const Ctx & c, const std::vector < double >&th, int n_lens,
+    std::vector < double >&r)
+{
+  size_t np = c.pairs.size ();
+  BgCamera cam = lens_of (c, th.data () + 4 * np, n_lens);
+  r.clear ();
+  for (size_t k = 0; k < np; k++) {
+    const Pair & P = c.pairs[k];
+    std::vector < double >xy;
+    for (size_t i = 0; i < P.p1.size (); i++)
+      if (P.use[i]) {
+        xy.push_back (P.p1[i].x);
+        xy.push_back (P.p1[i].y);
+      }
+    int n = (int) xy.size () / 2;
+    bg_camera_undistort_points (&cam, xy.data (), n);
+    double a = th[4 * k], b = th[4 * k + 1], tx = th[4 * k + 2],
+        ty = th[4 * k + 3];
+    for (int i = 0; i < n; i++) {
+      double x = xy[2 * i], y = xy[2 * i + 1];
+      xy[2 * i] = a * x - b * y + tx;
+      xy[2 * i + 1] = b * x + a * y + ty;
+    }
+    bg_camera_distort_points (&cam, xy.data (), n);
+    int j = 0;
+    for (size_t i = 0; i < P.p1.size (); i++)
+      if (P.use[i]) {
+        double ex = P.p2[i].x - xy[2 * j], ey = P.p2[i].y - xy[2 * j + 1];
+        if (!std::isfinite (ex) || !std::isfinite (ey))
+          ex = ey = 1e3;
+        r.push_back (ex);
+        r.push_back (ey);
+        j++;
+      }
+  }
+}
+
+static double
+sumsq (const std::vector < double >&r)
+{
+  double s = 0;
+  for (double v:r)
+    s += v * v;
+  return s;
+}
+
+/* Levenberg-Marquardt on the parameters of @n_lens, from @th. Returns the
+ * covariance factor (J'J)^-1 of the lens parameters in @jtj_inv. */
+static Fit
+fit_model (const Ctx & c, std::vector < double >th, int n_lens,
+    cv::Mat * jtj_inv)
+{
+  size_t np = c.pairs.size ();
+  int P = (int) (4 * np) + n_lens;
+  th.resize (4 * np + 4, 0.0);
+  for (int i = n_lens; i < 4; i++)
+    th[4 * np + i] = 0.0;
+  std::vector < double >r, r2;
+  residuals (c, th, n_lens, r);
+  double rss = sumsq (r), lambda = 1e-3;
+  cv::Mat A, g;
+  auto step_of =[&](int j) {
+    if (j < (int) (4 * np))
+      return (j % 4) < 2 ? 1e-6 : 1e-3;
+    int l = j - (int) (4 * np);
+    return l == 0 ? 1e-6 : l == 1 ? 1e-6 : 1e-3;
+  };
+  for (int it = 0; it < 40; it++) {
+    int m = (int) r.size ();
+    cv::Mat J (m, P, CV_64F);
+    for (int j = 0; j < P; j++) {
+      std::vector < double >t2 = th;
+      double h = step_of (j);
+      t2[j] += h;
+      residuals (c, t2, n_lens, r2);
+      if ((int) r2.size () != m)
+        return Fit { th, rss, m / 2, false };
+      for (int i = 0; i < m; i++)
+        J.at < double >(i, j) = (r2[i] - r[i]) / h;
+    }
+    cv::Mat R (m, 1, CV_64F, r.data ());
+    A = J.t () * J;
+    g = J.t () * R;
+    bool improved = false;
+    for (int tries = 0; tries < 8; tries++) {
+      cv::Mat D = A.clone ();
+      for (int j = 0; j < P; j++)
+        D.at < double >(j, j) *= 1.0 + lambda;
+      cv::Mat delta;
+      if (!cv::solve (D, g, delta, cv::DECOMP_SVD))
+        break;
+      std::vector < double >t2 = th;
+      /* J is d r / d theta with r = p2 - model: step against it */
+      for (int j = 0; j < P; j++)
+        t2[j] -= delta.at < double >(j);
+      std::vector < double >rn;
+      residuals (c, t2, n_lens, rn);
+      double s2 = sumsq (rn);
+      if (s2 < rss) {
+        double gain = rss - s2;
+        th = t2;
+        r = rn;
+        rss = s2;
+        lambda = std::max (1e-9, lambda * 0.3);
+        improved = true;
+        if (gain < 1e-10 * rss)
+          it = 1000;
+        break;
+      }
+      lambda *= 10;
+    }
+    if (!improved)
+      break;
+  }
+  if (jtj_inv && n_lens > 0 && !A.empty ()) {
+    cv::Mat inv;
+    cv::invert (A, inv, cv::DECOMP_SVD);
+    *jtj_inv = inv (cv::Rect ((int) (4 * np), (int) (4 * np), n_lens,
+            n_lens)).clone ();
+  }
+  return Fit { th, rss, (int) r.size () / 2, true };
+}
+
+/* Marks the matches whose residual under @th is within @lim px. */
+static int
+select_inliers (Ctx & c, const std::vector < double >&th, int n_lens,
+    double lim)
+{
+  for (auto & P:c.pairs)
+    std::fill (P.use.begin (), P.use.end (), 1);
+  std::vector < double >r;
+  residuals (c, th, n_lens, r);
+  int j = 0, kept = 0;
+  for (auto & P:c.pairs)
+    for (size_t i = 0; i < P.p1.size (); i++, j++) {
+      P.use[i] = std::hypot (r[2 * j], r[2 * j + 1]) <= lim;
+      kept += P.use[i];
+    }
+  return kept;
+}
+
+struct Keys
+{
+  std::vector < cv::KeyPoint > kp;
+  cv::Mat desc;
+};
+
+static bool
+extract (const BgPlane * plane, Keys & out)
+{
+  const cv::Mat full (plane->height, plane->width, CV_8UC1,
+      const_cast < uint8_t * >(plane->data), (size_t) plane->stride);
+  double k = std::min (1.0, WORK_SIDE / (double) std::max (plane->width,
+          plane->height));
+  cv::Mat img;
+  if (k < 1.0)
+    cv::resize (full, img, cv::Size (), k, k, cv::INTER_AREA);
+  else
+    img = full;
+  /* no keypoints on the dark rim of an image circle (fixed in the
+   * image) or on glare */
+  cv::Mat mask;
+  cv::inRange (img, cv::Scalar (12), cv::Scalar (249), mask);
+  cv::erode (mask, mask, cv::getStructuringElement (cv::MORPH_ELLIPSE,
+          cv::Size (25, 25)));
+  cv::Ptr < cv::AKAZE > ak = cv::AKAZE::create (cv::AKAZE::DESCRIPTOR_MLDB, 0,
+      3, 0.0002f, 4, 4, cv::KAZE::DIFF_PM_G2);
+  ak->detectAndCompute (img, mask, out.kp, out.desc);
+  for (auto & p:out.kp) {
+    p.pt.x = (float) ((p.pt.x + 0.5) / k - 0.5);
+    p.pt.y = (float) ((p.pt.y + 0.5) / k - 0.5);
+  }
+  return out.kp.size () >= MIN_MATCHES;
+}
+
+}                               /* namespace */
+
+int
+bg_selfcal_fit (const BgPlane * const *frames, int n, double norm_px,
+    BgSelfcal * out)
+{
+  if (!frames || n < 2 || !out)
+    return 0;
+  *out = BgSelfcal { };
+  try {
+    for (int i = 0; i < n; i++)
+      if (bg_plane_check (frames[i]) != BG_OK
+          || frames[i]->width != frames[0]->width
+          || frames[i]->height != frames[0]->height)
+        return 0;
+    Ctx c;
+    c.width = frames[0]->width;
+    c.height = frames[0]->height;
+    c.F = norm_px > 0 ? norm_px : 0.5 * std::hypot (c.width, c.height);
+    c.cx0 = 0.5 * (c.width - 1);
+    c.cy0 = 0.5 * (c.height - 1);
+    double diag = std::hypot (c.width, c.height);
+
+    std::vector < Keys > keys (n);
+    for (int i = 0; i < n; i++)
+      if (!extract (frames[i], keys[i]))
+        return 0;
+    cv::BFMatcher matcher (cv::NORM_HAMMING);
+    std::vector < double >th;
+    for (int i = 1; i < n; i++) {
+      std::vector < std::vector < cv::DMatch >> knn;
+      matcher.knnMatch (keys[0].desc, keys[i].desc, knn, 2);
+      Pair P;
+      std::vector < cv::Point2f > a, b;
+      for (const auto & m:knn)
+        if (m.size () == 2 && m[0].distance < 0.8 * m[1].distance) {
+          a.push_back (keys[0].kp[m[0].queryIdx].pt);
+          b.push_back (keys[i].kp[m[0].trainIdx].pt);
+        }
+      if ((int) a.size () < MIN_MATCHES)
+        continue;
+      /* loose: the lens bends the periphery away from any similarity */
+      cv::Mat inl;
+      cv::Mat M = cv::estimateAffinePartial2D (a, b, inl, cv::RANSAC,
+          0.02 * diag, 4000, 0.999, 20);
+      if (M.empty ())
+        continue;
+      for (size_t j = 0; j < a.size (); j++) {
+        P.p1.emplace_back (a[j].x, a[j].y);
+        P.p2.emplace_back (b[j].x, b[j].y);
+        P.use.push_back (inl.at < uchar > ((int) j));
+      }
+      c.pairs.push_back (P);
+      th.push_back (M.at < double >(0, 0));
+      th.push_back (M.at < double >(1, 0));
+      th.push_back (M.at < double >(0, 2));
+      th.push_back (M.at < double >(1, 2));
+    }
+    if (c.pairs.empty ())
+      return 0;
+
+    /* k1 first, robustly: refit, re-select every match within 4 sigma
+     * (3 px at least, the keypoints' own scatter at 1200 px), refit */
+    Fit f1 = fit_model (c, th, 1, nullptr);
+    for (int round = 0; round < 3 && f1.ok; round++) {
+      double sig = std::sqrt (f1.rss / std::max (1, 2 * f1.n - (int) th.size ()
+              - 1));
+      if (select_inliers (c, f1.theta, 1, std::max (3.0, 4.0 * sig))
+          < MIN_MATCHES)
+        return 0;
+      f1 = fit_model (c, f1.theta, 1, nullptr);
+    }
+    if (!f1.ok)
+      return 0;
+
+    /* the nested models on the same matches */
+    const int lens_n[4] = { 0, 1, 2, 4 };
+    Fit fits[4];
+    cv::Mat covs[4];
+    for (int m = 0; m < 4; m++) {
+      fits[m] = fit_model (c, m == 0 ? th : fits[m - 1].theta, lens_n[m],
+          &covs[m]);
+      if (!fits[m].ok)
+        return 0;
+    }
+    int N = fits[3].n, P3 = (int) (4 * c.pairs.size ()) + 4;
+    double s2 = fits[3].rss / std::max (1, 2 * N - P3);
+    int chosen = 0;
+    for (int m = 1; m < 4; m++) {
+      double drop = (fits[m - 1].rss - fits[m].rss) / s2;
+      out->drop[m] = drop;
+      if (drop > KEEP_CHI2 * (lens_n[m] - lens_n[m - 1]))
+        chosen = m;
+      else
+        break;
+    }
+    out->n_points = N;
+    out->sigma_px = std::sqrt (s2);
+    out->chosen = lens_n[chosen];
+    out->norm_px = c.F;
+    size_t np = c.pairs.size ();
+    for (int m = 0; m < 4; m++) {
+      out->models[m] = lens_of (c, fits[m].theta.data () + 4 * np, lens_n[m]);
+      out->rss[m] = fits[m].rss;
+      for (int i = 0; i < lens_n[m]; i++)
+        for (int j = 0; j < lens_n[m]; j++)
+          out->cov[m][i][j] = s2 * covs[m].at < double >(i, j);
+    }
+    out->chosen_index = chosen;
+    out->camera = out->models[chosen];
+    out->valid = 1;
+    return 1;
+  } catch (const std::exception &) {
+    return 0;
+  }
+}
+
+/* d scale / d lens parameter on the estimators' grid, for model @m. */
+static void
+scale_gradient (const BgSelfcal * r, int m, int w, int h, double scale,
+    double frac, double *g)
+{
+  const int n_lens[4] = { 0, 1, 2, 4 };
+  const BgCamera & cam = r->models[m];
+  double s0 = bg_camera_grid_scale (&cam, &cam, w, h, scale, frac);
+  for (int i = 0; i < n_lens[m]; i++) {
+    BgCamera p = cam;
+    double step = i < 2 ? 1e-4 : 0.5;
+    if (i == 0)
+      p.dist[0] += step;
+    else if (i == 1)
+      p.dist[1] += step;
+    else if (i == 2)
+      p.cx += step;
+    else
+      p.cy += step;
+    g[i] = (bg_camera_grid_scale (&cam, &p, w, h, scale, frac) - s0) / step;
+  }
+}
+
+double
+bg_selfcal_scale_sigma (const BgSelfcal * r, int width, int height,
+    double scale, double valid_fraction, double *disagree)
+{
+  if (disagree)
+    *disagree = 0;
+  if (!r || !r->valid)
+    return 0;
+  const int n_lens[4] = { 0, 1, 2, 4 };
+  /* with no lens kept, k1's marginal sigma about k1 = 0 still bounds the
+   * scale */
+  int m = std::max (1, r->chosen_index);
+  double g[4] = { 0 }, var = 0;
+  scale_gradient (r, m, width, height, scale, valid_fraction, g);
+  for (int i = 0; i < n_lens[m]; i++)
+    for (int j = 0; j < n_lens[m]; j++)
+      var += g[i] * r->cov[m][i][j] * g[j];
+  if (disagree && r->chosen_index > 0) {
+    const BgCamera & a = r->models[r->chosen_index];
+    const BgCamera & b = r->models[r->chosen_index - 1];
+    double sa = bg_camera_grid_scale (&a, &a, width, height, scale,
+        valid_fraction);
+    double sb = bg_camera_grid_scale (&a, &b, width, height, scale,
+        valid_fraction);
+    if (std::isfinite (sa) && std::isfinite (sb))
+      *disagree = std::fabs (sa - sb);
+  }
+  return var > 0 ? std::sqrt (var) : 0;
+}
+
+double
+bg_selfcal_pinhole_bias (const BgSelfcal * r, int width, int height,
+    double scale)
+{
+  if (!r || !r->valid)
+    return 0;
+  int m = std::max (1, r->chosen_index);
+  const BgCamera & a = r->models[m];
+  BgCamera none = { };
+  double sa = bg_camera_grid_scale (&a, &a, width, height, scale, 1.0);
+  double sb = bg_camera_grid_scale (&a, &none, width, height, scale, 1.0);
+  return std::isfinite (sa) && std::isfinite (sb) ? std::fabs (sa - sb) : 0;
+}
