@@ -673,9 +673,8 @@ fill_scale (BgSession * s, const BgFit * fit, BgEstimate * e)
 /* The 1-sigma in a scale @ratio that the lens leaves: a given camera's
  * sigmas; a self-calibrated lens' marginal sigma (and, where the nested
  * models disagree at the top of the ladder, their difference: lens
- * uncertain); with no lens used, k1's marginal sigma about 0, or where the
- * fit found a lens the pinhole measurement's whole bias (distortion
- * suspected). */
+ * uncertain); with no lens used where the fit found one, the pinhole
+ * measurement's whole bias (distortion suspected). */
 static double
 lens_scale_sigma (BgSession * s, double ratio, double frac, BgEstimate * e)
 {
@@ -697,8 +696,10 @@ lens_scale_sigma (BgSession * s, double ratio, double frac, BgEstimate * e)
     e->distortion_suspected = 1;
     return bg_selfcal_pinhole_bias (s->selfcal, s->width, s->height, ratio);
   }
-  return bg_selfcal_scale_sigma (s->selfcal, s->width, s->height, ratio, frac,
-      NULL);
+  /* no lens kept: the pinhole model stands, as the nested comparison
+   * found nothing it explains (a lens too weak to raise the residual drop
+   * above KEEP_CHI2 is not covered) */
+  return 0;
 }
 
 /* bg_fit_stations(), with the lens' own uncertainty in each station's
@@ -753,6 +754,7 @@ selfcal_update (BgSession * s)
   const BgPlane **frames;
   BgPlane *planes;
   guint sig = s->stations->len, i;
+  gint64 t0;
 
   for (i = 0; i < s->stations->len; i++)
     sig = sig * 31 + ((Station *) g_ptr_array_index (s->stations, i))->gen;
@@ -773,9 +775,16 @@ selfcal_update (BgSession * s)
     planes[i].height = s->height;
     frames[i] = &planes[i];
   }
+  t0 = g_get_monotonic_time ();
   if (!bg_selfcal_fit (frames, s->stations->len, s->config.focal_px,
           s->selfcal))
     memset (s->selfcal, 0, sizeof (*s->selfcal));
+  g_debug ("lens fit: %s, model %d, k1 %g +- %g (norm %g px), drops %g %g "
+      "%g, %d matches, %.2f s", s->selfcal->valid ? "valid" : "failed",
+      s->selfcal->chosen, s->selfcal->models[1].dist[0],
+      sqrt (s->selfcal->cov[1][0][0]), s->selfcal->norm_px,
+      s->selfcal->drop[1], s->selfcal->drop[2], s->selfcal->drop[3],
+      s->selfcal->n_points, (g_get_monotonic_time () - t0) * 1e-6);
   g_free (frames);
   g_free (planes);
 }

@@ -36,7 +36,7 @@ typedef struct
 static double opt_focal = 0, opt_reference = 0, opt_grid = 5;
 static char *opt_method = NULL, *opt_overlay = NULL, *opt_calibration = NULL;
 static gboolean opt_no_calibration = FALSE, opt_no_selfcal = FALSE;
-static char *opt_lens = NULL;
+static char *opt_lens = NULL, *opt_lens_sigma = NULL;
 
 static GOptionEntry entries[] = {
   {"focal-px", 'f', 0, G_OPTION_ARG_DOUBLE, &opt_focal,
@@ -62,6 +62,10 @@ static GOptionEntry entries[] = {
         "pinhole:fx,fy,cx,cy,k1,k2,p1,p2,k3 or fisheye:fx,fy,cx,cy,k1,k2,k3,k4 "
         "(pixels); frames are measured undistorted",
       "MODEL:VALUES"},
+  {"lens-sigma", 0, 0, G_OPTION_ARG_STRING, &opt_lens_sigma,
+        "1-sigma of the --lens values: f,c[,d0,...] (pixels, then the "
+        "coefficients' own); enters the reported uncertainty",
+      "F,C,D..."},
   {"no-self-calibration", 0, 0, G_OPTION_ARG_NONE, &opt_no_selfcal,
       "With no lens, do not fit one from the travel itself", NULL},
   {NULL}
@@ -79,6 +83,31 @@ usage_error (const char *fmt, ...)
   va_end (ap);
   fputc ('\n', stderr);
   return EXIT_USAGE;
+}
+
+/* --lens-sigma f,c,d0,...,d4 */
+static gboolean
+parse_lens_sigma (const char *arg, BgCamera * cam)
+{
+  char **v = g_strsplit (arg, ",", -1);
+  int n = g_strv_length (v), i;
+  gboolean ok = n >= 2 && n <= 7;
+
+  for (i = 0; ok && i < n; i++) {
+    char *end;
+    double x = g_ascii_strtod (v[i], &end);
+
+    if (end == v[i] || *end != '\0' || !isfinite (x) || x < 0)
+      ok = FALSE;
+    else if (i == 0)
+      cam->f_sigma = x;
+    else if (i == 1)
+      cam->c_sigma = x;
+    else
+      cam->dist_sigma[i - 2] = x;
+  }
+  g_strfreev (v);
+  return ok;
 }
 
 /* --lens MODEL:fx,fy,cx,cy,d0,...: four camera values and up to five
@@ -350,6 +379,12 @@ main (int argc, char **argv)
   if (opt_lens && !parse_lens (opt_lens, &config.camera)) {
     ret = usage_error ("--lens '%s' is not MODEL:fx,fy,cx,cy[,k1,...] "
         "(pinhole or fisheye)", opt_lens);
+    goto out;
+  }
+  if (opt_lens_sigma && (!opt_lens
+          || !parse_lens_sigma (opt_lens_sigma, &config.camera))) {
+    ret = usage_error ("--lens-sigma '%s' is not f,c[,d0,...] (>= 0), "
+        "with --lens", opt_lens_sigma);
     goto out;
   }
   config.self_calibrate = !opt_no_selfcal;

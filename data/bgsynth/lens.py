@@ -204,6 +204,7 @@ class _Maps:
         self.mapx = np.where(ok, x * lens.fx - self.x0, -100).astype(np.float32)
         self.mapy = np.where(ok, y * lens.fy - self.y0, -100).astype(np.float32)
         self.ok = ok
+        self.x, self.y = x, y
 
 
 _MAPS = {}
@@ -260,10 +261,8 @@ def render_chessboard(lens, board=(9, 6), square_mm=25.0, rvec=(0, 0, 0),
     """A flat chessboard (board = inner corners) seen through @lens: grey
     uint8, with the pose (rvec, tvec) and the inner corners' true image
     positions. White margin one square wide around the squares."""
-    w, h = lens.width * SS, lens.height * SS
-    u, v = np.meshgrid((np.arange(w) - (SS - 1) / 2.0) / SS,
-                       (np.arange(h) - (SS - 1) / 2.0) / SS)
-    x, y, ok = lens.undistort_px(u, v)
+    m = _maps(lens)
+    x, y, ok = m.x, m.y, m.ok
     Rm, _ = cv2.Rodrigues(np.array(rvec, np.float64))
     nx, ny = board[0] + 1, board[1] + 1
     # board centred on its squares; tvec puts that centre at the given place

@@ -30,6 +30,10 @@
  * 800 px, as the lens lives in the residuals of a few tenths of a pixel. */
 #define WORK_SIDE 1200
 #define MIN_MATCHES 40
+/* Matches per pair fitted: enough for k1 to a few 1e-4, and the fit's
+ * cost stays a fraction of a second. */
+#define MAX_PER_PAIR 1200
+#define MAX_KEYPOINTS 5000
 /* A term is kept when it lowers the residual sum by this many times the
  * noise variance per added parameter (a 5-sigma step, for errors that
  * neighbouring keypoints partly share). */
@@ -156,7 +160,7 @@ fit_model (const Ctx & c, std::vector < double >th, int n_lens,
     int l = j - (int) (4 * np);
     return l == 0 ? 1e-6 : l == 1 ? 1e-6 : 1e-3;
   };
-  for (int it = 0; it < 40; it++) {
+  for (int it = 0; it < 25; it++) {
     int m = (int) r.size ();
     cv::Mat J (m, P, CV_64F);
     for (int j = 0; j < P; j++) {
@@ -194,7 +198,7 @@ fit_model (const Ctx & c, std::vector < double >th, int n_lens,
         rss = s2;
         lambda = std::max (1e-9, lambda * 0.3);
         improved = true;
-        if (gain < 1e-10 * rss)
+        if (gain < 1e-7 * rss)
           it = 1000;
         break;
       }
@@ -256,7 +260,18 @@ extract (const BgPlane * plane, Keys & out)
           cv::Size (25, 25)));
   cv::Ptr < cv::AKAZE > ak = cv::AKAZE::create (cv::AKAZE::DESCRIPTOR_MLDB, 0,
       3, 0.0002f, 4, 4, cv::KAZE::DIFF_PM_G2);
-  ak->detectAndCompute (img, mask, out.kp, out.desc);
+  std::vector < cv::KeyPoint > kp;
+  ak->detectAndCompute (img, mask, kp, cv::noArray ());
+  /* the strongest: matching costs the product of the counts */
+  if (kp.size () > MAX_KEYPOINTS) {
+    std::nth_element (kp.begin (), kp.begin () + MAX_KEYPOINTS, kp.end (),
+        [](const cv::KeyPoint & x, const cv::KeyPoint & y) {
+          return x.response > y.response;
+        });
+    kp.resize (MAX_KEYPOINTS);
+  }
+  ak->compute (img, kp, out.desc);
+  out.kp = kp;
   for (auto & p:out.kp) {
     p.pt.x = (float) ((p.pt.x + 0.5) / k - 0.5);
     p.pt.y = (float) ((p.pt.y + 0.5) / k - 0.5);
@@ -311,7 +326,8 @@ bg_selfcal_fit (const BgPlane * const *frames, int n, double norm_px,
           0.02 * diag, 4000, 0.999, 20);
       if (M.empty ())
         continue;
-      for (size_t j = 0; j < a.size (); j++) {
+      size_t stride = (a.size () + MAX_PER_PAIR - 1) / MAX_PER_PAIR;
+      for (size_t j = 0; j < a.size (); j += stride) {
         P.p1.emplace_back (a[j].x, a[j].y);
         P.p2.emplace_back (b[j].x, b[j].y);
         P.use.push_back (inl.at < uchar > ((int) j));
@@ -328,7 +344,7 @@ bg_selfcal_fit (const BgPlane * const *frames, int n, double norm_px,
     /* k1 first, robustly: refit, re-select every match within 4 sigma
      * (3 px at least, the keypoints' own scatter at 1200 px), refit */
     Fit f1 = fit_model (c, th, 1, nullptr);
-    for (int round = 0; round < 3 && f1.ok; round++) {
+    for (int round = 0; round < 2 && f1.ok; round++) {
       double sig = std::sqrt (f1.rss / std::max (1, 2 * f1.n - (int) th.size ()
               - 1));
       if (select_inliers (c, f1.theta, 1, std::max (3.0, 4.0 * sig))
@@ -343,16 +359,23 @@ bg_selfcal_fit (const BgPlane * const *frames, int n, double norm_px,
     const int lens_n[4] = { 0, 1, 2, 4 };
     Fit fits[4];
     cv::Mat covs[4];
-    for (int m = 0; m < 4; m++) {
-      fits[m] = fit_model (c, m == 0 ? th : fits[m - 1].theta, lens_n[m],
-          &covs[m]);
-      if (!fits[m].ok)
-        return 0;
-    }
-    int N = fits[3].n, P3 = (int) (4 * c.pairs.size ()) + 4;
-    double s2 = fits[3].rss / std::max (1, 2 * N - P3);
-    int chosen = 0;
+    /* up the ladder while each step is kept, and one step beyond (the
+     * noise variance is that of the largest model fitted) */
+    int chosen = 0, top = 1;
+    fits[0] = fit_model (c, th, 0, &covs[0]);
+    fits[1] = fit_model (c, f1.theta, 1, &covs[1]);
+    if (!fits[0].ok || !fits[1].ok)
+      return 0;
+    double s2 = 0;
     for (int m = 1; m < 4; m++) {
+      if (m > top) {
+        fits[m] = fit_model (c, fits[m - 1].theta, lens_n[m], &covs[m]);
+        if (!fits[m].ok)
+          return 0;
+        top = m;
+      }
+      int Pm = (int) (4 * c.pairs.size ()) + lens_n[m];
+      s2 = fits[m].rss / std::max (1, 2 * fits[m].n - Pm);
       double drop = (fits[m - 1].rss - fits[m].rss) / s2;
       out->drop[m] = drop;
       if (drop > KEEP_CHI2 * (lens_n[m] - lens_n[m - 1]))
@@ -360,12 +383,13 @@ bg_selfcal_fit (const BgPlane * const *frames, int n, double norm_px,
       else
         break;
     }
+    int N = fits[top].n;
     out->n_points = N;
     out->sigma_px = std::sqrt (s2);
     out->chosen = lens_n[chosen];
     out->norm_px = c.F;
     size_t np = c.pairs.size ();
-    for (int m = 0; m < 4; m++) {
+    for (int m = 0; m <= top; m++) {
       out->models[m] = lens_of (c, fits[m].theta.data () + 4 * np, lens_n[m]);
       out->rss[m] = fits[m].rss;
       for (int i = 0; i < lens_n[m]; i++)
