@@ -674,7 +674,8 @@ fill_scale (BgSession * s, const BgFit * fit, BgEstimate * e)
  * sigmas; a self-calibrated lens' marginal sigma (and, where the nested
  * models disagree at the top of the ladder, their difference: lens
  * uncertain); with no lens used where the fit found one, the pinhole
- * measurement's whole bias (distortion suspected). */
+ * measurement's whole bias (distortion suspected); where it found none but
+ * could not have, k1's marginal sigma (lens uncertain). */
 static double
 lens_scale_sigma (BgSession * s, double ratio, double frac, BgEstimate * e)
 {
@@ -696,9 +697,17 @@ lens_scale_sigma (BgSession * s, double ratio, double frac, BgEstimate * e)
     e->distortion_suspected = 1;
     return bg_selfcal_pinhole_bias (s->selfcal, s->width, s->height, ratio);
   }
-  /* no lens kept: the pinhole model stands, as the nested comparison
-   * found nothing it explains (a lens too weak to raise the residual drop
-   * above KEEP_CHI2 is not covered) */
+  /* No lens kept: the pinhole model stands where the comparison had the
+   * power to see a lens that matters (3 sigma of k1 would move the
+   * distance by less than the target accuracy). Where it had not (too
+   * little scale change), the lens is uncertain and k1's marginal sigma
+   * enters. */
+  sig = bg_selfcal_scale_sigma (s->selfcal, s->width, s->height, ratio, frac,
+      NULL);
+  if (ratio > 1 && 3 * sig / ratio / (ratio - 1) > s->config.target_accuracy) {
+    e->lens_uncertain = 1;
+    return sig;
+  }
   return 0;
 }
 

@@ -61,6 +61,8 @@ typedef struct
   double cr, sr;                /* roll */
   double ct, st;                /* tilt */
   double sx, sy;
+  double k1, k2;                /* lens */
+  double r_fold;                /* undistorted radius where it folds */
 } Camera;
 
 static void
@@ -76,6 +78,64 @@ camera_init (Camera * c, const BgSynthScene * s)
   c->st = sin (s->tilt_deg * DEG);
   c->sx = s->shift_x_mm;
   c->sy = s->shift_y_mm;
+  c->k1 = s->lens_k1;
+  c->k2 = s->lens_k2;
+  /* first zero of 1 + 3 k1 r^2 + 5 k2 r^4, by stepping r */
+  c->r_fold = INFINITY;
+  if (c->k1 != 0 || c->k2 != 0) {
+    double r;
+    for (r = 1e-3; r < 10; r += 1e-3)
+      if (1 + 3 * c->k1 * r * r + 5 * c->k2 * pow (r, 4) <= 0) {
+        c->r_fold = r - 1e-3;
+        break;
+      }
+  }
+}
+
+/* Distorted normalised radius -> undistorted, by bisection on the branch
+ * before the fold; FALSE beyond the image circle. */
+static gboolean
+lens_undistort (const Camera * c, double *xn, double *yn)
+{
+  double rd = hypot (*xn, *yn), lo = 0, hi, r;
+  int i;
+
+  if (c->k1 == 0 && c->k2 == 0)
+    return TRUE;
+  if (rd == 0)
+    return TRUE;
+  hi = isfinite (c->r_fold) ? c->r_fold : 10;
+  if (hi * (1 + c->k1 * hi * hi + c->k2 * pow (hi, 4)) < rd)
+    return FALSE;
+  for (i = 0; i < 80; i++) {
+    double mid = 0.5 * (lo + hi);
+    if (mid * (1 + c->k1 * mid * mid + c->k2 * pow (mid, 4)) < rd)
+      lo = mid;
+    else
+      hi = mid;
+  }
+  r = 0.5 * (lo + hi);
+  *xn *= r / rd;
+  *yn *= r / rd;
+  return TRUE;
+}
+
+void
+bg_synth_camera (const BgSynthScene * s, BgCamera * camera)
+{
+  Camera c;
+
+  camera_init (&c, s);
+  memset (camera, 0, sizeof (*camera));
+  camera->model = (s->lens_k1 != 0 || s->lens_k2 != 0) ? BG_LENS_PINHOLE :
+      BG_LENS_NONE;
+  camera->width = s->width;
+  camera->height = s->height;
+  camera->fx = camera->fy = s->focal_px;
+  camera->cx = c.cx - 0.5;
+  camera->cy = c.cy - 0.5;
+  camera->dist[0] = s->lens_k1;
+  camera->dist[1] = s->lens_k2;
 }
 
 /* Image point -> plane point: the ray through (u, v), rolled, meets the
@@ -85,10 +145,13 @@ static gboolean
 camera_unproject (const Camera * c, double u, double v, double *x, double *y)
 {
   double xn = (u - c->cx) / c->f, yn = (v - c->cy) / c->f;
-  double dx = xn * c->cr - yn * c->sr;
-  double dy = xn * c->sr + yn * c->cr;
-  double den = dx * c->st + c->ct;
-  double t, wx, wy, wz;
+  double dx, dy, den, t, wx, wy, wz;
+
+  if (!lens_undistort (c, &xn, &yn))
+    return FALSE;
+  dx = xn * c->cr - yn * c->sr;
+  dy = xn * c->sr + yn * c->cr;
+  den = dx * c->st + c->ct;
 
   if (den <= 1e-9)
     return FALSE;
@@ -430,16 +493,22 @@ bg_synth_render (const BgSynthScene * s)
   rows[0] = g_new (double, 2 * (w + 1));
   rows[1] = g_new (double, 2 * (w + 1));
   for (u = 0; u <= w; u++)
-    if (!camera_unproject (&cam, u, 0, &rows[0][2 * u], &rows[0][2 * u + 1]))
-      g_error ("bg_synth_render: the plane is behind the camera");
+    if (!camera_unproject (&cam, u, 0, &rows[0][2 * u], &rows[0][2 * u + 1])) {
+      if (!isfinite (cam.r_fold) && cam.k1 == 0)
+        g_error ("bg_synth_render: the plane is behind the camera");
+      rows[0][2 * u] = rows[0][2 * u + 1] = NAN;
+    }
 
   for (v = 0; v < h; v++) {
     double *top = rows[v & 1], *bot = rows[(v + 1) & 1];
     uint8_t *line = out + (gsize) v * stride;
 
     for (u = 0; u <= w; u++)
-      if (!camera_unproject (&cam, u, v + 1, &bot[2 * u], &bot[2 * u + 1]))
-        g_error ("bg_synth_render: the plane is behind the camera");
+      if (!camera_unproject (&cam, u, v + 1, &bot[2 * u], &bot[2 * u + 1])) {
+        if (!isfinite (cam.r_fold) && cam.k1 == 0)
+          g_error ("bg_synth_render: the plane is behind the camera");
+        bot[2 * u] = bot[2 * u + 1] = NAN;
+      }
 
     for (u = 0; u < w; u++) {
       double px[8] = { top[2 * u], top[2 * u + 1], top[2 * u + 2],
@@ -451,6 +520,10 @@ bg_synth_render (const BgSynthScene * s)
       double fp = 0.0, val;
       int q;
 
+      if (!isfinite (xc) || !isfinite (yc)) {
+        line[u] = 0;            /* no image: outside the lens' circle */
+        continue;
+      }
       for (q = 0; q < 4; q++)
         fp = MAX (fp, hypot (px[2 * q] - xc, px[2 * q + 1] - yc));
       fp *= 1.01;

@@ -105,6 +105,12 @@ typedef struct
   int supersample;              /* samples per axis at a plate's corners and on
                                  * glare rims, 1..16 (straight edges and disc
                                  * rims get their exact pixel coverage) */
+
+  /* Radial lens about the principal point, OpenCV's pinhole model on
+   * coordinates normalised by focal_px: r_d = r (1 + k1 r^2 + k2 r^4).
+   * Past the fold (or off the plane) a pixel is black. 0, 0: none. */
+  double lens_k1;
+  double lens_k2;
 } BgSynthScene;
 
 /* Defaults: a 1600x1200 frame, focal 1400 px, plane at 0.3 m with medium
@@ -120,6 +126,9 @@ uint8_t *bg_synth_render (const BgSynthScene * s);
 
 /* The stride actually used (s->stride, or width when 0). */
 int bg_synth_stride (const BgSynthScene * s);
+
+/* The lens of @s as a BgCamera (OpenCV's pixel convention). */
+void bg_synth_camera (const BgSynthScene * s, BgCamera * camera);
 
 /* A BgPlane over @data rendered from @s. */
 BgPlane bg_synth_plane (const BgSynthScene * s, const uint8_t * data);

@@ -11,6 +11,8 @@
 
 #include <boregrid/boregrid.h>
 
+#include "synth.h"
+
 /* OpenCV's sample camera (left*.jpg) scaled to 1600x1200. */
 static void
 sample_camera (BgCamera * c)
@@ -229,6 +231,161 @@ START_TEST (test_bad_input)
 
 END_TEST;
 
+/* --- the session through a lens, on frames the test renderer draws
+ * through the same radial model (its own inverse, no OpenCV) --- */
+
+/* 800x600 at f = 400 px: the field of f = 800 at 1600x1200, the issue's
+ * k1 = -0.1 case; stations at 0.30 and 0.25 m. */
+#define LW 800
+#define LH 600
+#define LF 400.0
+
+static void
+lens_scene (BgSynthScene * s, double distance_m, double k1, int seed)
+{
+  bg_synth_scene_init (s);
+  s->width = LW;
+  s->height = LH;
+  s->focal_px = LF;
+  s->distance_m = distance_m;
+  s->noise_sigma = 2.0;
+  s->noise_seed = seed;
+  s->texture_scale_mm = 6.0;
+  s->lens_k1 = k1;
+}
+
+static BgEstimate
+lens_measure (double k1, const BgCamera * camera, int self_calibrate)
+{
+  const double pos[] = { 0.0, 0.05 };
+  BgSessionConfig c;
+  BgSession *session;
+  BgEstimate e;
+  int i;
+
+  bg_session_config_init (&c);
+  if (camera)
+    c.camera = *camera;
+  c.self_calibrate = self_calibrate;
+  session = bg_session_new (&c);
+  ck_assert_ptr_nonnull (session);
+  for (i = 0; i < 2; i++) {
+    BgSynthScene s;
+    uint8_t *data;
+    BgPlane p;
+
+    lens_scene (&s, 0.30 - pos[i], k1, i + 1);
+    data = bg_synth_render (&s);
+    p = bg_synth_plane (&s, data);
+    bg_session_add_frame (session, &p, pos[i], NULL);
+    g_free (data);
+  }
+  ck_assert_int_eq (bg_session_estimate (session, &e), BG_OK);
+  bg_session_free (session);
+  return e;
+}
+
+/* The truth within 3 reported sigma, and within the bar. */
+static void
+assert_honest (const BgEstimate * e, double bar)
+{
+  double err = fabs (e->distance_first_m - 0.30);
+
+  ck_assert_msg (err <= 3 * e->uncertainty_first_m,
+      "distance %.6f m, truth 0.30, sigma %.6f", e->distance_first_m,
+      e->uncertainty_first_m);
+  ck_assert_msg (err <= bar * 0.30, "distance %.6f m off by %.3f %%",
+      e->distance_first_m, 100 * err / 0.30);
+}
+
+START_TEST (test_session_given_lens)
+{
+  BgSynthScene s;
+  BgCamera cam;
+  BgEstimate e;
+
+  lens_scene (&s, 0.3, -0.1, 1);
+  bg_synth_camera (&s, &cam);
+  e = lens_measure (-0.1, &cam, 1);
+  ck_assert_int_eq (e.lens_used, 1);
+  ck_assert_int_eq (e.distortion_suspected, 0);
+  /* with its calibration: the bar of 0.25 % */
+  assert_honest (&e, 0.0025);
+}
+
+END_TEST;
+
+START_TEST (test_session_self_calibrates)
+{
+  BgEstimate e = lens_measure (-0.1, NULL, 1);
+  double k1_true;
+
+  ck_assert_int_eq (e.lens_used, 2);
+  /* only k1 / f^2 is seen: at the fit's normalisation */
+  k1_true = -0.1 * pow (e.lens_norm_px / LF, 2);
+  ck_assert_msg (fabs (e.lens_k1 - k1_true) <= 4 * e.lens_k1_sigma
+      + 1e-3 * fabs (k1_true), "k1 %g +- %g, want %g", e.lens_k1,
+      e.lens_k1_sigma, k1_true);
+  /* no calibration, 2 stations: the bar of 1 % */
+  assert_honest (&e, 0.01);
+}
+
+END_TEST;
+
+START_TEST (test_session_distortion_suspected)
+{
+  BgEstimate e = lens_measure (-0.1, NULL, 0);
+
+  ck_assert_int_eq (e.lens_used, 0);
+  ck_assert_int_eq (e.distortion_suspected, 1);
+  /* the pinhole measurement is off by percents; sigma covers it */
+  ck_assert_msg (fabs (e.distance_first_m - 0.30) <= 3 * e.uncertainty_first_m,
+      "distance %.6f m, truth 0.30, sigma %.6f", e.distance_first_m,
+      e.uncertainty_first_m);
+}
+
+END_TEST;
+
+START_TEST (test_session_pinhole_no_flags)
+{
+  BgEstimate e = lens_measure (0.0, NULL, 1);
+
+  ck_assert_int_eq (e.lens_used, 0);
+  ck_assert_int_eq (e.distortion_suspected, 0);
+  ck_assert_int_eq (e.lens_uncertain, 0);
+  assert_honest (&e, 0.0025);
+}
+
+END_TEST;
+
+START_TEST (test_session_bad_camera)
+{
+  BgSessionConfig c;
+  BgSession *session;
+  BgSynthScene s;
+  uint8_t *data;
+  BgPlane p;
+
+  bg_session_config_init (&c);
+  k1_camera (&c.camera, NAN);
+  ck_assert_ptr_null (bg_session_new (&c));
+  /* a 4:3 calibration for 16:9 frames */
+  k1_camera (&c.camera, -0.1);
+  session = bg_session_new (&c);
+  ck_assert_ptr_nonnull (session);
+  lens_scene (&s, 0.3, 0, 1);
+  s.width = 640;
+  s.height = 360;
+  data = bg_synth_render (&s);
+  p = bg_synth_plane (&s, data);
+  ck_assert_int_eq (bg_session_add_frame (session, &p, 0, NULL),
+      BG_E_MISMATCH);
+  g_free (data);
+  bg_session_free (session);
+}
+
+END_TEST;
+
 static Suite *
 lens_suite (void)
 {
@@ -240,6 +397,15 @@ lens_suite (void)
   tcase_add_loop_test (tc, test_fold_one_term, 0, 2);
   tcase_add_test (tc, test_no_lens);
   tcase_add_test (tc, test_bad_input);
+  suite_add_tcase (s, tc);
+
+  tc = tcase_create ("session");
+  tcase_set_timeout (tc, 240);
+  tcase_add_test (tc, test_session_given_lens);
+  tcase_add_test (tc, test_session_self_calibrates);
+  tcase_add_test (tc, test_session_distortion_suspected);
+  tcase_add_test (tc, test_session_pinhole_no_flags);
+  tcase_add_test (tc, test_session_bad_camera);
   suite_add_tcase (s, tc);
   return s;
 }
