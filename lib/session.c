@@ -684,7 +684,9 @@ lens_scale_sigma (BgSession * s, double ratio, double frac, BgEstimate * e)
   if (s->child_of) {
     sig = bg_selfcal_scale_sigma (s->child_of, s->width, s->height, ratio,
         frac, &dis);
-    if (s->child_of->chosen_index == 3 && dis > 3 * sig) {
+    g_debug ("lens sigma at scale %.4f: marginal %.3g, nested models "
+        "differ by %.3g", ratio, sig, dis);
+    if (s->child_of->chosen_index >= 2 && dis > 3 * sig) {
       e->lens_uncertain = 1;
       sig = hypot (sig, dis);
     }

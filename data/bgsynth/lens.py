@@ -155,8 +155,9 @@ class Lens:
 
     def lens_arg(self):
         """The lens as boregrid-measure's --lens takes it."""
+        d = self.dist[:4] if self.model == "fisheye" else self.dist
         return (f"{self.model}:{self.fx!r},{self.fy!r},{self.cx!r},{self.cy!r},"
-                + ",".join(repr(float(v)) for v in self.dist))
+                + ",".join(repr(float(v)) for v in d))
 
 
 class _CanvasCamera(C.Camera):
@@ -379,7 +380,15 @@ LENSES = {
     "opencv-sample": (lambda w, h: Lens.opencv_sample(w, h),
                       "OpenCV's sample camera (left*.jpg: k1 -0.266, k2, p1, "
                       "p2, k3, off-centre principal point) scaled"),
+    "fisheye": (lambda w, h: Lens(w, h, 700 * w / 1600, 700 * w / 1600, (w - 1) / 2 + 6,
+                                  (h - 1) / 2 - 4, (-0.02, 0.01, -0.004, 0.0008),
+                                  "fisheye", 580 * w / 1600),
+                "cv::fisheye k1..k4 (-0.02, 0.01, -0.004, 0.0008), f = 700 px, "
+                "a 580 px image circle, principal point off centre"),
 }
+
+# lenses rendered at 30 cm only (the model's other case, not a target row)
+SHORT_LENSES = ("fisheye",)
 
 
 def lens_specs():
@@ -387,7 +396,7 @@ def lens_specs():
     2.5 cm for 4 stations at 12.5 cm)."""
     specs = []
     for ln in LENSES:
-        for d in (0.125, 0.30, 0.55):
+        for d in ((0.30,) if ln in SHORT_LENSES else (0.125, 0.30, 0.55)):
             for n in (2, 4):
                 step = 0.025 if (n == 4 and d < 0.2) else 0.05
                 specs.append((f"{ln}-d{d * 100:g}cm-{n}st", ln,

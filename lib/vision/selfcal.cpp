@@ -4,9 +4,9 @@
  * Between two stations of a pure axial travel the undistorted points obey
  * p2 - c = s (p1 - c); seen through a lens D (on coordinates normalised by
  * a focal F), p2 = c + F D(s D^-1((p1 - c) / F)). So the keypoint matches
- * of every station against the first, fitted with one similarity per pair
- * (shift and roll of a hand-held scope included) in undistorted space and
- * one lens shared by all, give the lens: the cubic term of that map is
+ * of every station against the first, fitted with one similarity and two
+ * perspective terms per pair (a tilted plane; shift and roll of a hand-held
+ * scope) in undistorted space and one lens shared by all, give the lens: the cubic term of that map is
  * k1 s (s^2 - 1), so k1 is pinned when the scale changes enough; k2 and the
  * principal point need more change or more stations. Nested models (none,
  * k1, k1 k2, k1 k2 cx cy) are fitted on the same matches; a term is kept
@@ -30,6 +30,11 @@
  * 800 px, as the lens lives in the residuals of a few tenths of a pixel. */
 #define WORK_SIDE 1200
 #define MIN_MATCHES 40
+/* Parameters per station pair: a similarity (a, b, tx, ty) and the two
+ * perspective terms (g, h, over the focal) that a tilted plane adds under
+ * axial travel, x' = (a x - b y + tx) / (1 + g x + h y): a radial lens is
+ * no such map, so it stays identified. */
+#define PP 6
 /* Matches per pair fitted: enough for k1 to a few 1e-4, and the fit's
  * cost stays a fraction of a second. */
 #define MAX_PER_PAIR 1200
@@ -55,7 +60,7 @@ struct Model
 
 struct Fit
 {
-  std::vector < double >theta;  /* 4 per pair (a, b, tx, ty), then lens */
+  std::vector < double >theta;  /* PP per pair, then the lens */
   double rss;
   int n;
   bool ok;
@@ -97,7 +102,7 @@ residuals (const Ctx & c, const std::vector < double >&th, int n_lens,
     std::vector < double >&r)
 {
   size_t np = c.pairs.size ();
-  BgCamera cam = lens_of (c, th.data () + 4 * np, n_lens);
+  BgCamera cam = lens_of (c, th.data () + PP * np, n_lens);
   r.clear ();
   for (size_t k = 0; k < np; k++) {
     const Pair & P = c.pairs[k];
@@ -109,12 +114,14 @@ residuals (const Ctx & c, const std::vector < double >&th, int n_lens,
       }
     int n = (int) xy.size () / 2;
     bg_camera_undistort_points (&cam, xy.data (), n);
-    double a = th[4 * k], b = th[4 * k + 1], tx = th[4 * k + 2],
-        ty = th[4 * k + 3];
+    const double *q = &th[PP * k];
+    double a = q[0], b = q[1], tx = q[2], ty = q[3], g = q[4] / c.F,
+        h = q[5] / c.F;
     for (int i = 0; i < n; i++) {
       double x = xy[2 * i], y = xy[2 * i + 1];
-      xy[2 * i] = a * x - b * y + tx;
-      xy[2 * i + 1] = b * x + a * y + ty;
+      double w = 1.0 + g * (x - c.cx0) + h * (y - c.cy0);
+      xy[2 * i] = (a * x - b * y + tx) / w;
+      xy[2 * i + 1] = (b * x + a * y + ty) / w;
     }
     bg_camera_distort_points (&cam, xy.data (), n);
     int j = 0;
@@ -146,18 +153,18 @@ fit_model (const Ctx & c, std::vector < double >th, int n_lens,
     cv::Mat * jtj_inv)
 {
   size_t np = c.pairs.size ();
-  int P = (int) (4 * np) + n_lens;
-  th.resize (4 * np + 4, 0.0);
+  int P = (int) (PP * np) + n_lens;
+  th.resize (PP * np + 4, 0.0);
   for (int i = n_lens; i < 4; i++)
-    th[4 * np + i] = 0.0;
+    th[PP * np + i] = 0.0;
   std::vector < double >r, r2;
   residuals (c, th, n_lens, r);
   double rss = sumsq (r), lambda = 1e-3;
   cv::Mat A, g;
   auto step_of =[&](int j) {
-    if (j < (int) (4 * np))
-      return (j % 4) < 2 ? 1e-6 : 1e-3;
-    int l = j - (int) (4 * np);
+    if (j < (int) (PP * np))
+      return (j % PP) < 2 || (j % PP) >= 4 ? 1e-6 : 1e-3;
+    int l = j - (int) (PP * np);
     return l == 0 ? 1e-6 : l == 1 ? 1e-6 : 1e-3;
   };
   for (int it = 0; it < 25; it++) {
@@ -210,7 +217,7 @@ fit_model (const Ctx & c, std::vector < double >th, int n_lens,
   if (jtj_inv && n_lens > 0 && !A.empty ()) {
     cv::Mat inv;
     cv::invert (A, inv, cv::DECOMP_SVD);
-    *jtj_inv = inv (cv::Rect ((int) (4 * np), (int) (4 * np), n_lens,
+    *jtj_inv = inv (cv::Rect ((int) (PP * np), (int) (PP * np), n_lens,
             n_lens)).clone ();
   }
   return Fit { th, rss, (int) r.size () / 2, true };
@@ -337,6 +344,8 @@ bg_selfcal_fit (const BgPlane * const *frames, int n, double norm_px,
       th.push_back (M.at < double >(1, 0));
       th.push_back (M.at < double >(0, 2));
       th.push_back (M.at < double >(1, 2));
+      th.push_back (0.0);
+      th.push_back (0.0);
     }
     if (c.pairs.empty ())
       return 0;
@@ -374,7 +383,7 @@ bg_selfcal_fit (const BgPlane * const *frames, int n, double norm_px,
           return 0;
         top = m;
       }
-      int Pm = (int) (4 * c.pairs.size ()) + lens_n[m];
+      int Pm = (int) (PP * c.pairs.size ()) + lens_n[m];
       s2 = fits[m].rss / std::max (1, 2 * fits[m].n - Pm);
       double drop = (fits[m - 1].rss - fits[m].rss) / s2;
       out->drop[m] = drop;
@@ -390,7 +399,7 @@ bg_selfcal_fit (const BgPlane * const *frames, int n, double norm_px,
     out->norm_px = c.F;
     size_t np = c.pairs.size ();
     for (int m = 0; m <= top; m++) {
-      out->models[m] = lens_of (c, fits[m].theta.data () + 4 * np, lens_n[m]);
+      out->models[m] = lens_of (c, fits[m].theta.data () + PP * np, lens_n[m]);
       out->rss[m] = fits[m].rss;
       for (int i = 0; i < lens_n[m]; i++)
         for (int j = 0; j < lens_n[m]; j++)
@@ -445,15 +454,19 @@ bg_selfcal_scale_sigma (const BgSelfcal * r, int width, int height,
   for (int i = 0; i < n_lens[m]; i++)
     for (int j = 0; j < n_lens[m]; j++)
       var += g[i] * r->cov[m][i][j] * g[j];
-  if (disagree && r->chosen_index > 0) {
+  /* The truncation error of the chosen model is about the change its
+   * last terms made; the largest change of the steps above k1 alone is
+   * taken (a lens of another family, fisheye, converges slowly). */
+  if (disagree && r->chosen_index > 1) {
     const BgCamera & a = r->models[r->chosen_index];
-    const BgCamera & b = r->models[r->chosen_index - 1];
     double sa = bg_camera_grid_scale (&a, &a, width, height, scale,
         valid_fraction);
-    double sb = bg_camera_grid_scale (&a, &b, width, height, scale,
-        valid_fraction);
-    if (std::isfinite (sa) && std::isfinite (sb))
-      *disagree = std::fabs (sa - sb);
+    for (int k = 1; k < r->chosen_index; k++) {
+      double sb = bg_camera_grid_scale (&a, &r->models[k], width, height,
+          scale, valid_fraction);
+      if (std::isfinite (sa) && std::isfinite (sb))
+        *disagree = std::max (*disagree, std::fabs (sa - sb));
+    }
   }
   return var > 0 ? std::sqrt (var) : 0;
 }
