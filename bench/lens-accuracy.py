@@ -59,9 +59,14 @@ def calibrate(board_dir):
     for v in meta["views"]:
         img = cv2.imread(os.path.join(board_dir, v["file"]), cv2.IMREAD_GRAYSCALE)
         size = img.shape[::-1]
-        ok, c = cv2.findChessboardCorners(img, (bw, bh))
+        # found on a half-size copy (full size is slow), refined at full size
+        half = cv2.resize(img, None, fx=0.5, fy=0.5, interpolation=cv2.INTER_AREA)
+        ok, c = cv2.findChessboardCorners(
+            half, (bw, bh), cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE
+            | cv2.CALIB_CB_FAST_CHECK)
         if not ok:
             continue
+        c = (c + 0.5) * 2.0 - 0.5
         c = cv2.cornerSubPix(img, c, (7, 7), (-1, -1),
                              (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_COUNT, 60, 1e-4))
         objs.append(obj)
@@ -112,6 +117,10 @@ def main(argv=None):
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--only", help="only the cases whose name contains this")
     ap.add_argument("--md", default=os.path.join(HERE, "lens-accuracy.md"))
+    ap.add_argument("--ways", default=",".join(WAYS),
+                    help="comma-separated subset of " + ", ".join(WAYS))
+    ap.add_argument("--cache", help="JSON file of measurements to reuse and "
+                    "extend (rows measured by an older build are not checked)")
     a = ap.parse_args(argv)
     build = os.path.abspath(a.build)
     tool = os.path.join(build, "tools", "boregrid-measure")
@@ -121,8 +130,15 @@ def main(argv=None):
     work = os.path.abspath(a.work or os.path.join(build, "bench-data"))
     base = generate(work, a.seed, a.only)
 
+    cache = {}
+    if a.cache and os.path.exists(a.cache):
+        with open(a.cache) as f:
+            cache = json.load(f)
+
+    ways = a.ways.split(",")
     cals = {}
-    for bd in sorted(glob.glob(os.path.join(base, "boards-*"))):
+    for bd in ([] if "board" not in ways else sorted(glob.glob(os.path.join(base, "boards-*", "board.json")))):
+        bd = os.path.dirname(bd)
         name = os.path.basename(bd)[len("boards-"):]
         cals[name] = calibrate(bd)
         c = cals[name]
@@ -144,7 +160,20 @@ def main(argv=None):
         r = {"case": name, "lens": lens_name, "d": d_true, "stations": len(st),
              "step": st[1]["travel_m"] - st[0]["travel_m"]}
         for way in WAYS:
-            j = measure(tool, seq, truth, way, cals.get(lens_name))
+            key = f"{name}/{way}"
+            if way not in ways and key not in cache:
+                r[way] = None
+                r[way + "_why"] = "not run"
+                continue
+            if key in cache:
+                j = cache[key]
+            else:
+                j = measure(tool, seq, truth, way, cals.get(lens_name))
+                if j is not None:
+                    cache[key] = j
+                if a.cache:
+                    with open(a.cache, "w") as f:
+                        json.dump(cache, f)
             if j is None or not j.get("valid"):
                 r[way] = None
                 r[way + "_why"] = "no calibration" if j is None else j.get("reason_code")

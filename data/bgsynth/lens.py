@@ -280,7 +280,9 @@ def render_chessboard(lens, board=(9, 6), square_mm=25.0, rvec=(0, 0, 0),
     iv = np.floor(bv / square_mm)
     inside = (iu >= 0) & (iu < nx) & (iv >= 0) & (iv < ny)
     black = inside & (((iu + iv) % 2) == 0)
-    img = np.where(black, 30.0, 215.0)
+    # white margin of one square around the squares, a grey plane beyond
+    margin = (iu >= -1) & (iu < nx + 1) & (iv >= -1) & (iv < ny + 1)
+    img = np.where(black, 30.0, np.where(margin, 215.0, 120.0))
     img[~ok | (lam <= 0)] = 0.0
     img = cv2.resize(img.astype(np.float32), (lens.width, lens.height),
                      interpolation=cv2.INTER_AREA)
@@ -301,15 +303,16 @@ def chessboard_views(lens, n=14, board=(9, 6), square_mm=None, seed=1):
     """@n views of a board spread over the frame and tilted up to 35
     degrees, as one would take them to calibrate."""
     rng = np.random.default_rng([seed, 777])
-    # a board that spans about 40 % of the frame's width at its distance
+    # a board that spans about 35 % of the frame's width at its distance,
+    # placed about the centre and on a ring reaching 0.2 of the frame
     f = lens.fx
     dist = 300.0
     if square_mm is None:
-        square_mm = 0.45 * lens.width * dist / f / (board[0] + 1)
+        square_mm = 0.35 * lens.width * dist / f / (board[0] + 1)
     views = []
     for k in range(n):
         ang = 2 * math.pi * k / max(1, n - 2)
-        rad = 0.0 if k >= n - 2 else 0.30
+        rad = 0.0 if k >= n - 2 else 0.20
         sx = rad * math.cos(ang) * lens.width * dist / f
         sy = rad * math.sin(ang) * lens.height * dist / f
         tilt = np.radians(rng.uniform(15, 35)) * np.array(
