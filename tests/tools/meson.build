@@ -7,3 +7,9 @@ test('tool-calibration', python3,
   args : [files('test-calibration-workflow.py'), boregrid_measure,
     meson.project_source_root() / 'data' / 'sample'],
   suite : 'tools', timeout : 120)
+
+# boregrid-measure's --lens and --lens-sigma, and the lens flags of its JSON.
+test('tool-lens-options', python3,
+  args : [files('test-lens-options.py'), boregrid_measure,
+    meson.project_source_root() / 'data' / 'sample'],
+  suite : 'tools', timeout : 180)
