@@ -693,8 +693,7 @@ lens_scale_sigma (BgSession * s, double ratio, double frac, BgEstimate * e)
     return sig;
   }
   if (s->undist)
-    return bg_camera_scale_sigma (&s->camera, s->width, s->height, ratio,
-        frac);
+    return bg_camera_scale_sigma (&s->camera, s->width, s->height, ratio, frac);
   if (s->selfcal->chosen_index > 0) {
     e->distortion_suspected = 1;
     return bg_selfcal_pinhole_bias (s->selfcal, s->width, s->height, ratio);

@@ -378,8 +378,7 @@ START_TEST (test_session_bad_camera)
   s.height = 360;
   data = bg_synth_render (&s);
   p = bg_synth_plane (&s, data);
-  ck_assert_int_eq (bg_session_add_frame (session, &p, 0, NULL),
-      BG_E_MISMATCH);
+  ck_assert_int_eq (bg_session_add_frame (session, &p, 0, NULL), BG_E_MISMATCH);
   g_free (data);
   bg_session_free (session);
 }
