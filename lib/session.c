@@ -252,6 +252,7 @@ lens_remap (BgSession * s, const BgPlane ** plane)
     if (s->undist == NULL)
       return BG_E_INVALID;
     s->undist_buf = g_malloc ((gsize) in->width * in->height);
+    bg_undistorter_find_circle (s->undist, in);
     /* the rim is masked as glare, so that must be on */
     s->config.features.mask_glare = 1;
   }

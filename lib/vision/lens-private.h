@@ -28,6 +28,9 @@ int bg_undistorter_height (const BgUndistorter * u);
 /* Sets the no-image pixels of @data (width x height, stride width). */
 void bg_undistorter_fill_invalid (const BgUndistorter * u, uint8_t * data,
     int fill);
+/* Finds a dark image circle in @frame (the camera's first) and masks the
+ * output beyond it too; 1 when one was found. */
+int bg_undistorter_find_circle (BgUndistorter * u, const BgPlane * frame);
 /* Fraction of the output that has image (inside the frame and the fold). */
 double bg_undistorter_valid_fraction (const BgUndistorter * u);
 /* @out: width x height bytes, stride width; pixels with no image get @fill. */

@@ -335,6 +335,7 @@ struct BgUndistorter
   BgCamera camera;
   int width, height;
   cv::Mat map1, map2;           /* fixed-point maps for cv::remap */
+  cv::Mat mx, my;               /* the same, float: source of each pixel */
   cv::Mat invalid;              /* 255 where the output has no image */
   double valid_fraction;
 };
@@ -384,6 +385,8 @@ bg_undistorter_new (const BgCamera * camera, int width, int height)
     }
     u->valid_fraction = valid / ((double) width * height);
     cv::convertMaps (mx, my, u->map1, u->map2, CV_16SC2);
+    u->mx = mx;
+    u->my = my;
     return u;
   } catch (const std::exception &) {
     return nullptr;
@@ -416,6 +419,56 @@ bg_undistorter_fill_invalid (const BgUndistorter * u, uint8_t * data,
     return;
   cv::Mat m (u->height, u->width, CV_8UC1, data);
   m.setTo (cv::Scalar (fill), u->invalid);
+}
+
+/* A scope's image circle can be smaller than where its lens folds: the
+ * frame is black beyond it, and that rim, fixed in the image, must not be
+ * measured. Scanning rings about the principal point outward, the circle
+ * starts where a ring and every ring beyond it are nearly all black. */
+int
+bg_undistorter_find_circle (BgUndistorter * u, const BgPlane * frame)
+{
+  if (!u || bg_plane_check (frame) != BG_OK || frame->width != u->width
+      || frame->height != u->height)
+    return 0;
+  const BgCamera & c = u->camera;
+  const int BIN = 4, DARK = 12;
+  int nb = (int) (std::hypot (u->width, u->height) / BIN) + 2;
+  std::vector < int >dark (nb, 0), all (nb, 0);
+  for (int y = 0; y < frame->height; y += 2) {
+    const uint8_t *row = frame->data + (size_t) y * frame->stride;
+    for (int x = 0; x < frame->width; x += 2) {
+      int b = (int) (std::hypot (x - c.cx, y - c.cy) / BIN);
+      if (b >= nb)
+        continue;
+      all[b]++;
+      dark[b] += row[x] <= DARK;
+    }
+  }
+  int start = -1;
+  for (int b = nb - 1; b >= 0; b--) {
+    if (all[b] < 20)
+      continue;
+    if (dark[b] < 0.9 * all[b])
+      break;
+    start = b;
+  }
+  if (start < 0)
+    return 0;
+  /* inside by the anti-aliased rim and the interpolation's reach */
+  double circle = start * BIN - 6.0;
+  long valid = 0;
+  for (int v = 0; v < u->height; v++) {
+    const float *px = u->mx.ptr < float >(v), *py = u->my.ptr < float >(v);
+    uchar *bad = u->invalid.ptr < uchar > (v);
+    for (int x = 0; x < u->width; x++) {
+      if (!bad[x] && std::hypot (px[x] - c.cx, py[x] - c.cy) >= circle)
+        bad[x] = 255;
+      valid += !bad[x];
+    }
+  }
+  u->valid_fraction = valid / ((double) u->width * u->height);
+  return 1;
 }
 
 double
