@@ -676,7 +676,7 @@ fill_scale (BgSession * s, const BgFit * fit, BgEstimate * e)
  * models disagree at the top of the ladder, their difference: lens
  * uncertain); with no lens used where the fit found one, the pinhole
  * measurement's whole bias (distortion suspected); where it found none but
- * could not have, k1's marginal sigma (lens uncertain). */
+ * could not have, nothing (flagged lens uncertain). */
 static double
 lens_scale_sigma (BgSession * s, double ratio, double frac, BgEstimate * e)
 {
@@ -699,17 +699,16 @@ lens_scale_sigma (BgSession * s, double ratio, double frac, BgEstimate * e)
     e->distortion_suspected = 1;
     return bg_selfcal_pinhole_bias (s->selfcal, s->width, s->height, ratio);
   }
-  /* No lens kept: the pinhole model stands where the comparison had the
-   * power to see a lens that matters (3 sigma of k1 would move the
-   * distance by less than the target accuracy). Where it had not (too
-   * little scale change), the lens is uncertain and k1's marginal sigma
-   * enters. */
+  /* No lens kept: the pinhole model stands. Where the comparison had not
+   * the power to see a lens that matters (3 sigma of k1 would move the
+   * distance by more than the target accuracy: too little scale change or
+   * too few matches) the lens is flagged uncertain, but sigma is not
+   * widened: on few matches (69 at 640x480) k1's marginal sigma would make
+   * every such pinhole estimate short. */
   sig = bg_selfcal_scale_sigma (s->selfcal, s->width, s->height, ratio, frac,
       NULL);
-  if (ratio > 1 && 3 * sig / ratio / (ratio - 1) > s->config.target_accuracy) {
+  if (ratio > 1 && 3 * sig / ratio / (ratio - 1) > s->config.target_accuracy)
     e->lens_uncertain = 1;
-    return sig;
-  }
   return 0;
 }
 
