@@ -290,6 +290,7 @@ snapshot (GstBoregrid * self, Snapshot * s)
   s->settings.method = self->method;
   s->settings.focal_px = self->focal_px;
   s->settings.reference_mm = self->reference_mm;
+  s->settings.camera = self->camera;
   s->travel_m = self->travel_m;
   s->show_reference = self->show_reference;
   s->message_interval = self->message_interval;
@@ -426,6 +427,7 @@ apply_calibration (GstBoregrid * self, gint width, gint height)
   GST_OBJECT_LOCK (self);
   self->focal_px = fitted.focal_px;
   self->lens = fitted.lens;
+  self->camera = fitted.camera;
   GST_OBJECT_UNLOCK (self);
   g_object_notify (G_OBJECT (self), "focal-px");
 out:

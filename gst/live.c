@@ -361,6 +361,12 @@ bg_live_new (const BgLiveSettings * settings, int width, int height,
   config.method = settings->method;
   config.focal_px = settings->focal_px;
   config.reference_mm = settings->reference_mm;
+  config.camera = settings->camera;
+  /* The lens fit from the travel costs seconds a station (a station
+   * estimate must stay near 0.25 s), and so does the check that would flag
+   * distortion_suspected: both off here; a calibration's lens is used. */
+  config.self_calibrate = 0;
+  config.lens_check = 0;
 
   live = g_new0 (BgLive, 1);
   live->session = bg_session_new (&config);

@@ -37,6 +37,8 @@ bg_vision_sources = files(
   'vision/track.cpp',
   'vision/calib-io.cpp',
   'vision/chessboard.cpp',
+  'vision/lens.cpp',
+  'vision/selfcal.cpp',
 )
 
 subdir('boregrid')  # the generated bg-version.h

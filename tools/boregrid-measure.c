@@ -52,7 +52,8 @@ typedef struct
 static double opt_focal = 0, opt_reference = 0, opt_grid = 5;
 static char *opt_method = NULL, *opt_overlay = NULL, *opt_calibration = NULL;
 static char *opt_camera = NULL;
-static gboolean opt_no_calibration = FALSE;
+static gboolean opt_no_calibration = FALSE, opt_no_selfcal = FALSE;
+static char *opt_lens = NULL, *opt_lens_sigma = NULL;
 
 static GOptionEntry entries[] = {
   {"focal-px", 'f', 0, G_OPTION_ARG_DOUBLE, &opt_focal,
@@ -78,6 +79,17 @@ static GOptionEntry entries[] = {
       "NAME"},
   {"no-calibration", 0, 0, G_OPTION_ARG_NONE, &opt_no_calibration,
       "Neither load nor save a calibration file", NULL},
+  {"lens", 0, 0, G_OPTION_ARG_STRING, &opt_lens,
+        "The lens, in OpenCV's values at the images' size: "
+        "pinhole:fx,fy,cx,cy,k1,k2,p1,p2,k3 or fisheye:fx,fy,cx,cy,k1,k2,k3,k4 "
+        "(pixels); frames are measured undistorted",
+      "MODEL:VALUES"},
+  {"lens-sigma", 0, 0, G_OPTION_ARG_STRING, &opt_lens_sigma,
+        "1-sigma of the --lens values: f,c[,d0,...] (pixels, then the "
+        "coefficients' own); enters the reported uncertainty",
+      "F,C,D..."},
+  {"no-self-calibration", 0, 0, G_OPTION_ARG_NONE, &opt_no_selfcal,
+      "With no lens, do not fit one from the travel itself", NULL},
   {NULL}
 };
 
@@ -93,6 +105,91 @@ usage_error (const char *fmt, ...)
   va_end (ap);
   fputc ('\n', stderr);
   return EXIT_USAGE;
+}
+
+/* --lens-sigma f,c,d0,...,d4 */
+static gboolean
+parse_lens_sigma (const char *arg, BgCamera * cam)
+{
+  char **v = g_strsplit (arg, ",", -1);
+  int n = g_strv_length (v), i;
+  gboolean ok = n >= 2 && n <= 7;
+
+  for (i = 0; ok && i < n; i++) {
+    char *end;
+    double x = g_ascii_strtod (v[i], &end);
+
+    if (end == v[i] || *end != '\0' || !isfinite (x) || x < 0)
+      ok = FALSE;
+    else if (i == 0)
+      cam->f_sigma = x;
+    else if (i == 1)
+      cam->c_sigma = x;
+    else
+      cam->dist_sigma[i - 2] = x;
+  }
+  g_strfreev (v);
+  return ok;
+}
+
+/* --lens MODEL:fx,fy,cx,cy,d0,...: four camera values and up to five
+ * coefficients (missing ones 0). */
+static gboolean
+parse_lens (const char *arg, BgCamera * cam)
+{
+  const char *colon = strchr (arg, ':');
+  char **v;
+  int n, i;
+  gboolean ok = TRUE;
+
+  memset (cam, 0, sizeof (*cam));
+  if (colon == NULL)
+    return FALSE;
+  if (strncmp (arg, "pinhole:", 8) == 0)
+    cam->model = BG_LENS_PINHOLE;
+  else if (strncmp (arg, "fisheye:", 8) == 0)
+    cam->model = BG_LENS_FISHEYE;
+  else
+    return FALSE;
+  v = g_strsplit (colon + 1, ",", -1);
+  n = g_strv_length (v);
+  if (n < 4 || n > (cam->model == BG_LENS_FISHEYE ? 8 : 9))
+    ok = FALSE;
+  for (i = 0; ok && i < n; i++) {
+    char *end;
+    double x = g_ascii_strtod (v[i], &end);
+
+    if (end == v[i] || *end != '\0' || !isfinite (x))
+      ok = FALSE;
+    else if (i < 4)
+      (&cam->fx)[i] = x;
+    else
+      cam->dist[i - 4] = x;
+  }
+  g_strfreev (v);
+  return ok && cam->fx > 0 && cam->fy > 0;
+}
+
+static void
+add_lens_result (JsonBuilder * b, const BgEstimate * e)
+{
+  json_builder_set_member_name (b, "lens");
+  json_builder_add_string_value (b, e->lens_used == 1 ? "given" :
+      e->lens_used == 2 ? "self-calibrated" : "none");
+  json_builder_set_member_name (b, "lens_used");
+  json_builder_add_boolean_value (b, e->lens_used != 0);
+  json_builder_set_member_name (b, "lens_uncertain");
+  json_builder_add_boolean_value (b, e->lens_uncertain);
+  json_builder_set_member_name (b, "distortion_suspected");
+  json_builder_add_boolean_value (b, e->distortion_suspected);
+  json_builder_set_member_name (b, "lens_k1");
+  json_builder_add_double_value (b, e->lens_k1);
+  json_builder_set_member_name (b, "lens_k1_sigma");
+  json_builder_add_double_value (b, e->lens_k1_sigma);
+  json_builder_set_member_name (b, "lens_norm_px");
+  json_builder_add_double_value (b, e->lens_norm_px);
+  json_builder_set_member_name (b, "lens_sigma_rel");
+  json_builder_add_double_value (b, e->lens_sigma_rel);
 }
 
 /* "IMAGE@TRAVEL_M": split at the last '@' so paths may contain one. */
@@ -194,6 +291,7 @@ print_result (const BgEstimate * e, const BgSession * session,
   json_builder_set_member_name (b, "aligned_stations");
   json_builder_add_int_value (b, e->aligned);
   add_calibration (b, cu);
+  add_lens_result (b, e);
 
   json_builder_set_member_name (b, "images");
   json_builder_begin_array (b);
@@ -364,34 +462,36 @@ main (int argc, char **argv)
   }
 
   bg_session_config_init (&config);
+  if (opt_lens && !parse_lens (opt_lens, &config.camera)) {
+    ret = usage_error ("--lens '%s' is not MODEL:fx,fy,cx,cy[,k1,...] "
+        "(pinhole or fisheye)", opt_lens);
+    goto out;
+  }
+  if (opt_lens_sigma && (!opt_lens
+          || !parse_lens_sigma (opt_lens_sigma, &config.camera))) {
+    ret = usage_error ("--lens-sigma '%s' is not f,c[,d0,...] (>= 0), "
+        "with --lens", opt_lens_sigma);
+    goto out;
+  }
+  config.self_calibrate = !opt_no_selfcal;
   config.method = method;
   config.focal_px = opt_focal;
   config.reference_mm = opt_reference;
-  session = bg_session_new (&config);
-
-  for (i = 0; i < n_shots; i++) {
+  /* The calibration (its focal length and lens) goes into the session
+   * before the first frame: the lens remaps every frame as it enters. The
+   * first image's size chooses and scales it. */
+  {
     BgStatus st;
-    BgImage *img = bg_image_load_gray (shots[i].path, &st);
-    BgPlane plane;
+    BgImage *img = bg_image_load_gray (shots[0].path, &st);
 
     if (img == NULL) {
-      ret = usage_error ("%s: %s", shots[i].path, bg_status_message (st));
+      ret = usage_error ("%s: %s", shots[0].path, bg_status_message (st));
       goto out;
     }
-    plane = bg_image_plane (img);
-    if (i > 0 && (plane.width != width || plane.height != height)) {
-      ret = usage_error ("%s is %dx%d, the first image is %dx%d",
-          shots[i].path, plane.width, plane.height, width, height);
-      bg_image_free (img);
-      goto out;
-    }
-    width = plane.width;
-    height = plane.height;
-    shots[i].detect = bg_session_add_frame (session, &plane,
-        shots[i].travel_m, &shots[i].ref);
+    width = bg_image_plane (img).width;
+    height = bg_image_plane (img).height;
     bg_image_free (img);
   }
-
   /* Saved to: the file named, this camera's file for this size, or the
    * default file. Loaded from: the same, or for a camera the file of
    * another size of the same aspect ratio. */
@@ -421,8 +521,39 @@ main (int argc, char **argv)
       goto out;
     if (cu.used) {
       config.focal_px = cu.fitted.focal_px;
-      bg_session_set_focal (session, config.focal_px);
+      /* its lens, unless --lens overrides it (fitted to these images) */
+      if (!opt_lens && cu.fitted.camera.model != BG_LENS_NONE)
+        config.camera = cu.fitted.camera;
     }
+  }
+
+  session = bg_session_new (&config);
+  if (session == NULL) {
+    ret = usage_error ("invalid lens values in --lens");
+    goto out;
+  }
+
+  for (i = 0; i < n_shots; i++) {
+    BgStatus st;
+    BgImage *img = bg_image_load_gray (shots[i].path, &st);
+    BgPlane plane;
+
+    if (img == NULL) {
+      ret = usage_error ("%s: %s", shots[i].path, bg_status_message (st));
+      goto out;
+    }
+    plane = bg_image_plane (img);
+    if (i > 0 && (plane.width != width || plane.height != height)) {
+      ret = usage_error ("%s is %dx%d, the first image is %dx%d",
+          shots[i].path, plane.width, plane.height, width, height);
+      bg_image_free (img);
+      goto out;
+    }
+    width = plane.width;
+    height = plane.height;
+    shots[i].detect = bg_session_add_frame (session, &plane,
+        shots[i].travel_m, &shots[i].ref);
+    bg_image_free (img);
   }
 
   bg_session_estimate (session, &est);
