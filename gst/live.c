@@ -362,6 +362,11 @@ bg_live_new (const BgLiveSettings * settings, int width, int height,
   config.focal_px = settings->focal_px;
   config.reference_mm = settings->reference_mm;
   config.camera = settings->camera;
+  /* a calibration with no size recorded is for this video's */
+  if (config.camera.model != BG_LENS_NONE && config.camera.width == 0) {
+    config.camera.width = width;
+    config.camera.height = height;
+  }
   /* The lens fit from the travel costs seconds a station (a station
    * estimate must stay near 0.25 s), and so does the check that would flag
    * distortion_suspected: both off here; a calibration's lens is used. */

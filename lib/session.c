@@ -481,6 +481,19 @@ bg_session_stats (const BgSession * session, BgSessionStats * stats)
       stats->bytes += (size_t) session->kept_width * session->kept_height;
     }
   }
+  /* the lens: its maps and remapped frame, or the self-calibrated one's
+   * session (copies of the kept planes) */
+  if (session->undist)
+    stats->bytes += bg_undistorter_bytes (session->undist) +
+        (size_t) session->width * session->height;
+  if (session->selfcal)
+    stats->bytes += sizeof (*session->selfcal);
+  if (session->child) {
+    BgSessionStats child;
+
+    bg_session_stats (session->child, &child);
+    stats->bytes += child.bytes;
+  }
   return BG_OK;
 }
 

@@ -3,6 +3,7 @@
 #ifndef BG_LENS_PRIVATE_H
 #define BG_LENS_PRIVATE_H
 
+#include <stddef.h>
 #include <stdint.h>
 #include "boregrid/bg-image.h"
 #include "boregrid/bg-lens.h"
@@ -25,6 +26,8 @@ void bg_undistorter_fill_invalid (const BgUndistorter * u, uint8_t * data,
 int bg_undistorter_find_circle (BgUndistorter * u, const BgPlane * frame);
 /* Fraction of the output that has image (inside the frame and the fold). */
 double bg_undistorter_valid_fraction (const BgUndistorter * u);
+/* Bytes held by @u (its maps), for bg_session_stats(). */
+size_t bg_undistorter_bytes (const BgUndistorter * u);
 /* @out: width x height bytes, stride width; pixels with no image get @fill. */
 int bg_undistorter_apply (const BgUndistorter * u, const BgPlane * in,
     uint8_t * out, int fill);

@@ -424,6 +424,18 @@ bg_undistorter_find_circle (BgUndistorter * u, const BgPlane * frame)
   return 1;
 }
 
+size_t
+bg_undistorter_bytes (const BgUndistorter * u)
+{
+  if (!u)
+    return 0;
+  return sizeof (*u) + u->map1.total () * u->map1.elemSize ()
+      + u->map2.total () * u->map2.elemSize ()
+      + u->mx.total () * u->mx.elemSize ()
+      + u->my.total () * u->my.elemSize ()
+      + u->invalid.total () * u->invalid.elemSize ();
+}
+
 double
 bg_undistorter_valid_fraction (const BgUndistorter * u)
 {

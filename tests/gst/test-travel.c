@@ -915,6 +915,58 @@ GST_END_TEST;
  * full luma plane (GRAY8) or on a downscaled converted one (YUY2, BGRx). */
 static const gchar *outline_formats[] = { "GRAY8", "YUY2", "BGRx" };
 
+/* A calibration whose camera has a lens model goes into the session: the
+ * frames are remapped through it. The scene's own camera (a centred
+ * pinhole, no distortion) must leave the two-station estimate as it is
+ * without a lens, within the same tolerance. */
+GST_START_TEST (test_calibration_lens)
+{
+  gchar *dir = g_dir_make_tmp ("boregrid-cal-XXXXXX", NULL);
+  gchar *path = g_build_filename (dir, "lens.ini", NULL);
+  gchar *caps = g_strdup_printf ("video/x-raw,format=GRAY8,width=%d,"
+      "height=%d,framerate=30/1", W, H);
+  BgCalibration cal = { 0, };
+  GstMessage *m;
+  const GstStructure *s;
+  Run r;
+
+  cal.focal_px = FOCAL;
+  cal.width = W;
+  cal.height = H;
+  bg_camera_init (&cal.camera);
+  cal.camera.model = BG_LENS_PINHOLE;
+  cal.camera.width = W;
+  cal.camera.height = H;
+  cal.camera.fx = cal.camera.fy = FOCAL;
+  cal.camera.cx = 0.5 * (W - 1);
+  cal.camera.cy = 0.5 * (H - 1);
+  fail_unless_equals_int (bg_calibration_save (path, &cal, NULL), BG_OK);
+
+  r.h = gst_harness_new ("boregrid");
+  r.bus = gst_bus_new ();
+  gst_element_set_bus (r.h->element, r.bus);
+  r.format = GST_VIDEO_FORMAT_GRAY8;
+  r.index = 0;
+  g_object_set (r.h->element, "settle-frames", SETTLE, "calibration-file",
+      path, NULL);
+  gst_harness_set_src_caps_str (r.h, caps);
+  gst_buffer_unref (push_station (&r, D0, SETTLE + 1));
+  g_object_set (r.h->element, "travel-m", TRAVEL, NULL);
+  gst_buffer_unref (push_station (&r, D0 - TRAVEL, SETTLE + 1));
+  s = wait_distance (&r, &m);
+  check_valid_estimate (s, D0 - TRAVEL, TRAVEL, 2, TRUE);
+  fail_if (gst_bus_pop_filtered (r.bus, GST_MESSAGE_WARNING));
+  gst_message_unref (m);
+  run_stop (&r);
+  g_unlink (path);
+  g_rmdir (dir);
+  g_free (caps);
+  g_free (path);
+  g_free (dir);
+}
+
+GST_END_TEST;
+
 GST_START_TEST (test_reference_outline)
 {
   GstHarness *h = gst_harness_new ("boregrid");
@@ -1017,6 +1069,7 @@ boregrid_travel_suite (void)
   tcase_add_test (tc, test_eos_waits_for_estimate);
   tcase_add_test (tc, test_eos_wait_ends_on_flush_or_stop);
   tcase_add_test (tc, test_calibration_file);
+  tcase_add_test (tc, test_calibration_lens);
   tcase_add_loop_test (tc, test_reference_outline, 0,
       G_N_ELEMENTS (outline_formats));
   return s;
