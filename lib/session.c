@@ -1065,7 +1065,20 @@ selfcal_estimate (BgSession * s, BgEstimate * e)
       s->child_station[n++] = i;
     }
   }
-  if (bg_session_estimate (s->child, e) != BG_OK) {
+  /* AUTO's seeds are taken at SEED_SIDE: on the child's reduced, remapped
+   * planes they can miss a pair that the full keypoints still match (kept
+   * for this child's later estimates) */
+  if (bg_session_estimate (s->child, e) != BG_OK
+      && e->reason != BG_E_CANCELLED
+      && s->child->config.method == BG_METHOD_AUTO) {
+    g_debug ("estimate through the fitted lens: %s; by features",
+        bg_status_message (e->reason));
+    s->child->config.method = BG_METHOD_FEATURES;
+    bg_session_estimate (s->child, e);
+  }
+  if (e->reason != BG_OK) {
+    g_debug ("estimate through the fitted lens failed: %s",
+        bg_status_message (e->reason));
     memset (e, 0, sizeof (*e));
     return FALSE;
   }
