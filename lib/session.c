@@ -412,6 +412,12 @@ bg_session_add_frame (BgSession * session, const BgPlane * plane,
       (plane->width != session->width || plane->height != session->height))
     return BG_E_INVALID;
 
+  /* before a station is made: a camera that does not fit adds nothing */
+  if (session->config.camera.model != BG_LENS_NONE) {
+    status = lens_remap (session, &plane);
+    if (status != BG_OK)
+      return status;
+  }
   if (session->stations->len > 0) {
     st = g_ptr_array_index (session->stations, session->stations->len - 1);
     if (fabs (st->position_m - position_m) > SAME_POSITION_M)
@@ -430,11 +436,6 @@ bg_session_add_frame (BgSession * session, const BgPlane * plane,
     make_room (session);
     st = station_new (position_m);
     g_ptr_array_add (session->stations, st);
-  }
-  if (session->config.camera.model != BG_LENS_NONE) {
-    status = lens_remap (session, &plane);
-    if (status != BG_OK)
-      return status;
   }
 
   status = bg_detect_reference (plane, &session->config.detect, &found);
