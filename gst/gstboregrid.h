@@ -44,6 +44,7 @@ G_DECLARE_FINAL_TYPE (GstBoregrid, gst_boregrid, GST, BOREGRID, GstVideoFilter)
        BgStatus calibration_status;     /* of that read */
        gchar *calibration_error;
        BgLens lens;
+       BgCamera camera;         /* the calibration's lens, for the session */
        gint width;              /* negotiated size, 0 before caps */
        gint height;
        guint message_interval;  /* ms of stream time, 0 = every estimate */

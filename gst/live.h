@@ -23,6 +23,8 @@ typedef struct
   BgMethod method;
   double focal_px;
   double reference_mm;
+  BgCamera camera;              /* the calibration's lens (model NONE: none);
+                                 * taken when the session starts */
 } BgLiveSettings;
 
 /* The station an estimate ends at: where the scale it gives applies. */

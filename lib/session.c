@@ -13,6 +13,8 @@
 #include <glib.h>
 
 #include "boregrid/boregrid.h"
+#include "vision/lens-private.h"
+#include "vision/selfcal-private.h"
 
 /* A station keeps one frame, its last (the most settled), reduced by an
  * integer factor to at most this long side: the plane both the keypoints
@@ -101,6 +103,19 @@ struct BgSession
   double calibrated_focal_sigma_px;
   guint64 stations_dropped;
   gint cancelled;               /* atomic: bg_session_cancel() */
+  /* the lens: frames remapped to its pinhole image as they enter */
+  BgUndistorter *undist;
+  guint8 *undist_buf;
+  BgCamera camera;              /* config.camera at the frames' size */
+  BgPlane undist_plane;
+  /* with no lens: the lens fitted from the stations (cached while their
+   * frames stay the same), and the session that measures through it */
+  BgSelfcal *selfcal;
+  guint selfcal_sig;
+  BgSession *child;
+  guint *child_station;         /* the child's stations' indices here */
+  const BgSelfcal *child_of;    /* in a child: the parent's fit */
+  BgSession *parent;            /* in a child: cancelled with it */
 };
 
 void
@@ -111,6 +126,8 @@ bg_session_config_init (BgSessionConfig * config)
   config->method = BG_METHOD_AUTO;
   config->size_sigma_px = 0.5;
   config->target_accuracy = 0.01;
+  config->self_calibrate = 1;
+  config->lens_check = 1;
   bg_detect_params_init (&config->detect);
   bg_feature_params_init (&config->features);
 }
@@ -123,7 +140,7 @@ config_valid (const BgSessionConfig * c)
       isfinite (c->reference_mm) && c->reference_mm >= 0 &&
       isfinite (c->size_sigma_px) && c->size_sigma_px > 0 &&
       isfinite (c->target_accuracy) && c->target_accuracy > 0 &&
-      c->target_accuracy < 1;
+      c->target_accuracy < 1 && bg_camera_check (&c->camera) == BG_OK;
 }
 
 static void
@@ -168,6 +185,11 @@ bg_session_free (BgSession * session)
   if (session == NULL)
     return;
   g_ptr_array_unref (session->stations);
+  bg_undistorter_free (session->undist);
+  g_free (session->undist_buf);
+  g_free (session->selfcal);
+  bg_session_free (session->child);
+  g_free (session->child_station);
   g_free (session);
 }
 
@@ -178,6 +200,9 @@ bg_session_reset (BgSession * session)
   g_ptr_array_set_size (session->stations, 0);
   session->width = session->height = 0;
   session->stations_dropped = 0;
+  g_clear_pointer (&session->selfcal, g_free);
+  g_clear_pointer (&session->child, bg_session_free);
+  g_clear_pointer (&session->child_station, g_free);
 }
 
 BgStatus
@@ -326,6 +351,55 @@ make_room (BgSession * s)
     station_release_frame (g_ptr_array_index (s->stations, i));
 }
 
+/* --- the lens --- */
+
+/* No-image pixels (past the fold, off the frame): black for the contour
+ * detector, as a scope's corners are; then, in the kept copy, saturated,
+ * which the feature and alignment estimators mask as glare (dilated past
+ * their kernels' reach), so the fixed rim of the image circle never votes
+ * for scale 1. */
+#define LENS_FILL_DETECT 0
+#define LENS_FILL_KEPT 255
+
+static BgStatus
+lens_remap (BgSession * s, const BgPlane ** plane)
+{
+  const BgPlane *in = *plane;
+
+  if (s->undist && (bg_undistorter_width (s->undist) != in->width
+          || bg_undistorter_height (s->undist) != in->height)) {
+    bg_undistorter_free (s->undist);
+    s->undist = NULL;
+    g_clear_pointer (&s->undist_buf, g_free);
+  }
+  if (s->undist == NULL) {
+    BgStatus status = BG_OK;
+
+    /* a camera with no size is taken as it is */
+    if (s->config.camera.width == 0)
+      s->camera = s->config.camera;
+    else
+      status = bg_camera_scaled (&s->config.camera, in->width, in->height,
+          &s->camera);
+    if (status != BG_OK)
+      return status;
+    s->undist = bg_undistorter_new (&s->camera, in->width, in->height);
+    if (s->undist == NULL)
+      return BG_E_INVALID;
+    s->undist_buf = g_malloc ((gsize) in->width * in->height);
+    bg_undistorter_find_circle (s->undist, in);
+    /* the rim is masked as glare, so that must be on */
+    s->config.features.mask_glare = 1;
+  }
+  if (!bg_undistorter_apply (s->undist, in, s->undist_buf, LENS_FILL_DETECT))
+    return BG_E_INVALID;
+  s->undist_plane.data = s->undist_buf;
+  s->undist_plane.width = s->undist_plane.stride = in->width;
+  s->undist_plane.height = in->height;
+  *plane = &s->undist_plane;
+  return BG_OK;
+}
+
 BgStatus
 bg_session_add_frame (BgSession * session, const BgPlane * plane,
     double position_m, BgReference * ref)
@@ -342,6 +416,12 @@ bg_session_add_frame (BgSession * session, const BgPlane * plane,
       (plane->width != session->width || plane->height != session->height))
     return BG_E_INVALID;
 
+  /* before a station is made: a camera that does not fit adds nothing */
+  if (session->config.camera.model != BG_LENS_NONE) {
+    status = lens_remap (session, &plane);
+    if (status != BG_OK)
+      return status;
+  }
   if (session->stations->len > 0) {
     st = g_ptr_array_index (session->stations, session->stations->len - 1);
     if (fabs (st->position_m - position_m) > SAME_POSITION_M)
@@ -369,6 +449,12 @@ bg_session_add_frame (BgSession * session, const BgPlane * plane,
       *ref = found;
   }
   st->frames++;
+  /* the remapped frame is ours: its no-image pixels become glare before
+   * it is reduced, so the kept plane's rim is masked (a reduced block that
+   * straddles it is dilated over by the glare mask) */
+  if (session->undist)
+    bg_undistorter_fill_invalid (session->undist, session->undist_buf,
+        LENS_FILL_KEPT);
   station_keep_frame (session, st, plane, status == BG_OK ? &found : NULL);
   return status;
 }
@@ -399,6 +485,19 @@ bg_session_stats (const BgSession * session, BgSessionStats * stats)
       stats->frames_held++;
       stats->bytes += (size_t) session->kept_width * session->kept_height;
     }
+  }
+  /* the lens: its maps and remapped frame, or the self-calibrated one's
+   * session (copies of the kept planes) */
+  if (session->undist)
+    stats->bytes += bg_undistorter_bytes (session->undist) +
+        (size_t) session->width * session->height;
+  if (session->selfcal)
+    stats->bytes += sizeof (*session->selfcal);
+  if (session->child) {
+    BgSessionStats child;
+
+    bg_session_stats (session->child, &child);
+    stats->bytes += child.bytes;
   }
   return BG_OK;
 }
@@ -468,7 +567,8 @@ bg_session_station (const BgSession * session, int index, BgStationInfo * info)
 static gboolean
 is_cancelled (BgSession * s)
 {
-  return g_atomic_int_get (&s->cancelled) != 0;
+  return g_atomic_int_get (&s->cancelled) != 0
+      || (s->parent && g_atomic_int_get (&s->parent->cancelled) != 0);
 }
 
 static BgPlane
@@ -834,6 +934,217 @@ fill_scale (BgSession * s, const BgFit * fit, BgEstimate * e)
   }
 }
 
+/* The 1-sigma in a scale @ratio that the lens leaves: a given camera's
+ * sigmas; a self-calibrated lens' marginal sigma (and, where the nested
+ * models disagree at the top of the ladder, their difference: lens
+ * uncertain); with no lens used where the fit found one, the pinhole
+ * measurement's whole bias (distortion suspected); where it found none but
+ * could not have, nothing (flagged lens uncertain). */
+static double
+lens_scale_sigma (BgSession * s, double ratio, double frac, BgEstimate * e)
+{
+  double sig, dis;
+
+  if (s->child_of) {
+    sig = bg_selfcal_scale_sigma (s->child_of, s->width, s->height, ratio,
+        frac, &dis);
+    g_debug ("lens sigma at scale %.4f: marginal %.3g, nested models "
+        "differ by %.3g", ratio, sig, dis);
+    if (s->child_of->chosen_index >= 2 && dis > 3 * sig) {
+      e->lens_uncertain = 1;
+      sig = hypot (sig, dis);
+    }
+    return sig;
+  }
+  if (s->undist)
+    return bg_camera_scale_sigma (&s->camera, s->width, s->height, ratio, frac);
+  if (s->selfcal->chosen_index > 0) {
+    e->distortion_suspected = 1;
+    return bg_selfcal_pinhole_bias (s->selfcal, s->kept_width, s->kept_height,
+        ratio);
+  }
+  /* No lens kept: the pinhole model stands. Where the comparison had not
+   * the power to see a lens that matters (3 sigma of k1 would move the
+   * distance by more than the target accuracy: too little scale change or
+   * too few matches) the lens is flagged uncertain, but sigma is not
+   * widened: on few matches (69 at 640x480) k1's marginal sigma would make
+   * every such pinhole estimate short. */
+  sig = bg_selfcal_scale_sigma (s->selfcal, s->kept_width, s->kept_height,
+      ratio, frac, NULL);
+  if (ratio > 1 && 3 * sig / ratio / (ratio - 1) > s->config.target_accuracy)
+    e->lens_uncertain = 1;
+  return 0;
+}
+
+/* bg_fit_stations(), with the lens' own uncertainty in each station's
+ * scale when a lens is used: the scale of station i against station 0
+ * re-measured with the lens perturbed by its sigmas (common to the pair,
+ * split between its two frames as split_ratio_sigmas() does). What it adds
+ * to the distance's sigma goes to e->lens_sigma_rel. */
+static BgStatus
+fit_stations (BgSession * s, BgStation * fit_in, int n, BgFit * fit,
+    BgEstimate * e)
+{
+  BgStation *with;
+  BgFit plain;
+  BgStatus status;
+  double v1 = 0, frac;
+  int i;
+
+  if (s->undist == NULL && s->child_of == NULL
+      && !(s->selfcal && s->selfcal->valid))
+    return bg_fit_stations (fit_in, n, fit);
+  status = bg_fit_stations (fit_in, n, &plain);
+  if (status != BG_OK)
+    return status;
+  frac = s->undist ? bg_undistorter_valid_fraction (s->undist) : 1.0;
+  with = g_memdup2 (fit_in, sizeof (BgStation) * n);
+  for (i = 1; i < n; i++) {
+    double ratio = fit_in[i].size / fit_in[0].size;
+    double rel = lens_scale_sigma (s, ratio, frac, e) / ratio;
+    double v = 0.5 * rel * rel;
+
+    if (i == 1)
+      v1 = v;
+    with[i].size_sigma = hypot (fit_in[i].size_sigma,
+        sqrt (v) * fit_in[i].size);
+  }
+  with[0].size_sigma = hypot (fit_in[0].size_sigma, sqrt (v1) * fit_in[0].size);
+  status = bg_fit_stations (with, n, fit);
+  g_free (with);
+  if (status == BG_OK) {
+    e->lens_used = s->undist ? 1 : 0;
+    e->lens_sigma_rel = sqrt (MAX (0, fit->sigma_first_m * fit->sigma_first_m
+            - plain.sigma_first_m * plain.sigma_first_m)) /
+        fit->distance_first_m;
+  }
+  return status;
+}
+
+/* Fits the lens to the kept frame of each station that still holds one
+ * (station 0 always does), unless those are the same as at the last fit.
+ * The kept planes are reduced (KEPT_SIDE): the fit, its camera and the
+ * child session work at that size (selfcal would otherwise extract at up to
+ * 1200 px), so a full frame per station need not be held for it. */
+static void
+selfcal_update (BgSession * s)
+{
+  const BgPlane **frames;
+  BgPlane *planes;
+  guint sig = s->stations->len, i, n = 0;
+  gint64 t0;
+
+  for (i = 0; i < s->stations->len; i++) {
+    Station *st = g_ptr_array_index (s->stations, i);
+
+    sig = sig * 31 + (st->plane ? st->gen : 0x9e37u);
+  }
+  if (s->selfcal && s->selfcal_sig == sig)
+    return;
+  if (s->selfcal == NULL)
+    s->selfcal = g_new0 (BgSelfcal, 1);
+  g_clear_pointer (&s->child, bg_session_free);
+  g_clear_pointer (&s->child_station, g_free);
+  s->selfcal_sig = sig;
+  planes = g_new0 (BgPlane, s->stations->len);
+  frames = g_new0 (const BgPlane *, s->stations->len);
+  for (i = 0; i < s->stations->len; i++) {
+    Station *st = g_ptr_array_index (s->stations, i);
+
+    if (st->plane == NULL)
+      continue;
+    planes[n] = kept_plane (s, st);
+    frames[n] = &planes[n];
+    n++;
+  }
+  t0 = g_get_monotonic_time ();
+  if (n < 2 || is_cancelled (s) || !bg_selfcal_fit (frames, n,
+          s->config.focal_px / s->reduce, s->selfcal))
+    memset (s->selfcal, 0, sizeof (*s->selfcal));
+  g_debug ("lens fit: %s, model %d, k1 %g +- %g (norm %g px), drops %g %g "
+      "%g, %d matches, %.2f s", s->selfcal->valid ? "valid" : "failed",
+      s->selfcal->chosen, s->selfcal->models[1].dist[0],
+      sqrt (s->selfcal->cov[1][0][0]), s->selfcal->norm_px,
+      s->selfcal->drop[1], s->selfcal->drop[2], s->selfcal->drop[3],
+      s->selfcal->n_points, (g_get_monotonic_time () - t0) * 1e-6);
+  g_free (frames);
+  g_free (planes);
+}
+
+/* The estimate through the self-calibrated lens, by a session that has it
+ * as its camera and the stations' kept (reduced) frames; its pixel figures
+ * are brought back to the frames' size. FALSE when there is no lens to use
+ * or that estimate fails (the pinhole estimate then stands, flagged). */
+static gboolean
+selfcal_estimate (BgSession * s, BgEstimate * e)
+{
+  const BgSelfcal *f = s->selfcal;
+  double k = s->reduce;
+  guint i, n = 0;
+
+  if (!f->valid || f->chosen_index == 0 || !s->config.self_calibrate)
+    return FALSE;
+  if (s->child == NULL) {
+    BgSessionConfig c = s->config;
+
+    c.camera = f->camera;
+    c.self_calibrate = 0;
+    c.lens_check = 0;
+    c.focal_px /= k;
+    c.size_sigma_px /= k;
+    s->child = bg_session_new (&c);
+    if (s->child == NULL)
+      return FALSE;
+    s->child->child_of = f;
+    s->child->parent = s;
+    s->child_station = g_new0 (guint, s->stations->len);
+    for (i = 0; i < s->stations->len; i++) {
+      Station *st = g_ptr_array_index (s->stations, i);
+      BgPlane p;
+
+      if (st->plane == NULL)
+        continue;
+      p = kept_plane (s, st);
+      if (bg_session_add_frame (s->child, &p, st->position_m, NULL) ==
+          BG_E_INVALID)
+        break;
+      s->child_station[n++] = i;
+    }
+  }
+  /* AUTO's seeds are taken at SEED_SIDE: on the child's reduced, remapped
+   * planes they can miss a pair that the full keypoints still match (kept
+   * for this child's later estimates) */
+  if (bg_session_estimate (s->child, e) != BG_OK
+      && e->reason != BG_E_CANCELLED
+      && s->child->config.method == BG_METHOD_AUTO) {
+    g_debug ("estimate through the fitted lens: %s; by features",
+        bg_status_message (e->reason));
+    s->child->config.method = BG_METHOD_FEATURES;
+    bg_session_estimate (s->child, e);
+  }
+  if (e->reason != BG_OK) {
+    g_debug ("estimate through the fitted lens failed: %s",
+        bg_status_message (e->reason));
+    memset (e, 0, sizeof (*e));
+    return FALSE;
+  }
+  for (i = 0; i < s->child->stations->len; i++)
+    ((Station *) g_ptr_array_index (s->stations, s->child_station[i]))->scale
+        = ((Station *) g_ptr_array_index (s->child->stations, i))->scale;
+  if (e->focal_calibrated)
+    s->calibrated_focal_px = e->focal_px * k;
+  e->ppm *= k;
+  e->focal_px *= k;
+  e->reference_px *= k;
+  e->lens_used = 2;
+  e->lens_k1 = f->camera.dist[0];
+  e->lens_k1_sigma = sqrt (f->cov[f->chosen_index][0][0]);
+  e->lens_norm_px = f->norm_px * k;
+  if (e->lens_sigma_rel > s->config.target_accuracy)
+    e->lens_uncertain = 1;
+  return TRUE;
+}
+
 BgStatus
 bg_session_estimate (BgSession * session, BgEstimate * e)
 {
@@ -858,9 +1169,20 @@ bg_session_estimate (BgSession * session, BgEstimate * e)
     e->reason = BG_E_TOO_FEW;
     return e->reason;
   }
-  if (g_atomic_int_get (&session->cancelled)) {
+  if (is_cancelled (session)) {
     e->reason = BG_E_CANCELLED;
     return e->reason;
+  }
+
+  /* the lens fit costs seconds: only when asked to measure through it or
+   * to check for it */
+  if (session->config.camera.model == BG_LENS_NONE
+      && (session->config.self_calibrate || session->config.lens_check)) {
+    selfcal_update (session);
+    if (selfcal_estimate (session, e))
+      return e->reason;
+    e->stations = n;
+    e->method = method;
   }
 
   fit_in = g_new0 (BgStation, n);
@@ -877,7 +1199,7 @@ bg_session_estimate (BgSession * session, BgEstimate * e)
     if (status == BG_OK) {
       e->method = all_features ? BG_METHOD_FEATURES : BG_METHOD_CONTOUR;
       e->aligned = use_auto ? aligned : 0;
-      status = bg_fit_stations (fit_in, n_fit, &fit);
+      status = fit_stations (session, fit_in, n_fit, &fit, e);
     }
     if (status == BG_OK || method == BG_METHOD_FEATURES)
       goto fitted;
@@ -886,7 +1208,7 @@ bg_session_estimate (BgSession * session, BgEstimate * e)
   e->method = BG_METHOD_CONTOUR;
   status = fill_contour_stations (session, fit_in);
   if (status == BG_OK)
-    status = bg_fit_stations (fit_in, n, &fit);
+    status = fit_stations (session, fit_in, n, &fit, e);
 fitted:
   /* The fit refuses a slope within 2 sigma of zero; a distance is not a
    * measurement until the scale change is well beyond its noise. */
@@ -913,6 +1235,11 @@ done:
   e->short_travel = fit.sigma_first_m > session->config.target_accuracy *
       fit.distance_first_m;
   fill_scale (session, &fit, e);
+  if (session->selfcal && session->selfcal->valid) {
+    e->lens_k1 = session->selfcal->models[1].dist[0];
+    e->lens_k1_sigma = sqrt (session->selfcal->cov[1][0][0]);
+    e->lens_norm_px = session->selfcal->norm_px * session->reduce;
+  }
   return BG_OK;
 }
 

@@ -17,6 +17,7 @@ lib_tests = [
   'test-session',
   'test-track',
   'test-measure',
+  'test-lens',
 ]
 # Every test listed must exist: a missing one fails the configure step.
 foreach t : lib_tests
