@@ -59,7 +59,6 @@ typedef struct
 static double opt_focal = 0, opt_reference = 0, opt_grid = 5;
 static char *opt_method = NULL, *opt_overlay = NULL, *opt_calibration = NULL;
 static char *opt_camera = NULL;
-static gboolean opt_no_calibration = FALSE;
 static char **opt_measure = NULL;
 
 /* A --measure and what became of it. */
