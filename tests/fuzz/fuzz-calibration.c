@@ -45,9 +45,11 @@ LLVMFuzzerTestOneInput (const uint8_t * data, size_t size)
     abort ();
   st = bg_calibration_load (path, &cal, &error);
   if (st == BG_OK) {
-    /* loaded means whole and physical, never NaN or a negative focal */
-    if (!isfinite (cal.focal_px) || cal.focal_px <= 0 || cal.width <= 0
-        || cal.height <= 0 || error != NULL)
+    /* loaded means whole and physical, never NaN or a negative focal;
+     * a size of 0 x 0 is "any" (cameracalibrate's settings carry none) */
+    if (!isfinite (cal.focal_px) || cal.focal_px <= 0 || cal.width < 0
+        || cal.height < 0 || (cal.width == 0) != (cal.height == 0)
+        || error != NULL)
       abort ();
   } else if (error == NULL || (st != BG_E_CORRUPT && st != BG_E_IO
           && st != BG_E_MISMATCH && st != BG_E_INVALID)) {

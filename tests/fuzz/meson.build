@@ -1,12 +1,12 @@
 # Fuzz targets for what a user can feed boregrid: stills, calibration files,
-# typed numbers. Without libFuzzer each target is linked with driver.c, which
+# typed numbers, measurement specs. Without libFuzzer each target is linked with driver.c, which
 # replays the seed corpus in corpus/TARGET and runs a bounded number of
 # deterministic mutations; the suite runs them (under ASan and UBSan in
 # ./run-tests --sanitize). With clang, -Dfuzzing=enabled builds libFuzzer
 # binaries instead: build/tests/fuzz/fuzz-image tests/fuzz/corpus/image.
 fuzz_iterations = {
   'fuzz-image' : '20000',
-  'fuzz-calibration' : '5000',
+  'fuzz-calibration' : '20000',
   'fuzz-numbers' : '50000',
   'fuzz-measure' : '50000',
 }
