@@ -51,7 +51,7 @@ def main():
     pipe = Gst.parse_launch(
         "videotestsrc num-buffers=%d pattern=ball background-color=0xff406080 "
         "! video/x-raw,format=GRAY8,width=%d,height=%d,framerate=1000/1 "
-        "! boregrid name=bg grid-mm=5 ! fakesink sync=false" % ((args.frames,) +
+        "! boregrid name=bg grid-mm=5 message-interval=60000 ! fakesink sync=false" % ((args.frames,) +
             tuple(int(v) for v in args.size.split("x"))))
     bg = pipe.get_by_name("bg")
     state = {"frame": 0, "rss": [], "warnings": 0, "errors": 0,
