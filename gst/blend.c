@@ -144,7 +144,10 @@ set_matrix (BgBlend * b)
 {
   const GstVideoInfo *info = &b->info;
   gdouble kr = 0.299, kb = 0.114, kg;
-  gint offset[GST_VIDEO_MAX_COMPONENTS], scale[GST_VIDEO_MAX_COMPONENTS];
+  /* gst_video_color_range_offsets() fills only the format's components:
+   * GRAY8 has one, and the matrix reads three */
+  gint offset[GST_VIDEO_MAX_COMPONENTS] = { 0, };
+  gint scale[GST_VIDEO_MAX_COMPONENTS] = { 255, 255, 255, 255 };
   gdouble f[3][3];
   gint i, j;
 

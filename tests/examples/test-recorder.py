@@ -324,7 +324,8 @@ def test_control_bounds():
     out = os.path.join(TMP, "bounds.mp4")
     p = Proc([RECORDER, "--output", out, "--source", "test"])
     try:
-        time.sleep(1.0)
+        # recording before the flood (under ASan start-up takes seconds)
+        time.sleep(1.0 * SLOW)
         w = p.p.stdin.buffer
         for _ in range(16):
             w.write(b"\0" * (1 << 20))
