@@ -144,10 +144,7 @@ set_matrix (BgBlend * b)
 {
   const GstVideoInfo *info = &b->info;
   gdouble kr = 0.299, kb = 0.114, kg;
-  /* gst_video_color_range_offsets() fills only the format's components:
-   * GRAY8 has one, and the matrix reads three */
-  gint offset[GST_VIDEO_MAX_COMPONENTS] = { 0, };
-  gint scale[GST_VIDEO_MAX_COMPONENTS] = { 255, 255, 255, 255 };
+  gint offset[GST_VIDEO_MAX_COMPONENTS], scale[GST_VIDEO_MAX_COMPONENTS];
   gdouble f[3][3];
   gint i, j;
 
@@ -158,6 +155,12 @@ set_matrix (BgBlend * b)
   kg = 1.0 - kr - kb;
   gst_video_color_range_offsets (info->colorimetry.range, info->finfo, offset,
       scale);
+  /* For components a format does not have (GRAY8's chroma, depth 0) it
+   * computes 1 << -1; the matrix reads three rows: make them neutral. */
+  for (i = GST_VIDEO_INFO_N_COMPONENTS (info); i < 3; i++) {
+    offset[i] = 0;
+    scale[i] = 255;
+  }
   f[0][0] = kr;
   f[0][1] = kg;
   f[0][2] = kb;
