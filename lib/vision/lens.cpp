@@ -218,8 +218,12 @@ undistort_norm (const BgCamera * c, double r_fold, double xd, double yd,
   return std::hypot (x, y) < r_fold;
 }
 
-BgStatus
-bg_camera_undistort_points (const BgCamera * camera, double *xy, int n)
+/* Pixels through @map on normalised coordinates, in place; NAN where the
+ * map has no answer (past the fold, non-finite input). */
+static BgStatus
+map_points (const BgCamera * camera, double *xy, int n,
+    bool (*map) (const BgCamera *, double, double, double, double *,
+        double *))
 {
   if (bg_camera_check (camera) != BG_OK || n < 0 || (n > 0 && !xy))
     return BG_E_INVALID;
@@ -228,40 +232,28 @@ bg_camera_undistort_points (const BgCamera * camera, double *xy, int n)
     return BG_OK;
   double rf = fold_radius (&c);
   for (int i = 0; i < n; i++) {
-    double *p = xy + 2 * i, xu, yu;
+    double *p = xy + 2 * i, x, y;
     if (!(std::isfinite (p[0]) && std::isfinite (p[1]))
-        || !undistort_norm (&c, rf, (p[0] - c.cx) / c.fx, (p[1] - c.cy) / c.fy,
-            &xu, &yu)) {
+        || !map (&c, rf, (p[0] - c.cx) / c.fx, (p[1] - c.cy) / c.fy, &x, &y)) {
       p[0] = p[1] = NAN;
       continue;
     }
-    p[0] = c.cx + c.fx * xu;
-    p[1] = c.cy + c.fy * yu;
+    p[0] = c.cx + c.fx * x;
+    p[1] = c.cy + c.fy * y;
   }
   return BG_OK;
 }
 
 BgStatus
+bg_camera_undistort_points (const BgCamera * camera, double *xy, int n)
+{
+  return map_points (camera, xy, n, undistort_norm);
+}
+
+BgStatus
 bg_camera_distort_points (const BgCamera * camera, double *xy, int n)
 {
-  if (bg_camera_check (camera) != BG_OK || n < 0 || (n > 0 && !xy))
-    return BG_E_INVALID;
-  const BgCamera & c = *camera;
-  if (c.model == BG_LENS_NONE)
-    return BG_OK;
-  double rf = fold_radius (&c);
-  for (int i = 0; i < n; i++) {
-    double *p = xy + 2 * i, xd, yd;
-    if (!(std::isfinite (p[0]) && std::isfinite (p[1]))
-        || !distort_norm (&c, rf, (p[0] - c.cx) / c.fx, (p[1] - c.cy) / c.fy,
-            &xd, &yd)) {
-      p[0] = p[1] = NAN;
-      continue;
-    }
-    p[0] = c.cx + c.fx * xd;
-    p[1] = c.cy + c.fy * yd;
-  }
-  return BG_OK;
+  return map_points (camera, xy, n, distort_norm);
 }
 
 /* --- remapping whole frames (lens-private.h) --- */
