@@ -92,7 +92,7 @@ typedef struct
   guint8 *same;                 /* per row: equals the row above */
 } Rect;
 
-struct _BgBlend
+struct _GstBoregridBlend
 {
   GstVideoInfo info;
   gint n_comps;
@@ -140,7 +140,7 @@ plane_comp (const GstVideoFormatInfo * finfo, gint plane)
 
 /* The frame's matrix and range, as GstVideoConverter would use them. */
 static void
-set_matrix (BgBlend * b)
+set_matrix (GstBoregridBlend * b)
 {
   const GstVideoInfo *info = &b->info;
   gdouble kr = 0.299, kb = 0.114, kg;
@@ -178,11 +178,11 @@ set_matrix (BgBlend * b)
   }
 }
 
-BgBlend *
-bg_blend_new (const GstVideoInfo * info)
+GstBoregridBlend *
+gst_boregrid_blend_new (const GstVideoInfo * info)
 {
   const GstVideoFormatInfo *finfo = info->finfo;
-  BgBlend *b;
+  GstBoregridBlend *b;
   gint c, p, max_stride = 0, ws = 0, hs = 0;
 
   if (GST_VIDEO_FORMAT_INFO_BITS (finfo) != 8
@@ -191,7 +191,7 @@ bg_blend_new (const GstVideoInfo * info)
       || finfo->pack_lines != 1)
     return NULL;
 
-  b = g_new0 (BgBlend, 1);
+  b = g_new0 (GstBoregridBlend, 1);
   b->info = *info;
   b->n_comps = GST_VIDEO_FORMAT_INFO_N_COMPONENTS (finfo);
   b->rgb = GST_VIDEO_FORMAT_INFO_IS_RGB (finfo);
@@ -252,7 +252,7 @@ bg_blend_new (const GstVideoInfo * info)
 }
 
 void
-bg_blend_free (BgBlend * b)
+gst_boregrid_blend_free (GstBoregridBlend * b)
 {
   gint c;
 
@@ -300,7 +300,7 @@ div255 (guint v)
 }
 
 static void
-rects_begin (BgBlend * b, GPtrArray * rects)
+rects_begin (GstBoregridBlend * b, GPtrArray * rects)
 {
   guint i;
   gint r;
@@ -339,7 +339,7 @@ rects_begin (BgBlend * b, GPtrArray * rects)
 }
 
 static void
-rects_end (BgBlend * b)
+rects_end (GstBoregridBlend * b)
 {
   guint i;
 
@@ -357,7 +357,7 @@ rects_end (BgBlend * b)
  * block picture, exactly as a sink would (premultiplied OVER, as cairo's:
  * d = s + d (1 - s_a)), on the block's spans only. */
 static void
-composite_block (BgBlend * b, gint y0, gint n)
+composite_block (GstBoregridBlend * b, gint y0, gint n)
 {
   guint i;
   gint r, px;
@@ -405,7 +405,7 @@ span_cmp (gconstpointer a, gconstpointer b)
 /* The rectangles meeting rows [y0, y1) (into b->active) and the merged
  * columns they cover, widened to whole blocks (into b->spans). */
 static void
-block_spans (BgBlend * b, gint y0, gint y1)
+block_spans (GstBoregridBlend * b, gint y0, gint y1)
 {
   GArray *spans = b->spans;
   gboolean sorted = TRUE;
@@ -447,7 +447,7 @@ block_spans (BgBlend * b, gint y0, gint y1)
  * above did: the same rectangles, each covering both blocks, whose rows
  * there all repeat the row above. Known from the rectangles alone. */
 static gboolean
-same_as_above (BgBlend * b, gint y0, gint n)
+same_as_above (GstBoregridBlend * b, gint y0, gint n)
 {
   guint i;
   gint r;
@@ -482,7 +482,7 @@ spans_equal (GArray * a, GArray * b)
 #define MERGE_COPY 32
 
 static void
-emit (BgBlend * b, gint x, gint len, gboolean copy)
+emit (GstBoregridBlend * b, gint x, gint len, gboolean copy)
 {
   Op op;
   guint8 *t;
@@ -512,7 +512,7 @@ emit (BgBlend * b, gint x, gint len, gboolean copy)
  * which runs after and writes them anyway: a blend is more than MERGE_GAP
  * away. */
 static void
-emit_padded (BgBlend * b, gint x, gint len, gboolean copy, gint n)
+emit_padded (GstBoregridBlend * b, gint x, gint len, gboolean copy, gint n)
 {
   gint wide = len == 3 ? 4 : len > 4 && len < 8 ? 8 : len;
 
@@ -522,7 +522,7 @@ emit_padded (BgBlend * b, gint x, gint len, gboolean copy, gint n)
 /* Appends to b->row_ops and b->row_data the ops of bytes [lo, hi) of the
  * row being planned (of @n bytes), data offsets relative to the row's. */
 static void
-plan_row (BgBlend * b, gint lo, gint hi, gint n)
+plan_row (GstBoregridBlend * b, gint lo, gint hi, gint n)
 {
   const guint8 *kind = b->row_kind;
   gint i = lo, j, x0 = -1, x1 = 0;
@@ -564,7 +564,7 @@ plan_row (BgBlend * b, gint lo, gint hi, gint n)
  * of the first block below it; blocks that repeat the block above share
  * its rows' ops already). */
 static void
-add_row (BgBlend * b, Plane * pl, gint row)
+add_row (GstBoregridBlend * b, Plane * pl, gint row)
 {
   guint i;
 
@@ -601,7 +601,7 @@ add_row (BgBlend * b, Plane * pl, gint row)
  * its block, so that subsampled chroma keeps the lines' colour instead of
  * fading toward the colour of nothing. */
 static void
-unpack_block (BgBlend * b, gint y0, gint n)
+unpack_block (GstBoregridBlend * b, gint y0, gint n)
 {
   gint r, x, bx, by, i, k;
 
@@ -683,7 +683,7 @@ unpack_block (BgBlend * b, gint y0, gint n)
 /* The unpacked rows to the frame's format, into the block buffer, with
  * the format's own pack function, span by span. */
 static void
-pack_block (BgBlend * b, gint n)
+pack_block (GstBoregridBlend * b, gint n)
 {
   const GstVideoFormatInfo *finfo = b->info.finfo;
   gint r, p;
@@ -711,7 +711,7 @@ pack_block (BgBlend * b, gint n)
 /* The alpha of each sample of each component in the block: the mean over
  * the pixels it spans (a sample cut by the frame's edge: those inside). */
 static void
-alpha_block (BgBlend * b, gint y0, gint n)
+alpha_block (GstBoregridBlend * b, gint y0, gint n)
 {
   const GstVideoFormatInfo *finfo = b->info.finfo;
   /* The block picture's rows start at y0. */
@@ -764,7 +764,7 @@ alpha_block (BgBlend * b, gint y0, gint n)
 
 /* The ops of the plane rows of block rows [y0, y0 + n). */
 static void
-plan_block (BgBlend * b, gint y0, gint n)
+plan_block (GstBoregridBlend * b, gint y0, gint n)
 {
   const GstVideoFormatInfo *finfo = b->info.finfo;
   gint p, c, xs, row;
@@ -823,7 +823,7 @@ plan_block (BgBlend * b, gint y0, gint n)
 
 /* The block's plane rows run the ops of the block above's. */
 static void
-reuse_block (BgBlend * b, gint y0, gint n)
+reuse_block (GstBoregridBlend * b, gint y0, gint n)
 {
   gint p, row;
 
@@ -839,7 +839,7 @@ reuse_block (BgBlend * b, gint y0, gint n)
 }
 
 static void
-clear_block (BgBlend * b, gint y0, gint n)
+clear_block (GstBoregridBlend * b, gint y0, gint n)
 {
   gint p, row;
 
@@ -852,7 +852,7 @@ clear_block (BgBlend * b, gint y0, gint n)
 }
 
 void
-bg_blend_set (BgBlend * b, GPtrArray * rects)
+gst_boregrid_blend_set (GstBoregridBlend * b, GPtrArray * rects)
 {
   gint64 start = thread_cpu_us ();
   gint p, y0, planned = 0, reused = 0;
@@ -983,7 +983,7 @@ op_rows (guint8 * d, gint stride, gint rows, const Op * op, const guint8 * data)
 }
 
 void
-bg_blend_apply (const BgBlend * b, GstVideoFrame * frame)
+gst_boregrid_blend_apply (const GstBoregridBlend * b, GstVideoFrame * frame)
 {
   gint p;
 

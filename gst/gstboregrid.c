@@ -210,7 +210,7 @@
  * ]| A camera that sends only MJPEG (4:2:2 JPEG, as most UVC borescopes).
  */
 
-#include "gstboregrid.h"
+#include "gstboregrid-private.h"
 #include "measurements.h"
 
 #include <math.h>
@@ -336,8 +336,8 @@ gst_boregrid_method_get_type (void)
 /* What one frame is processed with, taken under the lock once per frame. */
 typedef struct
 {
-  BgOverlayGrid grid;
-  BgLiveSettings settings;
+  GstBoregridOverlayGrid grid;
+  GstBoregridLiveSettings settings;
   gdouble travel_m;
   gboolean show_reference;
   guint message_interval;
@@ -375,11 +375,11 @@ snapshot (GstBoregrid * self, Snapshot * s)
 
 /* Worker thread: apply the estimate under the lock, post and notify after. */
 static void
-on_estimate (const BgEstimate * est, const BgLiveStation * station,
+on_estimate (const BgEstimate * est, const GstBoregridLiveStation * station,
     gpointer data)
 {
   GstBoregrid *self = data;
-  const BgFrameTimes *t = &station->times;
+  const GstBoregridFrameTimes *t = &station->times;
   GstStructure *s = NULL;
   gboolean ppm_changed = FALSE, distance_changed = FALSE, focal_changed = FALSE;
 
@@ -776,15 +776,15 @@ reset_station (GstBoregrid * self)
 /* Swaps the live measurement under the lock (change_state reads it to end
  * a drain); the old one is freed without waiting for its estimate. */
 static void
-replace_live (GstBoregrid * self, BgLive * live)
+replace_live (GstBoregrid * self, GstBoregridLive * live)
 {
-  BgLive *old;
+  GstBoregridLive *old;
 
   GST_OBJECT_LOCK (self);
   old = self->live;
   self->live = live;
   GST_OBJECT_UNLOCK (self);
-  bg_live_free (old);
+  gst_boregrid_live_free (old);
 }
 
 static gboolean
@@ -797,7 +797,7 @@ gst_boregrid_set_info (GstVideoFilter * filter, GstCaps * incaps,
   gint width = GST_VIDEO_INFO_WIDTH (in_info);
   gint height = GST_VIDEO_INFO_HEIGHT (in_info);
   gboolean resized, calibration;
-  BgLiveSettings settings;
+  GstBoregridLiveSettings settings;
   guint settle;
 
   g_clear_pointer (&self->convert, gst_video_converter_free);
@@ -821,7 +821,7 @@ gst_boregrid_set_info (GstVideoFilter * filter, GstCaps * incaps,
   if (!in_place)
     gst_base_transform_set_passthrough (GST_BASE_TRANSFORM (self), FALSE);
 
-  if (!bg_luma_configure (&self->luma, in_info, DETECT_MAX_SIDE)) {
+  if (!gst_boregrid_luma_configure (&self->luma, in_info, DETECT_MAX_SIDE)) {
     GST_ELEMENT_ERROR (self, CORE, NEGOTIATION,
         ("Cannot read luma from %s",
             gst_video_format_to_string (GST_VIDEO_INFO_FORMAT (in_info))),
@@ -841,10 +841,10 @@ gst_boregrid_set_info (GstVideoFilter * filter, GstCaps * incaps,
   if (calibration)
     apply_calibration (self, width, height);
 
-  bg_overlay_set_info (self->overlay, out_info);
+  gst_boregrid_overlay_set_info (self->overlay, out_info);
   gst_boregrid_measurements_reset_drawn (self);
   if (resized || !self->live) {
-    BgLive *live;
+    GstBoregridLive *live;
     Snapshot s;
 
     snapshot (self, &s);
@@ -854,7 +854,9 @@ gst_boregrid_set_info (GstVideoFilter * filter, GstCaps * incaps,
     GST_OBJECT_UNLOCK (self);
     /* A new size is a new session: the stations cannot be compared. */
     replace_live (self, NULL);
-    live = bg_live_new (&settings, width, height, settle, on_estimate, self);
+    live =
+        gst_boregrid_live_new (&settings, width, height, settle, on_estimate,
+        self);
     replace_live (self, live);
     if (!live) {
       GST_ELEMENT_ERROR (self, LIBRARY, INIT,
@@ -884,9 +886,9 @@ gst_boregrid_stop (GstBaseTransform * trans)
   GstBoregrid *self = GST_BOREGRID (trans);
 
   if (self->live) {
-    BgLiveStats st;
+    GstBoregridLiveStats st;
 
-    bg_live_get_stats (self->live, &st);
+    gst_boregrid_live_get_stats (self->live, &st);
     GST_INFO_OBJECT (self, "stations committed %u, estimated %u, %u still "
         "waiting (%u thinned to one frame); tracked %" G_GUINT64_FORMAT
         " frames, %.3f ms each (mean)", st.committed, st.estimated,
@@ -896,8 +898,8 @@ gst_boregrid_stop (GstBaseTransform * trans)
 
   replace_live (self, NULL);
   g_clear_pointer (&self->convert, gst_video_converter_free);
-  bg_luma_clear (&self->luma);
-  bg_overlay_set_info (self->overlay, NULL);
+  gst_boregrid_luma_clear (&self->luma);
+  gst_boregrid_overlay_set_info (self->overlay, NULL);
   GST_OBJECT_LOCK (self);
   self->width = self->height = 0;
   if (self->calibration_file && self->calibration_file[0])
@@ -912,12 +914,12 @@ set_flushing (GstBoregrid * self, gboolean flushing)
 {
   GST_OBJECT_LOCK (self);
   if (self->live)
-    bg_live_set_flushing (self->live, flushing);
+    gst_boregrid_live_set_flushing (self->live, flushing);
   GST_OBJECT_UNLOCK (self);
 }
 
-static void post_continuous (GstBoregrid * self, const BgFrameTimes * times,
-    gboolean at_eos);
+static void post_continuous (GstBoregrid * self,
+    const GstBoregridFrameTimes * times, gboolean at_eos);
 
 /* At EOS: the position in progress is committed, and EOS waits (bounded)
  * for the worker to post the estimates still due, so that an application
@@ -930,7 +932,9 @@ drain (GstBoregrid * self)
   if (!self->live)
     return;
   post_continuous (self, NULL, TRUE);
-  left = bg_live_drain (self->live, DRAIN_TIMEOUT_S * G_TIME_SPAN_SECOND);
+  left =
+      gst_boregrid_live_drain (self->live,
+      DRAIN_TIMEOUT_S * G_TIME_SPAN_SECOND);
   if (left > 0)
     GST_WARNING_OBJECT (self, "EOS: %u stations not estimated (flushing, "
         "or still running after %d s); forwarding EOS without them", left,
@@ -950,7 +954,7 @@ gst_boregrid_sink_event (GstBaseTransform * trans, GstEvent * event)
       /* The frames come from elsewhere now: start a new session. */
       set_flushing (self, FALSE);
       if (self->live)
-        bg_live_reset (self->live);
+        gst_boregrid_live_reset (self->live);
       reset_station (self);
       break;
     case GST_EVENT_EOS:
@@ -999,7 +1003,7 @@ update_passthrough (GstBoregrid * self)
   Snapshot s;
 
   snapshot (self, &s);
-  state = bg_overlay_grid_state (self->overlay, &s.grid);
+  state = gst_boregrid_overlay_grid_state (self->overlay, &s.grid);
   if ((gint) state != self->grid_state) {
     self->grid_state = state;
     /* A grid asked for and refused: the legend says so too. */
@@ -1068,20 +1072,21 @@ downstream_takes_meta (GstBoregrid * self)
  * settle-frames frames make a station for the worker. */
 static void
 track_station (GstBoregrid * self, const Snapshot * s,
-    const GstVideoFrame * src, const BgFrameTimes * times, BgPlane * plane,
-    gboolean * have_plane)
+    const GstVideoFrame * src, const GstBoregridFrameTimes * times,
+    BgPlane * plane, gboolean * have_plane)
 {
   if (!self->have_station || s->travel_m != self->station_m) {
-    bg_live_begin (self->live, s->travel_m);
+    gst_boregrid_live_begin (self->live, s->travel_m);
     self->have_station = TRUE;
     self->station_m = s->travel_m;
     GST_DEBUG_OBJECT (self, "position %.4f m", s->travel_m);
   }
-  if (!bg_live_wants_frames (self->live))
+  if (!gst_boregrid_live_wants_frames (self->live))
     return;
   if (!*have_plane)
-    *have_plane = bg_luma_get (&self->luma, src, plane);
-  if (*have_plane && bg_live_add (self->live, plane, &s->settings, times))
+    *have_plane = gst_boregrid_luma_get (&self->luma, src, plane);
+  if (*have_plane
+      && gst_boregrid_live_add (self->live, plane, &s->settings, times))
     GST_DEBUG_OBJECT (self, "station at %.4f m committed", s->travel_m);
   self->last_settings = s->settings;
 }
@@ -1090,10 +1095,10 @@ track_station (GstBoregrid * self, const Snapshot * s,
  * fit: at most every message-interval ms of stream time, and always at EOS
  * (@times NULL: the last frame's). */
 static void
-post_continuous (GstBoregrid * self, const BgFrameTimes * times,
+post_continuous (GstBoregrid * self, const GstBoregridFrameTimes * times,
     gboolean at_eos)
 {
-  const BgFrameTimes *last = &self->last_frame;
+  const GstBoregridFrameTimes *last = &self->last_frame;
   double d = 0, sigma = 0, travel = 0, ppm, focal;
   int samples = 0;
   guint interval;
@@ -1103,7 +1108,8 @@ post_continuous (GstBoregrid * self, const BgFrameTimes * times,
 
   if (times)
     self->last_frame = *times;
-  status = bg_live_approach (self->live, &d, &sigma, &travel, &samples);
+  status =
+      gst_boregrid_live_approach (self->live, &d, &sigma, &travel, &samples);
   if (status != BG_OK || travel <= 0)
     return;
   /* The scale in use: the fit's, or a station's carried by tracking. */
@@ -1146,7 +1152,7 @@ post_continuous (GstBoregrid * self, const BgFrameTimes * times,
 
 /* The tracker lost this frame: say so once, when it happens. */
 static void
-post_tracking_lost (GstBoregrid * self, const BgFrameTimes * t)
+post_tracking_lost (GstBoregrid * self, const GstBoregridFrameTimes * t)
 {
   GstStructure *st;
   gdouble ppm, focal;
@@ -1185,7 +1191,7 @@ post_tracking_lost (GstBoregrid * self, const BgFrameTimes * t)
  * no station in this chain, the continuous-approach fit (ppm = f / d).
  * A hand-set ppm is held as set. */
 static void
-follow_scale (GstBoregrid * self, const BgLiveTrack * tr)
+follow_scale (GstBoregrid * self, const GstBoregridLiveTrack * tr)
 {
   double d = 0, sigma = 0, travel = 0;
   int samples = 0;
@@ -1194,7 +1200,7 @@ follow_scale (GstBoregrid * self, const BgLiveTrack * tr)
   /* The first millimetres of travel give a fit, but a poor one: it sets
    * the scale only once as precise as a station must be not to be "short
    * travel" (1-sigma within SHORT_TRAVEL of the distance). */
-  approach = bg_live_approach (self->live, &d, &sigma, &travel,
+  approach = gst_boregrid_live_approach (self->live, &d, &sigma, &travel,
       &samples) == BG_OK && d > 0 && sigma <= SHORT_TRAVEL * d;
   GST_OBJECT_LOCK (self);
   self->tracking = tr->locked;
@@ -1225,12 +1231,12 @@ follow_scale (GstBoregrid * self, const BgLiveTrack * tr)
 /* Per frame, on the small luma plane: the scale follows the scope. */
 static void
 track_scale (GstBoregrid * self, const Snapshot * s, const BgPlane * small,
-    const BgFrameTimes * times, Snapshot * out)
+    const GstBoregridFrameTimes * times, Snapshot * out)
 {
-  BgLiveTrack tr;
+  GstBoregridLiveTrack tr;
   gboolean moved = self->tracked_before && s->travel_m != self->last_travel_m;
 
-  bg_live_track (self->live, small, s->travel_m, &tr);
+  gst_boregrid_live_track (self->live, small, s->travel_m, &tr);
   /* For the measurements, which follow the plane. */
   self->track = tr;
   self->track_valid = TRUE;
@@ -1259,9 +1265,9 @@ track_scale (GstBoregrid * self, const Snapshot * s, const BgPlane * small,
  * s; under half a pixel the picture drawn stays (its legend too: the
  * distance changes by the same ratio, 0.06 % at 1600x1200). */
 static void
-throttle_redraw (GstBoregrid * self, BgOverlayGrid * grid)
+throttle_redraw (GstBoregrid * self, GstBoregridOverlayGrid * grid)
 {
-  BgOverlayGrid *d = &self->drawn;
+  GstBoregridOverlayGrid *d = &self->drawn;
   double r = MAX (self->luma.info.width, self->luma.info.height) / 2.0;
   double s = 0;
 
@@ -1287,12 +1293,12 @@ process (GstBoregrid * self, const GstVideoFrame * src, GstVideoFrame * dst)
 {
   GstBaseTransform *trans = GST_BASE_TRANSFORM (self);
   GstClockTime ts = GST_BUFFER_PTS (dst->buffer);
-  BgFrameTimes times;
+  GstBoregridFrameTimes times;
   Snapshot s;
   BgPlane plane, small;
   double small_scale = 1.0;
   gboolean have_plane = FALSE, have_small = FALSE, tracking;
-  BgOverlayOutline outline = { FALSE, };
+  GstBoregridOverlayOutline outline = { FALSE, };
   GstVideoOverlayComposition *comp;
 
   snapshot (self, &s);
@@ -1309,9 +1315,11 @@ process (GstBoregrid * self, const GstVideoFrame * src, GstVideoFrame * dst)
       GST_FORMAT_TIME, ts);
 
   /* A hand-set ppm is held, not tracked: no tracking cost then. */
-  tracking = self->live && bg_live_can_track (self->live) && !s.manual_ppm;
+  tracking = self->live && gst_boregrid_live_can_track (self->live)
+      && !s.manual_ppm;
   if (self->live && (s.show_reference || tracking))
-    have_small = bg_luma_get_small (&self->luma, src, &small, &small_scale);
+    have_small =
+        gst_boregrid_luma_get_small (&self->luma, src, &small, &small_scale);
   /* Tracked before the station takes the frame: a station records the
    * scale of its last frame. */
   if (tracking && have_small) {
@@ -1326,7 +1334,8 @@ process (GstBoregrid * self, const GstVideoFrame * src, GstVideoFrame * dst)
     int i;
 
     if (!have_small)
-      have_small = bg_luma_get_small (&self->luma, src, &small, &small_scale);
+      have_small =
+          gst_boregrid_luma_get_small (&self->luma, src, &small, &small_scale);
     if (have_small
         && bg_detect_reference (&small, &self->detect, &ref) == BG_OK) {
       outline.valid = TRUE;
@@ -1343,13 +1352,13 @@ process (GstBoregrid * self, const GstVideoFrame * src, GstVideoFrame * dst)
   /* Read-only then, and nothing to draw. */
   if (gst_base_transform_is_passthrough (trans))
     return GST_FLOW_OK;
-  comp = bg_overlay_get (self->overlay, &s.grid, &outline);
+  comp = gst_boregrid_overlay_get (self->overlay, &s.grid, &outline);
   if (!comp)
     return GST_FLOW_OK;
   if (self->attach_meta)
     gst_buffer_add_video_overlay_composition_meta (dst->buffer, comp);
   else
-    bg_overlay_blend (self->overlay, dst);
+    gst_boregrid_overlay_blend (self->overlay, dst);
   return GST_FLOW_OK;
 }
 
@@ -1376,8 +1385,8 @@ gst_boregrid_finalize (GObject * object)
 
   replace_live (self, NULL);
   g_clear_pointer (&self->convert, gst_video_converter_free);
-  bg_luma_clear (&self->luma);
-  bg_overlay_free (self->overlay);
+  gst_boregrid_luma_clear (&self->luma);
+  gst_boregrid_overlay_free (self->overlay);
   g_free (self->calibration_file);
   g_free (self->calibration_error);
   gst_boregrid_measurements_free (self);
@@ -1400,8 +1409,8 @@ gst_boregrid_init (GstBoregrid * self)
   self->last_message = GST_CLOCK_TIME_NONE;
   self->measure_last_message = GST_CLOCK_TIME_NONE;
   self->measurements_spec = g_strdup ("");
-  bg_luma_init (&self->luma);
-  self->overlay = bg_overlay_new ();
+  gst_boregrid_luma_init (&self->luma);
+  self->overlay = gst_boregrid_overlay_new ();
   bg_detect_params_init (&self->detect);
   self->detect.max_side = DETECT_MAX_SIDE;
   /* The outline is only shown: the coarse box of the downscaled plane

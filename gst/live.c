@@ -72,19 +72,19 @@ typedef struct
   double position_m;
   guint n_frames;
   guint8 **frames;
-  BgLiveSettings settings;
-  BgFrameTimes times;
+  GstBoregridLiveSettings settings;
+  GstBoregridFrameTimes times;
   guint epoch;
   double scale;
 } Station;
 
-struct _BgLive
+struct _GstBoregridLive
 {
   gint refs;                    /* the owner and the worker */
   int width;
   int height;
   guint station_frames;
-  BgLiveEstimateFunc func;
+  GstBoregridLiveEstimateFunc func;
   gpointer user_data;
 
   GMutex lock;                  /* everything below up to the worker's */
@@ -98,7 +98,7 @@ struct _BgLive
   gboolean quit;
   gboolean exited;              /* the worker is done with the session */
   gboolean flushing;
-  BgLiveStats stats;
+  GstBoregridLiveStats stats;
 
   GMutex report_lock;           /* held around func: reset and free wait
                                  * only for a report being delivered */
@@ -108,7 +108,7 @@ struct _BgLive
 
   /* worker only */
   BgSession *session;
-  BgLiveSettings applied;
+  GstBoregridLiveSettings applied;
 
   /* streaming thread only */
   Station *building;
@@ -142,7 +142,7 @@ thread_ns (void)
 }
 
 static guint8 *
-frame_take (BgLive * live)
+frame_take (GstBoregridLive * live)
 {
   guint8 *f;
 
@@ -154,7 +154,7 @@ frame_take (BgLive * live)
 
 /* With the lock. */
 static void
-frame_give_locked (BgLive * live, guint8 * f)
+frame_give_locked (GstBoregridLive * live, guint8 * f)
 {
   if (g_queue_get_length (&live->spare) < SPARE_STATIONS * live->station_frames)
     g_queue_push_head (&live->spare, f);
@@ -163,7 +163,7 @@ frame_give_locked (BgLive * live, guint8 * f)
 }
 
 static Station *
-station_new (BgLive * live, double position_m)
+station_new (GstBoregridLive * live, double position_m)
 {
   Station *st = g_new0 (Station, 1);
 
@@ -174,7 +174,7 @@ station_new (BgLive * live, double position_m)
 
 /* With the lock. */
 static void
-station_free_locked (BgLive * live, Station * st)
+station_free_locked (GstBoregridLive * live, Station * st)
 {
   guint i;
 
@@ -186,7 +186,7 @@ station_free_locked (BgLive * live, Station * st)
 
 /* With the lock: keeps the middle frame, the one most settled. */
 static void
-station_thin_locked (BgLive * live, Station * st)
+station_thin_locked (GstBoregridLive * live, Station * st)
 {
   guint i, keep = st->n_frames / 2;
 
@@ -201,7 +201,7 @@ station_thin_locked (BgLive * live, Station * st)
 }
 
 static void
-live_unref (BgLive * live)
+live_unref (GstBoregridLive * live)
 {
   guint8 *f;
 
@@ -223,7 +223,7 @@ live_unref (BgLive * live)
 /* ---- worker ---- */
 
 static void
-apply_settings (BgLive * live, const BgLiveSettings * s)
+apply_settings (GstBoregridLive * live, const GstBoregridLiveSettings * s)
 {
   if (s->method != live->applied.method
       && bg_session_set_method (live->session, s->method) == BG_OK)
@@ -239,10 +239,10 @@ apply_settings (BgLive * live, const BgLiveSettings * s)
 /* Feeds the stations of @batch to the session and estimates over all the
  * session's stations; reports unless reset or abandoned meanwhile. */
 static void
-run_batch (BgLive * live, GQueue * batch, guint generation)
+run_batch (GstBoregridLive * live, GQueue * batch, guint generation)
 {
   Station *last = g_queue_peek_tail (batch);
-  BgLiveStation where;
+  GstBoregridLiveStation where;
   BgEstimate estimate;
   BgStatus status;
   GList *l;
@@ -299,7 +299,7 @@ run_batch (BgLive * live, GQueue * batch, guint generation)
 static gpointer
 worker (gpointer data)
 {
-  BgLive *live = data;
+  GstBoregridLive *live = data;
 
   g_mutex_lock (&live->lock);
   for (;;) {
@@ -350,11 +350,12 @@ worker (gpointer data)
 
 /* ---- owner ---- */
 
-BgLive *
-bg_live_new (const BgLiveSettings * settings, int width, int height,
-    guint station_frames, BgLiveEstimateFunc func, gpointer user_data)
+GstBoregridLive *
+gst_boregrid_live_new (const GstBoregridLiveSettings * settings, int width,
+    int height, guint station_frames, GstBoregridLiveEstimateFunc func,
+    gpointer user_data)
 {
-  BgLive *live;
+  GstBoregridLive *live;
   BgSessionConfig config;
   GThread *thread;
 
@@ -376,7 +377,7 @@ bg_live_new (const BgLiveSettings * settings, int width, int height,
   config.self_calibrate = 0;
   config.lens_check = 0;
 
-  live = g_new0 (BgLive, 1);
+  live = g_new0 (GstBoregridLive, 1);
   live->session = bg_session_new (&config);
   if (!live->session) {
     g_free (live);
@@ -408,13 +409,13 @@ bg_live_new (const BgLiveSettings * settings, int width, int height,
 }
 
 static gboolean
-on_worker (BgLive * live)
+on_worker (GstBoregridLive * live)
 {
   return g_thread_self () == live->worker_thread;
 }
 
 static void
-discard_building (BgLive * live)
+discard_building (GstBoregridLive * live)
 {
   if (!live->building)
     return;
@@ -425,7 +426,7 @@ discard_building (BgLive * live)
 }
 
 void
-bg_live_free (BgLive * live)
+gst_boregrid_live_free (GstBoregridLive * live)
 {
   gint64 end = g_get_monotonic_time () + STOP_WAIT_MS * G_TIME_SPAN_MILLISECOND;
   gboolean exited;
@@ -468,7 +469,7 @@ bg_live_free (BgLive * live)
 
 /* Hands the station being built to the worker. */
 static void
-commit (BgLive * live)
+commit (GstBoregridLive * live)
 {
   Station *st = live->building;
   GList *l;
@@ -516,7 +517,7 @@ commit (BgLive * live)
 }
 
 void
-bg_live_begin (BgLive * live, double position_m)
+gst_boregrid_live_begin (GstBoregridLive * live, double position_m)
 {
   if (live->building)
     GST_LOG ("position %.4f m left before it settled (%u frames): passing",
@@ -527,14 +528,14 @@ bg_live_begin (BgLive * live, double position_m)
 }
 
 gboolean
-bg_live_wants_frames (const BgLive * live)
+gst_boregrid_live_wants_frames (const GstBoregridLive * live)
 {
   return live->building != NULL && !live->building_committed;
 }
 
 /* Re-anchors the tracker on @small: a new epoch when the chain broke. */
 static gboolean
-anchor (BgLive * live, const BgPlane * small, gboolean new_epoch)
+anchor (GstBoregridLive * live, const BgPlane * small, gboolean new_epoch)
 {
   if (bg_tracker_anchor (live->tracker, small) != BG_OK) {
     live->locked = FALSE;
@@ -555,14 +556,15 @@ anchor (BgLive * live, const BgPlane * small, gboolean new_epoch)
 }
 
 gboolean
-bg_live_add (BgLive * live, const BgPlane * plane,
-    const BgLiveSettings * settings, const BgFrameTimes * times)
+gst_boregrid_live_add (GstBoregridLive * live, const BgPlane * plane,
+    const GstBoregridLiveSettings * settings,
+    const GstBoregridFrameTimes * times)
 {
   Station *st = live->building;
   guint8 *dst;
   int y;
 
-  if (!bg_live_wants_frames (live) || plane->width != live->width
+  if (!gst_boregrid_live_wants_frames (live) || plane->width != live->width
       || plane->height != live->height)
     return FALSE;
   dst = frame_take (live);
@@ -589,14 +591,14 @@ bg_live_add (BgLive * live, const BgPlane * plane,
 }
 
 gboolean
-bg_live_can_track (const BgLive * live)
+gst_boregrid_live_can_track (const GstBoregridLive * live)
 {
   return live->tracker != NULL;
 }
 
 void
-bg_live_track (BgLive * live, const BgPlane * small, double position_m,
-    BgLiveTrack * out)
+gst_boregrid_live_track (GstBoregridLive * live, const BgPlane * small,
+    double position_m, GstBoregridLiveTrack * out)
 {
   gint64 t0 = thread_ns ();
   BgTrackResult res;
@@ -646,8 +648,8 @@ bg_live_track (BgLive * live, const BgPlane * small, double position_m,
 }
 
 BgStatus
-bg_live_approach (BgLive * live, double *distance_m, double *sigma_m,
-    double *travel_m, int *samples)
+gst_boregrid_live_approach (GstBoregridLive * live, double *distance_m,
+    double *sigma_m, double *travel_m, int *samples)
 {
   if (live->epoch == 0)
     return BG_E_TOO_FEW;
@@ -657,7 +659,7 @@ bg_live_approach (BgLive * live, double *distance_m, double *sigma_m,
 }
 
 guint
-bg_live_drain (BgLive * live, gint64 timeout_us)
+gst_boregrid_live_drain (GstBoregridLive * live, gint64 timeout_us)
 {
   gint64 end = g_get_monotonic_time () + timeout_us;
   guint left;
@@ -683,7 +685,7 @@ bg_live_drain (BgLive * live, gint64 timeout_us)
 }
 
 void
-bg_live_set_flushing (BgLive * live, gboolean flushing)
+gst_boregrid_live_set_flushing (GstBoregridLive * live, gboolean flushing)
 {
   g_mutex_lock (&live->lock);
   live->flushing = flushing;
@@ -692,7 +694,7 @@ bg_live_set_flushing (BgLive * live, gboolean flushing)
 }
 
 void
-bg_live_reset (BgLive * live)
+gst_boregrid_live_reset (GstBoregridLive * live)
 {
   gboolean worker_thread = on_worker (live);
 
@@ -720,7 +722,8 @@ bg_live_reset (BgLive * live)
 }
 
 void
-bg_live_get_stats (BgLive * live, BgLiveStats * stats)
+gst_boregrid_live_get_stats (GstBoregridLive * live,
+    GstBoregridLiveStats * stats)
 {
   g_mutex_lock (&live->lock);
   *stats = live->stats;

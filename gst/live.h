@@ -2,8 +2,8 @@
  * tracking lifecycle (stations, their worker, the frame-by-frame scale).
  * Properties, caps and messages stay with the element.
  * SPDX-License-Identifier: LGPL-2.1-or-later */
-#ifndef BG_LIVE_H
-#define BG_LIVE_H
+#ifndef GST_BOREGRID_LIVE_H
+#define GST_BOREGRID_LIVE_H
 
 #include <gst/gst.h>
 #include <boregrid/boregrid.h>
@@ -15,7 +15,7 @@ G_BEGIN_DECLS
   GstClockTime timestamp;
   GstClockTime stream_time;
   GstClockTime running_time;
-} BgFrameTimes;
+} GstBoregridFrameTimes;
 
 /* The configuration a station is measured with (a property snapshot). */
 typedef struct
@@ -25,25 +25,25 @@ typedef struct
   double reference_mm;
   BgCamera camera;              /* the calibration's lens (model NONE: none);
                                  * taken when the session starts */
-} BgLiveSettings;
+} GstBoregridLiveSettings;
 
 /* The station an estimate ends at: where the scale it gives applies. */
 typedef struct
 {
-  BgFrameTimes times;           /* the frame that completed it */
+  GstBoregridFrameTimes times;  /* the frame that completed it */
   double position_m;
   guint stations_taken;         /* committed stations this estimate took in
                                  * at once (more than 1: the worker was
                                  * behind and merged them) */
   guint epoch;                  /* tracking epoch of its scale, 0 = none */
   double scale;                 /* tracked scale of the station in that
-                                 * epoch (see BgLiveTrack) */
-} BgLiveStation;
+                                 * epoch (see GstBoregridLiveTrack) */
+} GstBoregridLiveStation;
 
 /* Called from the worker after each estimate over two or more stations,
- * never after bg_live_reset() or bg_live_free() returned. */
-typedef void (*BgLiveEstimateFunc) (const BgEstimate * estimate,
-    const BgLiveStation * station, gpointer user_data);
+ * never after gst_boregrid_live_reset() or gst_boregrid_live_free() returned. */
+typedef void (*GstBoregridLiveEstimateFunc) (const BgEstimate * estimate,
+    const GstBoregridLiveStation * station, gpointer user_data);
 
 /* The scale of one frame (streaming thread). */
 typedef struct
@@ -60,7 +60,7 @@ typedef struct
   double rotation_deg;
   double tx;
   double ty;
-} BgLiveTrack;
+} GstBoregridLiveTrack;
 
 typedef struct
 {
@@ -70,52 +70,55 @@ typedef struct
   guint thinned;                /* waiting stations reduced to one frame */
   guint64 track_frames;         /* frames tracked */
   guint64 track_ns;             /* CPU time spent tracking them */
-} BgLiveStats;
+} GstBoregridLiveStats;
 
-typedef struct _BgLive BgLive;
+typedef struct _GstBoregridLive GstBoregridLive;
 
 /* Starts the worker for stations of @station_frames frames of @width x
  * @height luma. NULL when no session can be made. */
-BgLive *bg_live_new (const BgLiveSettings * settings, int width, int height,
-    guint station_frames, BgLiveEstimateFunc func, gpointer user_data);
+GstBoregridLive *gst_boregrid_live_new (const GstBoregridLiveSettings *
+    settings, int width, int height, guint station_frames,
+    GstBoregridLiveEstimateFunc func, gpointer user_data);
 /* Never waits for a running estimate: cancels it and leaves the worker to
  * finish and free itself; its result is discarded. */
-void bg_live_free (BgLive * live);
+void gst_boregrid_live_free (GstBoregridLive * live);
 
 /* Streaming thread; none of these waits for the worker. */
 /* A new travel position: the one before, if it settled (station_frames
  * frames), was committed already; one left before it settled was a
  * passing position (tracked, not a station). */
-void bg_live_begin (BgLive * live, double position_m);
+void gst_boregrid_live_begin (GstBoregridLive * live, double position_m);
 /* Adds a frame of the current position (copied). Commits the station when
  * it has its frames; TRUE then. */
-gboolean bg_live_add (BgLive * live, const BgPlane * plane,
-    const BgLiveSettings * settings, const BgFrameTimes * times);
+gboolean gst_boregrid_live_add (GstBoregridLive * live, const BgPlane * plane,
+    const GstBoregridLiveSettings * settings,
+    const GstBoregridFrameTimes * times);
 /* Whether the current position still takes frames. */
-gboolean bg_live_wants_frames (const BgLive * live);
+gboolean gst_boregrid_live_wants_frames (const GstBoregridLive * live);
 
 /* Tracks @small (a downscaled luma plane, the same size every call) at
  * @position_m: the scale against the last station's frame, in a chain
  * that spans stations. No-op (out->epoch 0) without a tracker. */
-void bg_live_track (BgLive * live, const BgPlane * small, double position_m,
-    BgLiveTrack * out);
-gboolean bg_live_can_track (const BgLive * live);
+void gst_boregrid_live_track (GstBoregridLive * live, const BgPlane * small,
+    double position_m, GstBoregridLiveTrack * out);
+gboolean gst_boregrid_live_can_track (const GstBoregridLive * live);
 /* The continuous-approach distance at the last tracked position and its
  * 1-sigma, from every (position, tracked scale) since the epoch began. */
-BgStatus bg_live_approach (BgLive * live, double *distance_m,
+BgStatus gst_boregrid_live_approach (GstBoregridLive * live, double *distance_m,
     double *sigma_m, double *travel_m, int *samples);
 
 /* Commits the position in progress with what it has (EOS), then waits
  * until the worker is done with every committed station, at most
  * @timeout_us, or until flushing. Returns the stations still waiting. */
-guint bg_live_drain (BgLive * live, gint64 timeout_us);
+guint gst_boregrid_live_drain (GstBoregridLive * live, gint64 timeout_us);
 /* Makes a drain return at once while TRUE (flush, stop). */
-void bg_live_set_flushing (BgLive * live, gboolean flushing);
+void gst_boregrid_live_set_flushing (GstBoregridLive * live, gboolean flushing);
 /* A new session: drops waiting stations, cancels and discards a running
  * estimate, forgets the tracking. */
-void bg_live_reset (BgLive * live);
+void gst_boregrid_live_reset (GstBoregridLive * live);
 
-void bg_live_get_stats (BgLive * live, BgLiveStats * stats);
+void gst_boregrid_live_get_stats (GstBoregridLive * live,
+    GstBoregridLiveStats * stats);
 
 G_END_DECLS
 #endif

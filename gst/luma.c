@@ -27,14 +27,14 @@ plane0_is_luma (GstVideoFormat format)
 }
 
 void
-bg_luma_init (BgLuma * luma)
+gst_boregrid_luma_init (GstBoregridLuma * luma)
 {
   memset (luma, 0, sizeof (*luma));
   gst_video_info_init (&luma->info);
 }
 
 void
-bg_luma_clear (BgLuma * luma)
+gst_boregrid_luma_clear (GstBoregridLuma * luma)
 {
   if (luma->small_mapped)
     gst_video_frame_unmap (&luma->small_frame);
@@ -77,12 +77,13 @@ gray_target (const GstVideoInfo * info, int width, int height,
 }
 
 gboolean
-bg_luma_configure (BgLuma * luma, const GstVideoInfo * info, int small_side)
+gst_boregrid_luma_configure (GstBoregridLuma * luma, const GstVideoInfo * info,
+    int small_side)
 {
   int w = GST_VIDEO_INFO_WIDTH (info), h = GST_VIDEO_INFO_HEIGHT (info);
   int long_side = MAX (w, h);
 
-  bg_luma_clear (luma);
+  gst_boregrid_luma_clear (luma);
   luma->info = *info;
   if (plane0_is_luma (GST_VIDEO_INFO_FORMAT (info))) {
     GST_DEBUG ("%s: luma read in place",
@@ -114,7 +115,7 @@ bg_luma_configure (BgLuma * luma, const GstVideoInfo * info, int small_side)
 failed:
   GST_WARNING ("no luma converter for %s",
       gst_video_format_to_string (GST_VIDEO_INFO_FORMAT (info)));
-  bg_luma_clear (luma);
+  gst_boregrid_luma_clear (luma);
   return FALSE;
 }
 
@@ -128,12 +129,12 @@ plane_of (const GstVideoFrame * f, BgPlane * plane)
 }
 
 gboolean
-bg_luma_get_small (BgLuma * luma, const GstVideoFrame * frame,
-    BgPlane * plane, double *scale)
+gst_boregrid_luma_get_small (GstBoregridLuma * luma,
+    const GstVideoFrame * frame, BgPlane * plane, double *scale)
 {
   if (!luma->convert_small) {
     *scale = 1.0;
-    return bg_luma_get (luma, frame, plane);
+    return gst_boregrid_luma_get (luma, frame, plane);
   }
   gst_video_converter_frame (luma->convert_small, frame, &luma->small_frame);
   plane_of (&luma->small_frame, plane);
@@ -142,7 +143,8 @@ bg_luma_get_small (BgLuma * luma, const GstVideoFrame * frame,
 }
 
 gboolean
-bg_luma_get (BgLuma * luma, const GstVideoFrame * frame, BgPlane * plane)
+gst_boregrid_luma_get (GstBoregridLuma * luma, const GstVideoFrame * frame,
+    BgPlane * plane)
 {
   const GstVideoFrame *src = frame;
 

@@ -1,7 +1,7 @@
 /* boregrid element: an 8-bit luma plane from any supported frame.
  * SPDX-License-Identifier: LGPL-2.1-or-later */
-#ifndef BG_LUMA_H
-#define BG_LUMA_H
+#ifndef GST_BOREGRID_LUMA_H
+#define GST_BOREGRID_LUMA_H
 
 #include <gst/video/video.h>
 #include <boregrid/boregrid.h>
@@ -23,25 +23,25 @@ G_BEGIN_DECLS
   GstBuffer *small;
   GstVideoFrame small_frame;
   gboolean small_mapped;
-} BgLuma;
+} GstBoregridLuma;
 
-void bg_luma_init (BgLuma * luma);
+void gst_boregrid_luma_init (GstBoregridLuma * luma);
 /* Prepares for frames of @info; FALSE if the format cannot give luma.
- * @small_side: long side of the plane bg_luma_get_small() gives for
+ * @small_side: long side of the plane gst_boregrid_luma_get_small() gives for
  * formats that are converted (0 = full size). */
-gboolean bg_luma_configure (BgLuma * luma, const GstVideoInfo * info,
-    int small_side);
-void bg_luma_clear (BgLuma * luma);
+gboolean gst_boregrid_luma_configure (GstBoregridLuma * luma,
+    const GstVideoInfo * info, int small_side);
+void gst_boregrid_luma_clear (GstBoregridLuma * luma);
 
 /* The luma of @frame: borrowed, valid until the next call or clear. */
-gboolean bg_luma_get (BgLuma * luma, const GstVideoFrame * frame,
-    BgPlane * plane);
+gboolean gst_boregrid_luma_get (GstBoregridLuma * luma,
+    const GstVideoFrame * frame, BgPlane * plane);
 
 /* A luma plane for detection: plane 0 in place where the format has it
  * (full size: the detector downscales), else converted straight to at
  * most small_side. *@scale (>= 1) maps its pixels to the frame's. */
-gboolean bg_luma_get_small (BgLuma * luma, const GstVideoFrame * frame,
-    BgPlane * plane, double *scale);
+gboolean gst_boregrid_luma_get_small (GstBoregridLuma * luma,
+    const GstVideoFrame * frame, BgPlane * plane, double *scale);
 
 G_END_DECLS
 #endif

@@ -17,8 +17,8 @@ GST_DEBUG_CATEGORY_EXTERN (gst_boregrid_debug);
 #define GST_CAT_DEFAULT gst_boregrid_debug
 
 gboolean
-bg_measurements_parse (const gchar * spec, BgMeasurement ** out, int *n,
-    gchar ** error)
+gst_boregrid_measurements_parse (const gchar * spec, BgMeasurement ** out,
+    int *n, gchar ** error)
 {
   gchar **parts;
   BgMeasurement *ms;
@@ -32,9 +32,9 @@ bg_measurements_parse (const gchar * spec, BgMeasurement ** out, int *n,
   for (i = 0; parts[i]; i++)
     if (parts[i][0])
       count++;
-  if (count > BG_MAX_MEASUREMENTS) {
+  if (count > GST_BOREGRID_MAX_MEASUREMENTS) {
     *error = g_strdup_printf ("%d measurements, at most %d", count,
-        BG_MAX_MEASUREMENTS);
+        GST_BOREGRID_MAX_MEASUREMENTS);
     g_strfreev (parts);
     return FALSE;
   }
@@ -69,13 +69,13 @@ gst_boregrid_set_measurements (GstBoregrid * self, const gchar * spec)
   gchar *error = NULL;
   int n = 0;
 
-  if (!bg_measurements_parse (spec, &ms, &n, &error)) {
+  if (!gst_boregrid_measurements_parse (spec, &ms, &n, &error)) {
     GST_WARNING_OBJECT (self, "measurements refused: %s", error);
     GST_ELEMENT_WARNING (self, RESOURCE, SETTINGS,
         ("measurements refused: %s", error),
         ("KIND:X1,Y1,X2,Y2,... separated by ';' (kinds: length, polyline, "
             "point-to-line, area; at most %d, each at most %d points); the "
-            "measurements before are kept", BG_MAX_MEASUREMENTS,
+            "measurements before are kept", GST_BOREGRID_MAX_MEASUREMENTS,
             BG_MEASURE_MAX_POINTS));
     g_free (error);
     return;
@@ -127,7 +127,7 @@ static const BgMeasurement *
 follow (GstBoregrid * self, const BgMeasurement * ms, int n, guint gen,
     int width, int height)
 {
-  const BgLiveTrack *t = self->track_valid ? &self->track : NULL;
+  const GstBoregridLiveTrack *t = self->track_valid ? &self->track : NULL;
   double k = self->track_small_scale > 0 ? self->track_small_scale : 1.0;
   int i;
 
@@ -188,7 +188,7 @@ points_moved (const BgMeasurement * a, const BgMeasurement * b, int n)
 static void
 post_measurement (GstBoregrid * self, int index, const BgMeasurement * m,
     BgMeasureStatus st, const BgMeasureResult * r, double distance_m,
-    const BgFrameTimes * t)
+    const GstBoregridFrameTimes * t)
 {
   gboolean area = m->kind == BG_MEASURE_AREA;
   GValue points = G_VALUE_INIT, v = G_VALUE_INIT;
@@ -229,8 +229,9 @@ post_measurement (GstBoregrid * self, int index, const BgMeasurement * m,
 }
 
 void
-gst_boregrid_measure_frame (GstBoregrid * self, const BgOverlayGrid * grid,
-    const BgFrameTimes * times, gboolean post, guint interval_ms)
+gst_boregrid_measure_frame (GstBoregrid * self,
+    const GstBoregridOverlayGrid * grid, const GstBoregridFrameTimes * times,
+    gboolean post, guint interval_ms)
 {
   BgMeasurement *ms = NULL;
   BgMeasureResult *res;
@@ -243,7 +244,7 @@ gst_boregrid_measure_frame (GstBoregrid * self, const BgOverlayGrid * grid,
 
   GST_OBJECT_LOCK (self);
   gen = self->measures_gen;
-  n = CLAMP (self->n_measures, 0, BG_MAX_MEASUREMENTS);
+  n = CLAMP (self->n_measures, 0, GST_BOREGRID_MAX_MEASUREMENTS);
   width = self->width;
   height = self->height;
   if (n > 0)
@@ -253,7 +254,8 @@ gst_boregrid_measure_frame (GstBoregrid * self, const BgOverlayGrid * grid,
   set_changed = gen != self->measures_drawn_gen;
   if (n <= 0) {
     if (set_changed) {
-      bg_overlay_set_measurements (self->overlay, NULL, NULL, 0, NULL, 0, 0);
+      gst_boregrid_overlay_set_measurements (self->overlay, NULL, NULL, 0, NULL,
+          0, 0);
       self->measures_drawn_gen = gen;
       g_clear_pointer (&self->measures_texts, g_strfreev);
     }
@@ -280,8 +282,8 @@ gst_boregrid_measure_frame (GstBoregrid * self, const BgOverlayGrid * grid,
       || !g_strv_equal ((const gchar * const *) texts,
       (const gchar * const *) self->measures_texts);
   if (redraw) {
-    bg_overlay_set_measurements (self->overlay, ms, texts, n, &grid->lens,
-        grid->color, grid->line_width);
+    gst_boregrid_overlay_set_measurements (self->overlay, ms, texts, n,
+        &grid->lens, grid->color, grid->line_width);
     g_strfreev (self->measures_texts);
     self->measures_texts = g_strdupv (texts);
     g_free (self->drawn_points);

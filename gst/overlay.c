@@ -48,23 +48,23 @@ typedef struct
   int w;
 } Piece;
 
-/* The grid and legend for one BgOverlayGrid, ready to blend. */
+/* The grid and legend for one GstBoregridOverlayGrid, ready to blend. */
 typedef struct
 {
-  BgOverlayGrid grid;
+  GstBoregridOverlayGrid grid;
   GPtrArray *pieces;            /* Piece */
-  BgBlend *blend;               /* the pieces in the frame's format, if
+  GstBoregridBlend *blend;      /* the pieces in the frame's format, if
                                  * the format allows */
   guint gen;
 } Picture;
 
-struct _BgOverlay
+struct _GstBoregridOverlay
 {
   /* Streaming thread (and set_info, which waits for the painter). */
   Picture *current;             /* blended; NULL until the first get */
-  BgOverlayGrid wanted;         /* the grid last asked for */
+  GstBoregridOverlayGrid wanted;        /* the grid last asked for */
   gboolean have_outline;
-  BgOverlayOutline outline;
+  GstBoregridOverlayOutline outline;
   Piece *outline_rect;
   GPtrArray *measures;          /* Piece, one per measurement */
   gboolean measures_changed;
@@ -78,12 +78,12 @@ struct _BgOverlay
   gboolean have_info;
   gboolean busy;                /* a painter job is queued or running */
   gboolean have_pending;
-  BgOverlayGrid pending;        /* the latest request, not started yet */
+  GstBoregridOverlayGrid pending;       /* the latest request, not started yet */
   guint pending_gen;
   guint gen;                    /* last generation handed out */
   guint min_gen;                /* results older than this are dropped */
   Picture *ready;               /* painted, not swapped in yet */
-  BgBlend *spare;               /* a retired picture's plan, for reuse */
+  GstBoregridBlend *spare;      /* a retired picture's plan, for reuse */
   guint redraws;
 };
 
@@ -165,7 +165,7 @@ canvas_end (Canvas * c)
 }
 
 static gboolean
-grid_equal (const BgOverlayGrid * a, const BgOverlayGrid * b)
+grid_equal (const GstBoregridOverlayGrid * a, const GstBoregridOverlayGrid * b)
 {
   return a->ppm == b->ppm && a->grid_mm == b->grid_mm && a->color == b->color
       && a->line_width == b->line_width && a->show_labels == b->show_labels
@@ -178,7 +178,8 @@ grid_equal (const BgOverlayGrid * a, const BgOverlayGrid * b)
 
 /* The outline follows the detection; sub-pixel jitter does not redraw it. */
 static gboolean
-outline_equal (const BgOverlayOutline * a, const BgOverlayOutline * b)
+outline_equal (const GstBoregridOverlayOutline * a,
+    const GstBoregridOverlayOutline * b)
 {
   int i;
 
@@ -198,7 +199,7 @@ outline_equal (const BgOverlayOutline * a, const BgOverlayOutline * b)
 static void
 draw_lines (Picture * pic, int width, int height, double spacing)
 {
-  const BgOverlayGrid *g = &pic->grid;
+  const GstBoregridOverlayGrid *g = &pic->grid;
   BgGrid *grid = bg_render_grid_lines (spacing, width, height, &g->lens);
   /* Antialiasing reaches into the pixel past each edge, no further. */
   double pad = g->line_width / 2.0 + 1.0;
@@ -234,7 +235,7 @@ draw_lines (Picture * pic, int width, int height, double spacing)
 static void
 draw_legend (Picture * pic, int width, int height, BgRenderGrid state)
 {
-  const BgOverlayGrid *g = &pic->grid;
+  const GstBoregridOverlayGrid *g = &pic->grid;
   gchar *lines[3] = { NULL, };
   int n = 0, i;
   double box[4];
@@ -264,15 +265,15 @@ picture_free (Picture * pic)
   if (!pic)
     return;
   g_ptr_array_unref (pic->pieces);
-  bg_blend_free (pic->blend);
+  gst_boregrid_blend_free (pic->blend);
   g_free (pic);
 }
 
 /* Draws @g for frames of @info and plans its blend into @blend (taken;
  * NULL: a new one, if the format allows). */
 static Picture *
-paint (const GstVideoInfo * info, const BgOverlayGrid * g, BgBlend * blend,
-    guint gen)
+paint (const GstVideoInfo * info, const GstBoregridOverlayGrid * g,
+    GstBoregridBlend * blend, guint gen)
 {
   gint64 start = thread_cpu_us ();
   Picture *pic = g_new0 (Picture, 1);
@@ -291,9 +292,9 @@ paint (const GstVideoInfo * info, const BgOverlayGrid * g, BgBlend * blend,
   /* The planner keeps several full-frame buffers: for frames above the
    * renderer's bound only the legend is drawn, by GStreamer's blend. */
   if ((double) width * height <= BG_RENDER_MAX_PIXELS)
-    pic->blend = blend ? blend : bg_blend_new (info);
+    pic->blend = blend ? blend : gst_boregrid_blend_new (info);
   else
-    bg_blend_free (blend);
+    gst_boregrid_blend_free (blend);
   if (pic->blend) {
     GPtrArray *rects = g_ptr_array_sized_new (pic->pieces->len);
     guint i;
@@ -301,7 +302,7 @@ paint (const GstVideoInfo * info, const BgOverlayGrid * g, BgBlend * blend,
     for (i = 0; i < pic->pieces->len; i++)
       g_ptr_array_add (rects,
           ((Piece *) g_ptr_array_index (pic->pieces, i))->rect);
-    bg_blend_set (pic->blend, rects);
+    gst_boregrid_blend_set (pic->blend, rects);
     g_ptr_array_unref (rects);
   }
   GST_DEBUG ("painted %u pieces (grid %s) in %" G_GINT64_FORMAT " us",
@@ -316,14 +317,14 @@ paint (const GstVideoInfo * info, const BgOverlayGrid * g, BgBlend * blend,
 static void
 painter_job (gpointer data, gpointer user_data)
 {
-  BgOverlay *ov = user_data;
+  GstBoregridOverlay *ov = user_data;
 
   g_mutex_lock (&ov->lock);
   while (ov->have_pending && ov->have_info) {
-    BgOverlayGrid grid = ov->pending;
+    GstBoregridOverlayGrid grid = ov->pending;
     GstVideoInfo info = ov->info;
     guint gen = ov->pending_gen;
-    BgBlend *blend = ov->spare;
+    GstBoregridBlend *blend = ov->spare;
     Picture *pic, *drop = NULL;
 
     ov->have_pending = FALSE;
@@ -353,10 +354,10 @@ painter_job (gpointer data, gpointer user_data)
   g_mutex_unlock (&ov->lock);
 }
 
-BgOverlay *
-bg_overlay_new (void)
+GstBoregridOverlay *
+gst_boregrid_overlay_new (void)
 {
-  BgOverlay *ov = g_new0 (BgOverlay, 1);
+  GstBoregridOverlay *ov = g_new0 (GstBoregridOverlay, 1);
 
   g_mutex_init (&ov->lock);
   g_cond_init (&ov->idle_cond);
@@ -368,7 +369,7 @@ bg_overlay_new (void)
 
 /* Cancels what was asked and waits for the painter to finish. */
 static void
-wait_idle_locked (BgOverlay * ov)
+wait_idle_locked (GstBoregridOverlay * ov)
 {
   ov->have_pending = FALSE;
   ov->min_gen = ++ov->gen;
@@ -377,10 +378,11 @@ wait_idle_locked (BgOverlay * ov)
 }
 
 void
-bg_overlay_set_info (BgOverlay * ov, const GstVideoInfo * info)
+gst_boregrid_overlay_set_info (GstBoregridOverlay * ov,
+    const GstVideoInfo * info)
 {
   Picture *ready;
-  BgBlend *spare;
+  GstBoregridBlend *spare;
 
   g_mutex_lock (&ov->lock);
   wait_idle_locked (ov);
@@ -394,7 +396,7 @@ bg_overlay_set_info (BgOverlay * ov, const GstVideoInfo * info)
   g_mutex_unlock (&ov->lock);
 
   picture_free (ready);
-  bg_blend_free (spare);
+  gst_boregrid_blend_free (spare);
   g_clear_pointer (&ov->current, picture_free);
   ov->have_outline = FALSE;
   g_clear_pointer (&ov->outline_rect, piece_free);
@@ -403,11 +405,11 @@ bg_overlay_set_info (BgOverlay * ov, const GstVideoInfo * info)
 }
 
 void
-bg_overlay_free (BgOverlay * ov)
+gst_boregrid_overlay_free (GstBoregridOverlay * ov)
 {
   if (!ov)
     return;
-  bg_overlay_set_info (ov, NULL);
+  gst_boregrid_overlay_set_info (ov, NULL);
   /* Idle now: returns at once. */
   g_thread_pool_free (ov->painter, FALSE, TRUE);
   g_ptr_array_unref (ov->measures);
@@ -417,7 +419,7 @@ bg_overlay_free (BgOverlay * ov)
 }
 
 guint
-bg_overlay_redraws (BgOverlay * ov)
+gst_boregrid_overlay_redraws (GstBoregridOverlay * ov)
 {
   guint n;
 
@@ -428,8 +430,8 @@ bg_overlay_redraws (BgOverlay * ov)
 }
 
 static void
-draw_outline (BgOverlay * ov, const BgOverlayGrid * g,
-    const BgOverlayOutline * o)
+draw_outline (GstBoregridOverlay * ov, const GstBoregridOverlayGrid * g,
+    const GstBoregridOverlayOutline * o)
 {
   double x0 = G_MAXDOUBLE, y0 = G_MAXDOUBLE, x1 = -G_MAXDOUBLE,
       y1 = -G_MAXDOUBLE, lw = g->line_width + 1.0, pad = lw / 2.0 + 1.5;
@@ -465,7 +467,7 @@ draw_outline (BgOverlay * ov, const BgOverlayGrid * g,
 /* Swaps in a picture the painter finished, and asks for @grid when it is
  * not what was last asked for. TRUE when the picture changed. */
 static gboolean
-update_picture (BgOverlay * ov, const BgOverlayGrid * grid)
+update_picture (GstBoregridOverlay * ov, const GstBoregridOverlayGrid * grid)
 {
   Picture *old = NULL;
   gboolean push = FALSE;
@@ -506,10 +508,11 @@ update_picture (BgOverlay * ov, const BgOverlayGrid * grid)
 }
 
 GstVideoOverlayComposition *
-bg_overlay_get (BgOverlay * ov, const BgOverlayGrid * grid,
-    const BgOverlayOutline * outline)
+gst_boregrid_overlay_get (GstBoregridOverlay * ov,
+    const GstBoregridOverlayGrid * grid,
+    const GstBoregridOverlayOutline * outline)
 {
-  static const BgOverlayOutline none = { FALSE, };
+  static const GstBoregridOverlayOutline none = { FALSE, };
   gboolean changed = FALSE;
   guint i;
 
@@ -601,7 +604,7 @@ blend_piece (const Piece * piece, GstVideoFrame * frame)
 }
 
 void
-bg_overlay_blend (BgOverlay * ov, GstVideoFrame * frame)
+gst_boregrid_overlay_blend (GstBoregridOverlay * ov, GstVideoFrame * frame)
 {
   guint i;
 
@@ -611,7 +614,7 @@ bg_overlay_blend (BgOverlay * ov, GstVideoFrame * frame)
   if (!ov->current)
     return;
   if (ov->current->blend)
-    bg_blend_apply (ov->current->blend, frame);
+    gst_boregrid_blend_apply (ov->current->blend, frame);
   else
     for (i = 0; i < ov->current->pieces->len; i++)
       blend_piece (g_ptr_array_index (ov->current->pieces, i), frame);
@@ -623,9 +626,9 @@ bg_overlay_blend (BgOverlay * ov, GstVideoFrame * frame)
 }
 
 void
-bg_overlay_set_measurements (BgOverlay * ov, const BgMeasurement * ms,
-    gchar ** texts, int n, const BgLens * lens, guint32 color,
-    double line_width)
+gst_boregrid_overlay_set_measurements (GstBoregridOverlay * ov,
+    const BgMeasurement * ms, gchar ** texts, int n, const BgLens * lens,
+    guint32 color, double line_width)
 {
   int width, height, i;
 
@@ -652,7 +655,8 @@ bg_overlay_set_measurements (BgOverlay * ov, const BgMeasurement * ms,
 }
 
 BgRenderGrid
-bg_overlay_grid_state (BgOverlay * ov, const BgOverlayGrid * g)
+gst_boregrid_overlay_grid_state (GstBoregridOverlay * ov,
+    const GstBoregridOverlayGrid * g)
 {
   /* The info changes only in set_info, on the streaming thread. */
   return bg_render_grid_state (g->ppm, g->grid_mm, g->line_width,

@@ -1,8 +1,8 @@
 /* boregrid element: the grid, legend and reference outline as a cached
  * overlay composition of thin rectangles.
  * SPDX-License-Identifier: LGPL-2.1-or-later */
-#ifndef BG_OVERLAY_H
-#define BG_OVERLAY_H
+#ifndef GST_BOREGRID_OVERLAY_H
+#define GST_BOREGRID_OVERLAY_H
 
 #include <gst/video/video.h>
 #include <boregrid/boregrid.h>
@@ -22,50 +22,53 @@ G_BEGIN_DECLS
   double uncertainty_m;
   gboolean short_travel;
   gboolean held;                /* the scale is held: tracking lost */
-} BgOverlayGrid;
+} GstBoregridOverlayGrid;
 
 typedef struct
 {
   gboolean valid;
   double corners[8];            /* x0,y0..x3,y3; pixel centres on integers
                                  * (OpenCV's convention) */
-} BgOverlayOutline;
+} GstBoregridOverlayOutline;
 
-typedef struct _BgOverlay BgOverlay;
+typedef struct _GstBoregridOverlay GstBoregridOverlay;
 
 /* Whether the grid lines of @grid are drawn on the frames set, and why
  * not (render.h). Streaming thread. */
-BgRenderGrid bg_overlay_grid_state (BgOverlay * overlay,
-    const BgOverlayGrid * grid);
+BgRenderGrid gst_boregrid_overlay_grid_state (GstBoregridOverlay * overlay,
+    const GstBoregridOverlayGrid * grid);
 
-BgOverlay *bg_overlay_new (void);
-void bg_overlay_free (BgOverlay * overlay);
+GstBoregridOverlay *gst_boregrid_overlay_new (void);
+void gst_boregrid_overlay_free (GstBoregridOverlay * overlay);
 /* Forgets everything drawn, after waiting for the painter; the next get
  * draws for frames of @info (NULL: none). */
-void bg_overlay_set_info (BgOverlay * overlay, const GstVideoInfo * info);
+void gst_boregrid_overlay_set_info (GstBoregridOverlay * overlay,
+    const GstVideoInfo * info);
 
 /* The composition for @grid and @outline (NULL: none). The first call
  * after set_info draws the grid; later changes of @grid are drawn by a
  * painter thread while the previous picture is returned, and swapped in at
  * the first call after it is ready. The outline is redrawn here when it
  * moves. Borrowed; NULL when nothing is drawn. */
-GstVideoOverlayComposition *bg_overlay_get (BgOverlay * overlay,
-    const BgOverlayGrid * grid, const BgOverlayOutline * outline);
+GstVideoOverlayComposition *gst_boregrid_overlay_get (GstBoregridOverlay *
+    overlay, const GstBoregridOverlayGrid * grid,
+    const GstBoregridOverlayOutline * outline);
 
 /* Blends what the last get returned into @frame (of the info set),
  * touching only the samples it covers. */
-void bg_overlay_blend (BgOverlay * overlay, GstVideoFrame * frame);
+void gst_boregrid_overlay_blend (GstBoregridOverlay * overlay,
+    GstVideoFrame * frame);
 
 /* The measurements drawn from the next get on: @n (0 clears) of @ms with
  * their labels @texts, through @lens, in @color, @line_width px wide.
  * Drawn here, at once (streaming thread), one small box each; forgotten
  * at set_info. */
-void bg_overlay_set_measurements (BgOverlay * overlay,
+void gst_boregrid_overlay_set_measurements (GstBoregridOverlay * overlay,
     const BgMeasurement * ms, gchar ** texts, int n, const BgLens * lens,
     guint32 color, double line_width);
 
 /* Number of times the grid was drawn (for tests of the cache). */
-guint bg_overlay_redraws (BgOverlay * overlay);
+guint gst_boregrid_overlay_redraws (GstBoregridOverlay * overlay);
 
 G_END_DECLS
 #endif
