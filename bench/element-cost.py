@@ -211,27 +211,34 @@ def worker_cost(libpath, repeats):
     os.environ["OPENCV_FOR_THREADS_NUM"] = "1"
     os.sched_setaffinity(0, {0})
     lib = ctypes.CDLL(libpath)
-    lib.bg_image_load_gray.restype = ctypes.c_void_p
-    lib.bg_image_load_gray.argtypes = [ctypes.c_char_p, ctypes.c_void_p]
+    # Constructors return a BgStatus (0: ok) and write the object through
+    # their last argument.
+    ptr = ctypes.POINTER(ctypes.c_void_p)
+
+    def made(fn, *args):
+        out = ctypes.c_void_p()
+        if fn(*args, ctypes.byref(out)) != 0:
+            raise RuntimeError("%s failed" % fn.__name__)
+        return out.value
+
+    lib.bg_image_load_gray.argtypes = [ctypes.c_char_p, ptr]
     lib.bg_image_plane.restype = Plane
     lib.bg_image_plane.argtypes = [ctypes.c_void_p]
-    lib.bg_session_new.restype = ctypes.c_void_p
-    lib.bg_session_new.argtypes = [ctypes.c_void_p]
+    lib.bg_session_new.argtypes = [ctypes.c_void_p, ptr]
     lib.bg_session_free.argtypes = [ctypes.c_void_p]
     lib.bg_session_add_frame.argtypes = [ctypes.c_void_p,
                                          ctypes.POINTER(Plane),
                                          ctypes.c_double, ctypes.c_void_p]
     lib.bg_session_estimate.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
-    lib.bg_features_extract.restype = ctypes.c_void_p
     lib.bg_features_extract.argtypes = [ctypes.POINTER(Plane),
-                                        ctypes.c_void_p]
+                                        ctypes.c_void_p, ptr]
     lib.bg_features_free.argtypes = [ctypes.c_void_p]
     lib.bg_features_count.argtypes = [ctypes.c_void_p]
     lib.bg_features_scale.argtypes = [ctypes.c_void_p, ctypes.c_void_p,
                                       ctypes.POINTER(Scale)]
 
     names = sorted(f for f in os.listdir(SAMPLE) if f.startswith("frame-"))
-    imgs = [lib.bg_image_load_gray(os.path.join(SAMPLE, n).encode(), None)
+    imgs = [made(lib.bg_image_load_gray, os.path.join(SAMPLE, n).encode())
             for n in names]
     planes = [lib.bg_image_plane(i) for i in imgs]
     positions = [float(re.search(r"-([0-9.]+)m\.", n).group(1))
@@ -243,9 +250,9 @@ def worker_cost(libpath, repeats):
     nfeat = 0
     for _ in range(repeats):
         t0 = time.perf_counter()
-        fa = lib.bg_features_extract(ctypes.byref(planes[0]), None)
+        fa = made(lib.bg_features_extract, ctypes.byref(planes[0]), None)
         t1 = time.perf_counter()
-        fb = lib.bg_features_extract(ctypes.byref(planes[1]), None)
+        fb = made(lib.bg_features_extract, ctypes.byref(planes[1]), None)
         t2 = time.perf_counter()
         lib.bg_features_scale(fa, fb, ctypes.byref(sc))
         t3 = time.perf_counter()
@@ -255,7 +262,7 @@ def worker_cost(libpath, repeats):
         lib.bg_features_free(fa)
         lib.bg_features_free(fb)
 
-        s = lib.bg_session_new(None)
+        s = made(lib.bg_session_new, None)
         for k, (pl, pos) in enumerate(zip(planes, positions)):
             t0 = time.perf_counter()
             for _ in range(5):

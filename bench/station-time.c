@@ -94,12 +94,12 @@ time_parts (int repeats)
   hb, s.width / 2, s.height / 2, s.width / 2};
   for (r = 0; r < repeats; r++) {
     gint64 t0 = cpu_us (), t1, t2, t3;
-    BgFeatures *xa = bg_features_extract (&pa, NULL);
-    BgFeatures *xb;
+    BgFeatures *xa = NULL, *xb = NULL;
     BgScale rs;
 
+    bg_features_extract (&pa, NULL, &xa);
     t1 = cpu_us ();
-    xb = bg_features_extract (&pb, NULL);
+    bg_features_extract (&pb, NULL, &xb);
     t2 = cpu_us ();
     bg_features_scale (xa, xb, &sc);
     t3 = cpu_us ();
@@ -172,7 +172,7 @@ time_cancel (uint8_t *** frames, int n_frames, double step_m, int trials)
     gint64 t0;
 
     bg_synth_scene_init (&s);
-    job.session = bg_session_new (NULL);
+    bg_session_new (NULL, &job.session);
     for (k = 0; k < 2; k++) {
       BgPlane p = bg_synth_plane (&s, frames[k][n_frames - 1]);
       bg_session_add_frame (job.session, &p, k * step_m, NULL);
@@ -225,10 +225,11 @@ soak (long n_total)
 {
   BgSynthScene s;
   uint8_t *frame[4];
-  BgSession *session = bg_session_new (NULL);
+  BgSession *session = NULL;
   long i, every = MAX (1, n_total / 10);
   int k;
 
+  bg_session_new (NULL, &session);
   for (k = 0; k < 4; k++) {
     bg_synth_scene_init (&s);
     s.width = 320;
@@ -325,7 +326,10 @@ main (int argc, char **argv)
     fprintf (stderr, "unknown method %s\n", method_nick);
     return 2;
   }
-  session = bg_session_new (&config);
+  if (bg_session_new (&config, &session) != BG_OK) {
+    fprintf (stderr, "invalid session configuration\n");
+    return 2;
+  }
 
   frames = g_new0 (uint8_t **, n_stations);
   for (i = 0; i < n_stations; i++) {

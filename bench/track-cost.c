@@ -108,9 +108,10 @@ static int
 track (const Sequence * q, double *cost_min, double *cost_all, double *err,
     int *rekeys, Approach * ap)
 {
-  BgTracker *t = bg_tracker_new (NULL);
+  BgTracker *t = NULL;
   int run, i, lost = 0;
 
+  bg_tracker_new (NULL, &t);
   *rekeys = 0;
   for (run = 0; run < RUNS; run++) {
     if (bg_tracker_anchor (t, &q->planes[0]) != BG_OK) {
@@ -155,10 +156,11 @@ report (const char *name, const Sequence * q, GString * dist)
   double *cmin = g_new (double, n), *call = g_new (double, n * RUNS);
   double *err = g_new (double, n), *aerr = g_new (double, n);
   double emax = 0.0, cmax = 0.0, final;
-  Approach ap = { bg_approach_new (256), {0.002, 0.005, 0.01, 0.02, 0.05},
+  Approach ap = { NULL, {0.002, 0.005, 0.01, 0.02, 0.05},
   {0}, {0}, {0}, 0
   };
 
+  bg_approach_new (256, &ap.a);
   lost = track (q, cmin, call, err, &rekeys, &ap);
   g_string_append_printf (dist, "| %s |", name);
   for (i = 0; i < NAT; i++)

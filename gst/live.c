@@ -378,8 +378,7 @@ gst_boregrid_live_new (const GstBoregridLiveSettings * settings, int width,
   config.lens_check = 0;
 
   live = g_new0 (GstBoregridLive, 1);
-  live->session = bg_session_new (&config);
-  if (!live->session) {
+  if (bg_session_new (&config, &live->session) != BG_OK) {
     g_free (live);
     return NULL;
   }
@@ -395,8 +394,9 @@ gst_boregrid_live_new (const GstBoregridLiveSettings * settings, int width,
   g_cond_init (&live->cond);
   g_queue_init (&live->waiting);
   g_queue_init (&live->spare);
-  live->tracker = bg_tracker_new (NULL);
-  live->approach = bg_approach_new (APPROACH_SAMPLES);
+  /* defaults and a constant bound: these cannot fail */
+  bg_tracker_new (NULL, &live->tracker);
+  bg_approach_new (APPROACH_SAMPLES, &live->approach);
 
   g_mutex_lock (&workers_lock);
   workers_running++;

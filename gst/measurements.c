@@ -41,15 +41,15 @@ gst_boregrid_measurements_parse (const gchar * spec, BgMeasurement ** out,
   ms = g_new0 (BgMeasurement, MAX (count, 1));
   count = 0;
   for (i = 0; parts[i]; i++) {
-    BgMeasureStatus st;
+    BgStatus st;
 
     /* A trailing ';' is no measurement. */
     if (!parts[i][0])
       continue;
     st = bg_measure_parse (g_strstrip (parts[i]), &ms[count]);
-    if (st != BG_MEASURE_OK) {
+    if (st != BG_OK) {
       *error = g_strdup_printf ("'%.60s': %s", parts[i],
-          bg_measure_status_message (st));
+          bg_status_message (st));
       g_free (ms);
       g_strfreev (parts);
       return FALSE;
@@ -187,7 +187,7 @@ points_moved (const BgMeasurement * a, const BgMeasurement * b, int n)
 
 static void
 post_measurement (GstBoregrid * self, int index, const BgMeasurement * m,
-    BgMeasureStatus st, const BgMeasureResult * r, double distance_m,
+    BgStatus st, const BgMeasureResult * r, double distance_m,
     const GstBoregridFrameTimes * t)
 {
   gboolean area = m->kind == BG_MEASURE_AREA;
@@ -205,15 +205,15 @@ post_measurement (GstBoregrid * self, int index, const BgMeasurement * m,
   s = gst_structure_new ("boregrid-measurement",
       "index", G_TYPE_INT, index,
       "kind", G_TYPE_STRING, bg_measure_kind_nick (m->kind),
-      "valid", G_TYPE_BOOLEAN, st == BG_MEASURE_OK,
-      "ppm", G_TYPE_DOUBLE, st == BG_MEASURE_OK ? r->ppm : 0.0,
+      "valid", G_TYPE_BOOLEAN, st == BG_OK,
+      "ppm", G_TYPE_DOUBLE, st == BG_OK ? r->ppm : 0.0,
       "distance-m", G_TYPE_DOUBLE, distance_m,
       "point-sigma-px", G_TYPE_DOUBLE, BG_MEASURE_POINT_SIGMA_PX,
       "timestamp", G_TYPE_UINT64, t->timestamp,
       "stream-time", G_TYPE_UINT64, t->stream_time,
       "running-time", G_TYPE_UINT64, t->running_time, NULL);
   gst_structure_take_value (s, "points", &points);
-  if (st == BG_MEASURE_OK) {
+  if (st == BG_OK) {
     gst_structure_set (s, area ? "area-mm2" : "value-mm", G_TYPE_DOUBLE,
         r->value, area ? "uncertainty-mm2" : "uncertainty-mm", G_TYPE_DOUBLE,
         r->sigma, NULL);
@@ -221,8 +221,7 @@ post_measurement (GstBoregrid * self, int index, const BgMeasurement * m,
       gst_structure_set (s, "perimeter-mm", G_TYPE_DOUBLE, r->perimeter_mm,
           "perimeter-uncertainty-mm", G_TYPE_DOUBLE, r->perimeter_sigma, NULL);
   } else {
-    gst_structure_set (s, "reason", G_TYPE_STRING,
-        bg_measure_status_nick (st), NULL);
+    gst_structure_set (s, "reason", G_TYPE_STRING, bg_status_nick (st), NULL);
   }
   gst_element_post_message (GST_ELEMENT (self),
       gst_message_new_element (GST_OBJECT (self), s));
@@ -235,7 +234,7 @@ gst_boregrid_measure_frame (GstBoregrid * self,
 {
   BgMeasurement *ms = NULL;
   BgMeasureResult *res;
-  BgMeasureStatus *st;
+  BgStatus *st;
   gchar **texts;
   gboolean redraw, due, set_changed;
   double ppm = grid->ppm, ppm_sigma = 0;
@@ -269,7 +268,7 @@ gst_boregrid_measure_frame (GstBoregrid * self,
     memcpy (ms, shown, n * sizeof (BgMeasurement));
   }
   res = g_new0 (BgMeasureResult, n);
-  st = g_new0 (BgMeasureStatus, n);
+  st = g_new0 (BgStatus, n);
   texts = g_new0 (gchar *, n + 1);
   for (i = 0; i < n; i++) {
     st[i] = bg_measure_compute (&ms[i], width, height, ppm, ppm_sigma,

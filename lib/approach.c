@@ -24,17 +24,18 @@ struct BgApproach
   BgStation *st;                /* oldest first; sizes are scales */
 };
 
-BgApproach *
-bg_approach_new (int max_samples)
+BgStatus
+bg_approach_new (int max_samples, BgApproach ** approach)
 {
   BgApproach *a;
 
-  if (max_samples < MIN_SAMPLES || max_samples > (1 << 24))
-    return NULL;
+  if (!approach || max_samples < MIN_SAMPLES || max_samples > (1 << 24))
+    return BG_E_INVALID;
   a = g_new0 (BgApproach, 1);
   a->max = max_samples;
   a->st = g_new0 (BgStation, max_samples);
-  return a;
+  *approach = a;
+  return BG_OK;
 }
 
 void

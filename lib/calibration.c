@@ -170,8 +170,8 @@ camera_file_stem (const char *camera)
   return stem;
 }
 
-char *
-bg_calibration_camera_path (const char *camera, int width, int height)
+static char *
+camera_path (const char *camera, int width, int height)
 {
   char *stem, *name, *path;
 
@@ -213,8 +213,8 @@ camera_file_size (const char *file, const char *stem, int *w, int *h)
   return FALSE;
 }
 
-char *
-bg_calibration_find (const char *camera, int width, int height)
+static char *
+find_camera_file (const char *camera, int width, int height)
 {
   char *stem = camera_file_stem (camera), *dir, *best = NULL;
   const char *file;
@@ -257,6 +257,33 @@ bg_calibration_find (const char *camera, int width, int height)
   g_free (dir);
   g_free (stem);
   return best;
+}
+
+BgStatus
+bg_calibration_camera_path (const char *camera, int width, int height,
+    char **path)
+{
+  char *p = path ? camera_path (camera, width, height) : NULL;
+
+  if (!p)
+    return BG_E_INVALID;
+  *path = p;
+  return BG_OK;
+}
+
+BgStatus
+bg_calibration_find (const char *camera, int width, int height, char **path)
+{
+  char *stem = camera_file_stem (camera), *p;
+
+  g_free (stem);
+  if (!path || !stem || width < 1 || height < 1)
+    return BG_E_INVALID;
+  p = find_camera_file (camera, width, height);
+  if (!p)
+    return BG_E_NOT_FOUND;
+  *path = p;
+  return BG_OK;
 }
 
 /* Reads @key as a finite double; absent optional keys keep *@out. */

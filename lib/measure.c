@@ -36,31 +36,6 @@ static const struct
   {BG_MEASURE_AREA, "area", 3, BG_MEASURE_MAX_POINTS},
 };
 
-static const struct
-{
-  const char *nick, *message;
-} statuses[] = {
-  [BG_MEASURE_OK] = {"ok", "measured"},
-  [BG_MEASURE_E_SYNTAX] = {"syntax",
-      "not KIND:X1,Y1,X2,Y2,... with plain decimal numbers"},
-  [BG_MEASURE_E_KIND] = {"unknown-kind",
-      "no such measurement (length, polyline, point-to-line, area)"},
-  [BG_MEASURE_E_TOO_FEW] = {"point-count",
-      "wrong number of points for the kind (length 2, polyline 2 or more, "
-        "point-to-line 3, area 3 or more)"},
-  [BG_MEASURE_E_TOO_MANY] = {"too-many-points",
-      "more points than a measurement takes (256)"},
-  [BG_MEASURE_E_NOT_FINITE] = {"not-finite", "a coordinate is not finite"},
-  [BG_MEASURE_E_OUTSIDE] = {"outside-frame", "a point is outside the frame"},
-  [BG_MEASURE_E_NO_SCALE] = {"no-scale", "no scale yet: nothing to measure "
-        "with"},
-  [BG_MEASURE_E_DEGENERATE] = {"degenerate",
-      "degenerate: a line through two equal points, or polygon edges that "
-        "cross"},
-  [BG_MEASURE_E_LENS] = {"lens-fold", "a point is past the lens model's fold"},
-  [BG_MEASURE_E_INVALID] = {"invalid", "invalid argument"},
-};
-
 const char *
 bg_measure_kind_nick (BgMeasureKind kind)
 {
@@ -70,22 +45,6 @@ bg_measure_kind_nick (BgMeasureKind kind)
     if (kinds[i].kind == kind)
       return kinds[i].nick;
   return NULL;
-}
-
-const char *
-bg_measure_status_nick (BgMeasureStatus status)
-{
-  if ((guint) status >= G_N_ELEMENTS (statuses))
-    return "invalid";
-  return statuses[status].nick;
-}
-
-const char *
-bg_measure_status_message (BgMeasureStatus status)
-{
-  if ((guint) status >= G_N_ELEMENTS (statuses))
-    return statuses[BG_MEASURE_E_INVALID].message;
-  return statuses[status].message;
 }
 
 static int
@@ -99,41 +58,41 @@ kind_index (BgMeasureKind kind)
   return -1;
 }
 
-static BgMeasureStatus
+static BgStatus
 check_count (BgMeasureKind kind, int n)
 {
   int k = kind_index (kind);
 
   if (k < 0)
-    return BG_MEASURE_E_KIND;
+    return BG_E_KIND;
   if (n > BG_MEASURE_MAX_POINTS)
-    return BG_MEASURE_E_TOO_MANY;
+    return BG_E_TOO_MANY_POINTS;
   if (n < kinds[k].min || n > kinds[k].max)
-    return BG_MEASURE_E_TOO_FEW;
-  return BG_MEASURE_OK;
+    return BG_E_POINT_COUNT;
+  return BG_OK;
 }
 
-BgMeasureStatus
+BgStatus
 bg_measure_parse (const char *spec, BgMeasurement * m)
 {
   /* On the heap: a measurement is 4 kB, and the caller's stays untouched. */
   BgMeasurement *tmp;
   const char *colon, *p;
-  BgMeasureStatus st = BG_MEASURE_OK;
+  BgStatus st = BG_OK;
   int k = -1, n = 0;
   guint i;
 
   if (spec == NULL || m == NULL)
-    return BG_MEASURE_E_INVALID;
+    return BG_E_INVALID;
   colon = strchr (spec, ':');
   if (colon == NULL)
-    return BG_MEASURE_E_SYNTAX;
+    return BG_E_SYNTAX;
   for (i = 0; i < G_N_ELEMENTS (kinds); i++)
     if (strlen (kinds[i].nick) == (gsize) (colon - spec)
         && strncmp (spec, kinds[i].nick, colon - spec) == 0)
       k = i;
   if (k < 0)
-    return BG_MEASURE_E_KIND;
+    return BG_E_KIND;
 
   tmp = g_new0 (BgMeasurement, 1);
   tmp->kind = kinds[k].kind;
@@ -145,7 +104,7 @@ bg_measure_parse (const char *spec, BgMeasurement * m)
     double v;
 
     if (len == 0 || len >= sizeof (num)) {
-      st = BG_MEASURE_E_SYNTAX;
+      st = BG_E_SYNTAX;
       break;
     }
     memcpy (num, p, len);
@@ -155,11 +114,11 @@ bg_measure_parse (const char *spec, BgMeasurement * m)
       st = (g_ascii_strcasecmp (num, "nan") == 0
           || g_ascii_strcasecmp (num, "inf") == 0
           || g_ascii_strcasecmp (num, "-inf") == 0) ?
-          BG_MEASURE_E_NOT_FINITE : BG_MEASURE_E_SYNTAX;
+          BG_E_NOT_FINITE : BG_E_SYNTAX;
       break;
     }
     if (n >= 2 * BG_MEASURE_MAX_POINTS) {
-      st = BG_MEASURE_E_TOO_MANY;
+      st = BG_E_TOO_MANY_POINTS;
       break;
     }
     tmp->points[n++] = v;
@@ -167,11 +126,11 @@ bg_measure_parse (const char *spec, BgMeasurement * m)
       break;
     p = end + 1;
   }
-  if (st == BG_MEASURE_OK && n % 2 != 0)
-    st = BG_MEASURE_E_SYNTAX;
-  if (st == BG_MEASURE_OK)
+  if (st == BG_OK && n % 2 != 0)
+    st = BG_E_SYNTAX;
+  if (st == BG_OK)
     st = check_count (tmp->kind, n / 2);
-  if (st == BG_MEASURE_OK) {
+  if (st == BG_OK) {
     tmp->n_points = n / 2;
     *m = *tmp;
   }
@@ -179,30 +138,30 @@ bg_measure_parse (const char *spec, BgMeasurement * m)
   return st;
 }
 
-BgMeasureStatus
+BgStatus
 bg_measure_check (const BgMeasurement * m, int width, int height)
 {
-  BgMeasureStatus st;
+  BgStatus st;
   int i;
 
   if (m == NULL || width <= 0 || height <= 0 || width > MAX_SIDE
       || height > MAX_SIDE)
-    return BG_MEASURE_E_INVALID;
+    return BG_E_INVALID;
   if (m->n_points < 0)
-    return BG_MEASURE_E_TOO_FEW;
+    return BG_E_POINT_COUNT;
   st = check_count (m->kind, m->n_points);
-  if (st != BG_MEASURE_OK)
+  if (st != BG_OK)
     return st;
   for (i = 0; i < 2 * m->n_points; i++)
     if (!isfinite (m->points[i]))
-      return BG_MEASURE_E_NOT_FINITE;
+      return BG_E_NOT_FINITE;
   for (i = 0; i < m->n_points; i++) {
     double x = m->points[2 * i], y = m->points[2 * i + 1];
 
     if (x < 0 || y < 0 || x > width || y > height)
-      return BG_MEASURE_E_OUTSIDE;
+      return BG_E_OUTSIDE;
   }
-  return BG_MEASURE_OK;
+  return BG_OK;
 }
 
 /* -- the lens: grid.c's radial model, r_d = r_u (1 + k1 r_u^2 + k2 r_u^4) */
@@ -396,12 +355,12 @@ typedef struct
   double gseg[4];
 } Work;
 
-BgMeasureStatus
+BgStatus
 bg_measure_compute (const BgMeasurement * m, int width, int height,
     double ppm, double ppm_sigma, double point_sigma_px, const BgLens * lens,
     BgMeasureResult * res)
 {
-  BgMeasureStatus st;
+  BgStatus st;
   BgMeasureResult *r;
   Work *w;
   Lens l;
@@ -411,26 +370,26 @@ bg_measure_compute (const BgMeasurement * m, int width, int height,
   if (res == NULL || !isfinite (ppm) || ppm < 0 || ppm > MAX_PPM
       || !isfinite (ppm_sigma) || ppm_sigma < 0
       || !isfinite (point_sigma_px) || point_sigma_px < 0)
-    return BG_MEASURE_E_INVALID;
+    return BG_E_INVALID;
   st = bg_measure_check (m, width, height);
-  if (st != BG_MEASURE_OK)
+  if (st != BG_OK)
     return st;
   if (ppm == 0)
-    return BG_MEASURE_E_NO_SCALE;
+    return BG_E_NO_SCALE;
   if (!lens_init (&l, lens, width, height))
-    return BG_MEASURE_E_INVALID;
+    return BG_E_INVALID;
 
   n = m->n_points;
   w = g_new0 (Work, 1);
   r = g_new0 (BgMeasureResult, 1);
-  st = BG_MEASURE_OK;
-  for (i = 0; i < n && st == BG_MEASURE_OK; i++) {
+  st = BG_OK;
+  for (i = 0; i < n && st == BG_OK; i++) {
     double x = m->points[2 * i], y = m->points[2 * i + 1];
     double px[2], mx[2], py[2], my[2];
     double *J = w->jac + 4 * i;
 
     if (!lens_undistort (&l, x, y, w->u + 2 * i)) {
-      st = BG_MEASURE_E_LENS;
+      st = BG_E_LENS_FOLD;
       break;
     }
     if (l.pinhole) {
@@ -441,7 +400,7 @@ bg_measure_compute (const BgMeasurement * m, int width, int height,
         || !lens_undistort (&l, x - JAC_STEP, y, mx)
         || !lens_undistort (&l, x, y + JAC_STEP, py)
         || !lens_undistort (&l, x, y - JAC_STEP, my)) {
-      st = BG_MEASURE_E_LENS;
+      st = BG_E_LENS_FOLD;
       break;
     }
     J[0] = (px[0] - mx[0]) / (2 * JAC_STEP);
@@ -451,7 +410,7 @@ bg_measure_compute (const BgMeasurement * m, int width, int height,
   }
 
   rel = ppm_sigma / ppm;
-  if (st == BG_MEASURE_OK) {
+  if (st == BG_OK) {
     switch (m->kind) {
       case BG_MEASURE_LENGTH:
       case BG_MEASURE_POLYLINE:
@@ -469,7 +428,7 @@ bg_measure_compute (const BgMeasurement * m, int width, int height,
 
         unit (a, b, e, &len);
         if (!(len > 0)) {
-          st = BG_MEASURE_E_DEGENERATE;
+          st = BG_E_DEGENERATE;
           break;
         }
         nrm[0] = -e[1];
@@ -495,7 +454,7 @@ bg_measure_compute (const BgMeasurement * m, int width, int height,
         double a2 = 0, sgn, per;
 
         if (!polygon_simple (w->u, n)) {
-          st = BG_MEASURE_E_DEGENERATE;
+          st = BG_E_DEGENERATE;
           break;
         }
         for (i = 0; i < n; i++) {
@@ -522,11 +481,11 @@ bg_measure_compute (const BgMeasurement * m, int width, int height,
         break;
       }
       default:
-        st = BG_MEASURE_E_KIND;
+        st = BG_E_KIND;
     }
   }
   /* Each segment alone: its two ends' share and the scale's. */
-  for (i = 0; st == BG_MEASURE_OK && i < r->n_segments; i++) {
+  for (i = 0; st == BG_OK && i < r->n_segments; i++) {
     int j = (i + 1) % n;
     double u[2], len, g[4];
     double jac[8];
@@ -542,9 +501,9 @@ bg_measure_compute (const BgMeasurement * m, int width, int height,
     r->segment_sigma[i] = hypot (grad_sigma (g, jac, 2, point_sigma_px) / ppm,
         r->segment_mm[i] * rel);
   }
-  if (st == BG_MEASURE_OK && !(isfinite (r->value) && isfinite (r->sigma)))
-    st = BG_MEASURE_E_INVALID;
-  if (st == BG_MEASURE_OK) {
+  if (st == BG_OK && !(isfinite (r->value) && isfinite (r->sigma)))
+    st = BG_E_INVALID;
+  if (st == BG_OK) {
     r->ppm = ppm;
     r->ppm_sigma = ppm_sigma;
     *res = *r;
@@ -594,7 +553,7 @@ lens_distort (const Lens * l, const double u[2], double out[2])
   out[1] = l->cy + dy * f * l->norm;
 }
 
-BgMeasureStatus
+BgStatus
 bg_measure_segment (const BgLens * lens, int width, int height,
     const double a[2], const double b[2], int n, double *xy)
 {
@@ -606,10 +565,10 @@ bg_measure_segment (const BgLens * lens, int width, int height,
       || height <= 0 || !isfinite (a[0]) || !isfinite (a[1])
       || !isfinite (b[0]) || !isfinite (b[1])
       || !lens_init (&l, lens, width, height))
-    return BG_MEASURE_E_INVALID;
+    return BG_E_INVALID;
   if (!lens_undistort (&l, a[0], a[1], ua)
       || !lens_undistort (&l, b[0], b[1], ub))
-    return BG_MEASURE_E_LENS;
+    return BG_E_LENS_FOLD;
   for (i = 0; i < n; i++) {
     double t = (double) i / (n - 1), u[2];
 
@@ -617,5 +576,5 @@ bg_measure_segment (const BgLens * lens, int width, int height,
     u[1] = ua[1] + t * (ub[1] - ua[1]);
     lens_distort (&l, u, xy + 2 * i);
   }
-  return BG_MEASURE_OK;
+  return BG_OK;
 }

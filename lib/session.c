@@ -160,8 +160,8 @@ station_free (gpointer p)
   g_free (st);
 }
 
-BgSession *
-bg_session_new (const BgSessionConfig * config)
+BgStatus
+bg_session_new (const BgSessionConfig * config, BgSession ** session)
 {
   BgSession *s;
   BgSessionConfig defaults;
@@ -170,13 +170,14 @@ bg_session_new (const BgSessionConfig * config)
     bg_session_config_init (&defaults);
     config = &defaults;
   }
-  if (!config_valid (config))
-    return NULL;
+  if (session == NULL || !config_valid (config))
+    return BG_E_INVALID;
 
   s = g_new0 (BgSession, 1);
   s->config = *config;
   s->stations = g_ptr_array_new_with_free_func (station_free);
-  return s;
+  *session = s;
+  return BG_OK;
 }
 
 void
@@ -591,7 +592,8 @@ station_features (BgSession * s, Station * st, gboolean seed)
       fp.max_side = fp.max_side > 0 ? MIN (fp.max_side, SEED_SIDE) : SEED_SIDE;
       fp.max_features = MIN (fp.max_features, SEED_FEATURES);
     }
-    st->features = bg_features_extract (&p, &fp);
+    /* st->features stays NULL on a bad plane */
+    (void) bg_features_extract (&p, &fp, &st->features);
     st->seed_features = seed;
   }
   return st->features;
@@ -1092,8 +1094,7 @@ selfcal_estimate (BgSession * s, BgEstimate * e)
     c.lens_check = 0;
     c.focal_px /= k;
     c.size_sigma_px /= k;
-    s->child = bg_session_new (&c);
-    if (s->child == NULL)
+    if (bg_session_new (&c, &s->child) != BG_OK)
       return FALSE;
     s->child->child_of = f;
     s->child->parent = s;

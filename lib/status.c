@@ -24,6 +24,22 @@ static const struct
   [BG_E_CORRUPT] = {"corrupt", "file is malformed or truncated"},
   [BG_E_MISMATCH] = {"mismatch", "file was made for another image size"},
   [BG_E_CANCELLED] = {"cancelled", "the estimate was cancelled"},
+  [BG_E_SYNTAX] = {"syntax",
+      "not KIND:X1,Y1,X2,Y2,... with plain decimal numbers"},
+  [BG_E_KIND] = {"unknown-kind",
+      "no such measurement (length, polyline, point-to-line, area)"},
+  [BG_E_POINT_COUNT] = {"point-count",
+      "wrong number of points for the kind (length 2, polyline 2 or more, "
+        "point-to-line 3, area 3 or more)"},
+  [BG_E_TOO_MANY_POINTS] = {"too-many-points",
+      "more points than a measurement takes (256)"},
+  [BG_E_NOT_FINITE] = {"not-finite", "a coordinate is not finite"},
+  [BG_E_OUTSIDE] = {"outside-frame", "a point is outside the frame"},
+  [BG_E_NO_SCALE] = {"no-scale", "no scale yet: nothing to measure with"},
+  [BG_E_DEGENERATE] = {"degenerate",
+      "degenerate: a line through two equal points, or polygon edges that "
+        "cross"},
+  [BG_E_LENS_FOLD] = {"lens-fold", "a point is past the lens model's fold"},
 };
 
 const char *

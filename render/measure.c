@@ -17,13 +17,13 @@ is_pinhole (const BgLens * lens)
 }
 
 gchar *
-bg_render_measure_text (const BgMeasurement * m, BgMeasureStatus status,
+bg_render_measure_text (const BgMeasurement * m, BgStatus status,
     const BgMeasureResult * res)
 {
-  if (status == BG_MEASURE_E_NO_SCALE)
+  if (status == BG_E_NO_SCALE)
     return g_strdup ("no scale");
-  if (status != BG_MEASURE_OK || res == NULL)
-    return g_strdup (bg_measure_status_nick (status));
+  if (status != BG_OK || res == NULL)
+    return g_strdup (bg_status_nick (status));
   if (m->kind == BG_MEASURE_AREA)
     return bg_legend_value (res->value, res->sigma, "mm\xc2\xb2");
   return bg_legend_value (res->value, res->sigma, "mm");
@@ -37,7 +37,7 @@ path_segment (cairo_t * cr, int width, int height, const BgLens * lens,
   double xy[2 * LENS_SAMPLES];
   int n = is_pinhole (lens) ? 2 : LENS_SAMPLES, i;
 
-  if (bg_measure_segment (lens, width, height, a, b, n, xy) != BG_MEASURE_OK) {
+  if (bg_measure_segment (lens, width, height, a, b, n, xy) != BG_OK) {
     /* Past the lens' fold: the chord, not nothing. */
     xy[0] = a[0];
     xy[1] = a[1];

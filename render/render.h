@@ -61,7 +61,7 @@ void bg_render_set_argb (cairo_t * cr, guint32 argb);
 /* The label of a measurement: its value with unit and 1-sigma
  * ("12.41 Â± 0.03 mm", an area in mmÂ²), or "no scale" / the reason's
  * nick when @status is not OK. Free with g_free(). */
-gchar *bg_render_measure_text (const BgMeasurement * m, BgMeasureStatus status,
+gchar *bg_render_measure_text (const BgMeasurement * m, BgStatus status,
     const BgMeasureResult * res);
 /* Draws @m on a @width x @height frame: its lines (straight at the object
  * plane: curved through @lens, NULL for a pinhole), a dark outline under

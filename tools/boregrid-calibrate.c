@@ -137,8 +137,11 @@ is_new_view (BgChessboard * board, const double *xy, double min_mean)
 
   for (i = 0; i < bg_chessboard_n_views (board); i++) {
     double max, mean;
+    const double *view;
 
-    corner_motion (bg_chessboard_view (board, i), xy, n, &max, &mean);
+    if (bg_chessboard_view (board, i, &view) != BG_OK)
+      continue;
+    corner_motion (view, xy, n, &max, &mean);
     if (mean < min_mean)
       return FALSE;
   }
@@ -163,13 +166,12 @@ static int
 add_video (BgChessboard * board, Input * in, double *xy, double *prev,
     int *width, int *height)
 {
-  BgStatus st;
-  BgVideo *video = bg_video_open (in->path, &st);
+  BgVideo *video = NULL;
   int n = bg_chessboard_n_corners (board), ret = EXIT_VALID;
   gboolean have_prev = FALSE;
   BgPlane plane;
 
-  if (!video)
+  if (bg_video_open (in->path, &video) != BG_OK)
     return usage_error ("%s: cannot read: not an image, a video or a video "
         "device", in->path);
   while (bg_chessboard_n_views (board) < opt_max_views
@@ -213,8 +215,7 @@ add_input (BgChessboard * board, Input * in, int index, int count,
     double *xy, double *prev, int *width, int *height)
 {
   GStatBuf st;
-  BgStatus status;
-  BgImage *img;
+  BgImage *img = NULL;
   BgPlane plane;
   int ret;
 
@@ -224,8 +225,7 @@ add_input (BgChessboard * board, Input * in, int index, int count,
     return usage_error ("%s: cannot read: %s", in->path, g_strerror (errno));
   if (!S_ISREG (st.st_mode))
     return usage_error ("%s: not a regular file", in->path);
-  img = bg_image_load_gray (in->path, &status);
-  if (!img)
+  if (bg_image_load_gray (in->path, &img) != BG_OK)
     return add_video (board, in, xy, prev, width, height);
   plane = bg_image_plane (img);
   in->frames = 1;
@@ -442,8 +442,7 @@ main (int argc, char **argv)
         "(try --help)");
     goto out;
   }
-  board = bg_chessboard_new (cols, rows, opt_square);
-  if (!board) {
+  if (bg_chessboard_new (cols, rows, opt_square, &board) != BG_OK) {
     ret = usage_error ("a %dx%d board of %g mm is not one", cols, rows,
         opt_square);
     goto out;
@@ -481,9 +480,9 @@ main (int argc, char **argv)
   if (opt_output && save (opt_output, &result, saved) != EXIT_VALID)
     ret = EXIT_USAGE;
   if (opt_camera) {
-    char *path = bg_calibration_camera_path (opt_camera, width, height);
+    char *path = NULL;
 
-    if (!path)
+    if (bg_calibration_camera_path (opt_camera, width, height, &path) != BG_OK)
       ret = usage_error ("--camera needs a name");
     else if (save (path, &result, saved) != EXIT_VALID)
       ret = EXIT_USAGE;

@@ -66,7 +66,7 @@ typedef struct
 {
   const char *spec;
   BgMeasurement m;
-  BgMeasureStatus status;
+  BgStatus status;
   BgMeasureResult res;
 } MeasureUse;
 
@@ -303,12 +303,12 @@ add_measurements (JsonBuilder * b)
     }
     json_builder_end_array (b);
     json_builder_set_member_name (b, "valid");
-    json_builder_add_boolean_value (b, u->status == BG_MEASURE_OK);
-    if (u->status != BG_MEASURE_OK) {
+    json_builder_add_boolean_value (b, u->status == BG_OK);
+    if (u->status != BG_OK) {
       json_builder_set_member_name (b, "reason");
-      json_builder_add_string_value (b, bg_measure_status_message (u->status));
+      json_builder_add_string_value (b, bg_status_message (u->status));
       json_builder_set_member_name (b, "reason_code");
-      json_builder_add_string_value (b, bg_measure_status_nick (u->status));
+      json_builder_add_string_value (b, bg_status_nick (u->status));
       json_builder_end_object (b);
       continue;
     }
@@ -559,12 +559,12 @@ main (int argc, char **argv)
   n_measures = opt_measure ? g_strv_length (opt_measure) : 0;
   measures = g_new0 (MeasureUse, MAX (n_measures, 1));
   for (i = 0; i < n_measures; i++) {
-    BgMeasureStatus ms = bg_measure_parse (opt_measure[i], &measures[i].m);
+    BgStatus ms = bg_measure_parse (opt_measure[i], &measures[i].m);
 
     measures[i].spec = opt_measure[i];
-    if (ms != BG_MEASURE_OK) {
+    if (ms != BG_OK) {
       ret = usage_error ("--measure '%s': %s", opt_measure[i],
-          bg_measure_status_message (ms));
+          bg_status_message (ms));
       goto out;
     }
   }
@@ -589,10 +589,10 @@ main (int argc, char **argv)
    * before the first frame: the lens remaps every frame as it enters. The
    * first image's size chooses and scales it. */
   {
-    BgStatus st;
-    BgImage *img = bg_image_load_gray (shots[0].path, &st);
+    BgImage *img = NULL;
+    BgStatus st = bg_image_load_gray (shots[0].path, &img);
 
-    if (img == NULL) {
+    if (st != BG_OK) {
       ret = usage_error ("%s: %s", shots[0].path, bg_status_message (st));
       goto out;
     }
@@ -606,7 +606,7 @@ main (int argc, char **argv)
   if (opt_calibration)
     cal_path = g_strdup (opt_calibration);
   else if (opt_camera)
-    cal_path = bg_calibration_camera_path (opt_camera, width, height);
+    bg_calibration_camera_path (opt_camera, width, height, &cal_path);
   else
     cal_path = bg_calibration_default_path ();
   if (!cal_path) {
@@ -614,8 +614,10 @@ main (int argc, char **argv)
     goto out;
   }
   if (!opt_no_calibration && opt_focal == 0 && opt_reference == 0) {
-    char *found = !opt_calibration && opt_camera ?
-        bg_calibration_find (opt_camera, width, height) : NULL;
+    char *found = NULL;
+
+    if (!opt_calibration && opt_camera)
+      bg_calibration_find (opt_camera, width, height, &found);
 
     ret = load_calibration (found ? found : cal_path, opt_calibration != NULL,
         width, height, &cu);
@@ -635,18 +637,17 @@ main (int argc, char **argv)
     }
   }
 
-  session = bg_session_new (&config);
-  if (session == NULL) {
+  if (bg_session_new (&config, &session) != BG_OK) {
     ret = usage_error ("invalid lens values in --lens");
     goto out;
   }
 
   for (i = 0; i < n_shots; i++) {
-    BgStatus st;
-    BgImage *img = bg_image_load_gray (shots[i].path, &st);
+    BgImage *img = NULL;
+    BgStatus st = bg_image_load_gray (shots[i].path, &img);
     BgPlane plane;
 
-    if (img == NULL) {
+    if (st != BG_OK) {
       ret = usage_error ("%s: %s", shots[i].path, bg_status_message (st));
       goto out;
     }
@@ -678,9 +679,9 @@ main (int argc, char **argv)
 
     measures[i].status = bg_measure_compute (&measures[i].m, width, height,
         ppm, ppm_sigma, BG_MEASURE_POINT_SIGMA_PX, &lens, &measures[i].res);
-    if (measures[i].status != BG_MEASURE_OK)
+    if (measures[i].status != BG_OK)
       fprintf (stderr, "boregrid-measure: --measure %s: %s\n",
-          measures[i].spec, bg_measure_status_message (measures[i].status));
+          measures[i].spec, bg_status_message (measures[i].status));
   }
   print_result (&est, session, shots, n_shots, &cu);
   ret = est.valid ? EXIT_VALID : EXIT_NO_ESTIMATE;

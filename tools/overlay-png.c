@@ -37,8 +37,8 @@ bg_overlay_png_write (const char *in, const char *out, double ppm,
     const BgOverlayMeasure * measures, int n_measures, gboolean * drawn,
     char **error)
 {
-  BgStatus st;
-  BgImage *img = bg_image_load_bgrx (in, &st);
+  BgImage *img = NULL;
+  BgStatus st = bg_image_load_bgrx (in, &img);
   cairo_surface_t *surface;
   cairo_status_t cst;
   cairo_t *cr;
@@ -48,7 +48,7 @@ bg_overlay_png_write (const char *in, const char *out, double ppm,
   BgRenderGrid state;
   double box[4];
 
-  if (img == NULL) {
+  if (st != BG_OK) {
     *error = g_strdup_printf ("%s: %s", in, bg_status_message (st));
     return -1;
   }

@@ -29,19 +29,23 @@ typedef struct
 /* Files over this size are refused before they are read. */
 #define BG_CALIBRATION_MAX_FILE_SIZE (1024 * 1024)
 
-/* $XDG_CONFIG_HOME/boregrid/calibration.ini; free with bg_free(). */
+/* $XDG_CONFIG_HOME/boregrid/calibration.ini; free with bg_free(). Cannot
+ * fail: never NULL. */
 BG_API char *bg_calibration_default_path (void);
 
-/* $XDG_CONFIG_HOME/boregrid/CAMERA-WIDTHxHEIGHT.ini, with the characters of
- * @camera other than [A-Za-z0-9._-] replaced by '_'; NULL for an empty name
- * or a size under 1. Free with bg_free(). */
-BG_API char *bg_calibration_camera_path (const char *camera, int width,
-    int height);
+/* *@path: $XDG_CONFIG_HOME/boregrid/CAMERA-WIDTHxHEIGHT.ini, with the
+ * characters of @camera other than [A-Za-z0-9._-] replaced by '_'; free
+ * with bg_free(). BG_E_INVALID for an empty or NULL name (or over 200
+ * characters), or a size under 1. */
+BG_API BgStatus bg_calibration_camera_path (const char *camera, int width,
+    int height, char **path);
 
-/* The calibration file kept for @camera that fits @width x @height: that
- * size's own, else the largest of the same aspect ratio (to be scaled), else
- * NULL. Free with bg_free(). */
-BG_API char *bg_calibration_find (const char *camera, int width, int height);
+/* *@path: the calibration file kept for @camera that fits @width x @height:
+ * that size's own, else the largest of the same aspect ratio (to be
+ * scaled); free with bg_free(). BG_E_NOT_FOUND when there is none,
+ * BG_E_INVALID for a bad name or size. */
+BG_API BgStatus bg_calibration_find (const char *camera, int width,
+    int height, char **path);
 
 /* Loads @path, in any of the formats above (told apart by content). The
  * path must be a regular file of at most BG_CALIBRATION_MAX_FILE_SIZE bytes:

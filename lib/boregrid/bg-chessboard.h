@@ -13,9 +13,11 @@ BG_BEGIN_DECLS
 typedef struct BgChessboard BgChessboard;
 
 /* A board of @cols x @rows inner corners (a "9x6" board has 10 x 7
- * squares) of @square_mm. NULL for fewer than 3 x 2 corners or more than
- * 200 per side, or a square that is not finite and positive. */
-BG_API BgChessboard *bg_chessboard_new (int cols, int rows, double square_mm);
+ * squares) of @square_mm, into *@board. BG_E_INVALID for fewer than 3 x 2
+ * corners or more than 200 per side, or a square that is not finite and
+ * positive. */
+BG_API BgStatus bg_chessboard_new (int cols, int rows, double square_mm,
+    BgChessboard ** board);
 BG_API void bg_chessboard_free (BgChessboard * board);
 /* cols * rows */
 BG_API int bg_chessboard_n_corners (const BgChessboard * board);
@@ -31,8 +33,10 @@ BG_API BgStatus bg_chessboard_find (const BgChessboard * board,
 BG_API BgStatus bg_chessboard_add_view (BgChessboard * board,
     const double *xy, int width, int height);
 BG_API int bg_chessboard_n_views (const BgChessboard * board);
-/* The corners of view @i (2 * n_corners doubles); NULL when out of range. */
-BG_API const double *bg_chessboard_view (const BgChessboard * board, int i);
+/* *@xy: the corners of view @i (2 * n_corners doubles, owned by @board,
+ * valid until it is freed); BG_E_INVALID when @i is out of range. */
+BG_API BgStatus bg_chessboard_view (const BgChessboard * board, int i,
+    const double **xy);
 
 typedef struct
 {
@@ -58,7 +62,9 @@ BG_API BgStatus bg_chessboard_calibrate (const BgChessboard * board,
 /* Frames of a video file, or of a V4L2 device given as /dev/videoN. */
 typedef struct BgVideo BgVideo;
 
-BG_API BgVideo *bg_video_open (const char *path, BgStatus * status);
+/* Opens @path into *@video (close with bg_video_close()); BG_E_IO when it
+ * does not open as a video. */
+BG_API BgStatus bg_video_open (const char *path, BgVideo ** video);
 /* The next frame as grey, valid until the next call; BG_E_NOT_FOUND at the
  * end. */
 BG_API BgStatus bg_video_read (BgVideo * video, BgPlane * plane);

@@ -34,21 +34,21 @@ BG_API BgStatus bg_plane_check (const BgPlane * plane);
  * reads them). Free with bg_image_free(). */
 typedef struct BgImage BgImage;
 
-/* Loads @path as 8-bit grey. Returns NULL and sets *@status (if non-NULL)
- * to BG_E_IO (missing, not a regular file, over 256 MiB) or BG_E_CORRUPT
- * (does not decode, or a JPEG or PNG cut short) on failure. */
-BG_API BgImage *bg_image_load_gray (const char *path, BgStatus * status);
+/* Loads @path as 8-bit grey into *@image (free with bg_image_free()).
+ * BG_E_IO: missing, not a regular file, over 256 MiB; BG_E_CORRUPT: does
+ * not decode, or a JPEG or PNG cut short; BG_E_INVALID: @image NULL. */
+BG_API BgStatus bg_image_load_gray (const char *path, BgImage ** image);
 BG_API void bg_image_free (BgImage * image);
 /* Decodes @size bytes of an encoded still at @data as 8-bit grey; the
  * errors of bg_image_load_gray() (BG_E_CORRUPT for empty input). */
-BG_API BgImage *bg_image_decode_gray (const uint8_t * data, size_t size,
-    BgStatus * status);
+BG_API BgStatus bg_image_decode_gray (const uint8_t * data, size_t size,
+    BgImage ** image);
 /* The image as a plane; valid while the image lives. */
 BG_API BgPlane bg_image_plane (const BgImage * image);
 
 /* Loads @path as 32-bit BGRx (little-endian xRGB, cairo's RGB24), for
  * drawing on a still. Same errors as bg_image_load_gray(). */
-BG_API BgImage *bg_image_load_bgrx (const char *path, BgStatus * status);
+BG_API BgStatus bg_image_load_bgrx (const char *path, BgImage ** image);
 /* Pixels of an image: 1 byte per pixel (grey) or 4 (BGRx). */
 BG_API uint8_t *bg_image_pixels (BgImage * image, int *width, int *height,
     int *stride, int *channels);

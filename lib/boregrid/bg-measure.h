@@ -1,7 +1,8 @@
 /* boregrid: measurements an inspector points at (length, polyline,
  * point-to-line, area) in image pixels, to millimetres with the frame's
  * scale and a 1-sigma uncertainty. Plain values; thread-safe; no
- * allocation.
+ * allocation. Errors are BgStatus codes (BG_E_SYNTAX .. BG_E_LENS_FOLD,
+ * BG_E_INVALID), named by bg_status_nick() and bg_status_message().
  * SPDX-License-Identifier: LGPL-2.1-or-later */
 #ifndef BG_MEASURE_H
 #define BG_MEASURE_H
@@ -11,7 +12,7 @@
 
 BG_BEGIN_DECLS
 /* A measurement takes at most this many points; more is refused
- * (BG_MEASURE_E_TOO_MANY), never truncated. */
+ * (BG_E_TOO_MANY_POINTS), never truncated. */
 #define BG_MEASURE_MAX_POINTS 256
 /* The default 1-sigma of a placed point, pixels, each coordinate: a click
  * or a typed coordinate on a feature's edge is good to about half a pixel. */
@@ -25,24 +26,6 @@ BG_BEGIN_DECLS
   BG_MEASURE_AREA,              /* n >= 3 points: a simple polygon's area,
                                  * and its perimeter */
 } BgMeasureKind;
-
-typedef enum
-{
-  BG_MEASURE_OK = 0,
-  BG_MEASURE_E_SYNTAX,          /* the text spec does not parse */
-  BG_MEASURE_E_KIND,            /* no such kind */
-  BG_MEASURE_E_TOO_FEW,         /* fewer points than the kind needs (or
-                                 * more than 2 for length, 3 for
-                                 * point-to-line) */
-  BG_MEASURE_E_TOO_MANY,        /* over BG_MEASURE_MAX_POINTS */
-  BG_MEASURE_E_NOT_FINITE,      /* a NaN or infinite coordinate */
-  BG_MEASURE_E_OUTSIDE,         /* a point outside [0, width] x [0, height] */
-  BG_MEASURE_E_NO_SCALE,        /* ppm unknown (0): no number */
-  BG_MEASURE_E_DEGENERATE,      /* point-to-line through two equal points,
-                                 * an area whose edges cross */
-  BG_MEASURE_E_LENS,            /* a point past the lens model's fold */
-  BG_MEASURE_E_INVALID,         /* NULL, bad sigma or frame size */
-} BgMeasureStatus;
 
 typedef struct
 {
@@ -69,19 +52,14 @@ typedef struct
 
 /* "length", "polyline", "point-to-line", "area"; NULL for no kind. */
 BG_API const char *bg_measure_kind_nick (BgMeasureKind kind);
-/* A stable token ("ok", "no-scale", "outside-frame", ...) for JSON and bus
- * messages, and a sentence; never NULL. */
-BG_API const char *bg_measure_status_nick (BgMeasureStatus status);
-BG_API const char *bg_measure_status_message (BgMeasureStatus status);
-
 /* Parses "KIND:X1,Y1,X2,Y2,..." (kind as bg_measure_kind_nick, numbers as
  * bg_parse_double, no blanks), checking the count for the kind; the frame
  * is not known here (see bg_measure_check). @m untouched on error. */
-BG_API BgMeasureStatus bg_measure_parse (const char *spec, BgMeasurement * m);
+BG_API BgStatus bg_measure_parse (const char *spec, BgMeasurement * m);
 
 /* Whether @m's points are usable on a @width x @height frame: count,
  * finite, inside [0, width] x [0, height]. */
-BG_API BgMeasureStatus bg_measure_check (const BgMeasurement * m, int width,
+BG_API BgStatus bg_measure_check (const BgMeasurement * m, int width,
     int height);
 
 /* Measures @m on a @width x @height frame at @ppm (pixels per mm at the
@@ -92,9 +70,9 @@ BG_API BgMeasureStatus bg_measure_check (const BgMeasurement * m, int width,
  * The sigma is first order: the points' share through the analytic
  * gradient of the value (chained through the lens' Jacobian), plus the
  * scale's (relative sigma of ppm, twice that for an area), in quadrature.
- * BG_MEASURE_E_NO_SCALE when ppm is 0 (the check of the points comes
- * first). @res written only on BG_MEASURE_OK. */
-BG_API BgMeasureStatus bg_measure_compute (const BgMeasurement * m,
+ * BG_E_NO_SCALE when ppm is 0 (the check of the points comes
+ * first). @res written only on BG_OK. */
+BG_API BgStatus bg_measure_compute (const BgMeasurement * m,
     int width, int height, double ppm, double ppm_sigma,
     double point_sigma_px, const BgLens * lens, BgMeasureResult * res);
 
@@ -109,8 +87,8 @@ BG_API void bg_measure_transform (const BgMeasurement * in, double cx,
 /* @n >= 2 image points, into @xy (2n), along the object-plane straight
  * segment between image points @a and @b seen through @lens (NULL or all
  * zero: the straight segment): how a measurement's line is drawn.
- * BG_MEASURE_E_LENS past the fold, BG_MEASURE_E_INVALID on bad input. */
-BG_API BgMeasureStatus bg_measure_segment (const BgLens * lens, int width,
+ * BG_E_LENS_FOLD past the fold, BG_E_INVALID on bad input. */
+BG_API BgStatus bg_measure_segment (const BgLens * lens, int width,
     int height, const double a[2], const double b[2], int n, double *xy);
 
 BG_END_DECLS

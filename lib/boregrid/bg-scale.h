@@ -45,10 +45,11 @@ BG_API void bg_feature_params_init (BgFeatureParams * params);
 /* Keypoints and descriptors of one frame, to match against others. */
 typedef struct BgFeatures BgFeatures;
 
-/* Extracts features from @plane (@params may be NULL). Never NULL for a
- * valid plane: a textureless frame gives an empty set. NULL on a bad plane. */
-BG_API BgFeatures *bg_features_extract (const BgPlane * plane,
-    const BgFeatureParams * params);
+/* Extracts features from @plane (@params may be NULL) into *@features
+ * (free with bg_features_free()). A textureless frame gives an empty set,
+ * BG_OK; BG_E_INVALID on a bad plane or parameters. */
+BG_API BgStatus bg_features_extract (const BgPlane * plane,
+    const BgFeatureParams * params, BgFeatures ** features);
 BG_API int bg_features_count (const BgFeatures * features);
 /* Bytes the set holds (keypoints and descriptors), for memory accounting. */
 BG_API size_t bg_features_bytes (const BgFeatures * features);

@@ -45,8 +45,10 @@ BG_API void bg_session_config_init (BgSessionConfig * config);
 
 typedef struct BgSession BgSession;
 
-/* @config may be NULL for defaults; it is copied. NULL on invalid config. */
-BG_API BgSession *bg_session_new (const BgSessionConfig * config);
+/* A session into *@session (free with bg_session_free()); @config may be
+ * NULL for defaults; it is copied. BG_E_INVALID on an invalid config. */
+BG_API BgStatus bg_session_new (const BgSessionConfig * config,
+    BgSession ** session);
 BG_API void bg_session_free (BgSession * session);
 /* Forgets every station; keeps the configuration (and a calibrated focal). */
 BG_API void bg_session_reset (BgSession * session);

@@ -9,8 +9,10 @@ BG_BEGIN_DECLS
 
 /**
  * BgStatus:
- * Every fallible call returns one of these; out-parameters are written only
- * on %BG_OK, so a caller never sees a half-computed or non-finite value.
+ * Every call that can fail returns one of these and writes its results
+ * through out-parameters, written only on %BG_OK, so a caller never sees a
+ * half-computed or non-finite value (see boregrid.h). Codes are only ever
+ * appended: their values are stable.
  */
 typedef enum
 {
@@ -25,6 +27,18 @@ typedef enum
   BG_E_CORRUPT,                 /* file present but malformed */
   BG_E_MISMATCH,                /* file valid but for another image size */
   BG_E_CANCELLED,               /* stopped by bg_session_cancel() */
+  /* Measurements (bg-measure.h) */
+  BG_E_SYNTAX,                  /* a text spec does not parse */
+  BG_E_KIND,                    /* no such measurement kind */
+  BG_E_POINT_COUNT,             /* fewer points than the kind needs (or more
+                                 * than 2 for length, 3 for point-to-line) */
+  BG_E_TOO_MANY_POINTS,         /* over BG_MEASURE_MAX_POINTS */
+  BG_E_NOT_FINITE,              /* a NaN or infinite coordinate */
+  BG_E_OUTSIDE,                 /* a point outside the frame */
+  BG_E_NO_SCALE,                /* ppm unknown (0): no number */
+  BG_E_DEGENERATE,              /* a line through two equal points, an area
+                                 * whose edges cross */
+  BG_E_LENS_FOLD,               /* a point past the lens model's fold */
 } BgStatus;
 
 /* A short, human-readable sentence for @status; never NULL, static storage. */

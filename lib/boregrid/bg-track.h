@@ -37,8 +37,10 @@ typedef struct
 
 typedef struct BgTracker BgTracker;
 
-/* @params may be NULL for defaults; NULL on invalid params. */
-BG_API BgTracker *bg_tracker_new (const BgTrackParams * params);
+/* A tracker into *@tracker (free with bg_tracker_free()); @params may be
+ * NULL for defaults. BG_E_INVALID on invalid params. */
+BG_API BgStatus bg_tracker_new (const BgTrackParams * params,
+    BgTracker ** tracker);
 BG_API void bg_tracker_free (BgTracker * tracker);
 /* Makes @plane the anchor (scale 1) and the keyframe: call at a station.
  * BG_E_INVALID for a bad plane or one under 32 px once downscaled;
@@ -64,8 +66,10 @@ BG_API void bg_tracker_reset (BgTracker * tracker);
  * against position (1/s = (D - x) / (D - x_anchor)). */
 typedef struct BgApproach BgApproach;
 
-/* Keeps at most @max_samples (older ones are merged, never unbounded). */
-BG_API BgApproach *bg_approach_new (int max_samples);
+/* Keeps at most @max_samples (older ones are merged, never unbounded);
+ * free with bg_approach_free(). BG_E_INVALID for @max_samples under 2 or
+ * over 2^24. */
+BG_API BgStatus bg_approach_new (int max_samples, BgApproach ** approach);
 BG_API void bg_approach_free (BgApproach * approach);
 BG_API void bg_approach_reset (BgApproach * approach);
 BG_API BgStatus bg_approach_add (BgApproach * approach, double position_m,

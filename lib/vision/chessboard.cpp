@@ -32,20 +32,22 @@ struct BgVideo
   cv::Mat frame, gray;
 };
 
-BgChessboard *
-bg_chessboard_new (int cols, int rows, double square_mm)
+BgStatus
+bg_chessboard_new (int cols, int rows, double square_mm,
+    BgChessboard ** board)
 {
-  if (cols < 2 || rows < 2 || cols * rows < 6 || cols > MAX_SIDE_CORNERS
-      || rows > MAX_SIDE_CORNERS || !std::isfinite (square_mm)
-      || square_mm <= 0)
-    return NULL;
+  if (!board || cols < 2 || rows < 2 || cols * rows < 6
+      || cols > MAX_SIDE_CORNERS || rows > MAX_SIDE_CORNERS
+      || !std::isfinite (square_mm) || square_mm <= 0)
+    return BG_E_INVALID;
   BgChessboard *b = new (std::nothrow) BgChessboard ();
   if (!b)
-    return NULL;
+    return BG_E_INVALID;
   b->cols = cols;
   b->rows = rows;
   b->square_mm = square_mm;
-  return b;
+  *board = b;
+  return BG_OK;
 }
 
 void
@@ -141,12 +143,13 @@ bg_chessboard_n_views (const BgChessboard * board)
   return board ? (int) board->views.size () : 0;
 }
 
-const double *
-bg_chessboard_view (const BgChessboard * board, int i)
+BgStatus
+bg_chessboard_view (const BgChessboard * board, int i, const double **xy)
 {
-  if (!board || i < 0 || i >= (int) board->views_xy.size ())
-    return NULL;
-  return board->views_xy[i].data ();
+  if (!board || !xy || i < 0 || i >= (int) board->views_xy.size ())
+    return BG_E_INVALID;
+  *xy = board->views_xy[i].data ();
+  return BG_OK;
 }
 
 /* How much of the frame the corners reached: outside it the distortion
@@ -281,15 +284,16 @@ bg_chessboard_calibrate (const BgChessboard * board, BgLensModel model,
   return BG_OK;
 }
 
-BgVideo *
-bg_video_open (const char *path, BgStatus * status)
+BgStatus
+bg_video_open (const char *path, BgVideo ** video)
 {
-  BgVideo *v = new (std::nothrow) BgVideo ();
+  BgVideo *v;
   int index;
   char tail;
 
-  if (status)
-    *status = BG_E_IO;
+  if (!video)
+    return BG_E_INVALID;
+  v = new (std::nothrow) BgVideo ();
   if (!v || !path)
     goto fail;
   try {
@@ -303,12 +307,11 @@ bg_video_open (const char *path, BgStatus * status)
   } catch (const std::exception &) {
     goto fail;
   }
-  if (status)
-    *status = BG_OK;
-  return v;
+  *video = v;
+  return BG_OK;
 fail:
   delete v;
-  return NULL;
+  return BG_E_IO;
 }
 
 BgStatus

@@ -83,8 +83,8 @@ feature_params_ok (const BgFeatureParams & p)
  * textures (ORB's FAST corners find little on them). Its detector
  * threshold is lowered from 0.001 to 0.0001: borescope images are soft
  * and low in contrast, and RANSAC removes what the extra points spoil. */
-BgFeatures *
-bg_features_extract (const BgPlane * plane, const BgFeatureParams * params)
+static BgFeatures *
+extract (const BgPlane * plane, const BgFeatureParams * params)
 {
   BgFeatureParams defaults;
 
@@ -165,6 +165,22 @@ bg_features_extract (const BgPlane * plane, const BgFeatureParams * params)
   } catch (const std::exception &) {
     return nullptr;
   }
+}
+
+/* NULL from extract() is a bad plane or parameters, or OpenCV failing. */
+BgStatus
+bg_features_extract (const BgPlane * plane, const BgFeatureParams * params,
+    BgFeatures ** features)
+{
+  BgFeatures *f;
+
+  if (!features)
+    return BG_E_INVALID;
+  f = extract (plane, params);
+  if (!f)
+    return BG_E_INVALID;
+  *features = f;
+  return BG_OK;
 }
 
 int
@@ -465,8 +481,8 @@ contour_scale (const BgPlane * from, const BgPlane * to, BgScale * scale)
 static BgStatus
 features_scale (const BgPlane * from, const BgPlane * to, BgScale * scale)
 {
-  BgFeatures *a = bg_features_extract (from, nullptr);
-  BgFeatures *b = a ? bg_features_extract (to, nullptr) : nullptr;
+  BgFeatures *a = extract (from, nullptr);
+  BgFeatures *b = a ? extract (to, nullptr) : nullptr;
   BgStatus st = (a && b) ? bg_features_scale (a, b, scale) : BG_E_INVALID;
   bg_features_free (a);
   bg_features_free (b);

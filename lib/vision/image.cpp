@@ -130,30 +130,56 @@ load (const char *path, bool color, BgStatus * status)
   return decode (buf, color, status);
 }
 
-BgImage *
-bg_image_decode_gray (const uint8_t * data, size_t size, BgStatus * status)
+/* *@out only on BG_OK; @status is what decode() or load() set. */
+static BgStatus
+give (BgImage * image, BgStatus status, BgImage ** out)
 {
+  if (!image)
+    return status;
+  *out = image;
+  return BG_OK;
+}
+
+BgStatus
+bg_image_decode_gray (const uint8_t * data, size_t size, BgImage ** image)
+{
+  BgStatus st = BG_E_CORRUPT;
+
+  if (!image)
+    return BG_E_INVALID;
   if (!data || size == 0 || size > (size_t) MAX_FILE_BYTES)
-    return fail (status, BG_E_CORRUPT);
+    return BG_E_CORRUPT;
   try {
-    return decode (std::vector < uchar > (data, data + size), false, status);
+    BgImage *img = decode (std::vector < uchar > (data, data + size), false,
+        &st);
+    return give (img, st, image);
   } catch (const std::bad_alloc &) {
-    return fail (status, BG_E_IO);
+    return BG_E_IO;
   }
 }
 
-BgImage *
-bg_image_load_gray (const char *path, BgStatus * status)
+BgStatus
+bg_image_load_gray (const char *path, BgImage ** image)
 {
-  return load (path, false, status);
+  BgStatus st = BG_E_IO;
+
+  if (!image)
+    return BG_E_INVALID;
+  BgImage *img = load (path, false, &st);
+  return give (img, st, image);
 }
 
 /* cairo's RGB24 is a native-endian 32-bit xRGB word: on little-endian
  * hosts the bytes are B, G, R, x, which is OpenCV's BGRA. */
-BgImage *
-bg_image_load_bgrx (const char *path, BgStatus * status)
+BgStatus
+bg_image_load_bgrx (const char *path, BgImage ** image)
 {
-  return load (path, true, status);
+  BgStatus st = BG_E_IO;
+
+  if (!image)
+    return BG_E_INVALID;
+  BgImage *img = load (path, true, &st);
+  return give (img, st, image);
 }
 
 uint8_t *

@@ -155,23 +155,24 @@ params_ok (const BgTrackParams & p)
       && p.min_correlation >= 0.0 && p.min_correlation < 1.0;
 }
 
-BgTracker *
-bg_tracker_new (const BgTrackParams * params)
+BgStatus
+bg_tracker_new (const BgTrackParams * params, BgTracker ** tracker)
 {
   BgTrackParams p;
   if (params)
     p = *params;
   else
     bg_track_params_init (&p);
-  if (!params_ok (p))
-    return nullptr;
+  if (!tracker || !params_ok (p))
+    return BG_E_INVALID;
   try {
     BgTracker *t = new BgTracker;
     t->p = p;
     bg_tracker_reset (t);
-    return t;
+    *tracker = t;
+    return BG_OK;
   } catch (const std::exception &) {
-    return nullptr;
+    return BG_E_INVALID;
   }
 }
 

@@ -11,10 +11,10 @@ int LLVMFuzzerTestOneInput (const uint8_t * data, size_t size);
 int
 LLVMFuzzerTestOneInput (const uint8_t * data, size_t size)
 {
-  BgStatus st = BG_OK;
-  BgImage *img = bg_image_decode_gray (data, size, &st);
+  BgImage *img = NULL;
+  BgStatus st = bg_image_decode_gray (data, size, &img);
 
-  if (img) {
+  if (st == BG_OK) {
     BgPlane p = bg_image_plane (img);
     BgReference ref;
 

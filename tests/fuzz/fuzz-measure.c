@@ -19,15 +19,15 @@ LLVMFuzzerTestOneInput (const uint8_t * data, size_t size)
   BgMeasureResult *r = g_new0 (BgMeasureResult, 1);
   BgLens lens = { -0.3, 0.1, 0, 0, 0 };
 
-  if (bg_measure_parse (text, m) == BG_MEASURE_OK) {
+  if (bg_measure_parse (text, m) == BG_OK) {
     if (m->n_points < 2 || m->n_points > BG_MEASURE_MAX_POINTS)
       abort ();
     if (bg_measure_compute (m, 640, 480, 4.0, 0.04, 0.5, NULL,
-            r) == BG_MEASURE_OK && !(isfinite (r->value)
+            r) == BG_OK && !(isfinite (r->value)
             && isfinite (r->sigma) && r->value >= 0 && r->sigma >= 0))
       abort ();
     if (bg_measure_compute (m, 640, 480, 4.0, 0.04, 0.5, &lens,
-            r) == BG_MEASURE_OK && !(isfinite (r->value)
+            r) == BG_OK && !(isfinite (r->value)
             && isfinite (r->sigma) && r->value >= 0))
       abort ();
   }

@@ -980,7 +980,7 @@ END_TEST;
 
 START_TEST (test_camera_files)
 {
-  char *dir, *p, *want, *found;
+  char *dir, *p, *want, *found = NULL;
   BgCalibration cal = { 0 };
   static const char *junk[] =
       { "scope_1-640x480.ini.bak", "scope_1-0640x480.ini",
@@ -996,25 +996,40 @@ START_TEST (test_camera_files)
   dir = g_build_filename (g_get_user_config_dir (), "boregrid", NULL);
 
   /* names are made safe: no separator, no hidden file */
-  p = bg_calibration_camera_path ("scope 1", 640, 480);
+  ck_assert_int_eq (bg_calibration_camera_path ("scope 1", 640, 480, &p),
+      BG_OK);
   want = g_build_filename (dir, "scope_1-640x480.ini", NULL);
   ck_assert_str_eq (p, want);
   bg_free (p);
   g_free (want);
-  p = bg_calibration_camera_path ("../../etc/passwd", 640, 480);
+  ck_assert_int_eq (bg_calibration_camera_path ("../../etc/passwd", 640, 480,
+          &p), BG_OK);
   ck_assert_ptr_null (strstr (p + strlen (dir) + 1, "/"));
   ck_assert_ptr_nonnull (strstr (p, "_._.._etc_passwd-640x480.ini"));
   bg_free (p);
-  ck_assert_ptr_null (bg_calibration_camera_path ("", 640, 480));
-  ck_assert_ptr_null (bg_calibration_camera_path (NULL, 640, 480));
-  ck_assert_ptr_null (bg_calibration_camera_path ("a", 0, 480));
+  ck_assert_int_eq (bg_calibration_camera_path ("", 640, 480, &found),
+      BG_E_INVALID);
+  ck_assert_int_eq (bg_calibration_camera_path (NULL, 640, 480, &found),
+      BG_E_INVALID);
+  ck_assert_int_eq (bg_calibration_camera_path ("a", 0, 480, &found),
+      BG_E_INVALID);
+
+  ck_assert_int_eq (bg_calibration_camera_path ("a", 640, 480, NULL),
+      BG_E_INVALID);
+  ck_assert_ptr_null (found);
 
   /* none kept yet */
-  ck_assert_ptr_null (bg_calibration_find ("scope 1", 640, 480));
+  ck_assert_int_eq (bg_calibration_find ("scope 1", 640, 480, &found),
+      BG_E_NOT_FOUND);
+  ck_assert_int_eq (bg_calibration_find ("", 640, 480, &found), BG_E_INVALID);
+  ck_assert_int_eq (bg_calibration_find ("scope 1", 0, 480, &found),
+      BG_E_INVALID);
+  ck_assert_ptr_null (found);
   cal.focal_px = 1000;
   cal.width = 1600;
   cal.height = 1200;
-  p = bg_calibration_camera_path ("scope 1", 1600, 1200);
+  ck_assert_int_eq (bg_calibration_camera_path ("scope 1", 1600, 1200, &p),
+      BG_OK);
   ck_assert_int_eq (bg_calibration_save (p, &cal, NULL), BG_OK);
   for (i = 0; i < G_N_ELEMENTS (junk); i++) {
     char *j = g_build_filename (dir, junk[i], NULL);
@@ -1023,18 +1038,22 @@ START_TEST (test_camera_files)
     g_free (j);
   }
   /* another size of the same aspect ratio: found, to be scaled */
-  found = bg_calibration_find ("scope 1", 640, 480);
+  ck_assert_int_eq (bg_calibration_find ("scope 1", 640, 480, &found), BG_OK);
   ck_assert_str_eq (found, p);
   bg_free (found);
   /* another aspect ratio: none */
-  ck_assert_ptr_null (bg_calibration_find ("scope 1", 1920, 1080));
+  found = NULL;
+  ck_assert_int_eq (bg_calibration_find ("scope 1", 1920, 1080, &found),
+      BG_E_NOT_FOUND);
+  ck_assert_ptr_null (found);
   /* its own size first */
   bg_free (p);
   cal.width = 640;
   cal.height = 480;
-  p = bg_calibration_camera_path ("scope 1", 640, 480);
+  ck_assert_int_eq (bg_calibration_camera_path ("scope 1", 640, 480, &p),
+      BG_OK);
   ck_assert_int_eq (bg_calibration_save (p, &cal, NULL), BG_OK);
-  found = bg_calibration_find ("scope 1", 640, 480);
+  ck_assert_int_eq (bg_calibration_find ("scope 1", 640, 480, &found), BG_OK);
   ck_assert_str_eq (found, p);
   bg_free (found);
   bg_free (p);

@@ -450,7 +450,6 @@ START_TEST (test_load)
   uint8_t *data;
   char *path = temp_path ("bg-test-detect.pgm");
   GString *pgm = g_string_new (NULL);
-  BgStatus st = BG_E_INVALID;
   BgImage *img;
   BgPlane p;
   BgReference r1, r2;
@@ -467,9 +466,8 @@ START_TEST (test_load)
     g_string_append_len (pgm, (const char *) data + y * 400, 385);
   ck_assert (g_file_set_contents (path, pgm->str, pgm->len, NULL));
 
-  img = bg_image_load_gray (path, &st);
+  ck_assert_int_eq (bg_image_load_gray (path, &img), BG_OK);
   ck_assert_ptr_nonnull (img);
-  ck_assert_int_eq (st, BG_OK);
   p = bg_image_plane (img);
   ck_assert_int_eq (p.width, 385);
   ck_assert_int_eq (p.height, 289);
@@ -488,9 +486,8 @@ START_TEST (test_load)
     int w = 0, h = 0, stride = 0, ch = 0, x;
     uint8_t *px;
 
-    img = bg_image_load_bgrx (path, &st);
+    ck_assert_int_eq (bg_image_load_bgrx (path, &img), BG_OK);
     ck_assert_ptr_nonnull (img);
-    ck_assert_int_eq (st, BG_OK);
     px = bg_image_pixels (img, &w, &h, &stride, &ch);
     ck_assert_ptr_nonnull (px);
     ck_assert_int_eq (w, 385);
@@ -524,49 +521,32 @@ START_TEST (test_load_errors)
   char *missing = temp_path ("bg-test-detect-missing.png");
   char *junk = temp_path ("bg-test-detect-junk.png");
   char *truncated = temp_path ("bg-test-detect-truncated.pgm");
-  BgStatus st;
+  BgImage *img = NULL;          /* never written: every load fails */
 
   g_unlink (missing);
-  st = BG_OK;
-  ck_assert_ptr_null (bg_image_load_gray (missing, &st));
-  ck_assert_int_eq (st, BG_E_IO);
-  ck_assert_ptr_null (bg_image_load_gray (missing, NULL));
+  ck_assert_int_eq (bg_image_load_gray (missing, &img), BG_E_IO);
+  ck_assert_int_eq (bg_image_load_gray (missing, NULL), BG_E_INVALID);
 
-  st = BG_OK;
-  ck_assert_ptr_null (bg_image_load_gray (g_get_tmp_dir (), &st));
-  ck_assert_int_eq (st, BG_E_IO);
-  st = BG_OK;
-  ck_assert_ptr_null (bg_image_load_gray (NULL, &st));
-  ck_assert_int_eq (st, BG_E_IO);
-  st = BG_OK;
-  ck_assert_ptr_null (bg_image_load_gray ("", &st));
-  ck_assert_int_eq (st, BG_E_IO);
+  ck_assert_int_eq (bg_image_load_gray (g_get_tmp_dir (), &img), BG_E_IO);
+  ck_assert_int_eq (bg_image_load_gray (NULL, &img), BG_E_IO);
+  ck_assert_int_eq (bg_image_load_gray ("", &img), BG_E_IO);
 
-  st = BG_OK;
-  ck_assert_ptr_null (bg_image_load_bgrx (missing, &st));
-  ck_assert_int_eq (st, BG_E_IO);
+  ck_assert_int_eq (bg_image_load_bgrx (missing, &img), BG_E_IO);
 
   ck_assert (g_file_set_contents (junk, "this is not an image\n", -1, NULL));
-  st = BG_OK;
-  ck_assert_ptr_null (bg_image_load_gray (junk, &st));
-  ck_assert_int_eq (st, BG_E_CORRUPT);
-  st = BG_OK;
-  ck_assert_ptr_null (bg_image_load_bgrx (junk, &st));
-  ck_assert_int_eq (st, BG_E_CORRUPT);
+  ck_assert_int_eq (bg_image_load_gray (junk, &img), BG_E_CORRUPT);
+  ck_assert_int_eq (bg_image_load_bgrx (junk, &img), BG_E_CORRUPT);
 
   /* a PNG signature and nothing after it */
   ck_assert (g_file_set_contents (junk, "\x89PNG\r\n\x1a\n\0\0\0\rIHDR", 16,
           NULL));
-  st = BG_OK;
-  ck_assert_ptr_null (bg_image_load_gray (junk, &st));
-  ck_assert_int_eq (st, BG_E_CORRUPT);
+  ck_assert_int_eq (bg_image_load_gray (junk, &img), BG_E_CORRUPT);
 
   /* a PGM header promising more than the file holds */
   ck_assert (g_file_set_contents (truncated, "P5\n100 100\n255\nabc", -1,
           NULL));
-  st = BG_OK;
-  ck_assert_ptr_null (bg_image_load_gray (truncated, &st));
-  ck_assert_int_eq (st, BG_E_CORRUPT);
+  ck_assert_int_eq (bg_image_load_gray (truncated, &img), BG_E_CORRUPT);
+  ck_assert_ptr_null (img);
 
   g_unlink (junk);
   g_unlink (truncated);

@@ -104,10 +104,11 @@ check_features (const Pair * p, const BgScale * sc, const char *what)
 static BgStatus
 features_scale (const BgPlane * a, const BgPlane * b, BgScale * sc)
 {
-  BgFeatures *fa = bg_features_extract (a, NULL);
-  BgFeatures *fb = bg_features_extract (b, NULL);
+  BgFeatures *fa = NULL, *fb = NULL;
   BgStatus st;
 
+  ck_assert_int_eq (bg_features_extract (a, NULL, &fa), BG_OK);
+  ck_assert_int_eq (bg_features_extract (b, NULL, &fb), BG_OK);
   ck_assert_ptr_nonnull (fa);
   ck_assert_ptr_nonnull (fb);
   st = bg_features_scale (fa, fb, sc);
@@ -262,7 +263,7 @@ START_TEST (test_textureless)
   p.a.texture = p.b.texture = 0.0;
   pair_render (&p);
 
-  f = bg_features_extract (&p.pa, NULL);
+  ck_assert_int_eq (bg_features_extract (&p.pa, NULL, &f), BG_OK);
   ck_assert_ptr_nonnull (f);
   ck_assert_int_lt (bg_features_count (f), 100);
   bg_features_free (f);
@@ -427,8 +428,8 @@ START_TEST (test_stride)
   pk = pp;
   pk.data = packed;
   pk.stride = 385;
-  fa = bg_features_extract (&pp, NULL);
-  fb = bg_features_extract (&pk, NULL);
+  ck_assert_int_eq (bg_features_extract (&pp, NULL, &fa), BG_OK);
+  ck_assert_int_eq (bg_features_extract (&pk, NULL, &fb), BG_OK);
   ck_assert_int_ge (bg_features_count (fa), 50);
   ck_assert_int_eq (bg_features_count (fa), bg_features_count (fb));
   /* the same frame: scale 1 and no motion, to keypoint precision */
@@ -479,20 +480,21 @@ START_TEST (test_invalid)
   BgScale sc;
 
   memset (flat, 90, sizeof (flat));
-  ck_assert_ptr_null (bg_features_extract (NULL, NULL));
-  ck_assert_ptr_null (bg_features_extract (&bad, NULL));
+  ck_assert_int_eq (bg_features_extract (NULL, NULL, &f), BG_E_INVALID);
+  ck_assert_int_eq (bg_features_extract (&ok, NULL, NULL), BG_E_INVALID);
+  ck_assert_int_eq (bg_features_extract (&bad, NULL, &f), BG_E_INVALID);
   bg_feature_params_init (&fp);
   fp.max_features = 0;
-  ck_assert_ptr_null (bg_features_extract (&ok, &fp));
+  ck_assert_int_eq (bg_features_extract (&ok, &fp, &f), BG_E_INVALID);
   bg_feature_params_init (&fp);
   fp.max_side = 10;
-  ck_assert_ptr_null (bg_features_extract (&ok, &fp));
+  ck_assert_int_eq (bg_features_extract (&ok, &fp, &f), BG_E_INVALID);
   bg_feature_params_init (&fp);
   fp.glare_level = 0;
-  ck_assert_ptr_null (bg_features_extract (&ok, &fp));
+  ck_assert_int_eq (bg_features_extract (&ok, &fp, &f), BG_E_INVALID);
 
   /* a flat frame: a valid, empty set, and no scale from it */
-  f = bg_features_extract (&ok, NULL);
+  ck_assert_int_eq (bg_features_extract (&ok, NULL, &f), BG_OK);
   ck_assert_ptr_nonnull (f);
   ck_assert_int_eq (bg_features_count (f), 0);
   ck_assert_int_eq (bg_features_scale (f, f, &sc), BG_E_NOT_FOUND);

@@ -267,8 +267,7 @@ lens_measure (double k1, const BgCamera * camera, int self_calibrate)
   if (camera)
     c.camera = *camera;
   c.self_calibrate = self_calibrate;
-  session = bg_session_new (&c);
-  ck_assert_ptr_nonnull (session);
+  ck_assert_int_eq (bg_session_new (&c, &session), BG_OK);
   for (i = 0; i < 2; i++) {
     BgSynthScene s;
     uint8_t *data;
@@ -368,11 +367,10 @@ START_TEST (test_session_bad_camera)
 
   bg_session_config_init (&c);
   k1_camera (&c.camera, NAN);
-  ck_assert_ptr_null (bg_session_new (&c));
+  ck_assert_int_eq (bg_session_new (&c, &session), BG_E_INVALID);
   /* a 4:3 calibration for 16:9 frames */
   k1_camera (&c.camera, -0.1);
-  session = bg_session_new (&c);
-  ck_assert_ptr_nonnull (session);
+  ck_assert_int_eq (bg_session_new (&c, &session), BG_OK);
   lens_scene (&s, 0.3, 0, 1);
   s.width = 640;
   s.height = 360;

@@ -18,7 +18,7 @@ parse (const char *spec)
 {
   BgMeasurement *m = g_new0 (BgMeasurement, 1);
 
-  ck_assert_msg (bg_measure_parse (spec, m) == BG_MEASURE_OK, "%s", spec);
+  ck_assert_msg (bg_measure_parse (spec, m) == BG_OK, "%s", spec);
   return m;
 }
 
@@ -29,7 +29,7 @@ measure (const BgMeasurement * m, double ppm, double ppm_sigma,
   BgMeasureResult *r = g_new0 (BgMeasureResult, 1);
 
   ck_assert_int_eq (bg_measure_compute (m, W, H, ppm, ppm_sigma, sigma_px,
-          lens, r), BG_MEASURE_OK);
+          lens, r), BG_OK);
   return r;
 }
 
@@ -187,8 +187,7 @@ START_TEST (test_sigma_monte_carlo)
     *j = *m;
     for (i = 0; i < 2 * m->n_points; i++)
       j->points[i] += sp * gauss (rand);
-    ck_assert_int_eq (bg_measure_compute (j, W, H, 4, 0, 0, NULL, rj),
-        BG_MEASURE_OK);
+    ck_assert_int_eq (bg_measure_compute (j, W, H, 4, 0, 0, NULL, rj), BG_OK);
     sum += rj->value;
     sum2 += rj->value * rj->value;
   }
@@ -250,7 +249,7 @@ START_TEST (test_lens)
   m->points[1] = 0;
   r = g_new0 (BgMeasureResult, 1);
   ck_assert_int_eq (bg_measure_compute (m, W, H, 10, 0, 0.5, &lens, r),
-      BG_MEASURE_E_LENS);
+      BG_E_LENS_FOLD);
   g_free (r);
   g_free (m);
 }
@@ -286,28 +285,28 @@ END_TEST;
 static const struct
 {
   const char *spec;
-  BgMeasureStatus status;
+  BgStatus status;
 } bad_specs[] = {
-  {"", BG_MEASURE_E_SYNTAX},
-  {"length", BG_MEASURE_E_SYNTAX},
-  {"length:", BG_MEASURE_E_SYNTAX},
-  {"length:1,2,3", BG_MEASURE_E_SYNTAX},
-  {"length:1,,2,3", BG_MEASURE_E_SYNTAX},
-  {"length:1,2,3,4,", BG_MEASURE_E_SYNTAX},
-  {"length: 1,2,3,4", BG_MEASURE_E_SYNTAX},
-  {"length:1;2;3;4", BG_MEASURE_E_SYNTAX},
-  {"length:0x10,2,3,4", BG_MEASURE_E_SYNTAX},
-  {"length:nan,2,3,4", BG_MEASURE_E_NOT_FINITE},
-  {"length:1,inf,3,4", BG_MEASURE_E_NOT_FINITE},
-  {"length:1e400,2,3,4", BG_MEASURE_E_SYNTAX},
-  {"circle:1,2,3,4", BG_MEASURE_E_KIND},
-  {"Length:1,2,3,4", BG_MEASURE_E_KIND},
-  {":1,2,3,4", BG_MEASURE_E_KIND},
-  {"length:1,2", BG_MEASURE_E_TOO_FEW},
-  {"length:1,2,3,4,5,6", BG_MEASURE_E_TOO_FEW},
-  {"polyline:1,2", BG_MEASURE_E_TOO_FEW},
-  {"point-to-line:1,2,3,4", BG_MEASURE_E_TOO_FEW},
-  {"area:1,2,3,4", BG_MEASURE_E_TOO_FEW},
+  {"", BG_E_SYNTAX},
+  {"length", BG_E_SYNTAX},
+  {"length:", BG_E_SYNTAX},
+  {"length:1,2,3", BG_E_SYNTAX},
+  {"length:1,,2,3", BG_E_SYNTAX},
+  {"length:1,2,3,4,", BG_E_SYNTAX},
+  {"length: 1,2,3,4", BG_E_SYNTAX},
+  {"length:1;2;3;4", BG_E_SYNTAX},
+  {"length:0x10,2,3,4", BG_E_SYNTAX},
+  {"length:nan,2,3,4", BG_E_NOT_FINITE},
+  {"length:1,inf,3,4", BG_E_NOT_FINITE},
+  {"length:1e400,2,3,4", BG_E_SYNTAX},
+  {"circle:1,2,3,4", BG_E_KIND},
+  {"Length:1,2,3,4", BG_E_KIND},
+  {":1,2,3,4", BG_E_KIND},
+  {"length:1,2", BG_E_POINT_COUNT},
+  {"length:1,2,3,4,5,6", BG_E_POINT_COUNT},
+  {"polyline:1,2", BG_E_POINT_COUNT},
+  {"point-to-line:1,2,3,4", BG_E_POINT_COUNT},
+  {"area:1,2,3,4", BG_E_POINT_COUNT},
 };
 
 START_TEST (test_parse_bad)
@@ -317,7 +316,7 @@ START_TEST (test_parse_bad)
   m->n_points = 42;
   ck_assert_msg (bg_measure_parse (bad_specs[_i].spec, m) ==
       bad_specs[_i].status, "%s: %s", bad_specs[_i].spec,
-      bg_measure_status_nick (bg_measure_parse (bad_specs[_i].spec, m)));
+      bg_status_nick (bg_measure_parse (bad_specs[_i].spec, m)));
   ck_assert_int_eq (m->n_points, 42);
   g_free (m);
 }
@@ -338,16 +337,15 @@ START_TEST (test_parse_limit)
     for (i = 0; i < counts[c]; i++)
       g_string_append_printf (s, "%s%d,%d", i ? "," : "", i % W, i % H);
     ck_assert_int_eq (bg_measure_parse (s->str, m),
-        counts[c] <= BG_MEASURE_MAX_POINTS ? BG_MEASURE_OK :
-        BG_MEASURE_E_TOO_MANY);
+        counts[c] <= BG_MEASURE_MAX_POINTS ? BG_OK : BG_E_TOO_MANY_POINTS);
     g_string_free (s, TRUE);
   }
   ck_assert_int_eq (m->n_points, BG_MEASURE_MAX_POINTS);
   /* A struct that claims more than it holds. */
   m->n_points = 10000;
-  ck_assert_int_eq (bg_measure_check (m, W, H), BG_MEASURE_E_TOO_MANY);
+  ck_assert_int_eq (bg_measure_check (m, W, H), BG_E_TOO_MANY_POINTS);
   m->n_points = -1;
-  ck_assert_int_eq (bg_measure_check (m, W, H), BG_MEASURE_E_TOO_FEW);
+  ck_assert_int_eq (bg_measure_check (m, W, H), BG_E_POINT_COUNT);
   g_free (m);
 }
 
@@ -362,57 +360,57 @@ START_TEST (test_compute_refusals)
   r->value = -42;
   /* No scale yet: a reason, no number. */
   ck_assert_int_eq (bg_measure_compute (m, W, H, 0, 0, 0.5, NULL, r),
-      BG_MEASURE_E_NO_SCALE);
-  ck_assert_str_eq (bg_measure_status_nick (BG_MEASURE_E_NO_SCALE), "no-scale");
+      BG_E_NO_SCALE);
+  ck_assert_str_eq (bg_status_nick (BG_E_NO_SCALE), "no-scale");
   ck_assert_int_eq (bg_measure_compute (m, W, H, NAN, 0, 0.5, NULL, r),
-      BG_MEASURE_E_INVALID);
+      BG_E_INVALID);
   ck_assert_int_eq (bg_measure_compute (m, W, H, -1, 0, 0.5, NULL, r),
-      BG_MEASURE_E_INVALID);
+      BG_E_INVALID);
   ck_assert_int_eq (bg_measure_compute (m, W, H, 10, -1, 0.5, NULL, r),
-      BG_MEASURE_E_INVALID);
+      BG_E_INVALID);
   ck_assert_int_eq (bg_measure_compute (m, W, H, 10, 0, NAN, NULL, r),
-      BG_MEASURE_E_INVALID);
+      BG_E_INVALID);
   ck_assert_int_eq (bg_measure_compute (m, 0, H, 10, 0, 0.5, NULL, r),
-      BG_MEASURE_E_INVALID);
+      BG_E_INVALID);
   ck_assert_int_eq (bg_measure_compute (NULL, W, H, 10, 0, 0.5, NULL, r),
-      BG_MEASURE_E_INVALID);
+      BG_E_INVALID);
   ck_assert_int_eq (bg_measure_compute (m, W, H, 10, 0, 0.5, NULL, NULL),
-      BG_MEASURE_E_INVALID);
+      BG_E_INVALID);
   ck_assert_int_eq (bg_measure_compute (m, W, H, 10, 0, 0.5, &bad_lens, r),
-      BG_MEASURE_E_INVALID);
+      BG_E_INVALID);
   /* The frame's edge is inside; past it is not. */
   m->points[2] = W;
   m->points[3] = H;
-  ck_assert_int_eq (bg_measure_check (m, W, H), BG_MEASURE_OK);
+  ck_assert_int_eq (bg_measure_check (m, W, H), BG_OK);
   m->points[2] = W + 0.5;
   ck_assert_int_eq (bg_measure_compute (m, W, H, 10, 0, 0.5, NULL, r),
-      BG_MEASURE_E_OUTSIDE);
+      BG_E_OUTSIDE);
   m->points[2] = -0.5;
-  ck_assert_int_eq (bg_measure_check (m, W, H), BG_MEASURE_E_OUTSIDE);
+  ck_assert_int_eq (bg_measure_check (m, W, H), BG_E_OUTSIDE);
   m->points[2] = NAN;
   ck_assert_int_eq (bg_measure_compute (m, W, H, 10, 0, 0.5, NULL, r),
-      BG_MEASURE_E_NOT_FINITE);
+      BG_E_NOT_FINITE);
   m->kind = (BgMeasureKind) 99;
-  ck_assert_int_eq (bg_measure_check (m, W, H), BG_MEASURE_E_KIND);
+  ck_assert_int_eq (bg_measure_check (m, W, H), BG_E_KIND);
   ck_assert_double_eq (r->value, -42);
   g_free (m);
 
   /* A line through one point; an area whose edges cross (a bow tie). */
   m = parse ("point-to-line:50,50,50,50,100,100");
   ck_assert_int_eq (bg_measure_compute (m, W, H, 10, 0, 0.5, NULL, r),
-      BG_MEASURE_E_DEGENERATE);
+      BG_E_DEGENERATE);
   g_free (m);
   m = parse ("area:100,100,200,200,200,100,100,200");
   ck_assert_int_eq (bg_measure_compute (m, W, H, 10, 0, 0.5, NULL, r),
-      BG_MEASURE_E_DEGENERATE);
+      BG_E_DEGENERATE);
   g_free (m);
   ck_assert_double_eq (r->value, -42);
   g_free (r);
 
-  ck_assert_str_eq (bg_measure_status_nick ((BgMeasureStatus) 1000), "invalid");
+  ck_assert_str_eq (bg_status_nick ((BgStatus) 1000), "unknown");
   ck_assert_ptr_null (bg_measure_kind_nick ((BgMeasureKind) 99));
-  ck_assert_ptr_nonnull (bg_measure_status_message ((BgMeasureStatus) - 1));
-  ck_assert_int_eq (bg_measure_parse (NULL, m), BG_MEASURE_E_INVALID);
+  ck_assert_ptr_nonnull (bg_status_message ((BgStatus) - 1));
+  ck_assert_int_eq (bg_measure_parse (NULL, m), BG_E_INVALID);
 }
 
 END_TEST;

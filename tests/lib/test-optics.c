@@ -294,6 +294,28 @@ START_TEST (test_others_errors)
 
 END_TEST;
 
+/* One status enum for the whole library (the measurements' codes too):
+ * every code names itself, distinctly; unknown values are named so. */
+START_TEST (test_status_names)
+{
+  int i, j;
+
+  for (i = BG_OK; i <= BG_E_LENS_FOLD; i++) {
+    const char *nick = bg_status_nick ((BgStatus) i);
+
+    ck_assert_str_ne (nick, "unknown");
+    ck_assert_str_ne (bg_status_message ((BgStatus) i), "unknown status");
+    for (j = BG_OK; j < i; j++)
+      ck_assert_str_ne (nick, bg_status_nick ((BgStatus) j));
+  }
+  ck_assert_str_eq (bg_status_nick (BG_E_OUTSIDE), "outside-frame");
+  ck_assert_str_eq (bg_status_nick ((BgStatus) (BG_E_LENS_FOLD + 1)),
+      "unknown");
+  ck_assert_str_eq (bg_status_message ((BgStatus) - 1), "unknown status");
+}
+
+END_TEST;
+
 static Suite *
 optics_suite (void)
 {
@@ -313,6 +335,7 @@ optics_suite (void)
   tcase_add_test (te, test_distance_errors);
   tcase_add_loop_test (te, test_others_invalid, 0, N_BAD);
   tcase_add_test (te, test_others_errors);
+  tcase_add_test (te, test_status_names);
   suite_add_tcase (s, te);
   return s;
 }

@@ -61,8 +61,7 @@ session_with (BgMethod method, double focal_px, double reference_mm)
   c.method = method;
   c.focal_px = focal_px;
   c.reference_mm = reference_mm;
-  s = bg_session_new (&c);
-  ck_assert_ptr_nonnull (s);
+  ck_assert_int_eq (bg_session_new (&c, &s), BG_OK);
   return s;
 }
 
@@ -229,7 +228,7 @@ START_TEST (test_short_travel)
   bg_session_config_init (&c);
   c.method = BG_METHOD_CONTOUR;
   c.target_accuracy = 0.05;
-  s = bg_session_new (&c);
+  ck_assert_int_eq (bg_session_new (&c, &s), BG_OK);
   add_approach (s, 0.30, pos, 2, 1);
   ck_assert_int_eq (bg_session_estimate (s, &e), BG_OK);
   ck_assert_double_lt (e.uncertainty_first_m, 0.05 * e.distance_first_m);
@@ -470,17 +469,17 @@ START_TEST (test_too_few_and_bad_input)
 
   bg_session_config_init (&c);
   c.size_sigma_px = 0;
-  ck_assert_ptr_null (bg_session_new (&c));
+  ck_assert_int_eq (bg_session_new (&c, &s), BG_E_INVALID);
   bg_session_config_init (&c);
   c.focal_px = NAN;
-  ck_assert_ptr_null (bg_session_new (&c));
+  ck_assert_int_eq (bg_session_new (&c, &s), BG_E_INVALID);
   bg_session_config_init (&c);
   c.target_accuracy = 0;
-  ck_assert_ptr_null (bg_session_new (&c));
+  ck_assert_int_eq (bg_session_new (&c, &s), BG_E_INVALID);
   c.target_accuracy = 1;
-  ck_assert_ptr_null (bg_session_new (&c));
+  ck_assert_int_eq (bg_session_new (&c, &s), BG_E_INVALID);
   c.target_accuracy = NAN;
-  ck_assert_ptr_null (bg_session_new (&c));
+  ck_assert_int_eq (bg_session_new (&c, &s), BG_E_INVALID);
   ck_assert_int_eq (bg_session_estimate (NULL, &e), BG_E_INVALID);
   bg_session_free (NULL);
 }

@@ -65,10 +65,31 @@ frame_clear (Frame * f)
   f->data = NULL;
 }
 
+/* The library's constructors report through a status. */
+static BgTracker *
+new_tracker (void)
+{
+  BgTracker *t = NULL;
+
+  ck_assert_int_eq (bg_tracker_new (NULL, &t), BG_OK);
+  ck_assert_ptr_nonnull (t);
+  return t;
+}
+
+static BgApproach *
+new_approach (int max_samples)
+{
+  BgApproach *a = NULL;
+
+  ck_assert_int_eq (bg_approach_new (max_samples, &a), BG_OK);
+  ck_assert_ptr_nonnull (a);
+  return a;
+}
+
 static BgTracker *
 anchored (double distance_m)
 {
-  BgTracker *t = bg_tracker_new (NULL);
+  BgTracker *t = new_tracker ();
   Frame f;
 
   ck_assert_ptr_nonnull (t);
@@ -234,7 +255,7 @@ END_TEST;
  * an auto-exposure jump of 40 % gain and an offset, mid-approach. */
 START_TEST (test_exposure)
 {
-  BgTracker *t = bg_tracker_new (NULL);
+  BgTracker *t = new_tracker ();
   Frame f;
   int i, keys = 1;
 
@@ -329,7 +350,7 @@ END_TEST;
 /* The same frames through a plane with padded rows. */
 START_TEST (test_stride)
 {
-  BgTracker *t = bg_tracker_new (NULL);
+  BgTracker *t = new_tracker ();
   Frame f;
   BgTrackResult r;
 
@@ -349,7 +370,7 @@ END_TEST;
 /* Full-size frames of the 1600x1200 scope: downscaled by 8. */
 START_TEST (test_full_size)
 {
-  BgTracker *t = bg_tracker_new (NULL);
+  BgTracker *t = new_tracker ();
   Frame f;
   BgTrackResult r;
 
@@ -379,18 +400,19 @@ START_TEST (test_track_invalid)
   bg_track_params_init (&p);
   ck_assert_int_eq (p.max_side, 200);
   p.rekey_scale = 0.0;
-  ck_assert_ptr_null (bg_tracker_new (&p));
+  ck_assert_int_eq (bg_tracker_new (&p, &t), BG_E_INVALID);
   bg_track_params_init (&p);
   p.min_correlation = NAN;
-  ck_assert_ptr_null (bg_tracker_new (&p));
+  ck_assert_int_eq (bg_tracker_new (&p, &t), BG_E_INVALID);
   bg_track_params_init (&p);
   p.max_side = 8;
-  ck_assert_ptr_null (bg_tracker_new (&p));
+  ck_assert_int_eq (bg_tracker_new (&p, &t), BG_E_INVALID);
+  ck_assert_int_eq (bg_tracker_new (NULL, NULL), BG_E_INVALID);
   bg_track_params_init (NULL);
   bg_tracker_free (NULL);
   bg_tracker_reset (NULL);
 
-  t = bg_tracker_new (NULL);
+  t = new_tracker ();
   scene (&f.s, 0.30, 1);
   frame_render (&f);
   ck_assert_int_eq (bg_tracker_anchor (NULL, &f.plane), BG_E_INVALID);
@@ -471,7 +493,7 @@ scale_at (double D, double x)
  * memory is full and old samples sit in bins, and after a rebase. */
 START_TEST (test_approach_exact)
 {
-  BgApproach *a = bg_approach_new (16);
+  BgApproach *a = new_approach (16);
   double D = 0.30, d, sd;
   int i;
 
@@ -511,7 +533,7 @@ START_TEST (test_approach_sigma)
 
   for (r = 0; r < runs; r++) {
     GRand *rnd = g_rand_new_with_seed (1000 + r);
-    BgApproach *a = bg_approach_new (64);
+    BgApproach *a = new_approach (64);
     double D = 0.30, rel = 1e-4, d, sd;
 
     for (i = 0; i <= 90; i++) {
@@ -540,7 +562,7 @@ END_TEST;
 
 START_TEST (test_approach_refusals)
 {
-  BgApproach *a = bg_approach_new (32);
+  BgApproach *a = new_approach (32);
   GRand *rnd = g_rand_new_with_seed (3);
   double d = 7.0, sd = 7.0;
   int i;
@@ -594,8 +616,9 @@ START_TEST (test_approach_refusals)
   ck_assert_int_eq (bg_approach_fit (a, NULL), BG_E_INVALID);
   ck_assert_int_eq (bg_approach_n_samples (NULL), 0);
 
-  ck_assert_ptr_null (bg_approach_new (0));
-  ck_assert_ptr_null (bg_approach_new (-5));
+  ck_assert_int_eq (bg_approach_new (0, &a), BG_E_INVALID);
+  ck_assert_int_eq (bg_approach_new (-5, &a), BG_E_INVALID);
+  ck_assert_int_eq (bg_approach_new (8, NULL), BG_E_INVALID);
   bg_approach_free (NULL);
   bg_approach_reset (NULL);
   g_rand_free (rnd);
@@ -607,7 +630,7 @@ END_TEST;
 /* Bounded memory: 100 000 samples in 32 slots, still right. */
 START_TEST (test_approach_bounded)
 {
-  BgApproach *a = bg_approach_new (32);
+  BgApproach *a = new_approach (32);
   GRand *rnd = g_rand_new_with_seed (9);
   double d, sd;
   int i, n = 100000;
