@@ -51,7 +51,11 @@ BG_API BgStatus bg_tracker_anchor (BgTracker * tracker, const BgPlane * plane);
  * gain and offset, on high-passed planes; never frame to frame. BG_OK with @result filled when aligned;
  * BG_E_NOT_FOUND when not (cut, occlusion, blur, no anchor yet): then
  * result->locked = 0 and the last good scale is kept in result->scale.
- * After a loss the tracker re-locks on the next frame that aligns.
+ * A frame that does not align from the last warp (a hop along the axis
+ * between stations, a jolt) is searched over scales 0.8..1.25 of the
+ * keyframe, and locked so only when it then aligns as well as a good lock
+ * does (correlation 0.8 for the default min_correlation 0.6). After a
+ * loss the tracker re-locks on the next frame that aligns.
  * BG_E_INVALID (NULL or unusable plane) and BG_E_MISMATCH (a plane of
  * another size than the anchor's: anchor again) leave @result untouched. */
 BG_API BgStatus bg_tracker_update (BgTracker * tracker, const BgPlane * plane,

@@ -6,6 +6,8 @@
  * high-pass, a translation search by phase correlation on a half-size
  * level (shake of 5 % of the width is 10 px at 200 px, beyond the basin of
  * a gradient method), then Gauss-Newton on the half and the full level.
+ * A frame that fails so (a hop of several % of scale between stations)
+ * is searched over a ladder of scales, each with its phase correlation.
  * Inverse compositional: the Jacobian lives on the keyframe, so its
  * Hessian comes, for any overlap, from per-row prefix sums made once per
  * keyframe; a frame costs one bilinear pass per iteration. All buffers
@@ -61,6 +63,21 @@
 #define MAX_FRAME_JUMP 0.10
 /* Constant-velocity prediction of the scale, clamped per frame. */
 #define MAX_VELOCITY 0.04
+/* A clear phase-correlation peak: this many sd above the field's mean. */
+#define PEAK_SD 6.0
+/* The scale search after a failed alignment (a station hop, a jolt
+ * along the axis): hypotheses about the keyframe from SEARCH_MIN to
+ * SEARCH_MAX, SEARCH_STEP apart in log scale. The phase correlation of
+ * the level-1 planes (~100 px) keeps its peak within about 2 % of scale
+ * (1 px at the rim of the Hann window), so a 4 % step misses nothing; the
+ * best SEARCH_TRY hypotheses seed the full alignment. */
+#define SEARCH_MIN 0.8
+#define SEARCH_MAX 1.25
+#define SEARCH_STEP 0.04
+#define SEARCH_TRY 2
+/* A lock found by the search scores at least min_correlation plus this
+ * fraction of the way to 1 (0.8 for the default 0.6). */
+#define RELOCK_MARGIN 0.5
 
 /* Prefix sums per template row (19 of them, see RowSum). */
 enum
@@ -921,9 +938,9 @@ forward_refine (BgTracker * t, cv::Matx33d & W, Fit & fit)
 
 /* The shift that best lines the frame (warped by @W) up with the key, by
  * phase correlation on level 1; @W is moved by it. FALSE if no clear
- * peak. */
+ * peak. @score (may be NULL): the peak's height over the field's spread. */
 static bool
-search_shift (BgTracker * t, cv::Matx33d & W)
+search_shift (BgTracker * t, cv::Matx33d & W, double *score = nullptr)
 {
   const Level & L = t->lv[1];
   cv::Matx33d Wl = to_level (W, L);
@@ -958,7 +975,9 @@ search_shift (BgTracker * t, cv::Matx33d & W)
   /* a clear peak: well above the spread of a whitened noise field */
   cv::Scalar mean, sd;
   cv::meanStdDev (t->pc_out, mean, sd);
-  if (!(peak > mean[0] + 6.0 * sd[0]))
+  if (score)
+    *score = sd[0] > 0 ? (peak - mean[0]) / sd[0] : 0.0;
+  if (!(peak > mean[0] + PEAK_SD * sd[0]))
     return false;
   /* sub-pixel: the centroid of the 3x3 neighbourhood (wrapped) */
   int Wd = t->pc_out.cols, Hd = t->pc_out.rows;
@@ -1010,6 +1029,92 @@ align (BgTracker * t, cv::Matx33d & W, Fit & fit)
   if (!forward_refine (t, W, fit))
     return false;
   return fit.last_step <= STEP_FAIL;
+}
+
+/* After a failed alignment: the scale searched over a ladder of
+ * hypotheses about the keyframe (the roll of @from kept), each given its
+ * shift by the phase correlation; the clearest peaks seed align(). For
+ * the search the frame is filtered once at the key's width (the peak does
+ * not need matched filters), for each seed again at its scale. @fit.corr
+ * is that of the best seed even when none aligns. */
+static bool
+search_scale (BgTracker * t, const cv::Matx33d & from, cv::Matx33d & W,
+    Fit & fit)
+{
+  double s0 = warp_scale (from);
+  cv::Matx33d R = std::isfinite (s0) ? rescaled (from, 1.0 / s0)
+      : cv::Matx33d::eye ();
+  R (0, 2) = R (1, 2) = 0;
+  frame_levels (t, t->sigma_hp);
+  /* a black or capped frame: nothing to search */
+  if (!(detail (t->lv[0].F, t->lv[0].m) > MIN_DETAIL))
+    return false;
+
+  struct Seed
+  {
+    double s, score;
+    cv::Matx33d W;
+  } best[SEARCH_TRY];
+  for (Seed & b:best)
+    b.score = -INFINITY;
+  int n = (int) std::floor (std::log (SEARCH_MAX / SEARCH_MIN) / SEARCH_STEP
+      + 1e-9) + 1;
+  for (int i = 0; i < n; i++) {
+    double s = SEARCH_MIN * std::exp (i * SEARCH_STEP), score;
+    cv::Matx33d Ws = rescaled (R, s);
+    if (!search_shift (t, Ws, &score))
+      continue;
+    int j = SEARCH_TRY;
+    while (j > 0 && score > best[j - 1].score)
+      j--;
+    if (j == SEARCH_TRY)
+      continue;
+    for (int q = SEARCH_TRY - 1; q > j; q--)
+      best[q] = best[q - 1];
+    best[j] = Seed { s, score, Ws };
+  }
+
+  bool ok = false;
+  fit = Fit ();
+  for (const Seed & b:best) {
+    if (!std::isfinite (b.score))
+      break;
+    frame_levels (t, t->sigma_hp * b.s);
+    cv::Matx33d Wc = b.W;
+    Fit fc = Fit ();
+    bool aligned = align (t, Wc, fc);
+#ifdef BG_TRACK_DEBUG
+    fprintf (stderr, "  seed s %.4f score %.1f: %s corr %.4f s %.6f\n", b.s,
+        b.score, aligned ? "aligned" : "failed", fc.corr, warp_scale (Wc));
+#endif
+    if (aligned && (!ok || fc.corr > fit.corr)) {
+      W = Wc;
+      fit = fc;
+      ok = true;
+    } else if (!ok && fc.corr > fit.corr) {
+      fit.corr = fc.corr;
+    }
+  }
+  return ok;
+}
+
+/* A scale that moved more than MAX_FRAME_JUMP from the last frame's: a
+ * false lock of the gradient descent (the scale search may still find
+ * a true hop). */
+static bool
+jumped (const BgTracker * t, const cv::Matx33d & W)
+{
+  double s = warp_scale (W * t->chain);
+  return !std::isfinite (s) || (t->n_good > 0
+      && std::fabs (s / t->scale_last - 1.0) > MAX_FRAME_JUMP);
+}
+
+/* What a lock found by the scale search must score: as a good normal
+ * lock does, not merely min_correlation. */
+static double
+relock_correlation (const BgTracker * t)
+{
+  return t->p.min_correlation + RELOCK_MARGIN * (1.0 - t->p.min_correlation);
 }
 
 /* --- public --- */
@@ -1079,18 +1184,20 @@ bg_tracker_update (BgTracker * t, const BgPlane * plane,
     frame_levels (t, t->sigma_hp * s_pred);
 
     Fit fit = Fit ();
-    bool ok = align (t, W, fit) && fit.corr >= t->p.min_correlation;
-    if (!ok && t->n_good == 0) {
-      /* after a loss: also from the keyframe itself */
-      cv::Matx33d W2 = cv::Matx33d::eye ();
-      if (std::fabs (s_pred - 1.0) > 1e-3) {
-        frame_levels (t, t->sigma_hp);
-      }
-      Fit f2 = Fit ();
-      if (align (t, W2, f2) && f2.corr >= t->p.min_correlation) {
+    bool ok = align (t, W, fit) && fit.corr >= t->p.min_correlation
+        && !jumped (t, W);
+    if (!ok) {
+      /* a hop along the axis (beyond the basin and the prediction), or
+       * after a loss: search the scale; a lock found so must match as
+       * well as a normal one does */
+      cv::Matx33d W2;
+      Fit f2;
+      if (search_scale (t, t->last_good, W2, f2)
+          && f2.corr >= relock_correlation (t)) {
         W = W2;
         fit = f2;
         ok = true;
+        t->n_good = 0;          /* no velocity across the hop */
       } else if (f2.corr > fit.corr) {
         fit.corr = f2.corr;
       }
@@ -1100,8 +1207,7 @@ bg_tracker_update (BgTracker * t, const BgPlane * plane,
 
     cv::Matx33d total = W * t->chain;
     double s = warp_scale (total);
-    if (!std::isfinite (s) || (t->n_good > 0
-            && std::fabs (s / t->scale_last - 1.0) > MAX_FRAME_JUMP))
+    if (!std::isfinite (s))
       return lost (t, result, fit.corr);
 
     double rel_var = fit.rel_var + REL_FLOOR * REL_FLOOR;

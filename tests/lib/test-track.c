@@ -326,6 +326,88 @@ START_TEST (test_loss_relock)
 
 END_TEST;
 
+/* A station hop: the tip jumps 5-20 % of the distance in one frame, in
+ * and out, shifted 3 % of the width and rolled 2 degrees (20 % is beyond
+ * the gradient basin and the shift search at the predicted scale: the
+ * scale search seeds the alignment). The frame of the jump itself must be
+ * locked, within 0.1 % of the true scale d0 / d (the issue's bar) and
+ * within N_SIGMA of its own sigma (check_tracked); the frames after it
+ * follow on. */
+START_TEST (test_scale_jump)
+{
+  /* relative jumps, toward (> 1) and away from the plane */
+  const double jumps[] = { 1.05, 1.10, 1.2, 1.0 / 1.08, 1.0 / 1.2 };
+  int j;
+
+  for (j = 0; j < (int) G_N_ELEMENTS (jumps); j++) {
+    BgTracker *t = anchored (0.30);
+    double d = 0.30, amp_mm = 0.03 * W * 300.0 / FOCAL;
+    int keys = 1, i;
+    BgTrackResult r;
+
+    for (i = 1; i <= 4; i++) {
+      Frame f;
+      d = 0.30 - 0.0005 * i;
+      scene (&f.s, d, 900 + 10 * j + i);
+      check_tracked (t, &f, 0.30 / d, keys, &r);
+      keys += r.rekeyed;
+    }
+    d /= jumps[j];
+    for (i = 0; i < 4; i++) {
+      Frame f;
+      double err;
+      scene (&f.s, d - 0.0005 * i, 950 + 10 * j + i);
+      f.s.shift_x_mm = (j % 2 ? -1 : 1) * amp_mm;
+      f.s.shift_y_mm = 0.5 * amp_mm;
+      f.s.roll_deg = j % 2 ? 2.0 : -2.0;
+      err = check_tracked (t, &f, 0.30 / f.s.distance_m, keys + 1, &r);
+      ck_assert_msg (fabs (err) <= 1e-3, "jump x%.3f, frame %d: off by %.2e",
+          jumps[j], i, err);
+      keys += r.rekeyed;
+    }
+    bg_tracker_free (t);
+  }
+}
+
+END_TEST;
+
+/* What the scale search must not lock onto: a cut to another scene at
+ * the jumped scale, a black frame, heavy motion blur right after a jump:
+ * lost, the scale held; then the real view at the jumped scale re-locks. */
+START_TEST (test_scale_jump_cut)
+{
+  BgTracker *t = anchored (0.30);
+  BgTrackResult r, held;
+  Frame f;
+  int i;
+
+  for (i = 1; i <= 4; i++) {
+    scene (&f.s, 0.30 - 0.001 * i, 1000 + i);
+    check_tracked (t, &f, 0.30 / f.s.distance_m, 1, &held);
+  }
+  for (i = 0; i < 3; i++) {
+    const char *what[] = { "cut", "black", "blur" };
+    scene (&f.s, 0.28, 1010 + i);
+    if (i == 0)
+      f.s.texture_seed = 77;
+    frame_render (&f);
+    if (i == 1)
+      memset (f.data, 0, (gsize) f.plane.stride * H);
+    if (i == 2)
+      motion_blur (&f, W / 8);
+    ck_assert_msg (bg_tracker_update (t, &f.plane, &r) == BG_E_NOT_FOUND,
+        "%s after a jump: aligned at scale %g", what[i], r.scale);
+    frame_clear (&f);
+    ck_assert_int_eq (r.locked, 0);
+    ck_assert (r.scale == held.scale);
+  }
+  scene (&f.s, 0.28, 1020);
+  check_tracked (t, &f, 0.30 / 0.28, 2, &r);
+  bg_tracker_free (t);
+}
+
+END_TEST;
+
 /* The same frames through a plane with padded rows. */
 START_TEST (test_stride)
 {
@@ -640,6 +722,8 @@ track_suite (void)
   tcase_add_test (tc, test_jolt);
   tcase_add_test (tc, test_exposure);
   tcase_add_test (tc, test_loss_relock);
+  tcase_add_test (tc, test_scale_jump);
+  tcase_add_test (tc, test_scale_jump_cut);
   tcase_add_test (tc, test_stride);
   tcase_add_test (tc, test_full_size);
   tcase_add_test (tc, test_track_invalid);
