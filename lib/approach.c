@@ -142,12 +142,55 @@ bg_approach_rebase (BgApproach * approach, double factor)
   return BG_OK;
 }
 
+/* The factor on the fit's sigmas for what independent samples do not
+ * show. The tracker's errors are shared by neighbouring frames (a
+ * keyframe's error by every frame aligned on it, an exposure change or a
+ * resampling bias by a run of frames), so the residuals of the line are
+ * correlated in time; with lag-1 correlation rho the slope's variance
+ * grows by (1 + rho) / (1 - rho) (AR(1), a smooth regressor), at most by
+ * the number of samples (one independent one). (A chi2 above its
+ * degrees of freedom is bg_fit_stations' own.) */
+static double
+sigma_inflation (const BgApproach * a, const BgFit * fit)
+{
+  double plane_m, rr = 0.0, r1 = 0.0, prev = 0.0, f = 1.0;
+  int i;
+
+  if (a->n < 3 || !(fit->size_at_unit_distance > 0.0))
+    return 1.0;
+  plane_m = fit->distance_first_m + a->st[0].position_m;
+  for (i = 0; i < a->n; i++) {
+    const BgStation *s = &a->st[i];
+    double r = (1.0 / s->size - (plane_m - s->position_m)
+        / fit->size_at_unit_distance) * sqrt (weight (s));
+    rr += r * r;
+    if (i > 0)
+      r1 += r * prev;
+    prev = r;
+  }
+  if (rr > 0.0) {
+    double rho = r1 / rr;
+    if (rho > 0.0)
+      f = rho < 1.0 ? MIN ((1.0 + rho) / (1.0 - rho), (double) a->n) : a->n;
+  }
+  return isfinite (f) ? sqrt (f) : 1.0;
+}
+
 BgStatus
 bg_approach_fit (const BgApproach * approach, BgFit * fit)
 {
+  BgStatus st;
+  double k;
+
   if (!approach || !fit)
     return BG_E_INVALID;
-  return bg_fit_stations (approach->st, (size_t) approach->n, fit);
+  st = bg_fit_stations (approach->st, (size_t) approach->n, fit);
+  if (st != BG_OK)
+    return st;
+  k = sigma_inflation (approach, fit);
+  fit->sigma_first_m *= k;
+  fit->sigma_last_m *= k;
+  return BG_OK;
 }
 
 BgStatus

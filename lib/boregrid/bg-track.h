@@ -65,7 +65,10 @@ BG_API void bg_tracker_reset (BgTracker * tracker);
 
 /* A continuous approach: (position, scale) samples, scale relative to any
  * common anchor, fitted by the weighted least-squares line of 1/scale
- * against position (1/s = (D - x) / (D - x_anchor)). */
+ * against position (1/s = (D - x) / (D - x_anchor)). The samples'
+ * errors may be shared by neighbours (a tracker's are): the fit's sigmas
+ * are widened by the lag-1 correlation of its residuals, in the order
+ * the samples were added, so a caller need not floor a sample's sigma. */
 typedef struct BgApproach BgApproach;
 
 /* Keeps at most @max_samples (older ones are merged, never unbounded). */

@@ -109,21 +109,37 @@ cmp_double (const void *a, const void *b)
 }
 
 /* A 20 % approach, 0.30 -> 0.25 m in 60 frames (2.5 cm/s at 30 fps): every
- * frame within its sigma, re-keyed on the way, a small final drift. */
+ * frame within its sigma, re-keyed on the way, a small final drift. The
+ * sigma is honest: the true scale within 3 reported sigma in >= 99 % of
+ * the frames (all 60), and the continuous distance from the tracked
+ * scales with their own sigma (no floor), the anchor given the tracker's
+ * 1e-4, within 3 of its sigma at every frame once that is within 1 % of
+ * the distance (when the element shows it). */
 START_TEST (test_approach)
 {
   BgTracker *t = anchored (0.30);
+  BgApproach *a = bg_approach_new (600);
   double errs[60];
-  int n = 60, keys = 1, i;
+  int n = 60, keys = 1, within = 0, i;
   BgTrackResult r;
 
+  ck_assert_int_eq (bg_approach_add (a, 0.0, 1.0, 1e-4), BG_OK);
   for (i = 1; i <= n; i++) {
     Frame f;
-    double d = 0.30 - 0.05 * i / n;
+    double d = 0.30 - 0.05 * i / n, dist, sd;
     scene (&f.s, d, 100 + i);
     errs[i - 1] = fabs (check_tracked (t, &f, 0.30 / d, keys, &r));
     keys += r.rekeyed;
+    within += errs[i - 1] <= 3.0 * r.scale_sigma / r.scale;
+    ck_assert_int_eq (bg_approach_add (a, 0.30 - d, r.scale, r.scale_sigma),
+        BG_OK);
+    if (bg_approach_estimate (a, &dist, &sd) == BG_OK && sd <= 0.01 * dist)
+      ck_assert_msg (fabs (dist - d) <= 3.0 * sd, "frame %d: distance %.5f "
+          "m, truth %.5f, sigma %.5f", i, dist, d, sd);
   }
+  ck_assert_msg (within >= 0.99 * n, "%d of %d frames within 3 sigma",
+      within, n);
+  bg_approach_free (a);
   /* 8 % per keyframe: 1.2 needs two new keys */
   ck_assert_int_ge (keys, 3);
   ck_assert_msg (errs[n - 1] < 3e-4, "drift %g after 20 %%", errs[n - 1]);
@@ -620,6 +636,40 @@ START_TEST (test_approach_sigma)
 
 END_TEST;
 
+/* Errors shared by neighbouring frames, as the tracker's are (a keyframe's
+ * error for every frame aligned on it, a bias over a run of frames):
+ * AR(1) noise of correlation 0.9 from frame to frame, each sample stating
+ * its marginal 1e-4. Taken as independent the fit's sigma would be about
+ * sqrt ((1 - 0.9) / (1 + 0.9)) = 0.23 of the truth, and 3 of them cover
+ * only some 50 % of runs; the residuals' own correlation widens it. The
+ * lag-1 correlation estimated from 91 residuals of a line is biased low
+ * (by about (1 + 4 rho) / n = 0.05), so not quite 99.7 %: 95 %. */
+START_TEST (test_approach_correlated)
+{
+  int runs = 400, within = 0, r, i;
+
+  for (r = 0; r < runs; r++) {
+    GRand *rnd = g_rand_new_with_seed (5000 + r);
+    BgApproach *a = bg_approach_new (128);
+    double D = 0.30, rel = 1e-4, rho = 0.9, e = rel * gauss (rnd), d, sd;
+
+    for (i = 0; i <= 90; i++) {
+      double x = 0.02 * i / 30.0, s = scale_at (D, x);
+      if (i > 0)
+        e = rho * e + sqrt (1.0 - rho * rho) * rel * gauss (rnd);
+      ck_assert_int_eq (bg_approach_add (a, x, s * (1.0 + e), s * rel), BG_OK);
+    }
+    ck_assert_int_eq (bg_approach_estimate (a, &d, &sd), BG_OK);
+    within += fabs (d - (D - 0.06)) <= 3.0 * sd;
+    bg_approach_free (a);
+    g_rand_free (rnd);
+  }
+  ck_assert_msg (within >= 0.95 * runs, "%d of %d within 3 sigma", within,
+      runs);
+}
+
+END_TEST;
+
 START_TEST (test_approach_refusals)
 {
   BgApproach *a = bg_approach_new (32);
@@ -731,6 +781,7 @@ track_suite (void)
 
   tcase_add_test (ta, test_approach_exact);
   tcase_add_test (ta, test_approach_sigma);
+  tcase_add_test (ta, test_approach_correlated);
   tcase_add_test (ta, test_approach_refusals);
   tcase_add_test (ta, test_approach_bounded);
   suite_add_tcase (s, ta);
