@@ -626,7 +626,7 @@ gst_boregrid_live_track (GstBoregridLive * live, const BgPlane * small,
   }
   if (live->locked) {
     if (bg_approach_add (live->approach, position_m, live->scale,
-            MAX (live->scale_sigma, SCALE_SIGMA_FLOOR)) == BG_OK) {
+            live->scale_sigma) == BG_OK) {
       live->min_m = MIN (live->min_m, position_m);
       live->max_m = MAX (live->max_m, position_m);
     }
