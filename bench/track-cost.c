@@ -80,6 +80,68 @@ sequence_render (Sequence * q, int width, int n, double d0, double d1)
   }
 }
 
+/* What the scale search costs: @n frames after the anchor at 0.30 m that
+ * each hop 15 % of scale from the last (0.30 / 1.15 m and back: beyond
+ * the basin, every one searched, locked and re-keyed), or, with @cut, as
+ * many frames of another scene (searched and lost). */
+static void
+sequence_render_hops (Sequence * q, int width, int n, gboolean cut)
+{
+  BgSynthScene s;
+  int i;
+
+  q->n = n + 1;
+  q->distance = g_new (double, n + 1);
+  q->data = g_new (uint8_t *, n + 1);
+  q->planes = g_new (BgPlane, n + 1);
+  for (i = 0; i <= n; i++) {
+    bg_synth_scene_init (&s);
+    s.width = width;
+    s.height = width * 3 / 4;
+    s.focal_px = 1400.0 * width / 1600.0;
+    s.distance_m = cut || i % 2 == 0 ? 0.30 : 0.30 / 1.15;
+    if (cut && i > 0)
+      s.texture_seed += 1000 + i;
+    s.noise_sigma = 2.0;
+    s.noise_seed = i + 1;
+    q->distance[i] = s.distance_m;
+    q->data[i] = bg_synth_render (&s);
+    q->planes[i] = bg_synth_plane (&s, q->data[i]);
+  }
+}
+
+/* The cost of the frames of @q after its anchor (least over RUNS, median
+ * over frames) and how many were locked in the first run. */
+static void
+report_search (const char *name, const Sequence * q)
+{
+  BgTracker *t = bg_tracker_new (NULL);
+  int n = q->n - 1, run, i, locked = 0;
+  double *cmin = g_new (double, n), emax = 0.0;
+
+  for (run = 0; run < RUNS; run++) {
+    if (bg_tracker_anchor (t, &q->planes[0]) != BG_OK)
+      exit (1);
+    for (i = 1; i <= n; i++) {
+      BgTrackResult r;
+      double t0 = cpu_ms (), c;
+      BgStatus st = bg_tracker_update (t, &q->planes[i], &r);
+      c = cpu_ms () - t0;
+      if (run == 0 || c < cmin[i - 1])
+        cmin[i - 1] = c;
+      if (run == 0 && st == BG_OK) {
+        locked++;
+        emax = MAX (emax, fabs (r.scale / (q->distance[0] / q->distance[i])
+                - 1.0));
+      }
+    }
+  }
+  printf ("| %s | %d | %.2f | %d | %.4f %% |\n", name, n, median (cmin, n),
+      locked, 100.0 * emax);
+  bg_tracker_free (t);
+  g_free (cmin);
+}
+
 static void
 sequence_clear (Sequence * q)
 {
@@ -213,6 +275,18 @@ main (int argc, char **argv)
   sequence_render (&q, 1600, n, 0.30, 0.25);
   report ("1600x1200", &q, dist);
   sequence_clear (&q);
+
+  printf ("\nThe scale search (frames that do not align from the last "
+      "warp), 1600x1200: cost in ms as above\n\n| frames | n | cost, median "
+      "of per-frame least | locked | max abs error |\n|---|---:|---:|---:|"
+      "---:|\n");
+  sequence_render_hops (&q, 1600, 10, FALSE);
+  report_search ("hops of 15 % of scale", &q);
+  sequence_clear (&q);
+  sequence_render_hops (&q, 1600, 10, TRUE);
+  report_search ("a cut (another scene): lost", &q);
+  sequence_clear (&q);
+  fflush (stdout);
 
   printf ("\nBgApproach over the tracked scales (every frame a sample, "
       "position = travel): distance error at the frame, in %% of the truth "
