@@ -1045,6 +1045,7 @@ search_scale (BgTracker * t, const cv::Matx33d & from, cv::Matx33d & W,
   cv::Matx33d R = std::isfinite (s0) ? rescaled (from, 1.0 / s0)
       : cv::Matx33d::eye ();
   R (0, 2) = R (1, 2) = 0;
+  fit = Fit ();
   frame_levels (t, t->sigma_hp);
   /* a black or capped frame: nothing to search */
   if (!(detail (t->lv[0].F, t->lv[0].m) > MIN_DETAIL))
@@ -1075,7 +1076,6 @@ search_scale (BgTracker * t, const cv::Matx33d & from, cv::Matx33d & W,
   }
 
   bool ok = false;
-  fit = Fit ();
   for (const Seed & b:best) {
     if (!std::isfinite (b.score))
       break;
@@ -1191,7 +1191,7 @@ bg_tracker_update (BgTracker * t, const BgPlane * plane,
        * after a loss: search the scale; a lock found so must match as
        * well as a normal one does */
       cv::Matx33d W2;
-      Fit f2;
+      Fit f2 = Fit ();
       if (search_scale (t, t->last_good, W2, f2)
           && f2.corr >= relock_correlation (t)) {
         W = W2;
