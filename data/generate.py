@@ -5,9 +5,9 @@ benchmark and demo. See data/README.md.
   generate.py sequence --out DIR [--distance-m 0.125] [--travel-m 0.05]
               [--stations 2] [--width 1600] [--height 1200] [--focal-px F]
               [--case clean|noisy|glare|clutter|metal|handheld|tilt]
-              [--texture NAME] [--seed N] [--format jpg|png]
-  generate.py table2 --out DIR      the paper's Table 2 distances
-  generate.py hard --out DIR        issue 5's hard cases
+              [--texture NAME] [--seed N] [--format jpg|png] [--defects]
+  generate.py table2 --out DIR [--defects]   the paper's Table 2 distances
+  generate.py hard --out DIR [--defects]     issue 5's hard cases
   generate.py lens --out DIR        through barrel lenses (bgsynth/lens.py),
                                     with chessboard views of each lens
   generate.py video --out FILE.mp4  a clip of the scope advancing in steps
@@ -41,9 +41,17 @@ def _scene_args(p, width=1600, height=1200, distance=0.125, travel=0.05, station
     p.add_argument("--seed", type=int, default=1)
 
 
+def _defects_arg(p):
+    p.add_argument("--defects", action="store_true",
+                   help="draw defects of known size on the plane (a scratch, a crack, "
+                        "a pit, a corrosion patch, a dot beside a seam) and write their "
+                        "image points into truth.json (bgsynth/defects.py)")
+
+
 def _scene(a):
     return K.make_scene(a.case, a.distance_m, a.travel_m, a.stations, a.width,
-                        a.height, a.focal_px, a.texture, a.seed)
+                        a.height, a.focal_px, a.texture, a.seed,
+                        defects=getattr(a, "defects", False))
 
 
 def _stamp(a):
@@ -59,10 +67,11 @@ def cmd_sequence(a):
               f"distance {s['distance_m']:.4f} m  plate {s['plate_long_px']:.2f} px")
 
 
-def _write_set(specs, out, fmt, seed):
+def _write_set(specs, out, fmt, seed, defects=False):
     for name, kw in specs:
         d = os.path.join(out, name)
-        meta = K.write_sequence(K.make_scene(seed=seed, **kw), d, fmt, name)
+        meta = K.write_sequence(K.make_scene(seed=seed, defects=defects, **kw), d, fmt,
+                                name)
         st = meta["stations"]
         print(f"{d}: {meta['case']}, {len(st)} stations, "
               f"{st[0]['distance_m']:.3f} -> {st[-1]['distance_m']:.3f} m, "
@@ -70,12 +79,12 @@ def _write_set(specs, out, fmt, seed):
 
 
 def cmd_table2(a):
-    _write_set(K.table2_specs(), a.out, a.format, a.seed)
+    _write_set(K.table2_specs(), a.out, a.format, a.seed, a.defects)
     _stamp(a)
 
 
 def cmd_hard(a):
-    _write_set(K.hard_specs(), a.out, a.format, a.seed)
+    _write_set(K.hard_specs(), a.out, a.format, a.seed, a.defects)
     _stamp(a)
 
 
@@ -127,6 +136,7 @@ def main(argv=None):
     p.add_argument("--out", required=True)
     p.add_argument("--format", choices=("jpg", "png"), default="jpg")
     _scene_args(p)
+    _defects_arg(p)
     p.set_defaults(fn=cmd_sequence)
 
     for name, fn, hlp in (("table2", cmd_table2, "the paper's Table 2 sequences"),
@@ -136,6 +146,7 @@ def main(argv=None):
         p.add_argument("--format", choices=("jpg", "png"), default="jpg")
         p.add_argument("--seed", type=int, default=1)
         p.add_argument("--stamp", help="touch this file when done (for meson)")
+        _defects_arg(p)
         p.set_defaults(fn=fn)
 
     p = sub.add_parser("lens", help="sequences and chessboards through lenses")

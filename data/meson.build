@@ -12,6 +12,7 @@ bgsynth_sources = files(
   'generate.py',
   'bgsynth/__init__.py',
   'bgsynth/camera.py',
+  'bgsynth/defects.py',
   'bgsynth/cases.py',
   'bgsynth/render.py',
   'bgsynth/textures.py',

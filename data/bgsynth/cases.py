@@ -8,6 +8,7 @@ import os
 import numpy as np
 
 from . import camera as C
+from . import defects as D
 from . import render as R
 from . import textures as T
 
@@ -83,7 +84,7 @@ def _clutter_shapes(rng, plate, cam, d_min_mm):
 
 def make_scene(case="clean", distance_m=0.125, travel_m=0.05, stations=2,
                width=1600, height=1200, focal_px=None, texture=None, seed=1,
-               plate_mm=(27.0, 13.0), tilt_deg=None):
+               plate_mm=(27.0, 13.0), tilt_deg=None, defects=False):
     if case not in CASES:
         raise ValueError(f"unknown case {case!r}; one of {', '.join(CASES)}")
     if stations < 1:
@@ -105,6 +106,8 @@ def make_scene(case="clean", distance_m=0.125, travel_m=0.05, stations=2,
     s.optics = R.Optics()
     s.glare = None
     s.clutter = []
+    # off by default: the frames and truth of every existing fixture stay as they were
+    s.defects = D.make_defects(s.plate, s.seed) if defects else []
     rng = np.random.default_rng([s.seed, 4242])
     if case == "noisy":
         s.optics = R.Optics(read_noise=6.0, shot_gain=0.15, blur_px=0.8, jpeg_quality=70)
@@ -133,7 +136,7 @@ def station_truth(scene, pose, H, q_out, q_in):
     long_px, short_px = C.quad_sides(q_out)
     in_long, in_short = C.quad_sides(q_in)
     r6 = lambda x: round(float(x), 6)
-    return {
+    truth = {
         "travel_m": r6(pose.travel_m),
         "distance_m": r6(C.axis_distance_mm(scene.plane, pose) / 1000.0),
         "plate_depth_m": r6(C.depth_mm(scene.plane, pose, *pc) / 1000.0),
@@ -149,10 +152,13 @@ def station_truth(scene, pose, H, q_out, q_in):
         "camera_shift_mm": [r6(v) for v in pose.shift_mm],
         "camera_roll_deg": r6(pose.roll_deg),
     }
+    if getattr(scene, "defects", None):
+        truth["defects"] = D.station_truth(scene.defects, H)
+    return truth
 
 
 def scene_json(scene):
-    return {
+    j = {
         "generator": "boregrid data/generate.py",
         "format_version": 1,
         "case": scene.case,
@@ -176,6 +182,9 @@ def scene_json(scene):
                  "opposite edges of the projected plate (outer edge of the "
                  "dark border; inner = the yellow field)",
     }
+    if getattr(scene, "defects", None):
+        j["defects"] = [d.to_json() for d in scene.defects]
+    return j
 
 
 def frame_name(i, travel_m, ext):

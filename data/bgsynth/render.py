@@ -8,6 +8,7 @@ import cv2
 import numpy as np
 
 from . import camera as C
+from . import defects as D
 
 SS = 2                      # supersampling of the texture and clutter layers
 PLATE_BGR = (45.0, 195.0, 225.0)   # yellow: distinct hue and brightness
@@ -149,6 +150,8 @@ def render_scene(scene, pose):
     if scene.clutter:
         col, a = draw_clutter(scene.clutter, H_ss, size_ss, size)
         img = img * (1.0 - a) + col
+    if getattr(scene, "defects", None):
+        D.draw(scene.defects, H_ss, size_ss, size, img)
     q_out = C.project(H, scene.plate.corners_mm())
     q_in = C.project(H, scene.plate.corners_mm(scene.plate.border_mm))
     draw_plate(img, q_out, q_in)
