@@ -97,6 +97,10 @@ struct _GstBoregrid
   /* Drawn with the mouse (navigation events), under the lock. */
   BgMeasureKind nav_kind;
   BgMeasurement *nav;           /* the one being placed, NULL = none */
+  guint nav_gen;                /* bumped on every navigation change */
+  /* Streaming thread: the one being placed as drawn. */
+  guint nav_drawn_gen;
+  gboolean nav_drawn;
 };
 
 #endif

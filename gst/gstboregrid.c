@@ -152,8 +152,10 @@
  * `Escape` drops the one being drawn; a right click or `c` clears them
  * all. Each one done is appended to #GstBoregrid:measurements. Click
  * coordinates are the frame's pixels (sinks and videoscale map a scaled
- * window's back), clamped to the frame; the points of one being drawn are
- * not shown until it is done.
+ * window's back), clamped to the frame. The one being drawn is shown as
+ * it grows: rings on its points, dashed segments between them, and its
+ * kind and count (`length 1/2`, `area 3, Return ends`) beside the last
+ * point; it stays fixed in the image until it is done.
  *
  * When the shown value of any changes (and at once when the measurements
  * are set), one `boregrid-measurement` element message per measurement,
@@ -369,7 +371,7 @@ snapshot (GstBoregrid * self, Snapshot * s)
   s->message_interval = self->message_interval;
   s->post_messages = self->post_messages;
   s->manual_ppm = self->manual_ppm;
-  s->have_measurements = self->n_measures > 0;
+  s->have_measurements = self->n_measures > 0 || self->nav != NULL;
   GST_OBJECT_UNLOCK (self);
 }
 

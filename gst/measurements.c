@@ -115,6 +115,7 @@ void
 gst_boregrid_measurements_reset_drawn (GstBoregrid * self)
 {
   self->measures_drawn_gen = 0;
+  self->nav_drawn = FALSE;
   g_clear_pointer (&self->measures_texts, g_strfreev);
   /* Another frame size: the points are the property's again. */
   self->follow_gen = 0;
@@ -228,6 +229,47 @@ post_measurement (GstBoregrid * self, int index, const BgMeasurement * m,
       gst_message_new_element (GST_OBJECT (self), s));
 }
 
+/* The label of a measurement being placed: its kind and what is left. */
+static gchar *
+placing_text (const BgMeasurement * m)
+{
+  const gchar *kind = bg_measure_kind_nick (m->kind);
+
+  if (m->kind == BG_MEASURE_LENGTH)
+    return g_strdup_printf ("%s %d/2", kind, m->n_points);
+  if (m->kind == BG_MEASURE_POINT_TO_LINE)
+    return g_strdup_printf ("%s %d/3", kind, m->n_points);
+  return g_strdup_printf ("%s %d, Return ends", kind, m->n_points);
+}
+
+/* Draws the measurement being placed (fixed in the image: it is placed on
+ * what is shown now) when it changed. */
+static void
+draw_placing (GstBoregrid * self, const GstBoregridOverlayGrid * grid)
+{
+  BgMeasurement *m = NULL;
+  gchar *text;
+  guint gen;
+
+  GST_OBJECT_LOCK (self);
+  gen = self->nav_gen;
+  if (self->nav_drawn && gen == self->nav_drawn_gen) {
+    GST_OBJECT_UNLOCK (self);
+    return;
+  }
+  if (self->nav && self->nav->n_points > 0)
+    m = g_memdup2 (self->nav, sizeof (BgMeasurement));
+  GST_OBJECT_UNLOCK (self);
+
+  text = m ? placing_text (m) : NULL;
+  gst_boregrid_overlay_set_placing (self->overlay, m, text, &grid->lens,
+      grid->color, grid->line_width);
+  self->nav_drawn_gen = gen;
+  self->nav_drawn = TRUE;
+  g_free (text);
+  g_free (m);
+}
+
 void
 gst_boregrid_measure_frame (GstBoregrid * self,
     const GstBoregridOverlayGrid * grid, const GstBoregridFrameTimes * times,
@@ -242,6 +284,7 @@ gst_boregrid_measure_frame (GstBoregrid * self,
   guint gen;
   int n, i, width, height;
 
+  draw_placing (self, grid);
   GST_OBJECT_LOCK (self);
   gen = self->measures_gen;
   n = CLAMP (self->n_measures, 0, GST_BOREGRID_MAX_MEASUREMENTS);
@@ -416,6 +459,8 @@ gst_boregrid_measure_navigation (GstBoregrid * self, GstEvent * event)
   }
   if (clear)
     g_clear_pointer (&self->nav, g_free);
+  /* What is being placed may have changed: drawn again. */
+  self->nav_gen++;
   GST_OBJECT_UNLOCK (self);
 
   if (clear)

@@ -67,6 +67,7 @@ struct _GstBoregridOverlay
   GstBoregridOverlayOutline outline;
   Piece *outline_rect;
   GPtrArray *measures;          /* Piece, one per measurement */
+  Piece *placing;               /* the measurement being placed, or NULL */
   gboolean measures_changed;
   GstVideoOverlayComposition *comp;
 
@@ -401,6 +402,7 @@ gst_boregrid_overlay_set_info (GstBoregridOverlay * ov,
   ov->have_outline = FALSE;
   g_clear_pointer (&ov->outline_rect, piece_free);
   g_ptr_array_set_size (ov->measures, 0);
+  g_clear_pointer (&ov->placing, piece_free);
   g_clear_pointer (&ov->comp, gst_video_overlay_composition_unref);
 }
 
@@ -572,6 +574,12 @@ gst_boregrid_overlay_get (GstBoregridOverlay * ov,
     else
       gst_video_overlay_composition_add_rectangle (ov->comp, r);
   }
+  if (ov->placing) {
+    if (!ov->comp)
+      ov->comp = gst_video_overlay_composition_new (ov->placing->rect);
+    else
+      gst_video_overlay_composition_add_rectangle (ov->comp, ov->placing->rect);
+  }
   return ov->comp;
 }
 
@@ -623,6 +631,8 @@ gst_boregrid_overlay_blend (GstBoregridOverlay * ov, GstVideoFrame * frame)
     blend_piece (ov->outline_rect, frame);
   for (i = 0; i < ov->measures->len; i++)
     blend_piece (g_ptr_array_index (ov->measures, i), frame);
+  if (ov->placing)
+    blend_piece (ov->placing, frame);
 }
 
 void
@@ -652,6 +662,32 @@ gst_boregrid_overlay_set_measurements (GstBoregridOverlay * ov,
         color, line_width);
     g_ptr_array_add (ov->measures, canvas_end (&c));
   }
+}
+
+void
+gst_boregrid_overlay_set_placing (GstBoregridOverlay * ov,
+    const BgMeasurement * m, const gchar * text, const BgLens * lens,
+    guint32 color, double line_width)
+{
+  int width, height;
+  double box[4];
+  Canvas c;
+
+  g_clear_pointer (&ov->placing, piece_free);
+  ov->measures_changed = TRUE;
+  if (!ov->have_info || m == NULL || m->n_points < 1)
+    return;
+  width = GST_VIDEO_INFO_WIDTH (&ov->info);
+  height = GST_VIDEO_INFO_HEIGHT (&ov->info);
+  bg_render_measurement_placing_bounds (width, height, m, lens, text,
+      line_width, box);
+  if (!(box[2] > 0 && box[3] > 0)
+      || !canvas_begin (&c, width, height, box[0] - 1, box[1] - 1,
+          box[0] + box[2] + 1, box[1] + box[3] + 1))
+    return;
+  bg_render_measurement_placing (c.cr, width, height, m, lens, text, color,
+      line_width);
+  ov->placing = canvas_end (&c);
 }
 
 BgRenderGrid

@@ -67,6 +67,12 @@ void gst_boregrid_overlay_set_measurements (GstBoregridOverlay * overlay,
     const BgMeasurement * ms, gchar ** texts, int n, const BgLens * lens,
     guint32 color, double line_width);
 
+/* The measurement being placed with the mouse (NULL or no points: none),
+ * drawn as in progress (render.h) with @text; as set_measurements. */
+void gst_boregrid_overlay_set_placing (GstBoregridOverlay * overlay,
+    const BgMeasurement * m, const gchar * text, const BgLens * lens,
+    guint32 color, double line_width);
+
 /* Number of times the grid was drawn (for tests of the cache). */
 guint gst_boregrid_overlay_redraws (GstBoregridOverlay * overlay);
 

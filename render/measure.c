@@ -120,22 +120,70 @@ anchor (const BgMeasurement * m, double *x, double *y)
   }
 }
 
-void
-bg_render_measurement (cairo_t * cr, int width, int height,
-    const BgMeasurement * m, const BgLens * lens, const gchar * text,
-    guint32 argb, double line_width)
+/* Open segments between consecutive points: a measurement being placed
+ * (an area is not closed, point-to-line's perpendicular not drawn yet). */
+static void
+build_open_path (cairo_t * cr, int width, int height, const BgMeasurement * m,
+    const BgLens * lens)
+{
+  int i;
+
+  for (i = 0; i + 1 < m->n_points; i++)
+    path_segment (cr, width, height, lens, m->points + 2 * i,
+        m->points + 2 * i + 2, i == 0);
+}
+
+/* Rings on the points placed so far (a finished one has crosses). */
+static void
+build_rings (cairo_t * cr, const BgMeasurement * m, double size)
+{
+  int i;
+
+  for (i = 0; i < m->n_points; i++) {
+    cairo_new_sub_path (cr);
+    cairo_arc (cr, m->points[2 * i], m->points[2 * i + 1], size, 0, 2 * G_PI);
+  }
+}
+
+static void
+draw (cairo_t * cr, int width, int height, const BgMeasurement * m,
+    const BgLens * lens, const gchar * text, guint32 argb, double line_width,
+    gboolean placing)
 {
   double fs = CLAMP (height / 36.0, 9.0, 28.0), mark = MAX (4.0, fs * 0.4);
   double x, y, pad = fs * 0.3;
   cairo_text_extents_t ext;
 
-  if (m == NULL || m->n_points < 2 || m->n_points > BG_MEASURE_MAX_POINTS)
+  if (m == NULL || m->n_points < (placing ? 1 : 2)
+      || m->n_points > BG_MEASURE_MAX_POINTS)
     return;
   cairo_save (cr);
   cairo_set_line_join (cr, CAIRO_LINE_JOIN_ROUND);
   cairo_set_line_cap (cr, CAIRO_LINE_CAP_ROUND);
-  build_path (cr, width, height, m, lens);
-  build_marks (cr, m, mark);
+  if (placing) {
+    /* Gaps as wide as the dashes, and butt ends, so that the gaps stay
+     * clear under the wider dark stroke too. */
+    double dash[2] = { 3.0 * MAX (line_width, 1.0), 3.0 * MAX (line_width,
+          1.0)
+    };
+
+    /* Dashed, so it reads as not yet a measurement; the rings solid. */
+    build_open_path (cr, width, height, m, lens);
+    cairo_set_dash (cr, dash, 2, 0);
+    cairo_set_line_cap (cr, CAIRO_LINE_CAP_BUTT);
+    cairo_set_source_rgba (cr, 0, 0, 0, 0.7);
+    cairo_set_line_width (cr, line_width + 2.0);
+    cairo_stroke_preserve (cr);
+    bg_render_set_argb (cr, argb | 0xff000000);
+    cairo_set_line_width (cr, line_width);
+    cairo_stroke (cr);
+    cairo_set_dash (cr, NULL, 0, 0);
+    cairo_set_line_cap (cr, CAIRO_LINE_CAP_ROUND);
+    build_rings (cr, m, mark);
+  } else {
+    build_path (cr, width, height, m, lens);
+    build_marks (cr, m, mark);
+  }
   cairo_set_source_rgba (cr, 0, 0, 0, 0.7);
   cairo_set_line_width (cr, line_width + 2.0);
   cairo_stroke_preserve (cr);
@@ -148,7 +196,13 @@ bg_render_measurement (cairo_t * cr, int width, int height,
         CAIRO_FONT_WEIGHT_BOLD);
     cairo_set_font_size (cr, fs);
     cairo_text_extents (cr, text, &ext);
-    anchor (m, &x, &y);
+    if (placing) {
+      /* Beside the last point placed. */
+      x = m->points[2 * m->n_points - 2];
+      y = m->points[2 * m->n_points - 1];
+    } else {
+      anchor (m, &x, &y);
+    }
     x += mark + pad;
     y -= mark + pad;
     /* Kept inside the frame. */
@@ -166,17 +220,47 @@ bg_render_measurement (cairo_t * cr, int width, int height,
 }
 
 void
-bg_render_measurement_bounds (int width, int height, const BgMeasurement * m,
-    const BgLens * lens, const gchar * text, double line_width, double box[4])
+bg_render_measurement (cairo_t * cr, int width, int height,
+    const BgMeasurement * m, const BgLens * lens, const gchar * text,
+    guint32 argb, double line_width)
+{
+  draw (cr, width, height, m, lens, text, argb, line_width, FALSE);
+}
+
+void
+bg_render_measurement_placing (cairo_t * cr, int width, int height,
+    const BgMeasurement * m, const BgLens * lens, const gchar * text,
+    guint32 argb, double line_width)
+{
+  draw (cr, width, height, m, lens, text, argb, line_width, TRUE);
+}
+
+static void
+bounds (int width, int height, const BgMeasurement * m, const BgLens * lens,
+    const gchar * text, double line_width, gboolean placing, double box[4])
 {
   cairo_surface_t *rec =
       cairo_recording_surface_create (CAIRO_CONTENT_COLOR_ALPHA, NULL);
   cairo_t *cr = cairo_create (rec);
 
   /* Drawn where nothing clips: its ink is its extent. */
-  bg_render_measurement (cr, width, height, m, lens, text, 0xffffffff,
-      line_width);
+  draw (cr, width, height, m, lens, text, 0xffffffff, line_width, placing);
   cairo_destroy (cr);
   cairo_recording_surface_ink_extents (rec, &box[0], &box[1], &box[2], &box[3]);
   cairo_surface_destroy (rec);
+}
+
+void
+bg_render_measurement_placing_bounds (int width, int height,
+    const BgMeasurement * m, const BgLens * lens, const gchar * text,
+    double line_width, double box[4])
+{
+  bounds (width, height, m, lens, text, line_width, TRUE, box);
+}
+
+void
+bg_render_measurement_bounds (int width, int height, const BgMeasurement * m,
+    const BgLens * lens, const gchar * text, double line_width, double box[4])
+{
+  bounds (width, height, m, lens, text, line_width, FALSE, box);
 }

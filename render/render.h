@@ -75,6 +75,16 @@ void bg_render_measurement (cairo_t * cr, int width, int height,
 void bg_render_measurement_bounds (int width, int height,
     const BgMeasurement * m, const BgLens * lens, const gchar * text,
     double line_width, double box[4]);
+/* A measurement being placed (issue 12: points placed with the mouse):
+ * the @m->n_points >= 1 placed so far as rings, the object-straight
+ * segments between them dashed, and @text beside the last point; drawn
+ * and bounded as bg_render_measurement(). */
+void bg_render_measurement_placing (cairo_t * cr, int width, int height,
+    const BgMeasurement * m, const BgLens * lens, const gchar * text,
+    guint32 argb, double line_width);
+void bg_render_measurement_placing_bounds (int width, int height,
+    const BgMeasurement * m, const BgLens * lens, const gchar * text,
+    double line_width, double box[4]);
 
 G_END_DECLS
 #endif

@@ -433,6 +433,102 @@ GST_START_TEST (test_navigation)
 
 GST_END_TEST;
 
+/* Pixels of row @y, columns [@x0, @x1), that the overlay changed (the
+ * frame is mid-grey), into *@changed and *@clear. */
+static void
+row_changes (GstBuffer * b, gint y, gint x0, gint x1, gint * changed,
+    gint * clear)
+{
+  GstMapInfo map;
+  gint x;
+
+  *changed = *clear = 0;
+  fail_unless (gst_buffer_map (b, &map, GST_MAP_READ));
+  for (x = x0; x < x1; x++) {
+    if (map.data[y * W + x] == 128)
+      (*clear)++;
+    else
+      (*changed)++;
+  }
+  gst_buffer_unmap (b, &map);
+}
+
+/* The points being placed are drawn as they are placed: a ring on each,
+ * the segments between them dashed (with gaps: not a measurement yet),
+ * no message; finished, the line is solid and posted; Escape takes the
+ * one being placed off the frame. */
+GST_START_TEST (test_navigation_drawn_while_placing)
+{
+  GstBus *bus;
+  GstHarness *h = measure_harness (&bus);
+  GstBuffer *out;
+  GList *l;
+  gint changed, clear;
+
+  out = gst_harness_push_and_pull (h, frame (0));
+  /* A ring of radius 4 px (the mark at this height) around (40, 40). */
+  row_changes (out, 40, 43, 46, &changed, &clear);
+  fail_unless_equals_int (changed, 0);
+  gst_buffer_unref (out);
+
+  key (h, "p");
+  click (h, 1, 40, 40);
+  out = gst_harness_push_and_pull (h, frame (1));
+  row_changes (out, 40, 43, 46, &changed, &clear);
+  fail_unless (changed > 0, "the first point is not drawn");
+  /* Nothing between the points yet. */
+  row_changes (out, 40, 60, 120, &changed, &clear);
+  fail_unless_equals_int (changed, 0);
+  gst_buffer_unref (out);
+
+  click (h, 1, 140, 40);
+  out = gst_harness_push_and_pull (h, frame (2));
+  /* Dashes of 6 px with 6 px gaps along 60 px: both. */
+  row_changes (out, 40, 60, 120, &changed, &clear);
+  fail_unless (changed >= 20 && clear >= 20,
+      "not dashed: %d changed, %d clear", changed, clear);
+  /* The second point's ring. */
+  row_changes (out, 40, 143, 146, &changed, &clear);
+  fail_unless (changed > 0);
+  gst_buffer_unref (out);
+  l = pop_measurements (bus, NULL);
+  fail_unless_equals_int (g_list_length (l), 0);
+  assert_spec (h, "");
+
+  /* Finished: one solid line, posted. */
+  key (h, "Return");
+  assert_spec (h, "polyline:40.00,40.00,140.00,40.00");
+  out = gst_harness_push_and_pull (h, frame (3));
+  row_changes (out, 40, 60, 120, &changed, &clear);
+  fail_unless_equals_int (clear, 0);
+  gst_buffer_unref (out);
+  l = pop_measurements (bus, NULL);
+  fail_unless_equals_int (g_list_length (l), 1);
+  fail_unless (fabs (get_double (l->data, "value-mm") - 100.0 / PPM) < 1e-9);
+  free_list (l);
+
+  /* One being placed, then dropped with Escape: off the frame again. */
+  click (h, 1, 40, 200);
+  click (h, 1, 140, 200);
+  out = gst_harness_push_and_pull (h, frame (4));
+  row_changes (out, 200, 60, 120, &changed, &clear);
+  fail_unless (changed > 0 && clear > 0);
+  gst_buffer_unref (out);
+  key (h, "Escape");
+  out = gst_harness_push_and_pull (h, frame (5));
+  row_changes (out, 200, 30, 150, &changed, &clear);
+  fail_unless_equals_int (changed, 0);
+  /* The finished one stays. */
+  row_changes (out, 40, 60, 120, &changed, &clear);
+  fail_unless_equals_int (clear, 0);
+  gst_buffer_unref (out);
+
+  gst_harness_teardown (h);
+  gst_object_unref (bus);
+}
+
+GST_END_TEST;
+
 static Suite *
 measure_suite (void)
 {
@@ -445,6 +541,7 @@ measure_suite (void)
   tcase_add_test (tc, test_bad_strings);
   tcase_add_loop_test (tc, test_follows_plane, 0, G_N_ELEMENTS (motions));
   tcase_add_test (tc, test_navigation);
+  tcase_add_test (tc, test_navigation_drawn_while_placing);
   return s;
 }
 
