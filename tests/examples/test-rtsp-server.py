@@ -3,8 +3,8 @@
 """boregrid-rtsp-server against real clients, none written by us: ffmpeg
 and ffprobe (UDP and TCP) and GStreamer's rtspsrc, several at once,
 connecting and disconnecting (some killed mid-stream) while the server
-runs; travel set from stdin and the unix socket; bad arguments; a busy
-port.
+runs; travel set from stdin and the unix socket; measurements from both,
+printed as JSON; bad arguments; a busy port.
 
 usage: test-rtsp-server.py SERVER
 """
@@ -705,8 +705,79 @@ def test_udp_binds_address():
         srv.kill()
 
 
+def measurement_row(srv, kind, what):
+    """The next boregrid-measurement JSON line of @kind on the server's
+    stdout."""
+    def is_row(l):
+        if not l.startswith("{") or "boregrid-measurement" not in l:
+            return False
+        return json.loads(l).get("kind") == kind
+    return json.loads(srv.expect(is_row, 30, what))
+
+
+def test_measure():
+    """`measure KIND X Y ...` over the socket and stdin: set before any
+    client, applied when the media starts; each measurement printed as a
+    boregrid-measurement JSON line with its value (at a hand-set 4 px/mm:
+    100 px is 25 mm, its 1-sigma the points' 0.5 px alone); bad lines
+    refused with a reason, the set kept; a point outside the frame posted
+    with its reason and no number; `measure clear`."""
+    sock = os.path.join(tempfile.mkdtemp(prefix="bg-rtsp-"), "control")
+    srv, url = start_server("--socket", sock)
+    client = None
+    try:
+        r = control(sock, "measure length 10 10 110 10")
+        assert r == ("ok measurements=length:10,10,110,10 "
+                     "(applied when a client connects)"), r
+        r = control(sock, "ppm 4")
+        assert r.startswith("ok ppm=4"), r
+        client = ffprobe(url, int(20 * exutil.SLOW))
+        row = measurement_row(srv, "length", "the length's JSON line")
+        assert row["message"] == "boregrid-measurement" and row["valid"] is True, row
+        assert abs(row["value-mm"] - 25.0) < 1e-9, row
+        assert abs(row["uncertainty-mm"] - 0.5 * 2 ** 0.5 / 4) < 1e-9, row
+        assert row["points"] == [10, 10, 110, 10], row
+        assert row["ppm"] == 4, row
+
+        # stdin: appended. The third point 40 px off a horizontal line: 10 mm;
+        # its 1-sigma 0.5 px x sqrt(1 + 0.5^2 + 0.5^2) (the foot halfway).
+        srv.send("measure point-to-line 10 10 110 10 60 50")
+        srv.expect(lambda l: l == "ok measurements=length:10,10,110,10;"
+                   "point-to-line:10,10,110,10,60,50", 10, "stdin's reply")
+        row = measurement_row(srv, "point-to-line", "the point-to-line line")
+        assert row["valid"] is True and row["index"] == 1, row
+        assert abs(row["value-mm"] - 10.0) < 1e-9, row
+        assert abs(row["uncertainty-mm"] - 0.5 * 1.5 ** 0.5 / 4) < 1e-9, row
+
+        # Refused, each with its reason; the set stays as it was.
+        for bad, want in (("measure circle 1 2 3 4", "error: measure KIND X1 Y1"),
+                          ("measure length 1 2 3", "error: measure length: give x y pairs"),
+                          ("measure length 1 2 3 nan", "error: measure: 'nan' is not a number"),
+                          ("measure", "error: measure KIND X1 Y1"),
+                          ("measure area 1 2 3 4", "error: measurement refused")):
+            r = control(sock, bad)
+            assert r.startswith(want), (bad, r)
+        wait_for(lambda: any("measurements refused" in l for l in srv.err), 10,
+                 lambda: "the element's warning: %s" % srv.err[-3:])
+        r = control(sock, "measure clear")
+        assert r == "ok measurements=", r
+
+        # Parsed, but off the 640x480 frame: posted, with the reason.
+        r = control(sock, "measure length 10 10 900 10")
+        assert r == "ok measurements=length:10,10,900,10", r
+        row = measurement_row(srv, "length", "the outside length's line")
+        while row["points"] != [10, 10, 900, 10]:
+            row = measurement_row(srv, "length", "the outside length's line")
+        assert row["valid"] is False and row["reason"] == "outside-frame", row
+        assert "value-mm" not in row and "uncertainty-mm" not in row, row
+    finally:
+        if client:
+            client.kill()
+        srv.kill()
+
+
 if __name__ == "__main__":
     main([test_bad_arguments, test_busy_port, test_missing_sample,
           test_bad_device_falls_back, test_clients, test_clients_and_travel,
           test_clean_stream, test_control_bounds, test_slow_peer,
-          test_socket_path, test_udp_binds_address])
+          test_socket_path, test_udp_binds_address, test_measure])
