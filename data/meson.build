@@ -46,3 +46,10 @@ test('generator-truth', python3,
   depends : [table2_fixture, hard_fixture],
   suite : 'data',
   timeout : 120)
+
+# The defects' truth (generate.py --defects), proven: each drawn where and as
+# large as truth.json says, from the noiseless renders of the Table 2 scenes.
+test('generator-defects', python3,
+  args : [files('check_defects.py')],
+  suite : 'data',
+  timeout : 120)

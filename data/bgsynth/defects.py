@@ -117,28 +117,40 @@ def make_defects(plate, seed):
     return out
 
 
-def draw(defects, H_ss, size_ss, out_size, img):
-    """Draws the defects anti-aliased at the supersampled size (as the
-    clutter) over @img (float BGR at @out_size), in order."""
+# Supersampling of the defects' coverage: cv2.fillPoly's anti-aliased edge
+# lies about 0.65 of its own pixel outside the polygon, so at the scene's 2x
+# a defect would be drawn 0.33 px too large all round; at 8x, 0.08 px.
+DEFECT_SS = 8
+
+
+def draw(defects, H, out_size, img):
+    """Draws the defects anti-aliased (coverage from DEFECT_SS x
+    supersampling, box by box) over @img (float BGR at @out_size), in
+    order; @H maps plane mm to image pixels."""
+    s = DEFECT_SS
+    H_ss = R_supersample(s) @ H
     for d in defects:
         for poly_mm, bgr in d.shapes:
-            p = C.project(H_ss, poly_mm)
-            x0, y0 = np.floor(p.min(axis=0)).astype(int) - 4
-            x1, y1 = np.ceil(p.max(axis=0)).astype(int) + 4
-            # a box at a multiple of the supersampling, cut to the frame
-            s = size_ss[0] // out_size[0]
-            x0, y0 = max(0, x0 - x0 % s), max(0, y0 - y0 % s)
-            x1 = min(size_ss[0], x1 + (-x1) % s)
-            y1 = min(size_ss[1], y1 + (-y1) % s)
+            p = C.project(H, poly_mm)
+            x0, y0 = (max(0, v) for v in np.floor(p.min(axis=0)).astype(int) - 2)
+            x1 = min(out_size[0], int(np.ceil(p[:, 0].max())) + 3)
+            y1 = min(out_size[1], int(np.ceil(p[:, 1].max())) + 3)
             if x1 <= x0 or y1 <= y0:
                 continue
-            alpha = np.zeros((y1 - y0, x1 - x0), np.uint8)
-            pts = np.round((p - (x0, y0)) * 16).astype(np.int32).reshape(-1, 1, 2)
+            alpha = np.zeros(((y1 - y0) * s, (x1 - x0) * s), np.uint8)
+            q = C.project(H_ss, poly_mm) - (x0 * s, y0 * s)
+            pts = np.round(q * 16).astype(np.int32).reshape(-1, 1, 2)
             cv2.fillPoly(alpha, [pts], 255, cv2.LINE_AA, shift=4)
-            a = cv2.resize(alpha, ((x1 - x0) // s, (y1 - y0) // s),
+            a = cv2.resize(alpha, (x1 - x0, y1 - y0),
                            interpolation=cv2.INTER_AREA).astype(np.float32) / 255.0
-            roi = img[y0 // s:y1 // s, x0 // s:x1 // s]
+            roi = img[y0:y1, x0:x1]
             roi[:] = roi * (1.0 - a[:, :, None]) + np.float32(bgr) * a[:, :, None]
+
+
+def R_supersample(s):
+    """Image pixel coords -> s x supersampled ones (pixel centres kept), as
+    render.supersample_matrix."""
+    return np.array([[s, 0.0, (s - 1) / 2.0], [0.0, s, (s - 1) / 2.0], [0.0, 0.0, 1.0]])
 
 
 def station_truth(defects, H):

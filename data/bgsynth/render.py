@@ -151,7 +151,7 @@ def render_scene(scene, pose):
         col, a = draw_clutter(scene.clutter, H_ss, size_ss, size)
         img = img * (1.0 - a) + col
     if getattr(scene, "defects", None):
-        D.draw(scene.defects, H_ss, size_ss, size, img)
+        D.draw(scene.defects, H, size, img)
     q_out = C.project(H, scene.plate.corners_mm())
     q_in = C.project(H, scene.plate.corners_mm(scene.plate.border_mm))
     draw_plate(img, q_out, q_in)
