@@ -311,7 +311,7 @@ def summary(rows, cases):
     for r in rows:
         if r["defect"] not in names:
             names.append(r["defect"])
-    out = ["| case | distance error % | ppm error % (1-sigma) | "
+    out = ["| case | distance error % (last station) | ppm error % (1-sigma) | "
            + " | ".join(f"{n} ({next(r['kind'] for r in rows if r['defect'] == n)})"
                         for n in names)
            + " | on target | within 3 sigma |",
