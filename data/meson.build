@@ -12,6 +12,7 @@ bgsynth_sources = files(
   'generate.py',
   'bgsynth/__init__.py',
   'bgsynth/camera.py',
+  'bgsynth/defects.py',
   'bgsynth/cases.py',
   'bgsynth/render.py',
   'bgsynth/textures.py',
@@ -43,5 +44,12 @@ test('generator-truth', python3,
   args : [bg_check_truth, sample_dir, table2_dir, hard_dir,
           '--video', sample_dir / 'approach.mp4', '--exact'],
   depends : [table2_fixture, hard_fixture],
+  suite : 'data',
+  timeout : 120)
+
+# The defects' truth (generate.py --defects), proven: each drawn where and as
+# large as truth.json says, from the noiseless renders of the Table 2 scenes.
+test('generator-defects', python3,
+  args : [files('check_defects.py')],
   suite : 'data',
   timeout : 120)
