@@ -115,9 +115,12 @@ sequence_render_hops (Sequence * q, int width, int n, gboolean cut)
 static void
 report_search (const char *name, const Sequence * q)
 {
-  BgTracker *t = bg_tracker_new (NULL);
+  BgTracker *t = NULL;
   int n = q->n - 1, run, i, locked = 0;
   double *cmin = g_new (double, n), emax = 0.0;
+
+  if (bg_tracker_new (NULL, &t) != BG_OK)
+    exit (1);
 
   for (run = 0; run < RUNS; run++) {
     if (bg_tracker_anchor (t, &q->planes[0]) != BG_OK)

@@ -48,13 +48,13 @@ class Result(C.Structure):
 
 def load(path):
     lib = C.CDLL(path)
-    lib.bg_tracker_new.restype = C.c_void_p
-    lib.bg_tracker_new.argtypes = [C.c_void_p]
+    lib.bg_tracker_new.restype = C.c_int
+    lib.bg_tracker_new.argtypes = [C.c_void_p, C.POINTER(C.c_void_p)]
     lib.bg_tracker_free.argtypes = [C.c_void_p]
     lib.bg_tracker_anchor.argtypes = [C.c_void_p, C.POINTER(Plane)]
     lib.bg_tracker_update.argtypes = [C.c_void_p, C.POINTER(Plane), C.POINTER(Result)]
-    lib.bg_approach_new.restype = C.c_void_p
-    lib.bg_approach_new.argtypes = [C.c_int]
+    lib.bg_approach_new.restype = C.c_int
+    lib.bg_approach_new.argtypes = [C.c_int, C.POINTER(C.c_void_p)]
     lib.bg_approach_free.argtypes = [C.c_void_p]
     lib.bg_approach_reset.argtypes = [C.c_void_p]
     lib.bg_approach_add.argtypes = [C.c_void_p, C.c_double, C.c_double, C.c_double]
@@ -85,8 +85,10 @@ def run(lib, work, case, floor, show_frames):
     with open(os.path.join(work, case + ".csv")) as fh:
         rows = list(csv.DictReader(fh))
     n = min(len(fr), len(rows))
-    t = lib.bg_tracker_new(None)
-    a = lib.bg_approach_new(600)
+    t, a = C.c_void_p(), C.c_void_p()
+    if lib.bg_tracker_new(None, C.byref(t)) or lib.bg_approach_new(600, C.byref(a)):
+        raise SystemExit("bg_tracker_new / bg_approach_new failed")
+    t, a = t.value, a.value
     anchor_k, lost_run = 0, 0
 
     def anchor(k):

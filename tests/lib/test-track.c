@@ -139,7 +139,7 @@ cmp_double (const void *a, const void *b)
 START_TEST (test_approach)
 {
   BgTracker *t = anchored (0.30);
-  BgApproach *a = bg_approach_new (600);
+  BgApproach *a = new_approach (600);
   double errs[60];
   int n = 60, keys = 1, within = 0, i;
   BgTrackResult r;
@@ -672,7 +672,7 @@ START_TEST (test_approach_correlated)
 
   for (r = 0; r < runs; r++) {
     GRand *rnd = g_rand_new_with_seed (5000 + r);
-    BgApproach *a = bg_approach_new (128);
+    BgApproach *a = new_approach (128);
     double D = 0.30, rel = 1e-4, rho = 0.9, e = rel * gauss (rnd), d, sd;
 
     for (i = 0; i <= 90; i++) {
