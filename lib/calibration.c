@@ -7,6 +7,9 @@
  *   camera-model=pinhole   (optional: pinhole, fisheye or none; with it
  *   camera-fx=1380.5        camera-fx, -fy, -cx, -cy, camera-dist=k1;k2;...,
  *   ...                     camera-dist-sigma, camera-f-sigma, camera-c-sigma,
+ *                           camera-covariance (row-major, fx fy cx cy and
+ *                           the coefficients; optional: without it the
+ *                           sigmas are taken as independent),
  *                           rms-px; without it the camera is a pinhole of
  *                           focal-px centred in the image)
  *   focal-px=1380.5
@@ -322,6 +325,46 @@ read_doubles (GKeyFile * kf, const char *path, const char *key, double *out,
   return TRUE;
 }
 
+/* Reads camera-covariance, if there: (4 + n)^2 numbers, row-major, for
+ * fx fy cx cy and the model's n coefficients. */
+static gboolean
+read_cov (GKeyFile * kf, const char *path, BgCamera * c, char **error)
+{
+  const char *key = "camera-covariance";
+  int n = 4 + (c->model == BG_LENS_FISHEYE ? 4 :
+      c->model == BG_LENS_PINHOLE ? 5 : 0), i;
+  GError *err = NULL;
+  gsize len;
+  double *v;
+
+  if (!g_key_file_has_key (kf, GROUP, key, NULL))
+    return TRUE;
+  v = g_key_file_get_double_list (kf, GROUP, key, &len, &err);
+  if (err) {
+    set_error (error, "%s: key '%s' is not a list of numbers", path, key);
+    g_error_free (err);
+    return FALSE;
+  }
+  if (len != (gsize) (n * n)) {
+    set_error (error, "%s: key '%s' has %" G_GSIZE_FORMAT " values, not %d "
+        "(%d x %d: fx fy cx cy and the coefficients)", path, key, len, n * n,
+        n, n);
+    g_free (v);
+    return FALSE;
+  }
+  for (i = 0; i < n * n; i++) {
+    if (!isfinite (v[i])) {
+      set_error (error, "%s: key '%s' holds a value that is not finite",
+          path, key);
+      g_free (v);
+      return FALSE;
+    }
+    c->cov[i / n][i % n] = v[i];
+  }
+  g_free (v);
+  return TRUE;
+}
+
 /* Reads @key as a whole decimal number within [@min, @max]. */
 static gboolean
 read_int (GKeyFile * kf, const char *path, const char *key, gint64 min,
@@ -370,7 +413,8 @@ parse_camera (GKeyFile * kf, const char *path, BgCalibration * cal,
       && read_doubles (kf, path, "camera-dist", c->dist, error)
       && read_doubles (kf, path, "camera-dist-sigma", c->dist_sigma, error)
       && read_double (kf, path, "camera-f-sigma", FALSE, &c->f_sigma, error)
-      && read_double (kf, path, "camera-c-sigma", FALSE, &c->c_sigma, error);
+      && read_double (kf, path, "camera-c-sigma", FALSE, &c->c_sigma, error)
+      && read_cov (kf, path, c, error);
 }
 
 static BgStatus
@@ -714,6 +758,14 @@ key_file_text (const BgCalibration * cal, gsize * len)
     }
     set_double (kf, "camera-f-sigma", c->f_sigma);
     set_double (kf, "camera-c-sigma", c->c_sigma);
+    if (bg_camera_has_cov (c)) {
+      double v[81];
+      int i;
+
+      for (i = 0; i < (4 + n) * (4 + n); i++)
+        v[i] = c->cov[i / (4 + n)][i % (4 + n)];
+      set_doubles (kf, "camera-covariance", v, (4 + n) * (4 + n));
+    }
   }
   /* Required keys last (see the top of this file). */
   set_double (kf, "focal-px", cal->focal_px);

@@ -5,6 +5,10 @@
 #include <math.h>
 #include <string.h>
 
+#ifndef MAX
+#define MAX(a, b) ((a) > (b) ? (a) : (b))
+#endif
+
 #include "boregrid/bg-lens.h"
 
 /* Limits that only reject nonsense (they match the calibration file's). */
@@ -29,6 +33,8 @@ in_range (double v, double lo, double hi)
 {
   return isfinite (v) && v >= lo && v <= hi;
 }
+
+static BgStatus check_cov (const BgCamera * camera, int n_dist);
 
 BgStatus
 bg_camera_check (const BgCamera * camera)
@@ -67,7 +73,62 @@ bg_camera_check (const BgCamera * camera)
   if (!in_range (camera->f_sigma, 0, MAX_FOCAL_PX)
       || !in_range (camera->c_sigma, 0, MAX_CENTRE_PX))
     return BG_E_INVALID;
+  return check_cov (camera, n_dist);
+}
+
+/* The covariance: finite, symmetric (to rounding), a non-negative
+ * diagonal within the sigmas' ranges, each correlation within [-1, 1]
+ * (to rounding), zero for coefficients the model lacks. */
+static BgStatus
+check_cov (const BgCamera * camera, int n_dist)
+{
+  int i, j, n = BG_CAMERA_COV_DIST + n_dist;
+
+  for (i = 0; i < BG_CAMERA_COV_N; i++) {
+    double lim = i < 2 ? MAX_FOCAL_PX : i < 4 ? MAX_CENTRE_PX : MAX_K;
+
+    if (!in_range (camera->cov[i][i], 0, lim * lim))
+      return BG_E_INVALID;
+  }
+  for (i = 0; i < BG_CAMERA_COV_N; i++)
+    for (j = 0; j < BG_CAMERA_COV_N; j++) {
+      double a = camera->cov[i][j], b = camera->cov[j][i];
+      double bound = sqrt (camera->cov[i][i] * camera->cov[j][j]);
+
+      if (!isfinite (a) || fabs (a - b) > 1e-9 * (fabs (a) + fabs (b))
+          || fabs (a) > bound * (1 + 1e-9))
+        return BG_E_INVALID;
+      if ((i >= n || j >= n) && a != 0)
+        return BG_E_INVALID;
+    }
   return BG_OK;
+}
+
+int
+bg_camera_has_cov (const BgCamera * camera)
+{
+  int i;
+
+  if (!camera)
+    return 0;
+  for (i = 0; i < BG_CAMERA_COV_N; i++)
+    if (camera->cov[i][i] > 0)
+      return 1;
+  return 0;
+}
+
+void
+bg_camera_sigmas_from_cov (BgCamera * camera)
+{
+  int i;
+
+  if (!bg_camera_has_cov (camera))
+    return;
+  camera->f_sigma = sqrt (MAX (camera->cov[0][0], camera->cov[1][1]));
+  camera->c_sigma = sqrt (MAX (camera->cov[2][2], camera->cov[3][3]));
+  for (i = 0; i < 5; i++)
+    camera->dist_sigma[i] = sqrt (camera->cov[BG_CAMERA_COV_DIST + i]
+        [BG_CAMERA_COV_DIST + i]);
 }
 
 BgStatus
@@ -96,6 +157,15 @@ bg_camera_scaled (const BgCamera * camera, int width, int height,
   /* The distortion acts on normalised coordinates: unchanged. */
   c.f_sigma *= fmax (sx, sy);
   c.c_sigma *= fmax (sx, sy);
+  /* fx, cx scale by sx, fy, cy by sy: cov' = S cov S, S diagonal */
+  {
+    const double s[BG_CAMERA_COV_N] = { sx, sy, sx, sy, 1, 1, 1, 1, 1 };
+    int i, j;
+
+    for (i = 0; i < BG_CAMERA_COV_N; i++)
+      for (j = 0; j < BG_CAMERA_COV_N; j++)
+        c.cov[i][j] *= s[i] * s[j];
+  }
   if (bg_camera_check (&c) != BG_OK)
     return BG_E_INVALID;
   *out = c;

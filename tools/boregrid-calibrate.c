@@ -297,16 +297,42 @@ print_result (const BgChessboardResult * r, const Input * inputs, int n,
     add_double (b, "cy", c->cy);
     add_doubles (b, "dist", c->dist, n_dist);
     json_builder_set_member_name (b, "sigma");
-    if (c->model == BG_LENS_PINHOLE) {
+    if (c->model == BG_LENS_PINHOLE || bg_camera_has_cov (c)) {
       json_builder_begin_object (b);
       add_double (b, "fx", r->sigma[0]);
       add_double (b, "fy", r->sigma[1]);
       add_double (b, "cx", r->sigma[2]);
       add_double (b, "cy", r->sigma[3]);
-      add_doubles (b, "dist", r->sigma + 4, 5);
+      add_doubles (b, "dist", r->sigma + 4, n_dist);
       json_builder_end_object (b);
     } else {
-      /* cv::fisheye::calibrate gives no uncertainty */
+      json_builder_add_null_value (b);
+    }
+    /* the full covariance (what the distance's sigma is propagated
+     * through), rows and columns in covariance_order */
+    json_builder_set_member_name (b, "covariance_order");
+    json_builder_begin_array (b);
+    {
+      static const char *const names[2][9] = {
+        {"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3"},
+        {"fx", "fy", "cx", "cy", "k1", "k2", "k3", "k4", NULL}
+      };
+      for (i = 0; i < 4 + n_dist; i++)
+        json_builder_add_string_value (b,
+            names[c->model == BG_LENS_FISHEYE][i]);
+    }
+    json_builder_end_array (b);
+    json_builder_set_member_name (b, "covariance");
+    if (bg_camera_has_cov (c)) {
+      json_builder_begin_array (b);
+      for (i = 0; i < 4 + n_dist; i++) {
+        json_builder_begin_array (b);
+        for (int j = 0; j < 4 + n_dist; j++)
+          json_builder_add_double_value (b, c->cov[i][j]);
+        json_builder_end_array (b);
+      }
+      json_builder_end_array (b);
+    } else {
       json_builder_add_null_value (b);
     }
     json_builder_set_member_name (b, "coverage");

@@ -29,7 +29,17 @@ typedef struct
   double f_sigma;               /* 1-sigma of fx and fy, pixels, 0 = unknown */
   double c_sigma;               /* 1-sigma of cx and cy, pixels, 0 = unknown */
   double reserved[8];           /* zero: room to grow */
+  /* Full covariance of fx fy cx cy dist[0..4] (OpenCV's order of
+   * calibrateCamera's intrinsics; fisheye: fx fy cx cy k1..k4, row 8 zero),
+   * from the calibration's Jacobian; all zero = unknown (the marginal
+   * sigmas above are then taken as independent). Symmetric; the entries of
+   * coefficients the model lacks are 0. */
+  double cov[9][9];
 } BgCamera;
+
+/* Index of fx fy cx cy and dist[0] in BgCamera.cov. */
+#define BG_CAMERA_COV_N 9
+#define BG_CAMERA_COV_DIST 4
 
 /* -- values (lib/camera.c) -- */
 /* No lens: model NONE, every value 0. */
@@ -40,6 +50,11 @@ BG_API BgStatus bg_camera_check (const BgCamera * camera);
  * fx, fy, cx, cy scaled; BG_E_MISMATCH for another aspect ratio. */
 BG_API BgStatus bg_camera_scaled (const BgCamera * camera, int width,
     int height, BgCamera * out);
+/* 1 when @camera carries a covariance (a positive diagonal entry). */
+BG_API int bg_camera_has_cov (const BgCamera * camera);
+/* Sets the marginal sigmas f_sigma, c_sigma and dist_sigma from cov's
+ * diagonal (the larger of fx and fy, of cx and cy). */
+BG_API void bg_camera_sigmas_from_cov (BgCamera * camera);
 
 /* -- geometry (lib/vision/lens.cpp) -- */
 /* Distorted image pixels -> undistorted pixels of the ideal pinhole camera

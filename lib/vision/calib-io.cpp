@@ -189,6 +189,32 @@ parse (const cv::FileStorage & fs, BgCalibration * cal)
     for (i = 0; i < n_model && 4 + i < (int) s.size (); i++)
       c->dist_sigma[i] = s[4 + i];
   }
+  if (!fs["intrinsics_covariance"].empty ()) {
+    /* boregrid's: the full covariance of fx fy cx cy and the
+     * coefficients, in std_deviations_intrinsics' order; files without it
+     * load with the marginals alone */
+    std::vector<double> v = read_matrix (fs["intrinsics_covariance"],
+        "intrinsics_covariance", &rows, &cols);
+    int n_cov = 4 + n_model, j;
+    if (rows != cols || rows < 4 || (int) v.size () != rows * cols)
+      throw Bad { "'intrinsics_covariance' is not a square matrix of "
+            "fx fy cx cy and the coefficients" };
+    for (i = 0; i < rows; i++)
+      for (j = 0; j < rows; j++) {
+        double x = v[i * rows + j];
+        if (!std::isfinite (x))
+          throw Bad { "'intrinsics_covariance' is not finite" };
+        /* rows past the model's coefficients (zero, as checked above)
+         * are not used */
+        if (i < n_cov && j < n_cov)
+          c->cov[i][j] = x;
+      }
+    for (i = 0; i < n_cov && i < rows; i++)
+      if (c->cov[i][i] < 0)
+        throw Bad { "'intrinsics_covariance' has a negative variance" };
+    if (fs["std_deviations_intrinsics"].empty ())
+      bg_camera_sigmas_from_cov (c);
+  }
   if (!fs["avg_reprojection_error"].empty ()) {
     cv::FileNode n = fs["avg_reprojection_error"];
 
@@ -288,6 +314,14 @@ bg_calib_io_write_opencv (const BgCalibration * cal, int xml, char **error)
     fs << "distortion_coefficients" << d;
     if (sigma)
       fs << "std_deviations_intrinsics" << s;
+    if (bg_camera_has_cov (c)) {
+      cv::Mat v (4 + n, 4 + n, CV_64F);
+
+      for (i = 0; i < 4 + n; i++)
+        for (int j = 0; j < 4 + n; j++)
+          v.at < double >(i, j) = c->cov[i][j];
+      fs << "intrinsics_covariance" << v;
+    }
     if (cal->rms_px > 0)
       fs << "avg_reprojection_error" << cal->rms_px;
     if (cal->reference_mm > 0)

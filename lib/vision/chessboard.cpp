@@ -186,6 +186,69 @@ set_error (char **error, const std::string & what)
     *error = g_strdup (what.c_str ());
 }
 
+/* The full covariance of the intrinsics (fx fy cx cy and the model's
+ * coefficients) at the solution: the Jacobian of every corner's
+ * reprojection (cv::projectPoints' / cv::fisheye::projectPoints'), the
+ * views' poses eliminated (Schur complement of J'J), scaled by the
+ * residual variance. calibrateCamera's stdDeviationsIntrinsics are the
+ * square roots of its diagonal; the correlations are what the distance's
+ * sigma needs. FALSE when the normal matrix is singular. */
+static bool
+intrinsics_cov (BgLensModel model, const std::vector<cv::Point3f> & obj,
+    const std::vector<std::vector<cv::Point2f>> & views,
+    const cv::Mat & K, const cv::Mat & D, const std::vector<cv::Mat> & rvecs,
+    const std::vector<cv::Mat> & tvecs, double cov[9][9])
+{
+  const int NI = model == BG_LENS_FISHEYE ? 8 : 9;
+  cv::Mat A = cv::Mat::zeros (NI, NI, CV_64F), S = A.clone ();
+  double rss = 0;
+  int n_obs = 0;
+  for (size_t v = 0; v < views.size (); v++) {
+    std::vector<cv::Point2d> proj;
+    std::vector<cv::Point3d> o;
+    for (const auto & q : obj)
+      o.push_back (cv::Point3d (q.x, q.y, q.z));
+    cv::Mat J, Ji, Je;
+    if (model == BG_LENS_FISHEYE) {
+      cv::fisheye::projectPoints (o, proj, rvecs[v], tvecs[v], K, D, 0, J);
+      /* columns: f(2) c(2) k(4) om(3) T(3) alpha */
+      J.colRange (0, 8).copyTo (Ji);
+      J.colRange (8, 14).copyTo (Je);
+    } else {
+      cv::projectPoints (o, rvecs[v], tvecs[v], K, D, proj, J);
+      /* columns: r(3) t(3) f(2) c(2) dist(n) */
+      J.colRange (6, 6 + NI).copyTo (Ji);
+      J.colRange (0, 6).copyTo (Je);
+    }
+    J.convertTo (J, CV_64F);
+    Ji.convertTo (Ji, CV_64F);
+    Je.convertTo (Je, CV_64F);
+    for (size_t k = 0; k < obj.size (); k++) {
+      double dx = proj[k].x - views[v][k].x, dy = proj[k].y - views[v][k].y;
+      rss += dx * dx + dy * dy;
+    }
+    n_obs += 2 * (int) obj.size ();
+    cv::Mat B = Ji.t () * Je, C = Je.t () * Je;
+    A += Ji.t () * Ji;
+    S += B * C.inv (cv::DECOMP_SVD) * B.t ();
+  }
+  int dof = n_obs - NI - 6 * (int) views.size ();
+  if (dof < 1)
+    return false;
+  cv::Mat M = A - S, Minv;
+  if (cv::invert (M, Minv, cv::DECOMP_SVD) == 0)
+    return false;
+  double s2 = rss / dof;
+  for (int i = 0; i < 9; i++)
+    for (int j = 0; j < 9; j++)
+      cov[i][j] = i < NI && j < NI ? s2 * 0.5 * (Minv.at < double >(i, j)
+          + Minv.at < double >(j, i)) : 0;
+  for (int i = 0; i < NI; i++)
+    if (!(cov[i][i] >= 0) || !std::isfinite (cov[i][i]))
+      return false;
+  return true;
+}
+
 BgStatus
 bg_chessboard_calibrate (const BgChessboard * board, BgLensModel model,
     BgChessboardResult * result, char **error)
@@ -263,6 +326,13 @@ bg_chessboard_calibrate (const BgChessboard * board, BgLensModel model,
     for (int i = 0; i < n && i < (int) D.total (); i++)
       r.camera.dist[i] = D.ptr < double >()[i];
     r.rms_px = rms;
+    if (intrinsics_cov (model, obj, board->views, K, D, rvecs, tvecs,
+            r.camera.cov)) {
+      bg_camera_sigmas_from_cov (&r.camera);
+      for (int i = 0; i < 9; i++)
+        r.sigma[i] = std::sqrt (r.camera.cov[i][i]);
+    } else
+      std::memset (r.camera.cov, 0, sizeof r.camera.cov);
   } catch (const cv::Exception & e) {
     set_error (error, std::string ("OpenCV could not calibrate: ") + e.err);
     return BG_E_INVALID;

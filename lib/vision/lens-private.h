@@ -33,9 +33,11 @@ int bg_undistorter_apply (const BgUndistorter * u, const BgPlane * in,
     uint8_t * out, int fill);
 
 /* The 1-sigma of a scale @scale measured through @camera that its
- * dist_sigma, f_sigma and c_sigma leave (each perturbed by its sigma, the
- * scale re-measured on a grid of points over the valid part of the frame,
- * added in quadrature). */
+ * calibration's uncertainty leaves, the scale re-measured on a grid of
+ * points over the valid part of the frame: linearised through the full
+ * covariance when the camera has one (cov), else dist_sigma, f_sigma and
+ * c_sigma each perturbed by its sigma and added in quadrature (marginals
+ * only: correlations ignored, cautious). */
 double bg_camera_scale_sigma (const BgCamera * camera, int width, int height,
     double scale, double valid_fraction);
 

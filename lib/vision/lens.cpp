@@ -551,6 +551,34 @@ bg_camera_scale_sigma (const BgCamera * camera, int width, int height,
   if (!std::isfinite (s0))
     return 0;
   double var = 0;
+  if (bg_camera_has_cov (camera)) {
+    /* linearised: var = g' C g, g by central differences of one sigma of
+     * each parameter (the coefficients are strongly correlated: taken
+     * apart, k1, k2 and k3 each move the scale far more than together) */
+    double g[BG_CAMERA_COV_N] = { 0 };
+    for (int i = 0; i < BG_CAMERA_COV_N; i++) {
+      double h = std::sqrt (camera->cov[i][i]);
+      if (!(h > 0))
+        continue;
+      BgCamera lo = *camera, hi = *camera;
+      double *plo = i == 0 ? &lo.fx : i == 1 ? &lo.fy : i == 2 ? &lo.cx :
+          i == 3 ? &lo.cy : &lo.dist[i - BG_CAMERA_COV_DIST];
+      double *phi = i == 0 ? &hi.fx : i == 1 ? &hi.fy : i == 2 ? &hi.cx :
+          i == 3 ? &hi.cy : &hi.dist[i - BG_CAMERA_COV_DIST];
+      *plo -= h;
+      *phi += h;
+      double s_lo, s_hi;
+      grid_scale (*camera, lo, width, height, scale, rmax, &s_lo);
+      grid_scale (*camera, hi, width, height, scale, rmax, &s_hi);
+      if (std::isfinite (s_lo) && std::isfinite (s_hi))
+        g[i] = (s_hi - s_lo) / (2 * h);
+    }
+    for (int i = 0; i < BG_CAMERA_COV_N; i++)
+      for (int j = 0; j < BG_CAMERA_COV_N; j++)
+        var += g[i] * camera->cov[i][j] * g[j];
+    return std::sqrt (std::max (var, 0.0));
+  }
+  /* marginals only: each perturbed by its sigma, taken as independent */
   auto add =[&](BgCamera pert) {
     double s1;
     grid_scale (*camera, pert, width, height, scale, rmax, &s1);

@@ -1043,6 +1043,125 @@ START_TEST (test_camera_files)
 
 END_TEST;
 
+/* A covariance of fx fy cx cy and the model's @n coefficients: L L' of a
+ * lower-triangular L with values that do not print short, so it is
+ * symmetric, positive definite and a lossy save would show. */
+static void
+set_test_cov (BgCamera * c, int n)
+{
+  double L[9][9] = { {0} };
+  int i, j, k;
+
+  memset (c->cov, 0, sizeof c->cov);
+  for (i = 0; i < 4 + n; i++)
+    for (j = 0; j <= i; j++)
+      L[i][j] = (i == j ? (i < 4 ? 0.7 : 3e-3) : 1e-3 / 7.0) * (1 + i / 3.0);
+  for (i = 0; i < 4 + n; i++)
+    for (j = 0; j < 4 + n; j++)
+      for (k = 0; k < 4 + n; k++)
+        c->cov[i][j] += L[i][k] * L[j][k];
+  for (i = 0; i < 9; i++)
+    for (j = 0; j < i; j++)
+      c->cov[i][j] = c->cov[j][i];
+  ck_assert_int_eq (bg_camera_check (c), BG_OK);
+}
+
+/* The full covariance survives every format bit-exactly; a file written
+ * without it (the old layout) loads with none, the marginals standing. */
+START_TEST (test_covariance_round_trip)
+{
+  static const char *names[] = { "cov.yml", "cov.xml", "cov.ini" };
+  BgCalibration cal = { 0 }, back;
+  char *path;
+  int m, i;
+
+  for (m = 0; m < 2; m++) {
+    cal.camera = sample_camera ();
+    if (m == 1) {
+      cal.camera.model = BG_LENS_FISHEYE;
+      cal.camera.dist[4] = 0;
+    }
+    set_test_cov (&cal.camera, m ? 4 : 5);
+    ck_assert (bg_camera_has_cov (&cal.camera));
+    cal.width = cal.camera.width;
+    cal.height = cal.camera.height;
+    cal.focal_px = 0.5 * (cal.camera.fx + cal.camera.fy);
+    for (i = 0; i < (int) G_N_ELEMENTS (names); i++) {
+      path = tmp_path (names[i]);
+      ck_assert_int_eq (bg_calibration_save (path, &cal, NULL), BG_OK);
+      back = sentinel_calibration ();
+      ck_assert_int_eq (bg_calibration_load (path, &back, NULL), BG_OK);
+      ck_assert_msg (memcmp (back.camera.cov, cal.camera.cov,
+              sizeof cal.camera.cov) == 0, "%s: covariance changed",
+          names[i]);
+      g_free (path);
+    }
+  }
+  /* OpenCV's own file has no covariance: marginals only */
+  path = write_file ("left.yml", OPENCV_YAML, -1);
+  back = sentinel_calibration ();
+  ck_assert_int_eq (bg_calibration_load (path, &back, NULL), BG_OK);
+  ck_assert (!bg_camera_has_cov (&back.camera));
+  for (i = 0; i < 81; i++)
+    ck_assert_double_eq (back.camera.cov[i / 9][i % 9], 0);
+  g_free (path);
+}
+
+END_TEST;
+
+/* The covariance alone gives the marginals; a scaled camera's covariance
+ * scales with fx, fy, cx, cy; asymmetric, negative or over-correlated
+ * ones are refused, and so are entries for coefficients the model lacks. */
+START_TEST (test_covariance_check)
+{
+  BgCamera c = sample_camera (), out;
+  static const char yml[] = "%YAML:1.0\nimage_width: 640\nimage_height: 480\n"
+      "camera_matrix: !!opencv-matrix\n  rows: 3\n  cols: 3\n  dt: d\n"
+      "  data: [500., 0., 320., 0., 500., 240., 0., 0., 1.]\n"
+      "distortion_coefficients: [-0.1, 0, 0, 0, 0]\n"
+      "intrinsics_covariance: !!opencv-matrix\n  rows: 2\n  cols: 3\n"
+      "  dt: d\n  data: [1, 0, 0, 0, 1, 0]\n";
+  BgCalibration cal = full_calibration (), orig = cal;
+  char *error = NULL;
+
+  c.f_sigma = c.c_sigma = 0;
+  set_test_cov (&c, 5);
+  bg_camera_sigmas_from_cov (&c);
+  ck_assert_double_eq_tol (c.f_sigma, sqrt (MAX (c.cov[0][0], c.cov[1][1])),
+      1e-15);
+  ck_assert_double_eq_tol (c.dist_sigma[4], sqrt (c.cov[8][8]), 1e-15);
+  ck_assert_int_eq (bg_camera_scaled (&c, 1280, 960, &out), BG_OK);
+  ck_assert_double_eq_tol (out.cov[0][2], 4 * c.cov[0][2], 1e-12);
+  ck_assert_double_eq_tol (out.cov[1][4], 2 * c.cov[1][4], 1e-12);
+  ck_assert_double_eq (out.cov[5][6], c.cov[5][6]);
+
+  out = c;
+  out.cov[0][4] += 1e-3;
+  ck_assert_int_eq (bg_camera_check (&out), BG_E_INVALID);
+  out = c;
+  out.cov[5][5] = -1e-6;
+  ck_assert_int_eq (bg_camera_check (&out), BG_E_INVALID);
+  out = c;
+  out.cov[0][1] = out.cov[1][0] = 2 * sqrt (c.cov[0][0] * c.cov[1][1]);
+  ck_assert_int_eq (bg_camera_check (&out), BG_E_INVALID);
+  out = c;
+  out.cov[2][3] = out.cov[3][2] = NAN;
+  ck_assert_int_eq (bg_camera_check (&out), BG_E_INVALID);
+  out = c;
+  out.model = BG_LENS_FISHEYE;
+  out.dist[4] = out.dist_sigma[4] = 0;
+  ck_assert_int_eq (bg_camera_check (&out), BG_E_INVALID);     /* row 8 */
+
+  ck_assert_int_eq (bg_calibration_parse (yml, -1, "cov.yml", &cal, &error),
+      BG_E_CORRUPT);
+  ck_assert_ptr_nonnull (error);
+  ck_assert_msg (strstr (error, "intrinsics_covariance") != NULL, "%s", error);
+  ck_assert (memcmp (&cal, &orig, sizeof cal) == 0);
+  bg_free (error);
+}
+
+END_TEST;
+
 static Suite *
 calibration_suite (void)
 {
@@ -1081,6 +1200,8 @@ calibration_suite (void)
   tcase_add_test (tf, test_key_file_camera_default);
   tcase_add_test (tf, test_fit);
   tcase_add_test (tf, test_camera_files);
+  tcase_add_test (tf, test_covariance_round_trip);
+  tcase_add_test (tf, test_covariance_check);
   suite_add_tcase (s, tf);
   return s;
 }

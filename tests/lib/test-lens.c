@@ -385,6 +385,163 @@ START_TEST (test_session_bad_camera)
 
 END_TEST;
 
+/* --- the chessboard calibration's covariance, on generated corners --- */
+
+/* The corners of a 9x6 board of 25 mm squares seen through @c, rotated by
+ * @ax, @ay (radians) about its centre, centred @tx, @ty mm off the axis at
+ * @z mm, with Gaussian noise of @noise px; 0 when a corner leaves the
+ * frame. OpenCV's order (x fastest). */
+static int
+board_view (const BgCamera * c, double ax, double ay, double tx, double ty,
+    double z, double noise, GRand * rnd, double *xy)
+{
+  int i, j, n = 0;
+
+  for (j = 0; j < 6; j++)
+    for (i = 0; i < 9; i++) {
+      double X = (i - 4) * 25.0, Y = (j - 2.5) * 25.0, Z = 0;
+      /* about y, then about x */
+      double x1 = X * cos (ay) + Z * sin (ay), z1 = -X * sin (ay) + Z * cos (ay);
+      double y2 = Y * cos (ax) - z1 * sin (ax), z2 = Y * sin (ax) + z1 * cos (ax);
+
+      xy[2 * n] = c->cx + c->fx * (x1 + tx) / (z2 + z);
+      xy[2 * n + 1] = c->cy + c->fy * (y2 + ty) / (z2 + z);
+      n++;
+    }
+  ck_assert_int_eq (bg_camera_distort_points (c, xy, n), BG_OK);
+  for (i = 0; i < n; i++) {
+    double u1 = g_rand_double (rnd), u2 = g_rand_double (rnd);
+    double r = noise * sqrt (-2 * log (1 - u1));
+
+    xy[2 * i] += r * cos (2 * G_PI * u2);
+    xy[2 * i + 1] += r * sin (2 * G_PI * u2);
+    if (!(xy[2 * i] >= 0 && xy[2 * i] <= c->width - 1 && xy[2 * i + 1] >= 0
+            && xy[2 * i + 1] <= c->height - 1))
+      return 0;
+  }
+  return 1;
+}
+
+/* Solves the n x n system a x = b in place (Gaussian elimination with
+ * partial pivoting); the covariances here are well conditioned. */
+static void
+solve (double a[9][9], double *b, int n)
+{
+  int i, j, k;
+
+  for (k = 0; k < n; k++) {
+    int p = k;
+
+    for (i = k + 1; i < n; i++)
+      if (fabs (a[i][k]) > fabs (a[p][k]))
+        p = i;
+    for (j = 0; j < n; j++) {
+      double t = a[k][j];
+
+      a[k][j] = a[p][j];
+      a[p][j] = t;
+    }
+    {
+      double t = b[k];
+
+      b[k] = b[p];
+      b[p] = t;
+    }
+    for (i = k + 1; i < n; i++) {
+      double f = a[i][k] / a[k][k];
+
+      for (j = k; j < n; j++)
+        a[i][j] -= f * a[k][j];
+      b[i] -= f * b[k];
+    }
+  }
+  for (k = n - 1; k >= 0; k--) {
+    for (j = k + 1; j < n; j++)
+      b[k] -= a[k][j] * b[j];
+    b[k] /= a[k][k];
+  }
+}
+
+/* Over calibrations on independent noise, the error of the nine
+ * intrinsics in the metric of the reported covariance is chi-square with
+ * 9 degrees of freedom: its mean over T trials is 9 +- sqrt (18 / T). A
+ * covariance that ignored the correlations (the marginals alone) gives a
+ * far smaller or larger figure; one that is right passes within 4 of
+ * those sigmas. Each sigma also covers its own coefficient's error. */
+START_TEST (test_chessboard_covariance)
+{
+  const int T = 12;
+  const double noise = 0.3;
+  BgCamera truth;
+  GRand *rnd = g_rand_new_with_seed (7);
+  double sum = 0, marg = 0;
+  int t;
+
+  sample_camera (&truth);
+  for (t = 0; t < T; t++) {
+    BgChessboard *b = bg_chessboard_new (9, 6, 25.0);
+    BgChessboardResult r;
+    double xy[2 * 54], e[9], a[9][9], d2 = 0;
+    int v, i, j, views = 0;
+
+    for (v = 0; v < 40 && views < 12; v++) {
+      double ax = 0.5 * sin (1.3 * v), ay = 0.5 * cos (0.7 * v + t);
+      double tx = 150 * sin (2.1 * v + 0.3 * t), ty = 110 * cos (1.7 * v);
+
+      if (board_view (&truth, ax, ay, tx, ty, 420 + 60 * sin (v), noise, rnd,
+              xy)) {
+        ck_assert_int_eq (bg_chessboard_add_view (b, xy, truth.width,
+                truth.height), BG_OK);
+        views++;
+      }
+    }
+    ck_assert_int_ge (views, 10);
+    {
+      char *error = NULL;
+      BgStatus st = bg_chessboard_calibrate (b, BG_LENS_PINHOLE, &r, &error);
+
+      ck_assert_msg (st == BG_OK, "calibration %d: %s", t, error);
+    }
+    ck_assert (bg_camera_has_cov (&r.camera));
+    ck_assert_int_eq (bg_camera_check (&r.camera), BG_OK);
+    e[0] = r.camera.fx - truth.fx;
+    e[1] = r.camera.fy - truth.fy;
+    e[2] = r.camera.cx - truth.cx;
+    e[3] = r.camera.cy - truth.cy;
+    for (i = 0; i < 5; i++)
+      e[4 + i] = r.camera.dist[i] - truth.dist[i];
+    for (i = 0; i < 9; i++) {
+      /* the marginal is the covariance's diagonal */
+      ck_assert_double_eq_tol (r.sigma[i], sqrt (r.camera.cov[i][i]),
+          1e-12 * r.sigma[i]);
+      marg += e[i] * e[i] / r.camera.cov[i][i] / 9;
+    }
+    for (i = 0; i < 9; i++)
+      for (j = 0; j < 9; j++)
+        a[i][j] = r.camera.cov[i][j];
+    {
+      double x[9];
+
+      memcpy (x, e, sizeof x);
+      solve (a, x, 9);
+      for (i = 0; i < 9; i++)
+        d2 += e[i] * x[i];
+    }
+    sum += d2;
+    bg_chessboard_free (b);
+  }
+  g_rand_free (rnd);
+  sum /= T;
+  marg /= T;
+  ck_assert_msg (fabs (sum - 9) <= 4 * sqrt (18.0 / T),
+      "mean chi-square %.2f over %d calibrations, want 9 +- %.2f", sum, T,
+      sqrt (18.0 / T));
+  /* each coefficient's error against its own sigma: mean square 1 */
+  ck_assert_msg (marg < 3, "mean (error / sigma)^2 %.2f", marg);
+}
+
+END_TEST;
+
 static Suite *
 lens_suite (void)
 {
@@ -396,6 +553,7 @@ lens_suite (void)
   tcase_add_loop_test (tc, test_fold_one_term, 0, 2);
   tcase_add_test (tc, test_no_lens);
   tcase_add_test (tc, test_bad_input);
+  tcase_add_test (tc, test_chessboard_covariance);
   suite_add_tcase (s, tc);
 
   tc = tcase_create ("session");

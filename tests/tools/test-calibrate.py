@@ -18,7 +18,10 @@
 5. Bad input: a clear one-line error and exit 2 for unreadable files, FIFOs,
    directories, another image size and bad options; an image with no board
    is reported and skipped; no board anywhere is exit 1 with valid: false.
-6. --output FILE.yml is OpenCV's layout (cv2.FileStorage reads it back);
+6. --output FILE.yml is OpenCV's layout (cv2.FileStorage reads it back),
+   with the full covariance of the intrinsics (intrinsics_covariance, the
+   JSON's covariance: symmetric, positive definite, its diagonal the
+   squared sigmas);
    --camera NAME saves where boregrid-measure --camera NAME looks.
 """
 
@@ -62,6 +65,24 @@ def run(args, home=None):
         except ValueError:
             j = "not json"
     return p.returncode, j, p.stderr
+
+
+def check_cov(j, label):
+    """The JSON's covariance: (4 + n) x (4 + n) in covariance_order,
+    symmetric, positive definite, its diagonal the reported sigmas."""
+    n = len(j["dist"])
+    C = np.array(j["covariance"], float) if j.get("covariance") else None
+    order = j.get("covariance_order", [])
+    ok = (C is not None and C.shape == (4 + n, 4 + n) and len(order) == 4 + n
+          and order[:4] == ["fx", "fy", "cx", "cy"] and np.allclose(C, C.T, rtol=1e-9, atol=0)
+          and np.all(np.linalg.eigvalsh(C) > 0))
+    check(ok, f"{label}: covariance {4 + n}x{4 + n}, symmetric, positive definite")
+    if ok:
+        s = j["sigma"]
+        diag = [s["fx"], s["fy"], s["cx"], s["cy"]] + list(s["dist"])
+        check(np.allclose(np.sqrt(np.diag(C)), diag, rtol=1e-9),
+              f"{label}: the covariance's diagonal is the sigmas squared")
+    return C
 
 
 def one_line_error(rc, j, err, words, what, progress=False):
@@ -165,6 +186,7 @@ with tempfile.TemporaryDirectory() as tmp:
     check(rc == 0, f"rendered pinhole views: exit 0 ({rc}: {err[-300:]!r})")
     check_lens(j, K, D, "rendered pinhole")
     if rc == 0:
+        C = check_cov(j, "rendered pinhole")
         check(j["model"] == "pinhole" and len(j["dist"]) == 5, "pinhole: 5 coefficients")
         check(j["inputs"][6].get("error") == "no board found" and
               "blank.png: error: no 9x6 board found" in err,
@@ -183,6 +205,10 @@ with tempfile.TemporaryDirectory() as tmp:
               fs.getNode("model").string() == "pinhole" and
               fs.getNode("fisheye_model").real() == 0,
               "--output .yml: OpenCV's layout, read back by cv2.FileStorage")
+        fc = fs.getNode("intrinsics_covariance").mat()
+        check(fc is not None and C is not None and fc.shape == C.shape and
+              np.array_equal(fc, C),
+              "--output .yml: intrinsics_covariance, the JSON's covariance")
         kept = os.path.join(home, "boregrid", f"scope_1-{W}x{H}.ini")
         check(os.path.isfile(kept) and kept in j["saved"],
               f"--camera saves to {kept}")
@@ -212,8 +238,11 @@ with tempfile.TemporaryDirectory() as tmp:
     check(rc == 0, f"rendered fisheye views: exit 0 ({rc})")
     check_lens(j, Kf, Df, "rendered fisheye", sigma=False)
     if rc == 0:
-        check(j["model"] == "fisheye" and len(j["dist"]) == 4 and j["sigma"] is None,
-              "fisheye: 4 coefficients, sigma unknown (null)")
+        check(j["model"] == "fisheye" and len(j["dist"]) == 4,
+              "fisheye: 4 coefficients")
+        check_cov(j, "rendered fisheye")
+        check(j["covariance_order"][4:] == ["k1", "k2", "k3", "k4"],
+              "fisheye: the covariance's order names k1..k4")
 
     # -- 4. a video --
     video = os.path.join(tmp, "board.avi")
