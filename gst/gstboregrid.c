@@ -111,6 +111,9 @@
  * * `short-travel` (#gboolean): %TRUE when the travel is too short for the
  *   distance: the 1-sigma uncertainty exceeds 1 % of it (each pixel of
  *   error is amplified by d/m - 1); push the scope further.
+ * * `distortion-suspected` (#gboolean): %TRUE when no lens was used but the
+ *   stations' matches show a radial pattern (a barrel lens): the
+ *   uncertainty covers the bias; load a calibration with its lens.
  * * `scale-source` (#gchararray): where the scale in the message comes
  *   from: "station" (a station estimate), "tracked" (a station's scale
  *   carried by tracking, or the continuous fit) or "manual" (#GstBoregrid:ppm
@@ -428,6 +431,8 @@ on_estimate (const BgEstimate * est, const GstBoregridLiveStation * station,
     gst_structure_set (s,
         "ppm-sigma", G_TYPE_DOUBLE, est->valid ? est->ppm_sigma : 0.0,
         "focal-sigma-px", G_TYPE_DOUBLE, est->focal_sigma_px, NULL);
+    gst_structure_set (s, "distortion-suspected", G_TYPE_BOOLEAN,
+        est->distortion_suspected != 0, NULL);
     if (est->valid && est->object_mm > 0)
       gst_structure_set (s, "object-mm", G_TYPE_DOUBLE, est->object_mm, NULL);
     if (!est->valid)

@@ -976,11 +976,81 @@ lens_scale_sigma (BgSession * s, double ratio, double frac, BgEstimate * e)
   return 0;
 }
 
-/* bg_fit_stations(), with the lens' own uncertainty in each station's
- * scale when a lens is used: the scale of station i against station 0
- * re-measured with the lens perturbed by its sigmas (common to the pair,
- * split between its two frames as split_ratio_sigmas() does). What it adds
- * to the distance's sigma goes to e->lens_sigma_rel. */
+/* The lens' uncertainty propagated into the distance as one lens for all
+ * stations: each independent direction of it (bg_camera_scale_shifts,
+ * bg_selfcal_scale_shifts) shifts every station's scale at once, the
+ * stations are refitted, and the distance's changes add in quadrature; a
+ * self-calibrated lens' model family (each smaller nested model's scales
+ * in place of the chosen one's) adds its largest change, and flags the
+ * lens uncertain where that exceeds 3 of the statistical sigma. Treating
+ * the lens' error per station as independent would average a common
+ * error down over stations. FALSE when a refit fails. */
+static gboolean
+lens_shift_fit (BgSession * s, const BgStation * fit_in, int n,
+    const BgFit * plain, double frac, BgFit * fit, BgEstimate * e)
+{
+  double *ratios = g_new (double, n);
+  double *shifts = g_new0 (double, BG_LENS_SHIFT_DIRS * n);
+  double *family = g_new0 (double, 3 * n);
+  double vf = 0, vl = 0, ff = 0, fl = 0;
+  int rows, n_family = 0, i, l;
+  gboolean ok = TRUE;
+
+  for (i = 0; i < n; i++)
+    ratios[i] = fit_in[i].size / fit_in[0].size;
+  if (s->child_of)
+    rows = bg_selfcal_scale_shifts (s->child_of, s->width, s->height, ratios,
+        n, frac, shifts, family, &n_family);
+  else
+    rows = bg_camera_scale_shifts (&s->camera, s->width, s->height, ratios,
+        n, frac, shifts);
+  for (l = 0; l < rows + n_family && ok; l++) {
+    const double *d = l < rows ? shifts + l * n : family + (l - rows) * n;
+    BgStation *with = g_memdup2 (fit_in, sizeof (BgStation) * n);
+    BgFit f;
+
+    for (i = 1; i < n; i++)
+      with[i].size = fit_in[0].size * (ratios[i] + d[i]);
+    ok = bg_fit_stations (with, n, &f) == BG_OK;
+    if (ok) {
+      double df = f.distance_first_m - plain->distance_first_m;
+      double dl = f.distance_last_m - plain->distance_last_m;
+
+      if (l < rows) {
+        vf += df * df;
+        vl += dl * dl;
+      } else {
+        ff = MAX (ff, fabs (df));
+        fl = MAX (fl, fabs (dl));
+      }
+    }
+    g_free (with);
+  }
+  g_free (ratios);
+  g_free (shifts);
+  g_free (family);
+  if (!ok)
+    return FALSE;
+  g_debug ("lens sigma of the distance: %.3g m statistical, model family "
+      "%.3g m (%d directions, %d nested models)", sqrt (vf), ff, rows,
+      n_family);
+  *fit = *plain;
+  fit->sigma_first_m = sqrt (plain->sigma_first_m * plain->sigma_first_m +
+      vf + ff * ff);
+  fit->sigma_last_m = sqrt (plain->sigma_last_m * plain->sigma_last_m +
+      vl + fl * fl);
+  if (n_family > 0 && ff > 3 * sqrt (vf))
+    e->lens_uncertain = 1;
+  e->lens_used = s->undist ? 1 : 0;
+  e->lens_sigma_rel = sqrt (vf + ff * ff) / fit->distance_first_m;
+  return TRUE;
+}
+
+/* bg_fit_stations(), with the lens' own uncertainty: through a lens,
+ * lens_shift_fit(); with none used where the fit found one, each
+ * station's scale widened by the pinhole measurement's bias (split between
+ * its two frames as split_ratio_sigmas() does). What the lens adds to the
+ * distance's sigma goes to e->lens_sigma_rel. */
 static BgStatus
 fit_stations (BgSession * s, BgStation * fit_in, int n, BgFit * fit,
     BgEstimate * e)
@@ -998,6 +1068,9 @@ fit_stations (BgSession * s, BgStation * fit_in, int n, BgFit * fit,
   if (status != BG_OK)
     return status;
   frac = s->undist ? bg_undistorter_valid_fraction (s->undist) : 1.0;
+  if ((s->undist || s->child_of)
+      && lens_shift_fit (s, fit_in, n, &plain, frac, fit, e))
+    return BG_OK;
   with = g_memdup2 (fit_in, sizeof (BgStation) * n);
   for (i = 1; i < n; i++) {
     double ratio = fit_in[i].size / fit_in[0].size;
@@ -1058,8 +1131,13 @@ selfcal_update (BgSession * s)
     n++;
   }
   t0 = g_get_monotonic_time ();
-  if (n < 2 || is_cancelled (s) || !bg_selfcal_fit (frames, n,
-          s->config.focal_px / s->reduce, s->selfcal))
+  /* with neither the lens fit nor its check asked for, the cheap radial
+   * check still flags distortion_suspected */
+  if (n < 2 || is_cancelled (s) || !(s->config.self_calibrate
+          || s->config.lens_check ? bg_selfcal_fit (frames, n,
+              s->config.focal_px / s->reduce, s->selfcal) :
+          bg_selfcal_radial_check (frames, n,
+              s->config.focal_px / s->reduce, s->selfcal)))
     memset (s->selfcal, 0, sizeof (*s->selfcal));
   g_debug ("lens fit: %s, model %d, k1 %g +- %g (norm %g px), drops %g %g "
       "%g, %d matches, %.2f s", s->selfcal->valid ? "valid" : "failed",
@@ -1176,8 +1254,7 @@ bg_session_estimate (BgSession * session, BgEstimate * e)
 
   /* the lens fit costs seconds: only when asked to measure through it or
    * to check for it */
-  if (session->config.camera.model == BG_LENS_NONE
-      && (session->config.self_calibrate || session->config.lens_check)) {
+  if (session->config.camera.model == BG_LENS_NONE && !session->child_of) {
     selfcal_update (session);
     if (selfcal_estimate (session, e))
       return e->reason;

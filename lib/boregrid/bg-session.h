@@ -24,8 +24,9 @@ typedef struct
   /* The lens (model NONE: none known). Frames are then remapped to the
    * ideal pinhole image of the model (its principal point, not the frame
    * centre, on the optical axis; pixels past the fold or off the frame
-   * ignored) before anything is measured, and the camera's dist_sigma,
-   * f_sigma and c_sigma enter the reported uncertainty. A camera made for
+   * ignored) before anything is measured, and the camera's covariance
+   * (cov; without it dist_sigma, f_sigma and c_sigma, as independent)
+   * enters the reported uncertainty, one lens error for all stations. A camera made for
    * another size of the same aspect ratio is scaled; another aspect ratio
    * makes bg_session_add_frame() return BG_E_MISMATCH. References are
    * then given in the remapped image. */
@@ -37,7 +38,9 @@ typedef struct
   /* With no lens model and self_calibrate 0: still fit the lens, only to
    * flag distortion_suspected and widen sigma by its bias (default 1). The
    * fit costs as much as the self-calibration (seconds at 1600x1200); 0
-   * skips it: no lens flag is then computed. */
+   * replaces it by a cheap check (ORB matches on the kept 800 px frames,
+   * one linear least-squares step for the radial pattern, k1 only: tens of
+   * milliseconds) that flags and widens the same way. */
   int lens_check;
 } BgSessionConfig;
 

@@ -41,6 +41,18 @@ int bg_undistorter_apply (const BgUndistorter * u, const BgPlane * in,
 double bg_camera_scale_sigma (const BgCamera * camera, int width, int height,
     double scale, double valid_fraction);
 
+/* Directions of the lens' uncertainty, at most this many. */
+#define BG_LENS_SHIFT_DIRS 10
+
+/* The lens' uncertainty as shifts of the scales @scales[0..n-1] measured
+ * through @camera: row l of @shifts (BG_LENS_SHIFT_DIRS x n) is the change
+ * of each scale when the camera moves by one sigma along direction l
+ * (the covariance's principal axes, else each marginal sigma alone). The
+ * rows are independent and common to every scale (one lens for all
+ * stations). Returns the number of rows. */
+int bg_camera_scale_shifts (const BgCamera * camera, int width, int height,
+    const double *scales, int n, double valid_fraction, double *shifts);
+
 /* The scale the estimators would measure between stations @scale apart
  * seen through @nominal if the frames were undistorted with @perturbed
  * (NAN when too little of the frame is usable). A model of NONE as

@@ -17,6 +17,7 @@
 #include <new>
 #include <vector>
 
+#include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "boregrid/bg-lens.h"
@@ -494,6 +495,12 @@ grid_scale (const BgCamera & nominal, const BgCamera & perturbed,
       if (std::hypot (dx / nominal.fx, dy / nominal.fy) * std::max (1.0,
               scale) >= r_use)
         continue;
+      /* the undistorted frames are the input's size: the magnified
+       * station's points past their edge are not seen */
+      if (!(b[0] >= -0.5 && b[0] <= width - 0.5 && b[1] >= -0.5
+              && b[1] <= height - 0.5 && a[0] >= -0.5 && a[0] <= width - 0.5
+              && a[1] >= -0.5 && a[1] <= height - 0.5))
+        continue;
       p.push_back (a[0]);
       p.push_back (a[1]);
       q.push_back (b[0]);
@@ -502,6 +509,12 @@ grid_scale (const BgCamera & nominal, const BgCamera & perturbed,
   int n = (int) p.size () / 2;
   bg_camera_distort_points (&nominal, p.data (), n);
   bg_camera_distort_points (&nominal, q.data (), n);
+  /* nor where either image falls outside the distorted frame */
+  for (int i = 0; i < n; i++)
+    for (const double *xy : { &p[2 * i], &q[2 * i] })
+      if (!(xy[0] >= -0.5 && xy[0] <= width - 0.5 && xy[1] >= -0.5
+              && xy[1] <= height - 0.5))
+        p[2 * i] = NAN;
   bg_camera_undistort_points (&perturbed, p.data (), n);
   bg_camera_undistort_points (&perturbed, q.data (), n);
   /* similarity about the centroids (as the feature fit does) */
@@ -606,4 +619,81 @@ bg_camera_scale_sigma (const BgCamera * camera, int width, int height,
     add (p);
   }
   return std::sqrt (var);
+}
+
+/* The parameter @i of @c (fx fy cx cy dist[0..4], BgCamera.cov's order). */
+static double *
+param (BgCamera & c, int i)
+{
+  return i == 0 ? &c.fx : i == 1 ? &c.fy : i == 2 ? &c.cx : i == 3 ? &c.cy :
+      &c.dist[i - BG_CAMERA_COV_DIST];
+}
+
+int
+bg_camera_scale_shifts (const BgCamera * camera, int width, int height,
+    const double *scales, int n, double valid_fraction, double *shifts)
+{
+  if (bg_camera_check (camera) != BG_OK || camera->model == BG_LENS_NONE
+      || n < 1 || !scales || !shifts)
+    return 0;
+  double rmax = std::clamp (std::sqrt (std::max (valid_fraction, 0.05)), 0.2,
+      1.0);
+  /* the directions: sqrt (lambda) v of the covariance's eigenvectors (its
+   * principal axes: independent, unit-variance combinations), else each
+   * marginal sigma alone (fx and fy together) */
+  std::vector < std::vector < double >>dirs;
+  if (bg_camera_has_cov (camera)) {
+    cv::Mat C (BG_CAMERA_COV_N, BG_CAMERA_COV_N, CV_64F), ev, vec;
+    for (int i = 0; i < BG_CAMERA_COV_N; i++)
+      for (int j = 0; j < BG_CAMERA_COV_N; j++)
+        C.at < double >(i, j) = camera->cov[i][j];
+    if (!cv::eigen (C, ev, vec))
+      return 0;
+    for (int l = 0; l < BG_CAMERA_COV_N; l++) {
+      double lam = ev.at < double >(l);
+      if (!(lam > 0))
+        continue;
+      std::vector < double >d (BG_CAMERA_COV_N);
+      for (int i = 0; i < BG_CAMERA_COV_N; i++)
+        d[i] = std::sqrt (lam) * vec.at < double >(l, i);
+      dirs.push_back (d);
+    }
+  } else {
+    for (int i = 0; i < 5; i++)
+      if (camera->dist_sigma[i] > 0) {
+        std::vector < double >d (BG_CAMERA_COV_N, 0.0);
+        d[BG_CAMERA_COV_DIST + i] = camera->dist_sigma[i];
+        dirs.push_back (d);
+      }
+    if (camera->f_sigma > 0) {
+      std::vector < double >d (BG_CAMERA_COV_N, 0.0);
+      d[0] = d[1] = camera->f_sigma;
+      dirs.push_back (d);
+    }
+    for (int i = 2; i < 4; i++)
+      if (camera->c_sigma > 0) {
+        std::vector < double >d (BG_CAMERA_COV_N, 0.0);
+        d[i] = camera->c_sigma;
+        dirs.push_back (d);
+      }
+  }
+  int m = 0;
+  for (const auto & d:dirs) {
+    if (m >= BG_LENS_SHIFT_DIRS)
+      break;
+    BgCamera lo = *camera, hi = *camera;
+    for (int i = 0; i < BG_CAMERA_COV_N; i++) {
+      *param (lo, i) -= d[i];
+      *param (hi, i) += d[i];
+    }
+    for (int k = 0; k < n; k++) {
+      double a, b;
+      grid_scale (*camera, lo, width, height, scales[k], rmax, &a);
+      grid_scale (*camera, hi, width, height, scales[k], rmax, &b);
+      shifts[m * n + k] = std::isfinite (a) && std::isfinite (b) ?
+          0.5 * (b - a) : 0;
+    }
+    m++;
+  }
+  return m;
 }

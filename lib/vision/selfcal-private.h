@@ -34,11 +34,30 @@ typedef struct
 int bg_selfcal_fit (const BgPlane * const *frames, int n, double norm_px,
     BgSelfcal * out);
 
+/* The cheap check for a lens, where no lens is fitted: ORB matches of
+ * @frames[i] against @frames[0], one similarity per pair (RANSAC) and,
+ * in one linear least-squares step on its inliers, the radial pattern
+ * they leave (the cubic term k1 s (s^2 - 1) r^3 of the map between
+ * stations through a one-term lens). Fills @out as bg_selfcal_fit() does
+ * with the models none and k1 (chosen_index 1 when k1 is kept by the same
+ * rule). 0 when too little matches. Tens of milliseconds at 800 px. */
+int bg_selfcal_radial_check (const BgPlane * const *frames, int n,
+    double norm_px, BgSelfcal * out);
+
 /* The 1-sigma of a scale @scale measured through the fitted lens that the
  * fit's marginal covariance leaves; *@disagree (may be NULL) the change
  * of that scale from the next smaller model. */
 double bg_selfcal_scale_sigma (const BgSelfcal * r, int width, int height,
     double scale, double valid_fraction, double *disagree);
+
+/* The fitted lens' uncertainty as shifts of the scales @scales[0..n-1]:
+ * rows of @shifts (4 x n) for the principal axes of the chosen model's
+ * covariance (returns how many), and rows of @family (3 x n, *@n_family of
+ * them) for each smaller nested model's scales against the chosen one's
+ * (signed). Every row is common to all the scales (one lens). */
+int bg_selfcal_scale_shifts (const BgSelfcal * r, int width, int height,
+    const double *scales, int n, double valid_fraction, double *shifts,
+    double *family, int *n_family);
 
 /* How far a pinhole measurement of the distorted frames is off in scale,
  * by the fitted lens. */

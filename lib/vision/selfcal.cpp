@@ -484,3 +484,261 @@ bg_selfcal_pinhole_bias (const BgSelfcal * r, int width, int height,
   double sb = bg_camera_grid_scale (&a, &none, width, height, scale, 1.0);
   return std::isfinite (sa) && std::isfinite (sb) ? std::fabs (sa - sb) : 0;
 }
+
+int
+bg_selfcal_scale_shifts (const BgSelfcal * r, int width, int height,
+    const double *scales, int n, double valid_fraction, double *shifts,
+    double *family, int *n_family)
+{
+  const int n_lens[4] = { 0, 1, 2, 4 };
+  *n_family = 0;
+  if (!r || !r->valid || n < 1)
+    return 0;
+  int m = std::max (1, r->chosen_index), p = n_lens[m];
+  const BgCamera & a = r->models[m];
+  /* principal axes of the marginal covariance of the chosen model */
+  cv::Mat C (p, p, CV_64F), ev, vec;
+  for (int i = 0; i < p; i++)
+    for (int j = 0; j < p; j++)
+      C.at < double >(i, j) = r->cov[m][i][j];
+  if (!cv::eigen (C, ev, vec))
+    return 0;
+  int rows = 0;
+  for (int l = 0; l < p; l++) {
+    double lam = ev.at < double >(l);
+    if (!(lam > 0))
+      continue;
+    BgCamera lo = a, hi = a;
+    for (int i = 0; i < p; i++) {
+      double d = std::sqrt (lam) * vec.at < double >(l, i);
+      double *plo = i == 0 ? &lo.dist[0] : i == 1 ? &lo.dist[1] :
+          i == 2 ? &lo.cx : &lo.cy;
+      double *phi = i == 0 ? &hi.dist[0] : i == 1 ? &hi.dist[1] :
+          i == 2 ? &hi.cx : &hi.cy;
+      *plo -= d;
+      *phi += d;
+    }
+    for (int k = 0; k < n; k++) {
+      double sl = bg_camera_grid_scale (&a, &lo, width, height, scales[k],
+          valid_fraction);
+      double sh = bg_camera_grid_scale (&a, &hi, width, height, scales[k],
+          valid_fraction);
+      shifts[rows * n + k] = std::isfinite (sl) && std::isfinite (sh) ?
+          0.5 * (sh - sl) : 0;
+    }
+    rows++;
+  }
+  /* the smaller nested models' scales against the chosen one's, signed,
+   * at every station: the model family's truncation, one lens for all */
+  for (int k = 1; k < r->chosen_index; k++) {
+    for (int i = 0; i < n; i++) {
+      double sa = bg_camera_grid_scale (&a, &a, width, height, scales[i],
+          valid_fraction);
+      double sb = bg_camera_grid_scale (&a, &r->models[k], width, height,
+          scales[i], valid_fraction);
+      family[*n_family * n + i] = std::isfinite (sa) && std::isfinite (sb) ?
+          sb - sa : 0;
+    }
+    (*n_family)++;
+  }
+  return rows;
+}
+
+/* The radial check: ORB keypoints (fast) on the frames as given. */
+static bool
+orb_keys (const BgPlane * plane, Keys & out)
+{
+  const cv::Mat img (plane->height, plane->width, CV_8UC1,
+      const_cast < uint8_t * >(plane->data), (size_t) plane->stride);
+  cv::Mat mask;
+  cv::inRange (img, cv::Scalar (12), cv::Scalar (249), mask);
+  cv::Ptr < cv::ORB > orb = cv::ORB::create (3000);
+  orb->detectAndCompute (img, mask, out.kp, out.desc);
+  return out.kp.size () >= MIN_MATCHES;
+}
+
+int
+bg_selfcal_radial_check (const BgPlane * const *frames, int n,
+    double norm_px, BgSelfcal * out)
+{
+  if (!frames || n < 2 || !out)
+    return 0;
+  *out = BgSelfcal { };
+  try {
+    for (int i = 0; i < n; i++)
+      if (bg_plane_check (frames[i]) != BG_OK
+          || frames[i]->width != frames[0]->width
+          || frames[i]->height != frames[0]->height)
+        return 0;
+    int w = frames[0]->width, h = frames[0]->height;
+    double F = norm_px > 0 ? norm_px : 0.5 * std::hypot (w, h);
+    double cx = 0.5 * (w - 1), cy = 0.5 * (h - 1), diag = std::hypot (w, h);
+    Keys k0;
+    if (!orb_keys (frames[0], k0))
+      return 0;
+    cv::BFMatcher matcher (cv::NORM_HAMMING);
+    /* rows: x and y of each match; columns: a b tx ty per pair, then k1 */
+    struct Obs
+    {
+      int pair;
+      double x, y, xp, yp, c;
+    };
+    std::vector < Obs > obs;
+    int np = 0;
+    for (int i = 1; i < n; i++) {
+      Keys ki;
+      if (!orb_keys (frames[i], ki))
+        continue;
+      std::vector < std::vector < cv::DMatch >> knn;
+      matcher.knnMatch (k0.desc, ki.desc, knn, 2);
+      std::vector < cv::Point2f > a, b;
+      for (const auto & m:knn)
+        if (m.size () == 2 && m[0].distance < 0.8 * m[1].distance) {
+          a.push_back (k0.kp[m[0].queryIdx].pt);
+          b.push_back (ki.kp[m[0].trainIdx].pt);
+        }
+      if ((int) a.size () < MIN_MATCHES)
+        continue;
+      cv::Mat inl;
+      cv::Mat M = cv::estimateAffinePartial2D (a, b, inl, cv::RANSAC,
+          0.02 * diag, 2000, 0.999, 10);
+      if (M.empty ())
+        continue;
+      double sc = std::hypot (M.at < double >(0, 0), M.at < double >(1, 0));
+      /* the cubic term of the map between the stations: k1 s (s^2 - 1) */
+      double c = sc * (sc * sc - 1);
+      for (size_t j = 0; j < a.size (); j++)
+        if (inl.at < uchar > ((int) j))
+          obs.push_back (Obs { np, (a[j].x - cx) / F, (a[j].y - cy) / F,
+                  (b[j].x - cx) / F, (b[j].y - cy) / F, c });
+      np++;
+    }
+    if (np == 0 || (int) obs.size () < MIN_MATCHES)
+      return 0;
+    /* linear least squares, once more without the matches past 4 sigma
+     * (3 px at least): x' = a x - b y + tx + k1 c x r^2, y' likewise. The
+     * expansion holds for a small k1 only: the matches are undistorted by
+     * the k1 found so far and the rest is solved again (each step a linear
+     * one), until it is well below its own sigma */
+    int P = 4 * np + 1;
+    std::vector < char >use (obs.size (), 1);
+    std::vector < Obs > und = obs;
+    cv::Mat sol, cov;
+    double s2 = 0, k1 = 0;
+    int used = 0;
+    BgCamera lens = { };
+    lens.model = BG_LENS_PINHOLE;
+    lens.width = w;
+    lens.height = h;
+    lens.fx = lens.fy = F;
+    lens.cx = cx;
+    lens.cy = cy;
+    for (int round = 0; round < 8; round++) {
+      if (round >= 2) {
+        lens.dist[0] = k1;
+        std::vector < double >xy (4 * obs.size ());
+        for (size_t j = 0; j < obs.size (); j++) {
+          xy[4 * j] = cx + F * obs[j].x;
+          xy[4 * j + 1] = cy + F * obs[j].y;
+          xy[4 * j + 2] = cx + F * obs[j].xp;
+          xy[4 * j + 3] = cy + F * obs[j].yp;
+        }
+        bg_camera_undistort_points (&lens, xy.data (), 2 * (int) obs.size ());
+        for (size_t j = 0; j < obs.size (); j++) {
+          und[j].x = (xy[4 * j] - cx) / F;
+          und[j].y = (xy[4 * j + 1] - cy) / F;
+          und[j].xp = (xy[4 * j + 2] - cx) / F;
+          und[j].yp = (xy[4 * j + 3] - cy) / F;
+        }
+      }
+      cv::Mat A = cv::Mat::zeros (P, P, CV_64F), g = cv::Mat::zeros (P, 1,
+          CV_64F);
+      used = 0;
+      for (size_t j = 0; j < und.size (); j++) {
+        const Obs & o = und[j];
+        if (!use[j] || !std::isfinite (o.x) || !std::isfinite (o.xp))
+          continue;
+        double r2 = o.x * o.x + o.y * o.y;
+        double rx[5] = { o.x, -o.y, 1, 0, o.c * o.x * r2 };
+        double ry[5] = { o.y, o.x, 0, 1, o.c * o.y * r2 };
+        int col[5] = { 4 * o.pair, 4 * o.pair + 1, 4 * o.pair + 2,
+          4 * o.pair + 3, P - 1
+        };
+        for (int u = 0; u < 5; u++) {
+          for (int v = 0; v < 5; v++)
+            A.at < double >(col[u], col[v]) += rx[u] * rx[v] + ry[u] * ry[v];
+          g.at < double >(col[u]) += rx[u] * o.xp + ry[u] * o.yp;
+        }
+        used++;
+      }
+      if (used < MIN_MATCHES || !cv::invert (A, cov, cv::DECOMP_SVD))
+        return 0;
+      sol = cov * g;
+      std::vector < double >res (und.size (), INFINITY);
+      double rss = 0;
+      for (size_t j = 0; j < und.size (); j++) {
+        const Obs & o = und[j];
+        if (!std::isfinite (o.x) || !std::isfinite (o.xp))
+          continue;
+        const double *q = sol.ptr < double >() + 4 * o.pair;
+        double k1c = sol.at < double >(P - 1) * o.c;
+        double r2 = o.x * o.x + o.y * o.y;
+        double ex = o.xp - (q[0] * o.x - q[1] * o.y + q[2] + k1c * o.x * r2);
+        double ey = o.yp - (q[1] * o.x + q[0] * o.y + q[3] + k1c * o.y * r2);
+        res[j] = std::hypot (ex, ey);
+        if (use[j])
+          rss += ex * ex + ey * ey;
+      }
+      s2 = rss / std::max (1, 2 * used - P);
+      double step = sol.at < double >(P - 1);
+      double sd = std::sqrt (s2 * cov.at < double >(P - 1, P - 1));
+      /* the cubic's coefficient from each pair's scale as now fitted (the
+       * RANSAC scale of the distorted points is biased by the lens) */
+      for (size_t j = 0; j < obs.size (); j++) {
+        const double *q = sol.ptr < double >() + 4 * obs[j].pair;
+        double sc = std::hypot (q[0], q[1]);
+        obs[j].c = und[j].c = sc * (sc * sc - 1);
+      }
+      if (round < 2) {
+        /* the first two rounds select the inliers on the distorted points */
+        double lim = std::max (3.0 / F, 4.0 * std::sqrt (s2));
+        for (size_t j = 0; j < und.size (); j++)
+          use[j] = res[j] <= lim;
+        if (round == 1)
+          k1 = step;
+        continue;
+      }
+      k1 += step;
+      if (std::fabs (step) < 0.05 * sd)
+        break;
+    }
+    double var = s2 * cov.at < double >(P - 1, P - 1);
+    if (!std::isfinite (k1) || !(var > 0))
+      return 0;
+    BgCamera none = { };
+    none.model = BG_LENS_PINHOLE;
+    none.width = w;
+    none.height = h;
+    none.fx = none.fy = F;
+    none.cx = cx;
+    none.cy = cy;
+    BgCamera one = none;
+    one.dist[0] = k1;
+    out->models[0] = none;
+    out->models[1] = one;
+    out->cov[1][0][0] = var;
+    out->norm_px = F;
+    out->n_points = used;
+    out->sigma_px = std::sqrt (s2) * F;
+    /* kept as the full fit keeps a term: a drop of KEEP_CHI2 noise
+     * variances, (k1 / sigma)^2 for one linear parameter */
+    out->drop[1] = k1 * k1 / var;
+    out->chosen_index = out->drop[1] > KEEP_CHI2 ? 1 : 0;
+    out->chosen = out->chosen_index;
+    out->camera = out->models[out->chosen_index];
+    out->valid = 1;
+    return 1;
+  } catch (const std::exception &) {
+    return 0;
+  }
+}

@@ -1092,8 +1092,7 @@ START_TEST (test_covariance_round_trip)
       back = sentinel_calibration ();
       ck_assert_int_eq (bg_calibration_load (path, &back, NULL), BG_OK);
       ck_assert_msg (memcmp (back.camera.cov, cal.camera.cov,
-              sizeof cal.camera.cov) == 0, "%s: covariance changed",
-          names[i]);
+              sizeof cal.camera.cov) == 0, "%s: covariance changed", names[i]);
       g_free (path);
     }
   }
@@ -1150,7 +1149,7 @@ START_TEST (test_covariance_check)
   out = c;
   out.model = BG_LENS_FISHEYE;
   out.dist[4] = out.dist_sigma[4] = 0;
-  ck_assert_int_eq (bg_camera_check (&out), BG_E_INVALID);     /* row 8 */
+  ck_assert_int_eq (bg_camera_check (&out), BG_E_INVALID);      /* row 8 */
 
   ck_assert_int_eq (bg_calibration_parse (yml, -1, "cov.yml", &cal, &error),
       BG_E_CORRUPT);

@@ -255,7 +255,8 @@ lens_scene (BgSynthScene * s, double distance_m, double k1, int seed)
 }
 
 static BgEstimate
-lens_measure (double k1, const BgCamera * camera, int self_calibrate)
+lens_measure_check (double k1, const BgCamera * camera, int self_calibrate,
+    int lens_check)
 {
   const double pos[] = { 0.0, 0.05 };
   BgSessionConfig c;
@@ -267,6 +268,7 @@ lens_measure (double k1, const BgCamera * camera, int self_calibrate)
   if (camera)
     c.camera = *camera;
   c.self_calibrate = self_calibrate;
+  c.lens_check = lens_check;
   session = bg_session_new (&c);
   ck_assert_ptr_nonnull (session);
   for (i = 0; i < 2; i++) {
@@ -283,6 +285,12 @@ lens_measure (double k1, const BgCamera * camera, int self_calibrate)
   ck_assert_int_eq (bg_session_estimate (session, &e), BG_OK);
   bg_session_free (session);
   return e;
+}
+
+static BgEstimate
+lens_measure (double k1, const BgCamera * camera, int self_calibrate)
+{
+  return lens_measure_check (k1, camera, self_calibrate, 1);
 }
 
 /* The truth within 3 reported sigma, and within the bar. */
@@ -346,6 +354,25 @@ START_TEST (test_session_distortion_suspected)
 
 END_TEST;
 
+/* The element's setting: no lens fit, no full check; the cheap radial
+ * check still flags the lens and sigma covers the pinhole bias, and a
+ * pinhole camera is not flagged. */
+START_TEST (test_session_cheap_check)
+{
+  BgEstimate e = lens_measure_check (-0.1, NULL, 0, 0);
+
+  ck_assert_int_eq (e.lens_used, 0);
+  ck_assert_int_eq (e.distortion_suspected, 1);
+  ck_assert_msg (fabs (e.distance_first_m - 0.30) <= 3 * e.uncertainty_first_m,
+      "distance %.6f m, truth 0.30, sigma %.6f", e.distance_first_m,
+      e.uncertainty_first_m);
+  e = lens_measure_check (0.0, NULL, 0, 0);
+  ck_assert_int_eq (e.distortion_suspected, 0);
+  assert_honest (&e, 0.0025);
+}
+
+END_TEST;
+
 START_TEST (test_session_pinhole_no_flags)
 {
   BgEstimate e = lens_measure (0.0, NULL, 1);
@@ -401,8 +428,10 @@ board_view (const BgCamera * c, double ax, double ay, double tx, double ty,
     for (i = 0; i < 9; i++) {
       double X = (i - 4) * 25.0, Y = (j - 2.5) * 25.0, Z = 0;
       /* about y, then about x */
-      double x1 = X * cos (ay) + Z * sin (ay), z1 = -X * sin (ay) + Z * cos (ay);
-      double y2 = Y * cos (ax) - z1 * sin (ax), z2 = Y * sin (ax) + z1 * cos (ax);
+      double x1 = X * cos (ay) + Z * sin (ay);
+      double z1 = -X * sin (ay) + Z * cos (ay);
+      double y2 = Y * cos (ax) - z1 * sin (ax);
+      double z2 = Y * sin (ax) + z1 * cos (ax);
 
       xy[2 * n] = c->cx + c->fx * (x1 + tx) / (z2 + z);
       xy[2 * n + 1] = c->cy + c->fy * (y2 + ty) / (z2 + z);
@@ -562,6 +591,7 @@ lens_suite (void)
   tcase_add_test (tc, test_session_self_calibrates);
   tcase_add_test (tc, test_session_distortion_suspected);
   tcase_add_test (tc, test_session_pinhole_no_flags);
+  tcase_add_test (tc, test_session_cheap_check);
   tcase_add_test (tc, test_session_bad_camera);
   suite_add_tcase (s, tc);
   return s;
