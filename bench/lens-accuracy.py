@@ -7,10 +7,10 @@ generator's own chessboard views, and the true lens.
   bench/lens-accuracy.py [--build DIR] [--work DIR] [--seed N] [--only S]
                          [--md FILE]
 
-The chessboard calibration is cv2.calibrateCameraExtended on the rendered
-boards (the project's tools/boregrid-calibrate was not on this branch), its
-standard deviations passed as --lens-sigma. Errors are of the distance at
-the first station, in % of the truth. See bench/README.md.
+The chessboard calibration is tools/boregrid-calibrate on the rendered
+boards, its OpenCV YAML (with the full covariance of the intrinsics,
+intrinsics_covariance) passed as --calibration. Errors are of the distance
+at the first station, in % of the truth. See bench/README.md.
 """
 
 import argparse
@@ -44,45 +44,23 @@ def generate(work, seed, only):
     return out
 
 
-def calibrate(board_dir):
-    """cv2.calibrateCameraExtended on the rendered views: the lens as
-    --lens and --lens-sigma strings, and the RMS."""
-    import cv2
-    import numpy as np
+def calibrate(board_dir, build):
+    """tools/boregrid-calibrate on the rendered views, written to an OpenCV
+    YAML beside them (with its covariance): the file, the RMS and the fit."""
     with open(os.path.join(board_dir, "board.json")) as f:
         meta = json.load(f)
     bw, bh = meta["board"]
-    sq = meta["square_mm"]
-    obj = np.array([[(i + 1) * sq, (j + 1) * sq, 0] for j in range(bh)
-                    for i in range(bw)], np.float32)
-    objs, imgs, size = [], [], None
-    for v in meta["views"]:
-        img = cv2.imread(os.path.join(board_dir, v["file"]), cv2.IMREAD_GRAYSCALE)
-        size = img.shape[::-1]
-        # found on a half-size copy (full size is slow), refined at full size
-        half = cv2.resize(img, None, fx=0.5, fy=0.5, interpolation=cv2.INTER_AREA)
-        ok, c = cv2.findChessboardCorners(
-            half, (bw, bh), cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE
-            | cv2.CALIB_CB_FAST_CHECK)
-        if not ok:
-            continue
-        c = (c + 0.5) * 2.0 - 0.5
-        c = cv2.cornerSubPix(img, c, (7, 7), (-1, -1),
-                             (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_COUNT, 60, 1e-4))
-        objs.append(obj)
-        imgs.append(c)
-    if len(objs) < 5:
+    out = os.path.join(board_dir, "calibration.yml")
+    args = [os.path.join(build, "tools", "boregrid-calibrate"), "--board",
+            f"{bw}x{bh}", "--square-mm", repr(meta["square_mm"]), "--output", out]
+    args += [os.path.join(board_dir, v["file"]) for v in meta["views"]]
+    p = subprocess.run(args, capture_output=True, text=True)
+    if p.returncode != 0:
         return None
-    rms, K, d, _, _, std_in, _, _ = cv2.calibrateCameraExtended(
-        objs, imgs, size, None, None)
-    d = d.ravel()
-    s = std_in.ravel()
-    lens = (f"pinhole:{K[0, 0]!r},{K[1, 1]!r},{K[0, 2]!r},{K[1, 2]!r},"
-            + ",".join(repr(float(x)) for x in d[:5]))
-    sig = ",".join(repr(float(x)) for x in
-                   [max(s[0], s[1]), max(s[2], s[3])] + list(s[4:9]))
-    return {"lens": lens, "sigma": sig, "rms": rms, "views": len(objs),
-            "fx": K[0, 0], "k1": float(d[0])}
+    j = json.loads(p.stdout)
+    return {"file": out, "rms": j["rms_px"], "views": j["frames_used"],
+            "fx": j["fx"], "k1": j["dist"][0],
+            "cov": j.get("covariance") is not None}
 
 
 def measure(tool, seq, truth, way, cal):
@@ -92,7 +70,7 @@ def measure(tool, seq, truth, way, cal):
     elif way == "board":
         if cal is None:
             return None
-        args += ["--lens", cal["lens"], "--lens-sigma", cal["sigma"]]
+        args = [tool, "--calibration", cal["file"]]
     elif way == "true":
         from bgsynth import lens as L
         lj = truth["lens"]
@@ -140,7 +118,7 @@ def main(argv=None):
     for bd in ([] if "board" not in ways else sorted(glob.glob(os.path.join(base, "boards-*", "board.json")))):
         bd = os.path.dirname(bd)
         name = os.path.basename(bd)[len("boards-"):]
-        cals[name] = calibrate(bd)
+        cals[name] = calibrate(bd, build)
         c = cals[name]
         print(f"chessboard {name}: " + ("failed" if c is None else
               f"{c['views']} views, rms {c['rms']:.3f} px, fx {c['fx']:.1f}, "
@@ -226,8 +204,9 @@ def render(rows, cals):
                "pin the lens down: sigma widened), suspected (distortion seen, no lens "
                "used: sigma covers the bias), short (sigma above the target accuracy).")
     out.append("")
-    out.append("Chessboard calibrations (cv2.calibrateCameraExtended on 14 rendered views "
-               "of a 9x6 board through each lens):")
+    out.append("Chessboard calibrations (tools/boregrid-calibrate on 14 rendered views "
+               "of a 9x6 board through each lens; the full covariance of the intrinsics "
+               "propagated into sigma):")
     out.append("")
     for k, c in cals.items():
         out.append(f"- {k}: " + ("failed" if c is None else
@@ -241,6 +220,21 @@ def render(rows, cals):
         x = r["self"]
         if x is not None and x["k1"]:
             out.append(f"- {r['case']}: k1 {x['k1']:.5f}")
+    out.append("")
+    out.append("Per column: estimates, within 3 sigma, RMS error, median sigma and its "
+               "ratio to the RMS error (how cautious sigma is):")
+    out.append("")
+    out.append("| column | estimates | within 3 sigma | RMS error % | median sigma % "
+               "| median sigma / RMS error |")
+    out.append("|---|---:|---:|---:|---:|---:|")
+    for w in WAYS:
+        xs = [r[w] for r in rows if r[w] is not None]
+        if not xs:
+            continue
+        rms = (sum(x["err"] ** 2 for x in xs) / len(xs)) ** 0.5
+        sig = sorted(x["sigma"] for x in xs)[len(xs) // 2]
+        out.append(f"| {WAY_NAMES[w]} | {len(xs)} | {sum(x['within3'] for x in xs)} | "
+                   f"{rms:.3f} | {sig:.3f} | {sig / rms if rms > 0 else float('inf'):.1f} |")
     out.append("")
     return "\n".join(out)
 
