@@ -36,7 +36,8 @@ BG_API const double *bg_chessboard_view (const BgChessboard * board, int i);
 
 typedef struct
 {
-  BgCamera camera;              /* with 1-sigma (pinhole; 0 for fisheye) */
+  BgCamera camera;              /* with its 1-sigmas and full covariance
+                                 * (cov; zero when singular) */
   double rms_px;                /* reprojection RMS over every corner */
   int views;
   double coverage_cells;        /* fraction of a 3x3 grid of the frame's cells
@@ -45,7 +46,8 @@ typedef struct
   int corner_cells;             /* of the frame's 4 corners (the corner cells
                                  * of a 5x5 grid), how many hold corners */
   double sigma[9];              /* 1-sigma of fx fy cx cy k1 k2 p1 p2 k3
-                                 * (calibrateCamera's); 0 = unknown (fisheye) */
+                                 * (fisheye: k1..k4), the square roots of
+                                 * cov's diagonal; 0 = unknown */
   double reserved[8];
 } BgChessboardResult;
 
