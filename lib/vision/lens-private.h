@@ -33,11 +33,25 @@ int bg_undistorter_apply (const BgUndistorter * u, const BgPlane * in,
     uint8_t * out, int fill);
 
 /* The 1-sigma of a scale @scale measured through @camera that its
- * dist_sigma, f_sigma and c_sigma leave (each perturbed by its sigma, the
- * scale re-measured on a grid of points over the valid part of the frame,
- * added in quadrature). */
+ * calibration's uncertainty leaves, the scale re-measured on a grid of
+ * points over the valid part of the frame: linearised through the full
+ * covariance when the camera has one (cov), else dist_sigma, f_sigma and
+ * c_sigma each perturbed by its sigma and added in quadrature (marginals
+ * only: correlations ignored, cautious). */
 double bg_camera_scale_sigma (const BgCamera * camera, int width, int height,
     double scale, double valid_fraction);
+
+/* Directions of the lens' uncertainty, at most this many. */
+#define BG_LENS_SHIFT_DIRS 10
+
+/* The lens' uncertainty as shifts of the scales @scales[0..n-1] measured
+ * through @camera: row l of @shifts (BG_LENS_SHIFT_DIRS x n) is the change
+ * of each scale when the camera moves by one sigma along direction l
+ * (the covariance's principal axes, else each marginal sigma alone). The
+ * rows are independent and common to every scale (one lens for all
+ * stations). Returns the number of rows. */
+int bg_camera_scale_shifts (const BgCamera * camera, int width, int height,
+    const double *scales, int n, double valid_fraction, double *shifts);
 
 /* The scale the estimators would measure between stations @scale apart
  * seen through @nominal if the frames were undistorted with @perturbed
