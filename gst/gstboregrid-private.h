@@ -37,8 +37,16 @@ struct _GstBoregrid
   BgCalibration calibration;    /* read when calibration-file is set */
   BgStatus calibration_status;  /* of that read */
   gchar *calibration_error;
-  BgLens lens;
-  BgCamera camera;              /* the calibration's lens, for the session */
+  BgCamera camera;              /* the calibration's lens at the caps' size
+                                 * (model NONE: none), for the session and
+                                 * the drawing */
+  guint lens_gen;               /* bumped when camera changes */
+  const gchar *lens_reason;     /* why camera has no lens (see
+                                 * boregrid-distance's lens-reason) */
+  /* of the session running (set with it on the streaming thread) */
+  guint session_lens_gen;
+  BgLensModel session_lens_model;
+  const gchar *session_lens_reason;
   gint width;                   /* negotiated size, 0 before caps */
   gint height;
   guint message_interval;       /* ms of stream time, 0 = every estimate */

@@ -344,6 +344,7 @@ typedef struct
   gboolean post_messages;
   gboolean manual_ppm;
   gboolean have_measurements;
+  guint lens_gen;               /* of grid.camera and settings.camera */
 } Snapshot;
 
 static void
@@ -355,7 +356,8 @@ snapshot (GstBoregrid * self, Snapshot * s)
   s->grid.color = self->line_color;
   s->grid.line_width = self->line_width;
   s->grid.show_labels = self->show_labels;
-  s->grid.lens = self->lens;
+  s->grid.camera = self->camera;
+  s->lens_gen = self->lens_gen;
   s->grid.distance_m = self->distance_m;
   s->grid.uncertainty_m = self->uncertainty_m;
   s->grid.short_travel = self->short_travel;
@@ -433,6 +435,14 @@ on_estimate (const BgEstimate * est, const GstBoregridLiveStation * station,
     if (!est->valid)
       gst_structure_set (s, "reason", G_TYPE_STRING,
           bg_status_nick (est->reason), NULL);
+    /* The session's lens, and whether this distance went through it. */
+    gst_structure_set (s, "lens-model", G_TYPE_STRING,
+        bg_lens_model_nick (self->session_lens_model), "lens-used",
+        G_TYPE_BOOLEAN, est->lens_used != 0, NULL);
+    if (!est->lens_used)
+      gst_structure_set (s, "lens-reason", G_TYPE_STRING,
+          self->session_lens_model == BG_LENS_NONE ?
+          self->session_lens_reason : "no-estimate", NULL);
   }
   GST_OBJECT_UNLOCK (self);
 
@@ -467,9 +477,25 @@ read_calibration (const gchar * path, BgCalibration * cal, gchar ** error)
   return status;
 }
 
+/* Sets the lens (model NONE: none, for @reason) under the lock: the
+ * streaming thread takes it at its next frame. */
+static void
+set_lens_locked (GstBoregrid * self, const BgCamera * camera,
+    const gchar * reason)
+{
+  if (camera)
+    self->camera = *camera;
+  else
+    bg_camera_init (&self->camera);
+  self->lens_reason = self->camera.model == BG_LENS_NONE ?
+      (reason ? reason : "no-distortion") : NULL;
+  self->lens_gen++;
+}
+
 /* Applies the calibration read at set_property to @width x @height, whole
  * (scaled from another size of the same aspect ratio), or warns and
- * applies nothing. No file is read here. */
+ * applies no lens. No file is read here. The lens reaches the drawing and
+ * a new measurement session at the next frame (see process). */
 static void
 apply_calibration (GstBoregrid * self, gint width, gint height)
 {
@@ -488,6 +514,9 @@ apply_calibration (GstBoregrid * self, gint width, gint height)
     GST_ELEMENT_WARNING (self, RESOURCE, READ,
         ("Calibration file \"%s\" not applied: %s", path,
             error ? error : bg_status_message (status)), (NULL));
+    GST_OBJECT_LOCK (self);
+    set_lens_locked (self, NULL, "calibration-unreadable");
+    GST_OBJECT_UNLOCK (self);
     goto out;
   }
   status = bg_calibration_fit (&cal, width, height, &fitted);
@@ -497,14 +526,17 @@ apply_calibration (GstBoregrid * self, gint width, gint height)
             "the video is %dx%d (another aspect ratio); the distance is "
             "measured without its focal length and lens", path, cal.width,
             cal.height, width, height), (NULL));
+    GST_OBJECT_LOCK (self);
+    set_lens_locked (self, NULL, "calibration-mismatch");
+    GST_OBJECT_UNLOCK (self);
     goto out;
   }
   GST_INFO_OBJECT (self, "calibration %s (made at %dx%d): focal %.2f px at "
-      "%dx%d", path, cal.width, cal.height, fitted.focal_px, width, height);
+      "%dx%d, lens %s", path, cal.width, cal.height, fitted.focal_px, width,
+      height, bg_lens_model_nick (fitted.camera.model));
   GST_OBJECT_LOCK (self);
   self->focal_px = fitted.focal_px;
-  self->lens = fitted.lens;
-  self->camera = fitted.camera;
+  set_lens_locked (self, &fitted.camera, NULL);
   GST_OBJECT_UNLOCK (self);
   g_object_notify (G_OBJECT (self), "focal-px");
 out:
@@ -595,6 +627,7 @@ gst_boregrid_set_property (GObject * object, guint prop_id,
         height = self->height;
       } else {
         self->calibration_pending = FALSE;
+        set_lens_locked (self, NULL, "no-calibration");
       }
       break;
     default:
@@ -787,6 +820,41 @@ replace_live (GstBoregrid * self, GstBoregridLive * live)
   gst_boregrid_live_free (old);
 }
 
+/* A new measurement session for @width x @height frames with the lens
+ * and settings of now: at new caps of another size (the stations cannot
+ * be compared), and when the lens changes (they were measured through
+ * the old one). Streaming thread (or set_info). */
+static gboolean
+start_session (GstBoregrid * self, gint width, gint height)
+{
+  GstBoregridLive *live;
+  guint settle;
+  Snapshot s;
+
+  snapshot (self, &s);
+  GST_OBJECT_LOCK (self);
+  settle = self->settle_frames;
+  GST_OBJECT_UNLOCK (self);
+  replace_live (self, NULL);
+  live = gst_boregrid_live_new (&s.settings, width, height, settle,
+      on_estimate, self);
+  GST_OBJECT_LOCK (self);
+  self->session_lens_gen = s.lens_gen;
+  self->session_lens_model = s.settings.camera.model;
+  self->session_lens_reason = self->lens_reason;
+  GST_OBJECT_UNLOCK (self);
+  replace_live (self, live);
+  if (!live) {
+    GST_ELEMENT_ERROR (self, LIBRARY, INIT,
+        ("Cannot start a measurement session"), (NULL));
+    return FALSE;
+  }
+  reset_station (self);
+  GST_INFO_OBJECT (self, "measurement session for %dx%d, lens %s", width,
+      height, bg_lens_model_nick (s.settings.camera.model));
+  return TRUE;
+}
+
 static gboolean
 gst_boregrid_set_info (GstVideoFilter * filter, GstCaps * incaps,
     GstVideoInfo * in_info, GstCaps * outcaps, GstVideoInfo * out_info)
@@ -797,8 +865,6 @@ gst_boregrid_set_info (GstVideoFilter * filter, GstCaps * incaps,
   gint width = GST_VIDEO_INFO_WIDTH (in_info);
   gint height = GST_VIDEO_INFO_HEIGHT (in_info);
   gboolean resized, calibration;
-  GstBoregridLiveSettings settings;
-  guint settle;
 
   g_clear_pointer (&self->convert, gst_video_converter_free);
   if (!in_place) {
@@ -843,28 +909,8 @@ gst_boregrid_set_info (GstVideoFilter * filter, GstCaps * incaps,
 
   gst_boregrid_overlay_set_info (self->overlay, out_info);
   gst_boregrid_measurements_reset_drawn (self);
-  if (resized || !self->live) {
-    GstBoregridLive *live;
-    Snapshot s;
-
-    snapshot (self, &s);
-    settings = s.settings;
-    GST_OBJECT_LOCK (self);
-    settle = self->settle_frames;
-    GST_OBJECT_UNLOCK (self);
-    /* A new size is a new session: the stations cannot be compared. */
-    replace_live (self, NULL);
-    live =
-        gst_boregrid_live_new (&settings, width, height, settle, on_estimate,
-        self);
-    replace_live (self, live);
-    if (!live) {
-      GST_ELEMENT_ERROR (self, LIBRARY, INIT,
-          ("Cannot start a measurement session"), (NULL));
-      return FALSE;
-    }
-    reset_station (self);
-  }
+  if ((resized || !self->live) && !start_session (self, width, height))
+    return FALSE;
   self->check_allocation = TRUE;
   return TRUE;
 }
@@ -1091,6 +1137,20 @@ track_station (GstBoregrid * self, const Snapshot * s,
   self->last_settings = s->settings;
 }
 
+/* The lens fields of a tracked message: the tracker measures the scale
+ * change on the frames as they are, not through the lens. */
+static void
+add_tracking_lens (GstBoregrid * self, GstStructure * st)
+{
+  GST_OBJECT_LOCK (self);
+  gst_structure_set (st, "lens-model", G_TYPE_STRING,
+      bg_lens_model_nick (self->session_lens_model), "lens-used",
+      G_TYPE_BOOLEAN, FALSE, "lens-reason", G_TYPE_STRING,
+      self->session_lens_model == BG_LENS_NONE ? self->session_lens_reason :
+      "tracking", NULL);
+  GST_OBJECT_UNLOCK (self);
+}
+
 /* A continuous-travel message (scale-source "tracked") from the approach
  * fit: at most every message-interval ms of stream time, and always at EOS
  * (@times NULL: the last frame's). */
@@ -1146,6 +1206,7 @@ post_continuous (GstBoregrid * self, const GstBoregridFrameTimes * times,
       "short-travel", G_TYPE_BOOLEAN, short_travel,
       "scale-source", G_TYPE_STRING, "tracked",
       "tracking", G_TYPE_BOOLEAN, tracking, NULL);
+  add_tracking_lens (self, st);
   gst_element_post_message (GST_ELEMENT (self),
       gst_message_new_element (GST_OBJECT (self), st));
 }
@@ -1182,6 +1243,7 @@ post_tracking_lost (GstBoregrid * self, const GstBoregridFrameTimes * t)
       "reason", G_TYPE_STRING, "tracking-lost",
       "scale-source", G_TYPE_STRING, "tracked",
       "tracking", G_TYPE_BOOLEAN, FALSE, NULL);
+  add_tracking_lens (self, st);
   gst_element_post_message (GST_ELEMENT (self),
       gst_message_new_element (GST_OBJECT (self), st));
 }
@@ -1302,6 +1364,14 @@ process (GstBoregrid * self, const GstVideoFrame * src, GstVideoFrame * dst)
   GstVideoOverlayComposition *comp;
 
   snapshot (self, &s);
+  /* A lens set since the session started (calibration-file set while
+   * playing): this frame is drawn and measured through it, in a new
+   * session. */
+  if (self->live && s.lens_gen != self->session_lens_gen) {
+    if (!start_session (self, self->width, self->height))
+      return GST_FLOW_ERROR;
+    gst_boregrid_measurements_reset_drawn (self);
+  }
   self->track_valid = FALSE;
   if (self->check_allocation) {
     self->attach_meta = downstream_takes_meta (self);
@@ -1409,6 +1479,10 @@ gst_boregrid_init (GstBoregrid * self)
   self->last_message = GST_CLOCK_TIME_NONE;
   self->measure_last_message = GST_CLOCK_TIME_NONE;
   self->measurements_spec = g_strdup ("");
+  bg_camera_init (&self->camera);
+  self->lens_reason = "no-calibration";
+  self->session_lens_model = BG_LENS_NONE;
+  self->session_lens_reason = "no-calibration";
   gst_boregrid_luma_init (&self->luma);
   self->overlay = gst_boregrid_overlay_new ();
   bg_detect_params_init (&self->detect);

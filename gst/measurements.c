@@ -273,7 +273,7 @@ gst_boregrid_measure_frame (GstBoregrid * self,
   texts = g_new0 (gchar *, n + 1);
   for (i = 0; i < n; i++) {
     st[i] = bg_measure_compute (&ms[i], width, height, ppm, ppm_sigma,
-        BG_MEASURE_POINT_SIGMA_PX, &grid->lens, &res[i]);
+        BG_MEASURE_POINT_SIGMA_PX, &grid->camera, &res[i]);
     texts[i] = bg_render_measure_text (&ms[i], st[i], &res[i]);
   }
   /* What is drawn changes with the shown (rounded) value only. */
@@ -283,7 +283,7 @@ gst_boregrid_measure_frame (GstBoregrid * self,
       (const gchar * const *) self->measures_texts);
   if (redraw) {
     gst_boregrid_overlay_set_measurements (self->overlay, ms, texts, n,
-        &grid->lens, grid->color, grid->line_width);
+        &grid->camera, grid->color, grid->line_width);
     g_strfreev (self->measures_texts);
     self->measures_texts = g_strdupv (texts);
     g_free (self->drawn_points);

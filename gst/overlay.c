@@ -164,14 +164,32 @@ canvas_end (Canvas * c)
   return p;
 }
 
+/* What of a lens the drawing depends on (not its sigmas). */
+static gboolean
+camera_equal (const BgCamera * a, const BgCamera * b)
+{
+  int i;
+
+  if (a->model != b->model)
+    return FALSE;
+  if (a->model == BG_LENS_NONE)
+    return TRUE;
+  if (a->width != b->width || a->height != b->height || a->fx != b->fx
+      || a->fy != b->fy || a->cx != b->cx || a->cy != b->cy)
+    return FALSE;
+  for (i = 0; i < 5; i++)
+    if (a->dist[i] != b->dist[i])
+      return FALSE;
+  return TRUE;
+}
+
 static gboolean
 grid_equal (const GstBoregridOverlayGrid * a, const GstBoregridOverlayGrid * b)
 {
   return a->ppm == b->ppm && a->grid_mm == b->grid_mm && a->color == b->color
       && a->line_width == b->line_width && a->show_labels == b->show_labels
-      && a->lens.k1 == b->lens.k1 && a->lens.k2 == b->lens.k2
-      && a->lens.cx == b->lens.cx && a->lens.cy == b->lens.cy
-      && a->lens.norm == b->lens.norm && a->distance_m == b->distance_m
+      && camera_equal (&a->camera, &b->camera)
+      && a->distance_m == b->distance_m
       && a->uncertainty_m == b->uncertainty_m
       && a->short_travel == b->short_travel && a->held == b->held;
 }
@@ -200,7 +218,7 @@ static void
 draw_lines (Picture * pic, int width, int height, double spacing)
 {
   const GstBoregridOverlayGrid *g = &pic->grid;
-  BgGrid *grid = bg_render_grid_lines (spacing, width, height, &g->lens);
+  BgGrid *grid = bg_render_grid_lines (spacing, width, height, &g->camera);
   /* Antialiasing reaches into the pixel past each edge, no further. */
   double pad = g->line_width / 2.0 + 1.0;
   int i, j;
@@ -429,6 +447,8 @@ gst_boregrid_overlay_redraws (GstBoregridOverlay * ov)
   return n;
 }
 
+/* The reference's outline: its sides are straight at the object plane,
+ * its corners measured in the (distorted) frame: curved through the lens. */
 static void
 draw_outline (GstBoregridOverlay * ov, const GstBoregridOverlayGrid * g,
     const GstBoregridOverlayOutline * o)
@@ -437,31 +457,39 @@ draw_outline (GstBoregridOverlay * ov, const GstBoregridOverlayGrid * g,
       y1 = -G_MAXDOUBLE, lw = g->line_width + 1.0, pad = lw / 2.0 + 1.5;
   int width = GST_VIDEO_INFO_WIDTH (&ov->info);
   int height = GST_VIDEO_INFO_HEIGHT (&ov->info);
+  double corners[8];
+  GArray *path;
   Canvas c;
-  int i;
+  guint i;
 
   g_clear_pointer (&ov->outline_rect, piece_free);
   ov->outline = *o;
   ov->have_outline = TRUE;
   if (!o->valid)
     return;
-  for (i = 0; i < 4; i++) {
-    x0 = MIN (x0, o->corners[2 * i] + 0.5);
-    x1 = MAX (x1, o->corners[2 * i] + 0.5);
-    y0 = MIN (y0, o->corners[2 * i + 1] + 0.5);
-    y1 = MAX (y1, o->corners[2 * i + 1] + 0.5);
+  /* OpenCV's pixel centres to continuous coordinates. */
+  for (i = 0; i < 8; i++)
+    corners[i] = o->corners[i] + 0.5;
+  path = bg_render_object_path (&g->camera, width, height, corners, 4, TRUE);
+  for (i = 0; i < path->len / 2; i++) {
+    x0 = MIN (x0, g_array_index (path, double, 2 * i));
+    x1 = MAX (x1, g_array_index (path, double, 2 * i));
+    y0 = MIN (y0, g_array_index (path, double, 2 * i + 1));
+    y1 = MAX (y1, g_array_index (path, double, 2 * i + 1));
   }
-  if (!canvas_begin (&c, width, height, x0 - pad, y0 - pad, x1 + pad, y1 + pad))
-    return;
-  /* The complement of the grid colour, so the outline reads apart. */
-  bg_render_set_argb (c.cr, (g->color & 0xff000000) | (~g->color & 0x00ffffff));
-  cairo_set_line_width (c.cr, lw);
-  cairo_set_line_join (c.cr, CAIRO_LINE_JOIN_MITER);
-  for (i = 0; i < 4; i++)
-    cairo_line_to (c.cr, o->corners[2 * i] + 0.5, o->corners[2 * i + 1] + 0.5);
-  cairo_close_path (c.cr);
-  cairo_stroke (c.cr);
-  ov->outline_rect = canvas_end (&c);
+  /* Miter joins reach out at a sharp corner: the box holds them. */
+  pad += 2.0 * lw;
+  if (canvas_begin (&c, width, height, x0 - pad, y0 - pad, x1 + pad, y1 + pad)) {
+    /* The complement of the grid colour, so the outline reads apart. */
+    bg_render_set_argb (c.cr,
+        (g->color & 0xff000000) | (~g->color & 0x00ffffff));
+    cairo_set_line_width (c.cr, lw);
+    cairo_set_line_join (c.cr, CAIRO_LINE_JOIN_MITER);
+    bg_render_add_path (c.cr, path, TRUE);
+    cairo_stroke (c.cr);
+    ov->outline_rect = canvas_end (&c);
+  }
+  g_array_unref (path);
 }
 
 /* Swaps in a picture the painter finished, and asks for @grid when it is
@@ -531,6 +559,28 @@ gst_boregrid_overlay_get (GstBoregridOverlay * ov,
     ov->redraws++;
     g_mutex_unlock (&ov->lock);
     ov->current = paint (&ov->info, grid, NULL, gen);
+    ov->wanted = *grid;
+    changed = TRUE;
+  } else if (!camera_equal (&ov->current->grid.camera, &grid->camera)) {
+    Picture *old = ov->current, *drop;
+    GstBoregridBlend *blend = old->blend;
+    guint gen;
+
+    /* A new lens (a calibration applied while playing): drawn here, so
+     * that this frame has it; what the painter has on its way is
+     * dropped. */
+    old->blend = NULL;
+    g_mutex_lock (&ov->lock);
+    ov->have_pending = FALSE;
+    gen = ++ov->gen;
+    ov->min_gen = gen;
+    drop = ov->ready;
+    ov->ready = NULL;
+    ov->redraws++;
+    g_mutex_unlock (&ov->lock);
+    picture_free (drop);
+    picture_free (old);
+    ov->current = paint (&ov->info, grid, blend, gen);
     ov->wanted = *grid;
     changed = TRUE;
   } else {
@@ -627,7 +677,7 @@ gst_boregrid_overlay_blend (GstBoregridOverlay * ov, GstVideoFrame * frame)
 
 void
 gst_boregrid_overlay_set_measurements (GstBoregridOverlay * ov,
-    const BgMeasurement * ms, gchar ** texts, int n, const BgLens * lens,
+    const BgMeasurement * ms, gchar ** texts, int n, const BgCamera * camera,
     guint32 color, double line_width)
 {
   int width, height, i;
@@ -642,13 +692,13 @@ gst_boregrid_overlay_set_measurements (GstBoregridOverlay * ov,
     double box[4];
     Canvas c;
 
-    bg_render_measurement_bounds (width, height, &ms[i], lens, texts[i],
+    bg_render_measurement_bounds (width, height, &ms[i], camera, texts[i],
         line_width, box);
     if (!(box[2] > 0 && box[3] > 0)
         || !canvas_begin (&c, width, height, box[0] - 1, box[1] - 1,
             box[0] + box[2] + 1, box[1] + box[3] + 1))
       continue;
-    bg_render_measurement (c.cr, width, height, &ms[i], lens, texts[i],
+    bg_render_measurement (c.cr, width, height, &ms[i], camera, texts[i],
         color, line_width);
     g_ptr_array_add (ov->measures, canvas_end (&c));
   }

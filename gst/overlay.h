@@ -17,7 +17,9 @@ G_BEGIN_DECLS
   guint32 color;                /* ARGB */
   double line_width;            /* pixels */
   gboolean show_labels;         /* the legend */
-  BgLens lens;
+  BgCamera camera;              /* the lens, at the frame's size (model
+                                 * NONE: none); the grid, outline and
+                                 * measurements are drawn through it */
   double distance_m;            /* 0 = unknown */
   double uncertainty_m;
   gboolean short_travel;
@@ -46,10 +48,12 @@ void gst_boregrid_overlay_set_info (GstBoregridOverlay * overlay,
     const GstVideoInfo * info);
 
 /* The composition for @grid and @outline (NULL: none). The first call
- * after set_info draws the grid; later changes of @grid are drawn by a
- * painter thread while the previous picture is returned, and swapped in at
- * the first call after it is ready. The outline is redrawn here when it
- * moves. Borrowed; NULL when nothing is drawn. */
+ * after set_info draws the grid, and so does a call with another lens
+ * (a calibration applied while playing: the frame it is set for has it);
+ * later changes of @grid are drawn by a painter thread while the previous
+ * picture is returned, and swapped in at the first call after it is
+ * ready. The outline is redrawn here when it moves, through the lens.
+ * Borrowed; NULL when nothing is drawn. */
 GstVideoOverlayComposition *gst_boregrid_overlay_get (GstBoregridOverlay *
     overlay, const GstBoregridOverlayGrid * grid,
     const GstBoregridOverlayOutline * outline);
@@ -60,11 +64,11 @@ void gst_boregrid_overlay_blend (GstBoregridOverlay * overlay,
     GstVideoFrame * frame);
 
 /* The measurements drawn from the next get on: @n (0 clears) of @ms with
- * their labels @texts, through @lens, in @color, @line_width px wide.
+ * their labels @texts, through @camera, in @color, @line_width px wide.
  * Drawn here, at once (streaming thread), one small box each; forgotten
  * at set_info. */
 void gst_boregrid_overlay_set_measurements (GstBoregridOverlay * overlay,
-    const BgMeasurement * ms, gchar ** texts, int n, const BgLens * lens,
+    const BgMeasurement * ms, gchar ** texts, int n, const BgCamera * camera,
     guint32 color, double line_width);
 
 /* Number of times the grid was drawn (for tests of the cache). */

@@ -1,10 +1,20 @@
 /* boregrid: grid line geometry for a scale, a spacing and a lens.
  * Image coordinates are continuous: pixel (i, j) covers [i, i+1) x [j, j+1),
  * so the image is the rectangle [0, width] x [0, height] and its centre is
- * (width / 2, height / 2).
+ * (width / 2, height / 2). The lens (BgCamera) is OpenCV's, whose pixel
+ * centres sit on integers: half a pixel apart, converted at its calls.
+ *
+ * A grid line is straight at the object plane, so straight in the lens'
+ * ideal pinhole image: the line x = u (normalised) is the set of rays
+ * (u, w, 1), drawn through the model. It is parameterised by the ray's
+ * angle phi along it (w = sqrt (1 + u^2) tan phi), even on the sphere,
+ * so one parameterisation serves a pinhole lens and a fisheye whose image
+ * reaches 90 degrees off axis. A line stops at the fold (past it the model
+ * maps nothing real) or where its image has surely left the frame.
  * SPDX-License-Identifier: LGPL-2.1-or-later */
 #include <glib.h>
 #include <math.h>
+#include <string.h>
 
 #include "boregrid/bg-grid.h"
 
@@ -15,12 +25,23 @@
 #define MAX_POINTS (1 << 21)
 /* Keeps line indices far inside int, and origins near the image. */
 #define MAX_ORIGIN 1e6
-/* A drawn curve is within this of the true one (pixels): half of the
- * 0.5 px asked, for the sagitta test's margin. */
-#define CHORD_TOL 0.25
-#define MAX_DEPTH 16
-/* Distortion coefficients beyond this are no lens model. */
-#define MAX_K 1e3
+/* The sagitta test's bound (pixels): half of BG_GRID_MAX_ERROR_PX, for
+ * the margin between a piece's midpoint and its farthest point. */
+#define CHORD_TOL (0.5 * BG_GRID_MAX_ERROR_PX)
+#define MAX_DEPTH 20
+/* The pinhole model is not sought past this normalised radius (84 degrees
+ * off axis), as lib/vision/lens.cpp's fold search. */
+#define MAX_PINHOLE_RADIUS 10.0
+/* A fisheye that never folds and whose image circle lies inside the frame
+ * is drawn out to where its image is compressed this much (a tenth of the
+ * centre's scale: the lines crowd into the rim beyond). */
+#define MIN_SLOPE 0.1
+/* Points first sampled per lens grid line, per batch of lines. */
+#define BATCH_LINES 256
+/* Kept inside the fold by this fraction. */
+#define FOLD_MARGIN 1e-7
+/* First samples of an object-plane segment. */
+#define SEGMENT_SAMPLES 8
 
 struct BgGrid
 {
@@ -29,16 +50,31 @@ struct BgGrid
   GArray *points;               /* double x, y pairs */
 };
 
+/* The lens prepared for one image: scaled to it, and whether it bends. */
+typedef struct
+{
+  int straight;                 /* no lens, or no distortion */
+  BgCamera cam;
+  double ccx, ccy;              /* principal point, continuous pixels */
+} Lens;
+
 typedef struct
 {
   int width, height;
   double spacing, ox, oy;
-  /* lens */
-  int pinhole;
-  double k1, k2, cx, cy, norm;
+  Lens lens;
   int samples;
-  double r_lim;                 /* undistorted radius drawn, normalised */
+  double r_lim;                 /* undistorted normalised radius drawn */
 } Spec;
+
+/* A curve: the undistorted (continuous) points base + g(t) dir, g(t) = t,
+ * or scale tan t when scale > 0, seen through the lens. */
+typedef struct
+{
+  const Lens *lens;
+  double base[2], dir[2];
+  double scale;
+} Curve;
 
 static int
 finite_in (double v, double lo, double hi)
@@ -46,77 +82,149 @@ finite_in (double v, double lo, double hi)
   return isfinite (v) && v >= lo && v <= hi;
 }
 
-static double
-lens_factor (const Spec * s, double r2)
+static BgStatus
+lens_prepare (const BgCamera * in, int width, int height, Lens * l)
 {
-  return 1.0 + s->k1 * r2 + s->k2 * r2 * r2;
-}
-
-static double
-lens_radius (const Spec * s, double r)
-{
-  return r * lens_factor (s, r * r);
-}
-
-/* The smallest r > 0 where dr_d/dr_u = 1 + 3 k1 r^2 + 5 k2 r^4 vanishes:
- * past it the model folds back and maps nothing real. INFINITY if none. */
-static double
-fold_radius (double k1, double k2)
-{
-  double a = 5.0 * k2, b = 3.0 * k1, disc, q, t = INFINITY, roots[2];
   int i;
 
-  if (a == 0.0)
-    return b < 0.0 ? sqrt (-1.0 / b) : INFINITY;
-  disc = b * b - 4.0 * a;
-  if (disc < 0.0)
-    return INFINITY;
-  /* The stable pair of roots of a t^2 + b t + 1. */
-  q = -0.5 * (b + (b >= 0.0 ? sqrt (disc) : -sqrt (disc)));
-  roots[0] = q / a;
-  roots[1] = q != 0.0 ? 1.0 / q : INFINITY;
-  for (i = 0; i < 2; i++)
-    if (roots[i] > 0.0 && roots[i] < t)
-      t = roots[i];
-  return sqrt (t);
+  memset (l, 0, sizeof (*l));
+  l->straight = 1;
+  if (in == NULL || in->model == BG_LENS_NONE)
+    return in == NULL || bg_camera_check (in) == BG_OK ? BG_OK : BG_E_INVALID;
+  if (bg_camera_check (in) != BG_OK)
+    return BG_E_INVALID;
+  if (in->width > 0 && (in->width != width || in->height != height)) {
+    if (bg_camera_scaled (in, width, height, &l->cam) != BG_OK)
+      return BG_E_INVALID;
+  } else {
+    l->cam = *in;
+  }
+  for (i = 0; i < 5; i++)
+    if (l->cam.dist[i] != 0.0)
+      l->straight = 0;
+  l->ccx = l->cam.cx + 0.5;
+  l->ccy = l->cam.cy + 0.5;
+  return BG_OK;
 }
 
-/* The undistorted radius whose image reaches the farthest image corner,
- * or the fold radius when the image reaches past what the model maps. */
+/* Undistorted continuous pixels to distorted, in place; NAN past the fold. */
+static void
+distort_cont (const Lens * l, double *xy, int n)
+{
+  int i;
+
+  for (i = 0; i < 2 * n; i++)
+    xy[i] -= 0.5;
+  if (bg_camera_distort_points (&l->cam, xy, n) != BG_OK)
+    for (i = 0; i < 2 * n; i++)
+      xy[i] = NAN;
+  for (i = 0; i < 2 * n; i++)
+    xy[i] += 0.5;
+}
+
+static void
+undistort_cont (const Lens * l, double *xy, int n)
+{
+  int i;
+
+  for (i = 0; i < 2 * n; i++)
+    xy[i] -= 0.5;
+  if (bg_camera_undistort_points (&l->cam, xy, n) != BG_OK)
+    for (i = 0; i < 2 * n; i++)
+      xy[i] = NAN;
+  for (i = 0; i < 2 * n; i++)
+    xy[i] += 0.5;
+}
+
+/* The distorted normalised radius of undistorted radius @r along the
+ * x axis, the radial part only (rho of lens.cpp; NAN past the fold). */
+static double
+radial (const Lens * l, double r)
+{
+  Lens radial_only = *l;
+  double xy[2];
+
+  if (l->cam.model == BG_LENS_PINHOLE)
+    radial_only.cam.dist[2] = radial_only.cam.dist[3] = 0.0;
+  xy[0] = l->ccx + l->cam.fx * r;
+  xy[1] = l->ccy;
+  distort_cont (&radial_only, xy, 1);
+  return (xy[0] - l->ccx) / l->cam.fx;
+}
+
+/* Whether every undistorted point at normalised radius >= @r (inside the
+ * fold) images outside the frame, whose farthest corner is at normalised
+ * distorted radius @corner: the radial map, less what the tangential
+ * terms can pull back (at most 3 (|p1| + |p2|) r^2), reaches past it. */
+static int
+covers (const Lens * l, double r, double corner)
+{
+  double tang = l->cam.model == BG_LENS_PINHOLE ?
+      3.0 * (fabs (l->cam.dist[2]) + fabs (l->cam.dist[3])) : 0.0;
+  double rho = radial (l, r);
+
+  return isfinite (rho) && rho - tang * r * r >= corner;
+}
+
+/* The smallest r in [lo, hi] that covers, knowing hi does (bisection). */
+static double
+cover_radius (const Lens * l, double lo, double hi, double corner)
+{
+  int i;
+
+  for (i = 0; i < 80; i++) {
+    double mid = 0.5 * (lo + hi);
+
+    if (covers (l, mid, corner))
+      hi = mid;
+    else
+      lo = mid;
+  }
+  return hi;
+}
+
+/* How far out lines are drawn: to the fold, or to where the image has
+ * left the frame, whichever is nearer; a fisheye that neither folds nor
+ * leaves the frame, to where it is compressed tenfold (MIN_SLOPE). */
 static double
 limit_radius (const Spec * s)
 {
-  double dx = fmax (s->cx, s->width - s->cx) / s->norm;
-  double dy = fmax (s->cy, s->height - s->cy) / s->norm;
-  double corner = hypot (dx, dy);
-  double fold = fold_radius (s->k1, s->k2), lo = 0.0, hi;
+  const Lens *l = &s->lens;
+  double fold = bg_camera_fold_radius (&l->cam), corner = 0.0, lim, r;
   int i;
 
-  if (isfinite (fold)) {
-    if (lens_radius (s, fold) <= corner)
-      return fold;
-    hi = fold;
-  } else {
-    /* Monotonic for every r: double until past the corner. */
-    hi = corner;
-    for (i = 0; i < 64 && lens_radius (s, hi) < corner; i++)
-      hi *= 2.0;
-  }
-  for (i = 0; i < 100; i++) {
-    double mid = 0.5 * (lo + hi);
+  for (i = 0; i < 4; i++) {
+    double x = (i & 1) ? s->width : 0.0, y = (i & 2) ? s->height : 0.0;
 
-    if (lens_radius (s, mid) < corner)
-      lo = mid;
-    else
-      hi = mid;
+    corner = fmax (corner, hypot ((x - l->ccx) / l->cam.fx,
+            (y - l->ccy) / l->cam.fy));
   }
-  return hi;
+  if (!(fold > 0))
+    return NAN;
+  lim = fold;
+  if (l->cam.model == BG_LENS_PINHOLE)
+    lim = fmin (lim, MAX_PINHOLE_RADIUS);
+  if (isfinite (lim)) {
+    lim *= 1.0 - FOLD_MARGIN;
+    return covers (l, lim, corner) ? cover_radius (l, 0.0, lim, corner) : lim;
+  }
+  /* A fisheye that does not fold: its image circle may lie inside. */
+  for (r = fmax (corner, 1e-3); r < 1e6; r *= 2.0)
+    if (covers (l, r, corner))
+      return cover_radius (l, 0.5 * r, r, corner);
+  for (r = 0.05; r < 1e3; r *= 1.02) {
+    double h = 1e-4 * r;
+
+    if ((radial (l, r + h) - radial (l, r)) / h <= MIN_SLOPE)
+      return r;
+  }
+  return 1e3;
 }
 
 static BgStatus
 parse_spec (const BgGridSpec * in, Spec * s)
 {
-  const BgLens *lens = &in->lens;
+  BgStatus st;
 
   if (in->width < 1 || in->width > MAX_SIDE || in->height < 1
       || in->height > MAX_SIDE)
@@ -126,10 +234,13 @@ parse_spec (const BgGridSpec * in, Spec * s)
   s->width = in->width;
   s->height = in->height;
   s->spacing = in->spacing_px;
+  st = lens_prepare (&in->camera, in->width, in->height, &s->lens);
+  if (st != BG_OK)
+    return st;
 
   if (in->origin_x < 0.0 && in->origin_y < 0.0) {
-    s->ox = in->width / 2.0;
-    s->oy = in->height / 2.0;
+    s->ox = s->lens.straight ? in->width / 2.0 : s->lens.ccx;
+    s->oy = s->lens.straight ? in->height / 2.0 : s->lens.ccy;
   } else {
     if (!finite_in (in->origin_x, -MAX_ORIGIN, MAX_ORIGIN)
         || !finite_in (in->origin_y, -MAX_ORIGIN, MAX_ORIGIN))
@@ -137,34 +248,15 @@ parse_spec (const BgGridSpec * in, Spec * s)
     s->ox = in->origin_x;
     s->oy = in->origin_y;
   }
-
-  if (!finite_in (lens->k1, -MAX_K, MAX_K)
-      || !finite_in (lens->k2, -MAX_K, MAX_K)
-      || !finite_in (lens->norm, 0.0, G_MAXDOUBLE))
-    return BG_E_INVALID;
-  s->k1 = lens->k1;
-  s->k2 = lens->k2;
-  s->pinhole = lens->k1 == 0.0 && lens->k2 == 0.0;
-  if (s->pinhole)
+  if (s->lens.straight)
     return BG_OK;
 
-  if (lens->norm == 0.0) {
-    s->cx = in->width / 2.0;
-    s->cy = in->height / 2.0;
-    s->norm = hypot (s->cx, s->cy);
-  } else {
-    if (!finite_in (lens->cx, -MAX_ORIGIN, MAX_ORIGIN)
-        || !finite_in (lens->cy, -MAX_ORIGIN, MAX_ORIGIN))
-      return BG_E_INVALID;
-    s->cx = lens->cx;
-    s->cy = lens->cy;
-    s->norm = lens->norm;
-  }
   if (in->samples < 2 || in->samples > MAX_SAMPLES)
     return BG_E_INVALID;
   s->samples = in->samples;
   s->r_lim = limit_radius (s);
-  if (!isfinite (s->r_lim * s->norm))
+  if (!(s->r_lim > 0) || !isfinite (s->r_lim * fmax (s->lens.cam.fx,
+              s->lens.cam.fy)))
     return BG_E_INVALID;
   return BG_OK;
 }
@@ -206,6 +298,8 @@ segment_meets_rect (const double *p0, const double *p1, double w, double h)
   double q[4] = { p0[0], w - p0[0], p0[1], h - p0[1] };
   int i;
 
+  if (!(isfinite (dx) && isfinite (dy)))
+    return 0;
   for (i = 0; i < 4; i++) {
     if (p[i] == 0.0) {
       if (q[i] < 0.0)
@@ -224,31 +318,52 @@ segment_meets_rect (const double *p0, const double *p1, double w, double h)
   return 1;
 }
 
-/* The projection of the object plane into the image: the point at
- * normalised undistorted offset (u across the line, v along it) from the
- * lens centre, in image pixels. The one place the lens model is used for
- * drawing: a camera model (bg_camera_distort_points) goes here. */
-static void
-project (const Spec * s, int vertical, double u, double v, double *xy)
-{
-  double f = lens_factor (s, u * u + v * v);
-  double x = vertical ? u : v, y = vertical ? v : u;
+/* With tangential terms the full map folds a little before its radial
+ * part does: near the fold two object points share an image point, and
+ * the inverse (which measurements use) takes the other one. Such points
+ * are not drawn: an image point is kept only where it undistorts back to
+ * its own object point (to ROUND_TRIP_PX). */
+#define ROUND_TRIP_PX 1e-3
 
-  xy[0] = s->cx + x * f * s->norm;
-  xy[1] = s->cy + y * f * s->norm;
+static void
+distort_checked (const Lens * l, double *xy, int n)
+{
+  double *u;
+  int i;
+
+  if (l->cam.model != BG_LENS_PINHOLE || (l->cam.dist[2] == 0
+          && l->cam.dist[3] == 0)) {
+    distort_cont (l, xy, n);
+    return;
+  }
+  u = g_memdup2 (xy, 2 * n * sizeof (double));
+  distort_cont (l, xy, n);
+  {
+    double *back = g_memdup2 (xy, 2 * n * sizeof (double));
+
+    undistort_cont (l, back, n);
+    for (i = 0; i < n; i++)
+      if (!(hypot (back[2 * i] - u[2 * i], back[2 * i + 1] - u[2 * i + 1])
+              <= ROUND_TRIP_PX))
+        xy[2 * i] = xy[2 * i + 1] = NAN;
+    g_free (back);
+  }
+  g_free (u);
 }
 
-/* Samples the undistorted line at normalised offset @u from the lens
- * centre (x when vertical), along v in [v0, v1], into @pts. */
+/* The image points of the curve at the @n parameters @t, into @xy. */
 static void
-sample_line (const Spec * s, int vertical, double u, double v0, double v1,
-    double *pts)
+curve_eval (const Curve * c, const double *t, int n, double *xy)
 {
-  int j;
+  int i;
 
-  for (j = 0; j < s->samples; j++)
-    project (s, vertical, u, v0 + (v1 - v0) * j / (s->samples - 1),
-        pts + 2 * j);
+  for (i = 0; i < n; i++) {
+    double g = c->scale > 0 ? c->scale * tan (t[i]) : t[i];
+
+    xy[2 * i] = c->base[0] + g * c->dir[0];
+    xy[2 * i + 1] = c->base[1] + g * c->dir[1];
+  }
+  distort_checked (c->lens, xy, n);
 }
 
 /* Distance of @m from the chord @a-@b. */
@@ -262,70 +377,216 @@ chord_error (const double *a, const double *b, const double *m)
   return fabs (dx * (m[1] - a[1]) - dy * (m[0] - a[0])) / len;
 }
 
-/* Appends the points after @a up to @b of the curve between v = @va and
- * @vb, halving each piece until its midpoint is within CHORD_TOL px of
- * its chord (the sagitta of a smooth curve is its largest error there),
- * while the grid's point budget lasts. */
+/* The curve's polyline from the @n samples (@t, @xy) on: each piece
+ * halved until its midpoint is within CHORD_TOL px of its chord (the
+ * sagitta of a smooth curve is its largest error there), a level of
+ * halvings at a time (one call of the lens per level), while *@budget
+ * points last. Points the lens cannot map are NAN. Into @out (x, y
+ * pairs). */
 static void
-refine (const Spec * s, int vertical, double u, double va, const double *a,
-    double vb, const double *b, int depth, GArray * out, double *budget)
+refine (const Curve * c, const double *t, const double *xy, int n,
+    double *budget, GArray * out)
 {
-  double vm = 0.5 * (va + vb), m[2];
+  GArray *ts = g_array_sized_new (FALSE, FALSE, sizeof (double), 2 * n);
+  GArray *ps = g_array_sized_new (FALSE, FALSE, sizeof (double), 4 * n);
+  GArray *todo = g_array_sized_new (FALSE, FALSE, sizeof (gboolean), 2 * n);
+  GArray *nts, *nps, *ntodo, *mt, *mp;
+  gboolean yes = TRUE, no = FALSE;
+  int depth, i;
 
-  project (s, vertical, u, vm, m);
-  if (depth < MAX_DEPTH && *budget >= 1.0 && chord_error (a, b, m) > CHORD_TOL) {
-    *budget -= 1.0;
-    refine (s, vertical, u, va, a, vm, m, depth + 1, out, budget);
-    refine (s, vertical, u, vm, m, vb, b, depth + 1, out, budget);
-    return;
+  g_array_append_vals (ts, t, n);
+  g_array_append_vals (ps, xy, 2 * n);
+  for (i = 0; i + 1 < n; i++)
+    g_array_append_val (todo, yes);
+  mt = g_array_new (FALSE, FALSE, sizeof (double));
+  mp = g_array_new (FALSE, FALSE, sizeof (double));
+  for (depth = 0; depth < MAX_DEPTH && *budget >= 1.0; depth++) {
+    int m = 0, inserted = 0;
+
+    g_array_set_size (mt, 0);
+    for (i = 0; i + 1 < (int) ts->len; i++)
+      if (g_array_index (todo, gboolean, i)) {
+        double tm = 0.5 * (g_array_index (ts, double, i) +
+            g_array_index (ts, double, i + 1));
+
+        g_array_append_val (mt, tm);
+      }
+    if (mt->len == 0)
+      break;
+    g_array_set_size (mp, 2 * mt->len);
+    curve_eval (c, (double *) mt->data, mt->len, (double *) mp->data);
+
+    nts = g_array_sized_new (FALSE, FALSE, sizeof (double), 2 * ts->len);
+    nps = g_array_sized_new (FALSE, FALSE, sizeof (double), 4 * ts->len);
+    ntodo = g_array_sized_new (FALSE, FALSE, sizeof (gboolean), 2 * ts->len);
+    for (i = 0; i < (int) ts->len; i++) {
+      const double *a = &g_array_index (ps, double, 2 * i);
+
+      g_array_append_val (nts, g_array_index (ts, double, i));
+      g_array_append_vals (nps, a, 2);
+      if (i + 1 == (int) ts->len)
+        break;
+      if (g_array_index (todo, gboolean, i)) {
+        const double *b = a + 2, *mid = &g_array_index (mp, double, 2 * m);
+        double tm = g_array_index (mt, double, m);
+
+        m++;
+        if (isfinite (mid[0]) && isfinite (a[0]) && isfinite (b[0])
+            && chord_error (a, b, mid) > CHORD_TOL && *budget >= 1.0) {
+          *budget -= 1.0;
+          inserted++;
+          g_array_append_val (ntodo, yes);
+          g_array_append_val (nts, tm);
+          g_array_append_vals (nps, mid, 2);
+          g_array_append_val (ntodo, yes);
+          continue;
+        }
+      }
+      g_array_append_val (ntodo, no);
+    }
+    g_array_unref (ts);
+    g_array_unref (ps);
+    g_array_unref (todo);
+    ts = nts;
+    ps = nps;
+    todo = ntodo;
+    if (inserted == 0)
+      break;
   }
-  g_array_append_vals (out, b, 2);
+  g_array_append_vals (out, ps->data, ps->len);
+  g_array_unref (mt);
+  g_array_unref (mp);
+  g_array_unref (ts);
+  g_array_unref (ps);
+  g_array_unref (todo);
 }
 
-/* A distorted line: the chord of the drawable disc, trimmed to the part
- * whose image meets the image rectangle (plus the sample beyond each end,
- * so the curve runs off the edge), then sampled again at full density. */
-static void
-add_distorted (BgGrid * grid, const Spec * s, int vertical, int index,
-    double pos, double *pts, GArray * curve, double *budget)
+/* The line at normalised offset @u across (x when vertical) through the
+ * lens, as a curve in phi over the drawable disc; its half range into
+ * *@half. FALSE when it misses the disc. */
+static gboolean
+line_curve (const Spec * s, int vertical, double u, Curve * c, double *half)
 {
-  double centre = vertical ? s->cx : s->cy;
-  double u = (pos - centre) / s->norm, half, v0, v1, step;
-  int j, first = -1, last = -1;
+  const Lens *l = &s->lens;
+  double sc = sqrt (1.0 + u * u);
 
   if (!(fabs (u) < s->r_lim))
-    return;
-  half = sqrt (s->r_lim * s->r_lim - u * u);
-  sample_line (s, vertical, u, -half, half, pts);
-  for (j = 0; j + 1 < s->samples; j++) {
-    if (segment_meets_rect (pts + 2 * j, pts + 2 * j + 2, s->width, s->height)) {
+    return FALSE;
+  c->lens = l;
+  c->scale = sc;
+  if (vertical) {
+    c->base[0] = l->ccx + l->cam.fx * u;
+    c->base[1] = l->ccy;
+    c->dir[0] = 0.0;
+    c->dir[1] = l->cam.fy;
+  } else {
+    c->base[0] = l->ccx;
+    c->base[1] = l->ccy + l->cam.fy * u;
+    c->dir[0] = l->cam.fx;
+    c->dir[1] = 0.0;
+  }
+  *half = atan (sqrt (s->r_lim * s->r_lim - u * u) / sc);
+  return *half > 0;
+}
+
+/* The runs of @curve between its unmapped (NAN) points, each a line. */
+static void
+add_runs (BgGrid * grid, int vertical, int index, const GArray * curve)
+{
+  const double *p = (const double *) curve->data;
+  int n = curve->len / 2, i, start = 0;
+
+  for (i = 0; i <= n; i++)
+    if (i == n || !(isfinite (p[2 * i]) && isfinite (p[2 * i + 1]))) {
+      if (i - start >= 2)
+        add_line (grid, vertical, index, p + 2 * start, i - start);
+      start = i + 1;
+    }
+}
+
+/* The lens lines of one direction, k in [k0, k1]: sampled in batches of
+ * lines, trimmed to the part whose image meets the frame (plus the sample
+ * beyond each end, so the curve runs off the edge), sampled again there
+ * and refined. */
+static void
+add_lens_lines (BgGrid * grid, const Spec * s, int vertical, int k0, int k1,
+    double *budget)
+{
+  int n = s->samples, kb, j;
+  double origin = vertical ? s->ox : s->oy;
+  double centre = vertical ? s->lens.ccx : s->lens.ccy;
+  double f = vertical ? s->lens.cam.fx : s->lens.cam.fy;
+  double *t = g_new (double, (gsize) n * BATCH_LINES);
+  double *pts = g_new (double, (gsize) 2 * n * BATCH_LINES);
+  double *t2 = g_new (double, n), *p2 = g_new (double, 2 * n);
+  Curve *curves = g_new (Curve, BATCH_LINES);
+  double *halves = g_new (double, BATCH_LINES);
+  gboolean *ok = g_new (gboolean, BATCH_LINES);
+  GArray *curve = g_array_new (FALSE, FALSE, sizeof (double));
+
+  for (kb = k0; kb <= k1; kb += BATCH_LINES) {
+    int nb = MIN (BATCH_LINES, k1 - kb + 1), b;
+
+    for (b = 0; b < nb; b++) {
+      double u = (origin + (kb + b) * s->spacing - centre) / f;
+
+      ok[b] = line_curve (s, vertical, u, &curves[b], &halves[b]);
+      for (j = 0; j < n; j++) {
+        double tj = -halves[b] + 2.0 * halves[b] * j / (n - 1);
+
+        t[b * n + j] = ok[b] ? tj : 0.0;
+      }
+    }
+    /* One call of the lens for the batch's first samples. */
+    for (b = 0; b < nb; b++)
+      for (j = 0; j < n; j++) {
+        double g = ok[b] ? curves[b].scale * tan (t[b * n + j]) : 0.0;
+        double *p = pts + 2 * (b * n + j);
+
+        p[0] = ok[b] ? curves[b].base[0] + g * curves[b].dir[0] : NAN;
+        p[1] = ok[b] ? curves[b].base[1] + g * curves[b].dir[1] : NAN;
+      }
+    distort_checked (&s->lens, pts, nb * n);
+
+    for (b = 0; b < nb; b++) {
+      const double *p = pts + 2 * b * n;
+      int first = -1, last = -1;
+      double v0, v1;
+
+      if (!ok[b])
+        continue;
+      for (j = 0; j + 1 < n; j++)
+        if (segment_meets_rect (p + 2 * j, p + 2 * j + 2, s->width, s->height)) {
+          if (first < 0)
+            first = j;
+          last = j + 1;
+        }
       if (first < 0)
-        first = j;
-      last = j + 1;
+        continue;
+      v0 = t[b * n + first];
+      v1 = t[b * n + last];
+      for (j = 0; j < n; j++)
+        t2[j] = v0 + (v1 - v0) * j / (n - 1);
+      curve_eval (&curves[b], t2, n, p2);
+      g_array_set_size (curve, 0);
+      refine (&curves[b], t2, p2, n, budget, curve);
+      add_runs (grid, vertical, kb + b, curve);
     }
   }
-  if (first < 0)
-    return;
-  step = 2.0 * half / (s->samples - 1);
-  v0 = -half + step * first;
-  v1 = -half + step * last;
-  sample_line (s, vertical, u, v0, v1, pts);
-  /* Then each piece refined until the polyline keeps to the curve. */
-  g_array_set_size (curve, 0);
-  g_array_append_vals (curve, pts, 2);
-  for (j = 0; j + 1 < s->samples; j++)
-    refine (s, vertical, u, v0 + (v1 - v0) * j / (s->samples - 1), pts + 2 * j,
-        v0 + (v1 - v0) * (j + 1) / (s->samples - 1), pts + 2 * j + 2, 0,
-        curve, budget);
-  add_line (grid, vertical, index, (const double *) curve->data,
-      curve->len / 2);
+  g_array_unref (curve);
+  g_free (t);
+  g_free (pts);
+  g_free (t2);
+  g_free (p2);
+  g_free (curves);
+  g_free (halves);
+  g_free (ok);
 }
 
 BgStatus
 bg_grid_new (const BgGridSpec * spec, BgGrid ** out)
 {
-  double budget = MAX_POINTS, *pts = NULL;
-  GArray *curve = NULL;
+  double budget = MAX_POINTS;
   int dir, k0[2], k1[2], n_per_line;
   BgGrid *grid;
   BgStatus status;
@@ -339,16 +600,17 @@ bg_grid_new (const BgGridSpec * spec, BgGrid ** out)
     return status;
 
   /* Candidate lines per direction, and a bound on their points. */
-  n_per_line = s.pinhole ? 2 : s.samples;
+  n_per_line = s.lens.straight ? 2 : s.samples;
   for (dir = 0; dir < 2; dir++) {
     double origin = dir == 0 ? s.ox : s.oy;
     double size = dir == 0 ? s.width : s.height, lo = 0.0, hi = size;
 
-    if (!s.pinhole) {
-      double centre = dir == 0 ? s.cx : s.cy;
+    if (!s.lens.straight) {
+      double centre = dir == 0 ? s.lens.ccx : s.lens.ccy;
+      double f = dir == 0 ? s.lens.cam.fx : s.lens.cam.fy;
 
-      lo = centre - s.r_lim * s.norm;
-      hi = centre + s.r_lim * s.norm;
+      lo = centre - s.r_lim * f;
+      hi = centre + s.r_lim * f;
     }
     if (!index_range (origin, s.spacing, lo, hi, budget / n_per_line,
             &k0[dir], &k1[dir]))
@@ -362,20 +624,18 @@ bg_grid_new (const BgGridSpec * spec, BgGrid ** out)
   grid->lines = g_array_new (FALSE, FALSE, sizeof (BgGridLine));
   grid->offsets = g_array_new (FALSE, FALSE, sizeof (int));
   grid->points = g_array_new (FALSE, FALSE, sizeof (double));
-  if (!s.pinhole) {
-    pts = g_new (double, 2 * s.samples);
-    curve = g_array_new (FALSE, FALSE, sizeof (double));
-  }
 
   for (dir = 0; dir < 2; dir++) {
     int vertical = dir == 0, k;
 
+    if (!s.lens.straight) {
+      add_lens_lines (grid, &s, vertical, k0[dir], k1[dir], &budget);
+      continue;
+    }
     for (k = k0[dir]; k <= k1[dir]; k++) {
       double pos = (vertical ? s.ox : s.oy) + k * s.spacing;
 
-      if (!s.pinhole) {
-        add_distorted (grid, &s, vertical, k, pos, pts, curve, &budget);
-      } else if (vertical) {
+      if (vertical) {
         double line[4] = { pos, 0.0, pos, s.height };
         add_line (grid, 1, k, line, 2);
       } else {
@@ -384,10 +644,6 @@ bg_grid_new (const BgGridSpec * spec, BgGrid ** out)
       }
     }
   }
-
-  g_free (pts);
-  if (curve)
-    g_array_unref (curve);
 
   /* The points array no longer grows: point the lines into it. */
   for (i = 0; i < grid->lines->len; i++) {
@@ -423,5 +679,68 @@ bg_grid_line (const BgGrid * grid, int i, BgGridLine * line)
   if (!grid || !line || i < 0 || (guint) i >= grid->lines->len)
     return BG_E_INVALID;
   *line = g_array_index (grid->lines, BgGridLine, i);
+  return BG_OK;
+}
+
+BgStatus
+bg_grid_segment (const BgCamera * camera, int width, int height,
+    const double a[2], const double b[2], int max_points, double *xy,
+    int *n_points)
+{
+  double ends[4], t[SEGMENT_SAMPLES], p[2 * SEGMENT_SAMPLES], budget;
+  GArray *out;
+  Curve c;
+  Lens l;
+  int i;
+
+  if (!a || !b || !xy || !n_points || max_points < 2 || width < 1
+      || height < 1 || width > MAX_SIDE || height > MAX_SIDE
+      || !finite_in (a[0], -MAX_ORIGIN, MAX_ORIGIN)
+      || !finite_in (a[1], -MAX_ORIGIN, MAX_ORIGIN)
+      || !finite_in (b[0], -MAX_ORIGIN, MAX_ORIGIN)
+      || !finite_in (b[1], -MAX_ORIGIN, MAX_ORIGIN)
+      || lens_prepare (camera, width, height, &l) != BG_OK)
+    return BG_E_INVALID;
+  if (l.straight || max_points < SEGMENT_SAMPLES) {
+    xy[0] = a[0];
+    xy[1] = a[1];
+    xy[2] = b[0];
+    xy[3] = b[1];
+    *n_points = 2;
+    return BG_OK;
+  }
+  memcpy (ends, a, 2 * sizeof (double));
+  memcpy (ends + 2, b, 2 * sizeof (double));
+  undistort_cont (&l, ends, 2);
+  if (!(isfinite (ends[0]) && isfinite (ends[1]) && isfinite (ends[2])
+          && isfinite (ends[3])))
+    return BG_E_NOT_FOUND;
+  c.lens = &l;
+  c.scale = 0.0;
+  c.base[0] = ends[0];
+  c.base[1] = ends[1];
+  c.dir[0] = ends[2] - ends[0];
+  c.dir[1] = ends[3] - ends[1];
+  for (i = 0; i < SEGMENT_SAMPLES; i++)
+    t[i] = (double) i / (SEGMENT_SAMPLES - 1);
+  curve_eval (&c, t, SEGMENT_SAMPLES, p);
+  out = g_array_new (FALSE, FALSE, sizeof (double));
+  budget = max_points - SEGMENT_SAMPLES;
+  refine (&c, t, p, SEGMENT_SAMPLES, &budget, out);
+  for (i = (int) out->len / 2 - 1; i >= 0; i--)
+    if (!isfinite (g_array_index (out, double, 2 * i)))
+        g_array_remove_range (out, 2 * i, 2);
+  if (out->len < 4 || (int) out->len > 2 * max_points) {
+    g_array_unref (out);
+    return BG_E_NOT_FOUND;
+  }
+  memcpy (xy, out->data, out->len * sizeof (double));
+  /* The ends as given, not their round trip through the lens. */
+  xy[0] = a[0];
+  xy[1] = a[1];
+  xy[2 * (out->len / 2) - 2] = b[0];
+  xy[2 * (out->len / 2) - 1] = b[1];
+  *n_points = out->len / 2;
+  g_array_unref (out);
   return BG_OK;
 }

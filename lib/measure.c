@@ -16,11 +16,6 @@
 /* Frames, coordinates and scales beyond these are no measurement. */
 #define MAX_SIDE 65536
 #define MAX_PPM 1e6
-/* Distortion coefficients beyond this are no lens model (as grid.c). */
-#define MAX_K 1e3
-/* Newton's steps inverting the radial model, and its target (normalised). */
-#define LENS_ITER 50
-#define LENS_TOL 1e-13
 /* Step of the lens Jacobian's central differences, pixels. */
 #define JAC_STEP 0.25
 
@@ -205,94 +200,58 @@ bg_measure_check (const BgMeasurement * m, int width, int height)
   return BG_MEASURE_OK;
 }
 
-/* -- the lens: grid.c's radial model, r_d = r_u (1 + k1 r_u^2 + k2 r_u^4) */
+/* -- the lens: BgCamera's full model, on continuous pixels (OpenCV's
+ * pixel centres, the camera's convention, sit half a pixel off) -- */
 
 typedef struct
 {
-  gboolean pinhole;
-  double k1, k2, cx, cy, norm;
+  gboolean pinhole;             /* no lens, or no distortion */
+  BgCamera cam;                 /* at the frame's size */
 } Lens;
 
 static gboolean
-lens_init (Lens * l, const BgLens * lens, int width, int height)
+lens_init (Lens * l, const BgCamera * camera, int width, int height)
 {
-  memset (l, 0, sizeof (*l));
-  l->pinhole = lens == NULL || (lens->k1 == 0.0 && lens->k2 == 0.0);
-  if (l->pinhole)
-    return TRUE;
-  if (!isfinite (lens->k1) || !isfinite (lens->k2) || fabs (lens->k1) > MAX_K
-      || fabs (lens->k2) > MAX_K || !isfinite (lens->norm)
-      || lens->norm < 0)
-    return FALSE;
-  l->k1 = lens->k1;
-  l->k2 = lens->k2;
-  if (lens->norm == 0.0) {
-    l->cx = width / 2.0;
-    l->cy = height / 2.0;
-    l->norm = hypot (l->cx, l->cy);
-  } else {
-    if (!isfinite (lens->cx) || !isfinite (lens->cy))
-      return FALSE;
-    l->cx = lens->cx;
-    l->cy = lens->cy;
-    l->norm = lens->norm;
-  }
-  return TRUE;
-}
-
-/* The undistorted radius of distorted radius @rd (normalised), by Newton
- * from rd, refused where dr_d/dr_u <= 0 (past the fold). */
-static gboolean
-lens_unradius (const Lens * l, double rd, double *ru)
-{
-  double r = rd;
   int i;
 
-  for (i = 0; i < LENS_ITER; i++) {
-    double r2 = r * r;
-    double f = r * (1 + l->k1 * r2 + l->k2 * r2 * r2) - rd;
-    double df = 1 + 3 * l->k1 * r2 + 5 * l->k2 * r2 * r2;
-
-    if (!(df > 0) || !isfinite (f))
+  memset (l, 0, sizeof (*l));
+  l->pinhole = TRUE;
+  if (camera == NULL)
+    return TRUE;
+  if (bg_camera_check (camera) != BG_OK)
+    return FALSE;
+  if (camera->model == BG_LENS_NONE)
+    return TRUE;
+  if (camera->width > 0 && (camera->width != width || camera->height != height)) {
+    if (bg_camera_scaled (camera, width, height, &l->cam) != BG_OK)
       return FALSE;
-    r -= f / df;
-    if (!(r >= 0))
-      return FALSE;
-    if (fabs (f) < LENS_TOL * (1 + rd))
-      break;
+  } else {
+    l->cam = *camera;
   }
-  {
-    double r2 = r * r;
-    if (!(1 + 3 * l->k1 * r2 + 5 * l->k2 * r2 * r2 > 0)
-        || fabs (r * (1 + l->k1 * r2 + l->k2 * r2 * r2) - rd) > 1e-9 * (1 + rd))
-      return FALSE;
-  }
-  *ru = r;
+  for (i = 0; i < 5; i++)
+    if (l->cam.dist[i] != 0)
+      l->pinhole = FALSE;
   return TRUE;
 }
 
+/* @n points through the lens, in place; FALSE when one has no image. */
 static gboolean
-lens_undistort (const Lens * l, double x, double y, double out[2])
+lens_map (const Lens * l, double *xy, int n, gboolean undistort)
 {
-  double dx, dy, rd, ru;
+  BgStatus st;
+  int i;
 
-  if (l->pinhole) {
-    out[0] = x;
-    out[1] = y;
+  if (l->pinhole)
     return TRUE;
+  for (i = 0; i < 2 * n; i++)
+    xy[i] -= 0.5;
+  st = undistort ? bg_camera_undistort_points (&l->cam, xy, n) :
+      bg_camera_distort_points (&l->cam, xy, n);
+  for (i = 0; i < 2 * n; i++) {
+    xy[i] += 0.5;
+    if (st != BG_OK || !isfinite (xy[i]))
+      return FALSE;
   }
-  dx = (x - l->cx) / l->norm;
-  dy = (y - l->cy) / l->norm;
-  rd = hypot (dx, dy);
-  if (rd == 0) {
-    out[0] = x;
-    out[1] = y;
-    return TRUE;
-  }
-  if (!lens_unradius (l, rd, &ru))
-    return FALSE;
-  out[0] = l->cx + dx * (ru / rd) * l->norm;
-  out[1] = l->cy + dy * (ru / rd) * l->norm;
   return TRUE;
 }
 
@@ -390,6 +349,8 @@ grad_sigma (const double *g, const double *jac, int n, double sigma_px)
 typedef struct
 {
   double u[2 * BG_MEASURE_MAX_POINTS];  /* undistorted points */
+  double nb[10 * BG_MEASURE_MAX_POINTS];        /* each point and its
+                                                 * Jacobian's neighbours */
   double jac[4 * BG_MEASURE_MAX_POINTS];
   double g[2 * BG_MEASURE_MAX_POINTS];
   double seg[BG_MEASURE_MAX_POINTS];
@@ -398,8 +359,8 @@ typedef struct
 
 BgMeasureStatus
 bg_measure_compute (const BgMeasurement * m, int width, int height,
-    double ppm, double ppm_sigma, double point_sigma_px, const BgLens * lens,
-    BgMeasureResult * res)
+    double ppm, double ppm_sigma, double point_sigma_px,
+    const BgCamera * camera, BgMeasureResult * res)
 {
   BgMeasureStatus st;
   BgMeasureResult *r;
@@ -417,37 +378,45 @@ bg_measure_compute (const BgMeasurement * m, int width, int height,
     return st;
   if (ppm == 0)
     return BG_MEASURE_E_NO_SCALE;
-  if (!lens_init (&l, lens, width, height))
+  if (!lens_init (&l, camera, width, height))
     return BG_MEASURE_E_INVALID;
 
   n = m->n_points;
   w = g_new0 (Work, 1);
   r = g_new0 (BgMeasureResult, 1);
   st = BG_MEASURE_OK;
-  for (i = 0; i < n && st == BG_MEASURE_OK; i++) {
+  /* Each point and its four neighbours for the Jacobian, in one call. */
+  for (i = 0; i < n; i++) {
     double x = m->points[2 * i], y = m->points[2 * i + 1];
-    double px[2], mx[2], py[2], my[2];
+    double *q = w->nb + 10 * i;
     double *J = w->jac + 4 * i;
 
-    if (!lens_undistort (&l, x, y, w->u + 2 * i)) {
-      st = BG_MEASURE_E_LENS;
-      break;
-    }
-    if (l.pinhole) {
-      J[0] = J[3] = 1;
+    q[0] = x;
+    q[1] = y;
+    q[2] = x + JAC_STEP;
+    q[3] = y;
+    q[4] = x - JAC_STEP;
+    q[5] = y;
+    q[6] = x;
+    q[7] = y + JAC_STEP;
+    q[8] = x;
+    q[9] = y - JAC_STEP;
+    J[0] = J[3] = 1;
+  }
+  if (!l.pinhole && !lens_map (&l, w->nb, 5 * n, TRUE))
+    st = BG_MEASURE_E_LENS;
+  for (i = 0; i < n && st == BG_MEASURE_OK; i++) {
+    const double *q = w->nb + 10 * i;
+    double *J = w->jac + 4 * i;
+
+    w->u[2 * i] = q[0];
+    w->u[2 * i + 1] = q[1];
+    if (l.pinhole)
       continue;
-    }
-    if (!lens_undistort (&l, x + JAC_STEP, y, px)
-        || !lens_undistort (&l, x - JAC_STEP, y, mx)
-        || !lens_undistort (&l, x, y + JAC_STEP, py)
-        || !lens_undistort (&l, x, y - JAC_STEP, my)) {
-      st = BG_MEASURE_E_LENS;
-      break;
-    }
-    J[0] = (px[0] - mx[0]) / (2 * JAC_STEP);
-    J[1] = (py[0] - my[0]) / (2 * JAC_STEP);
-    J[2] = (px[1] - mx[1]) / (2 * JAC_STEP);
-    J[3] = (py[1] - my[1]) / (2 * JAC_STEP);
+    J[0] = (q[2] - q[4]) / (2 * JAC_STEP);
+    J[1] = (q[6] - q[8]) / (2 * JAC_STEP);
+    J[2] = (q[3] - q[5]) / (2 * JAC_STEP);
+    J[3] = (q[7] - q[9]) / (2 * JAC_STEP);
   }
 
   rel = ppm_sigma / ppm;
@@ -576,46 +545,64 @@ bg_measure_transform (const BgMeasurement * in, double cx, double cy,
   }
 }
 
-static void
-lens_distort (const Lens * l, const double u[2], double out[2])
-{
-  double dx, dy, r2, f;
-
-  if (l->pinhole) {
-    out[0] = u[0];
-    out[1] = u[1];
-    return;
-  }
-  dx = (u[0] - l->cx) / l->norm;
-  dy = (u[1] - l->cy) / l->norm;
-  r2 = dx * dx + dy * dy;
-  f = 1 + l->k1 * r2 + l->k2 * r2 * r2;
-  out[0] = l->cx + dx * f * l->norm;
-  out[1] = l->cy + dy * f * l->norm;
-}
-
 BgMeasureStatus
-bg_measure_segment (const BgLens * lens, int width, int height,
+bg_measure_segment (const BgCamera * camera, int width, int height,
     const double a[2], const double b[2], int n, double *xy)
 {
-  double ua[2], ub[2];
+  double ends[4];
   Lens l;
   int i;
 
   if (a == NULL || b == NULL || xy == NULL || n < 2 || width <= 0
-      || height <= 0 || !isfinite (a[0]) || !isfinite (a[1])
+      || height <= 0 || width > MAX_SIDE || height > MAX_SIDE
+      || !isfinite (a[0]) || !isfinite (a[1])
       || !isfinite (b[0]) || !isfinite (b[1])
-      || !lens_init (&l, lens, width, height))
+      || !lens_init (&l, camera, width, height))
     return BG_MEASURE_E_INVALID;
-  if (!lens_undistort (&l, a[0], a[1], ua)
-      || !lens_undistort (&l, b[0], b[1], ub))
+  ends[0] = a[0];
+  ends[1] = a[1];
+  ends[2] = b[0];
+  ends[3] = b[1];
+  if (!lens_map (&l, ends, 2, TRUE))
     return BG_MEASURE_E_LENS;
   for (i = 0; i < n; i++) {
-    double t = (double) i / (n - 1), u[2];
+    double t = (double) i / (n - 1);
 
-    u[0] = ua[0] + t * (ub[0] - ua[0]);
-    u[1] = ua[1] + t * (ub[1] - ua[1]);
-    lens_distort (&l, u, xy + 2 * i);
+    xy[2 * i] = ends[0] + t * (ends[2] - ends[0]);
+    xy[2 * i + 1] = ends[1] + t * (ends[3] - ends[1]);
   }
+  if (!lens_map (&l, xy, n, FALSE))
+    return BG_MEASURE_E_LENS;
+  return BG_MEASURE_OK;
+}
+
+BgMeasureStatus
+bg_measure_foot (const BgCamera * camera, int width, int height,
+    const double a[2], const double b[2], const double c[2], double foot[2])
+{
+  double p[6], ex, ey, l2, t;
+  Lens l;
+
+  if (a == NULL || b == NULL || c == NULL || foot == NULL || width <= 0
+      || height <= 0 || width > MAX_SIDE || height > MAX_SIDE
+      || !isfinite (a[0]) || !isfinite (a[1]) || !isfinite (b[0])
+      || !isfinite (b[1]) || !isfinite (c[0]) || !isfinite (c[1])
+      || !lens_init (&l, camera, width, height))
+    return BG_MEASURE_E_INVALID;
+  memcpy (p, a, 2 * sizeof (double));
+  memcpy (p + 2, b, 2 * sizeof (double));
+  memcpy (p + 4, c, 2 * sizeof (double));
+  if (!lens_map (&l, p, 3, TRUE))
+    return BG_MEASURE_E_LENS;
+  ex = p[2] - p[0];
+  ey = p[3] - p[1];
+  l2 = ex * ex + ey * ey;
+  if (!(l2 > 0))
+    return BG_MEASURE_E_DEGENERATE;
+  t = ((p[4] - p[0]) * ex + (p[5] - p[1]) * ey) / l2;
+  foot[0] = p[0] + t * ex;
+  foot[1] = p[1] + t * ey;
+  if (!lens_map (&l, foot, 1, FALSE))
+    return BG_MEASURE_E_LENS;
   return BG_MEASURE_OK;
 }

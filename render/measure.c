@@ -7,15 +7,6 @@
 
 #include <math.h>
 
-/* Points per drawn segment through a lens (a pinhole's are straight). */
-#define LENS_SAMPLES 24
-
-static gboolean
-is_pinhole (const BgLens * lens)
-{
-  return lens == NULL || (lens->k1 == 0.0 && lens->k2 == 0.0);
-}
-
 gchar *
 bg_render_measure_text (const BgMeasurement * m, BgMeasureStatus status,
     const BgMeasureResult * res)
@@ -29,57 +20,50 @@ bg_render_measure_text (const BgMeasurement * m, BgMeasureStatus status,
   return bg_legend_value (res->value, res->sigma, "mm");
 }
 
-/* The object-straight segment a-b as an image path. */
+/* The object-straight path through @n of @p as an image path. */
 static void
-path_segment (cairo_t * cr, int width, int height, const BgLens * lens,
-    const double *a, const double *b, gboolean first)
+path_object (cairo_t * cr, int width, int height, const BgCamera * camera,
+    const double *p, int n, gboolean closed)
 {
-  double xy[2 * LENS_SAMPLES];
-  int n = is_pinhole (lens) ? 2 : LENS_SAMPLES, i;
+  GArray *xy = bg_render_object_path (camera, width, height, p, n, closed);
 
-  if (bg_measure_segment (lens, width, height, a, b, n, xy) != BG_MEASURE_OK) {
-    /* Past the lens' fold: the chord, not nothing. */
-    xy[0] = a[0];
-    xy[1] = a[1];
-    xy[2] = b[0];
-    xy[3] = b[1];
-    n = 2;
-  }
-  if (first)
-    cairo_move_to (cr, xy[0], xy[1]);
-  for (i = 1; i < n; i++)
-    cairo_line_to (cr, xy[2 * i], xy[2 * i + 1]);
+  bg_render_add_path (cr, xy, closed);
+  g_array_unref (xy);
 }
 
 static void
 build_path (cairo_t * cr, int width, int height, const BgMeasurement * m,
-    const BgLens * lens)
+    const BgCamera * camera)
 {
   const double *p = m->points;
-  int n = m->n_points, i;
 
   if (m->kind == BG_MEASURE_POINT_TO_LINE) {
-    /* The line, then the perpendicular from the point to its foot (in the
-     * image: exact for a pinhole). */
-    double ex = p[2] - p[0], ey = p[3] - p[1], l2 = ex * ex + ey * ey, t,
-        foot[2];
+    /* The line, then the perpendicular from the point to its foot, both
+     * straight at the object plane; the line runs on to a foot beyond
+     * its ends. */
+    double foot[2], ex = p[2] - p[0], ey = p[3] - p[1], t, perp[4];
 
-    path_segment (cr, width, height, lens, p, p + 2, TRUE);
-    if (l2 > 0) {
-      t = ((p[4] - p[0]) * ex + (p[5] - p[1]) * ey) / l2;
-      foot[0] = p[0] + t * ex;
-      foot[1] = p[1] + t * ey;
-      cairo_move_to (cr, p[4], p[5]);
-      cairo_line_to (cr, foot[0], foot[1]);
+    path_object (cr, width, height, camera, p, 2, FALSE);
+    if (bg_measure_foot (camera, width, height, p, p + 2, p + 4,
+            foot) != BG_MEASURE_OK)
+      return;
+    /* Which end it lies beyond: the order along the line is kept. */
+    t = ((foot[0] - p[0]) * ex + (foot[1] - p[1]) * ey) / (ex * ex + ey * ey);
+    if (t < 0 || t > 1) {
+      double ext[4] = { t < 0 ? p[0] : p[2], t < 0 ? p[1] : p[3], foot[0],
+        foot[1]
+      };
+      path_object (cr, width, height, camera, ext, 2, FALSE);
     }
+    perp[0] = p[4];
+    perp[1] = p[5];
+    perp[2] = foot[0];
+    perp[3] = foot[1];
+    path_object (cr, width, height, camera, perp, 2, FALSE);
     return;
   }
-  for (i = 0; i + 1 < n; i++)
-    path_segment (cr, width, height, lens, p + 2 * i, p + 2 * i + 2, i == 0);
-  if (m->kind == BG_MEASURE_AREA && n >= 3) {
-    path_segment (cr, width, height, lens, p + 2 * (n - 1), p, FALSE);
-    cairo_close_path (cr);
-  }
+  path_object (cr, width, height, camera, p, m->n_points,
+      m->kind == BG_MEASURE_AREA && m->n_points >= 3);
 }
 
 static void
@@ -122,7 +106,7 @@ anchor (const BgMeasurement * m, double *x, double *y)
 
 void
 bg_render_measurement (cairo_t * cr, int width, int height,
-    const BgMeasurement * m, const BgLens * lens, const gchar * text,
+    const BgMeasurement * m, const BgCamera * camera, const gchar * text,
     guint32 argb, double line_width)
 {
   double fs = CLAMP (height / 36.0, 9.0, 28.0), mark = MAX (4.0, fs * 0.4);
@@ -134,7 +118,7 @@ bg_render_measurement (cairo_t * cr, int width, int height,
   cairo_save (cr);
   cairo_set_line_join (cr, CAIRO_LINE_JOIN_ROUND);
   cairo_set_line_cap (cr, CAIRO_LINE_CAP_ROUND);
-  build_path (cr, width, height, m, lens);
+  build_path (cr, width, height, m, camera);
   build_marks (cr, m, mark);
   cairo_set_source_rgba (cr, 0, 0, 0, 0.7);
   cairo_set_line_width (cr, line_width + 2.0);
@@ -167,14 +151,15 @@ bg_render_measurement (cairo_t * cr, int width, int height,
 
 void
 bg_render_measurement_bounds (int width, int height, const BgMeasurement * m,
-    const BgLens * lens, const gchar * text, double line_width, double box[4])
+    const BgCamera * camera, const gchar * text, double line_width,
+    double box[4])
 {
   cairo_surface_t *rec =
       cairo_recording_surface_create (CAIRO_CONTENT_COLOR_ALPHA, NULL);
   cairo_t *cr = cairo_create (rec);
 
   /* Drawn where nothing clips: its ink is its extent. */
-  bg_render_measurement (cr, width, height, m, lens, text, 0xffffffff,
+  bg_render_measurement (cr, width, height, m, camera, text, 0xffffffff,
       line_width);
   cairo_destroy (cr);
   cairo_recording_surface_ink_extents (rec, &box[0], &box[1], &box[2], &box[3]);

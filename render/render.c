@@ -6,6 +6,10 @@
 
 #include <math.h>
 
+/* Points of one object-straight side at most: a side of a 4096 px frame
+ * through a strong lens needs some tens. */
+#define SIDE_POINTS 1024
+
 /* A drawn line is a strip of its width plus antialiasing and padding:
  * line_width / 2 + 1.5 each side, and its even column rounding. */
 #define STRIP_PAD 5.0
@@ -64,7 +68,7 @@ bg_render_grid_text (BgRenderGrid state, double ppm, double grid_mm,
 
 BgGrid *
 bg_render_grid_lines (double spacing_px, int width, int height,
-    const BgLens * lens)
+    const BgCamera * camera)
 {
   BgGridSpec spec = { 0, };
   BgGrid *grid = NULL;
@@ -74,8 +78,8 @@ bg_render_grid_lines (double spacing_px, int width, int height,
   spec.spacing_px = spacing_px;
   spec.origin_x = -1;
   spec.origin_y = -1;
-  if (lens)
-    spec.lens = *lens;
+  if (camera)
+    spec.camera = *camera;
   spec.samples = 32;
   if (bg_grid_new (&spec, &grid) != BG_OK)
     return NULL;
@@ -168,4 +172,50 @@ bg_render_legend (cairo_t * cr, int height, gchar ** lines, int n,
     cairo_move_to (cr, box[0] + pad, box[1] + pad + fs * (1.3 * i + 1.0));
     cairo_show_text (cr, lines[i]);
   }
+}
+
+GArray *
+bg_render_object_path (const BgCamera * camera, int width, int height,
+    const double *pts, int n, gboolean closed)
+{
+  GArray *out = g_array_new (FALSE, FALSE, sizeof (double));
+  double *side = g_new (double, 2 * SIDE_POINTS);
+  int i, ns = closed ? n : n - 1;
+
+  if (n >= 1)
+    g_array_append_vals (out, pts, 2);
+  for (i = 0; i < ns && n >= 2; i++) {
+    const double *a = pts + 2 * i, *b = pts + 2 * ((i + 1) % n);
+    int m = 0;
+
+    if (bg_grid_segment (camera, width, height, a, b, SIDE_POINTS, side,
+            &m) != BG_OK) {
+      /* Past the lens' fold: the chord, not nothing. */
+      side[0] = a[0];
+      side[1] = a[1];
+      side[2] = b[0];
+      side[3] = b[1];
+      m = 2;
+    }
+    /* The first point is the previous side's last. */
+    g_array_append_vals (out, side + 2, 2 * (m - 1));
+  }
+  g_free (side);
+  return out;
+}
+
+void
+bg_render_add_path (cairo_t * cr, const GArray * xy, gboolean closed)
+{
+  guint i;
+
+  if (xy->len < 4)
+    return;
+  cairo_move_to (cr, g_array_index (xy, double, 0),
+      g_array_index (xy, double, 1));
+  for (i = 1; i < xy->len / 2; i++)
+    cairo_line_to (cr, g_array_index (xy, double, 2 * i),
+        g_array_index (xy, double, 2 * i + 1));
+  if (closed)
+    cairo_close_path (cr);
 }

@@ -37,11 +37,22 @@ BgRenderGrid bg_render_grid_state (double ppm, double grid_mm,
 gchar *bg_render_grid_text (BgRenderGrid state, double ppm, double grid_mm,
     double line_width);
 
-/* The grid's lines through @lens (all zero: pinhole), or NULL when
- * @state is not DRAWN or the spec is refused. The projection of the
- * object plane into the image is this one call: free with bg_grid_free. */
+/* The grid's lines through @camera (NULL or model NONE: straight; for
+ * this frame size or scaled to it), or NULL when the spec is refused.
+ * The projection of the object plane into the image is this one call:
+ * free with bg_grid_free. */
 BgGrid *bg_render_grid_lines (double spacing_px, int width, int height,
-    const BgLens * lens);
+    const BgCamera * camera);
+
+/* The image of the path through the @n points @pts (continuous pixels;
+ * closed: back to the first) whose sides are straight at the object
+ * plane, through @camera: each side within 0.5 px of its curve (its chord
+ * where an end is past the lens' fold). x, y doubles: free with
+ * g_array_unref. */
+GArray *bg_render_object_path (const BgCamera * camera, int width,
+    int height, const double *pts, int n, gboolean closed);
+/* Appends @xy (bg_render_object_path's) to @cr's path, as a new subpath. */
+void bg_render_add_path (cairo_t * cr, const GArray * xy, gboolean closed);
 
 /* Strokes @line in @argb (0xAARRGGBB, straight alpha), @width px wide. */
 void bg_render_line (cairo_t * cr, const BgGridLine * line, guint32 argb,
@@ -64,16 +75,18 @@ void bg_render_set_argb (cairo_t * cr, guint32 argb);
 gchar *bg_render_measure_text (const BgMeasurement * m, BgMeasureStatus status,
     const BgMeasureResult * res);
 /* Draws @m on a @width x @height frame: its lines (straight at the object
- * plane: curved through @lens, NULL for a pinhole), a dark outline under
- * each, cross marks on its points, and @text in @argb on a 60 % black box
- * beside it, legible on bright and dark video. */
+ * plane: curved through @camera, NULL for none; a point-to-line's
+ * perpendicular to its foot at the object plane, its line extended to
+ * the foot), a dark outline under each, cross marks on its points, and
+ * @text in @argb on a 60 % black box beside it, legible on bright and
+ * dark video. */
 void bg_render_measurement (cairo_t * cr, int width, int height,
-    const BgMeasurement * m, const BgLens * lens, const gchar * text,
+    const BgMeasurement * m, const BgCamera * camera, const gchar * text,
     guint32 argb, double line_width);
 /* What bg_render_measurement() would cover: @box (x, y, w, h), w = 0 when
  * nothing. */
 void bg_render_measurement_bounds (int width, int height,
-    const BgMeasurement * m, const BgLens * lens, const gchar * text,
+    const BgMeasurement * m, const BgCamera * camera, const gchar * text,
     double line_width, double box[4]);
 
 G_END_DECLS

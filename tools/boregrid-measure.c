@@ -501,8 +501,7 @@ main (int argc, char **argv)
   BgMethod method = BG_METHOD_AUTO;
   Shot *shots = NULL;
   CalibrationUse cu = { 0 };
-  BgCalibration cal;
-  BgLens lens = { 0 };
+  BgCamera lens;
   int ret_png;
   char *cal_path = NULL;
   int n_shots, i, ret = EXIT_USAGE, width = 0, height = 0;
@@ -570,6 +569,7 @@ main (int argc, char **argv)
   }
 
   bg_session_config_init (&config);
+  bg_camera_init (&lens);
   if (opt_lens && !parse_lens (opt_lens, &config.camera)) {
     ret = usage_error ("--lens '%s' is not MODEL:fx,fy,cx,cy[,k1,...] "
         "(pinhole or fisheye)", opt_lens);
@@ -635,6 +635,8 @@ main (int argc, char **argv)
     }
   }
 
+  /* The measurements and the overlay go through the session's lens. */
+  lens = config.camera;
   session = bg_session_new (&config);
   if (session == NULL) {
     ret = usage_error ("invalid lens values in --lens");
@@ -665,11 +667,6 @@ main (int argc, char **argv)
   }
 
   bg_session_estimate (session, &est);
-  /* The lens: the calibration's, when there is one for this size. */
-  if (!opt_no_calibration && bg_calibration_load (cal_path, &cal,
-          NULL) == BG_OK && bg_calibration_check_size (&cal, width,
-          height) == BG_OK)
-    lens = cal.lens;
   for (i = 0; i < n_measures; i++) {
     double ppm = est.valid ? est.ppm : 0;
     /* ppm = f / d: the distance's relative sigma is the scale's. */

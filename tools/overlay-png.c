@@ -15,7 +15,7 @@
 
 static void
 draw_grid (cairo_t * cr, int width, int height, double spacing_px,
-    const BgLens * lens)
+    const BgCamera * lens)
 {
   BgGrid *grid = bg_render_grid_lines (spacing_px, width, height, lens);
   int i;
@@ -33,7 +33,7 @@ draw_grid (cairo_t * cr, int width, int height, double spacing_px,
 
 int
 bg_overlay_png_write (const char *in, const char *out, double ppm,
-    double grid_mm, const BgLens * lens, const BgEstimate * est,
+    double grid_mm, const BgCamera * lens, const BgEstimate * est,
     const BgOverlayMeasure * measures, int n_measures, gboolean * drawn,
     char **error)
 {

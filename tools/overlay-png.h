@@ -6,8 +6,8 @@
 #include <glib.h>
 #include <boregrid/boregrid.h>
 
-/* Draws the grid (@grid_mm at @ppm, through @lens: NULL or all zero for
- * a pinhole) and the legend from @est over @in, writes @out, as the
+/* Draws the grid (@grid_mm at @ppm, through @lens: NULL or model NONE
+ * for none) and the legend from @est over @in, writes @out, as the
  * element draws them; *@drawn tells whether the grid lines were drawn
  * (no scale, under 2 px, or lines that would fill it: not). 0 on
  * success; otherwise *@error gets a message (g_free). */
@@ -19,7 +19,7 @@ typedef struct
 
 /* ... and the @n_measures measurements of @measures with their labels. */
 int bg_overlay_png_write (const char *in, const char *out, double ppm,
-    double grid_mm, const BgLens * lens, const BgEstimate * est,
+    double grid_mm, const BgCamera * lens, const BgEstimate * est,
     const BgOverlayMeasure * measures, int n_measures, gboolean * drawn,
     char **error);
 

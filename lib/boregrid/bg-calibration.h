@@ -7,7 +7,20 @@
 #include <boregrid/bg-grid.h>
 #include <boregrid/bg-lens.h>
 
-BG_BEGIN_DECLS typedef enum
+BG_BEGIN_DECLS
+/* The key file's old radial lens (lens-k1, lens-k2 about lens-cx, lens-cy,
+ * radius normalised by lens-norm px): read and written for old files
+ * only. Nothing draws or measures through it any more: the camera does. */
+    typedef struct
+{
+  double k1;
+  double k2;
+  double cx;
+  double cy;
+  double norm;
+} BgLens;
+
+typedef enum
 {
   BG_CALIBRATION_KEY_FILE = 0,  /* [boregrid-calibration] key file */
   BG_CALIBRATION_OPENCV,        /* OpenCV's calibration sample layout (YAML/XML) */
@@ -20,7 +33,7 @@ typedef struct
   int width;                    /* image size the values are for; 0 = not */
   int height;                   /*   recorded (a GStreamer settings string) */
   double reference_mm;          /* reference used, 0 if not recorded */
-  BgLens lens;                  /* the drawing lens of bg-grid.h (key file only) */
+  BgLens lens;                  /* old radial lens (key file only; unused) */
   BgCamera camera;              /* intrinsics and distortion; always set on load */
   double rms_px;                /* reprojection RMS of the calibration, 0 = unknown */
   BgCalibrationFormat format;   /* what the file was */

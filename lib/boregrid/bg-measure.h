@@ -7,7 +7,7 @@
 #define BG_MEASURE_H
 
 #include <boregrid/bg-status.h>
-#include <boregrid/bg-grid.h>
+#include <boregrid/bg-lens.h>
 
 BG_BEGIN_DECLS
 /* A measurement takes at most this many points; more is refused
@@ -87,8 +87,11 @@ BG_API BgMeasureStatus bg_measure_check (const BgMeasurement * m, int width,
 /* Measures @m on a @width x @height frame at @ppm (pixels per mm at the
  * object plane, 1-sigma @ppm_sigma >= 0), each point placed to
  * @point_sigma_px (>= 0, each coordinate, independent; see
- * BG_MEASURE_POINT_SIGMA_PX). With @lens (NULL or all zero: pinhole) the
- * points are undistorted first (grid.c's radial model, inverted).
+ * BG_MEASURE_POINT_SIGMA_PX). With @camera (NULL, model NONE or no
+ * distortion: pinhole; for this frame size or scaled to it) the points are
+ * undistorted through its full model first (bg_camera_undistort_points;
+ * the values are then in pixels of its ideal pinhole image, the image the
+ * scale is measured on); BG_MEASURE_E_LENS for a point past its fold.
  * The sigma is first order: the points' share through the analytic
  * gradient of the value (chained through the lens' Jacobian), plus the
  * scale's (relative sigma of ppm, twice that for an area), in quadrature.
@@ -96,7 +99,7 @@ BG_API BgMeasureStatus bg_measure_check (const BgMeasurement * m, int width,
  * first). @res written only on BG_MEASURE_OK. */
 BG_API BgMeasureStatus bg_measure_compute (const BgMeasurement * m,
     int width, int height, double ppm, double ppm_sigma,
-    double point_sigma_px, const BgLens * lens, BgMeasureResult * res);
+    double point_sigma_px, const BgCamera * camera, BgMeasureResult * res);
 
 /* Maps @in's points by the similarity from a reference frame to this one
  * (x' = c + t + s R(deg) (x - c), c = the frame centre (@cx, @cy)), into
@@ -106,12 +109,24 @@ BG_API void bg_measure_transform (const BgMeasurement * in, double cx,
     double cy, double scale, double rotation_deg, double tx, double ty,
     BgMeasurement * out);
 
-/* @n >= 2 image points, into @xy (2n), along the object-plane straight
- * segment between image points @a and @b seen through @lens (NULL or all
- * zero: the straight segment): how a measurement's line is drawn.
+/* @n >= 2 image points, into @xy (2n), evenly along the object-plane
+ * straight segment between image points @a and @b seen through @camera
+ * (NULL, model NONE or no distortion: the straight segment).
+ * BG_MEASURE_E_LENS past the fold, BG_MEASURE_E_INVALID on bad input.
+ * (A drawing keeps within 0.5 px with bg_grid_segment.) */
+BG_API BgMeasureStatus bg_measure_segment (const BgCamera * camera,
+    int width, int height, const double a[2], const double b[2], int n,
+    double *xy);
+
+/* The foot of the perpendicular from @c to the line through @a and @b,
+ * at the object plane (undistorted through @camera, as
+ * bg_measure_compute measures it), as an image point into @foot: the
+ * point-to-line's perpendicular is drawn from @c to it, and its line
+ * extended to it. BG_MEASURE_E_DEGENERATE when @a and @b coincide there,
  * BG_MEASURE_E_LENS past the fold, BG_MEASURE_E_INVALID on bad input. */
-BG_API BgMeasureStatus bg_measure_segment (const BgLens * lens, int width,
-    int height, const double a[2], const double b[2], int n, double *xy);
+BG_API BgMeasureStatus bg_measure_foot (const BgCamera * camera, int width,
+    int height, const double a[2], const double b[2], const double c[2],
+    double foot[2]);
 
 BG_END_DECLS
 #endif

@@ -17,7 +17,16 @@ LLVMFuzzerTestOneInput (const uint8_t * data, size_t size)
   char *text = g_strndup ((const char *) data, size);
   BgMeasurement *m = g_new0 (BgMeasurement, 1);
   BgMeasureResult *r = g_new0 (BgMeasureResult, 1);
-  BgLens lens = { -0.3, 0.1, 0, 0, 0 };
+  BgCamera lens;
+
+  bg_camera_init (&lens);
+  lens.model = BG_LENS_PINHOLE;
+  lens.fx = lens.fy = 400;
+  lens.cx = 319.5;
+  lens.cy = 239.5;
+  lens.dist[0] = -0.3;
+  lens.dist[1] = 0.1;
+  lens.dist[2] = 0.002;
 
   if (bg_measure_parse (text, m) == BG_MEASURE_OK) {
     if (m->n_points < 2 || m->n_points > BG_MEASURE_MAX_POINTS)

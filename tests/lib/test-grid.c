@@ -3,8 +3,34 @@
 #include <check.h>
 #include <glib.h>
 #include <math.h>
+#include <stdio.h>
+#include <string.h>
 
 #include <boregrid/boregrid.h>
+
+/* The old radial lens r_d = r_u (1 + k1 r_u^2 + k2 r_u^4), radius
+ * normalised by @norm px about (@cx, @cy) (continuous pixels), is
+ * OpenCV's pinhole model with fx = fy = norm and that principal point
+ * (half a pixel off: OpenCV's pixel centres sit on integers). */
+static BgCamera
+radial_camera (double k1, double k2, double cx, double cy, double norm)
+{
+  BgCamera c;
+
+  bg_camera_init (&c);
+  c.model = BG_LENS_PINHOLE;
+  c.fx = c.fy = norm;
+  c.cx = cx - 0.5;
+  c.cy = cy - 0.5;
+  c.dist[0] = k1;
+  c.dist[1] = k2;
+  return c;
+}
+
+typedef struct
+{
+  double k1, k2;
+} Radial;
 
 static BgGridSpec
 pinhole_spec (int w, int h, double spacing)
@@ -185,7 +211,7 @@ END_TEST;
  * r_u (1 + k1 r_u^2 + k2 r_u^4) = r_d from r_u = r_d. Converges to a few
  * eps in r, i.e. ~1e-12 px at norm = 1000. */
 static void
-undistort (const BgLens * lens, double cx, double cy, double norm,
+undistort (const Radial * lens, double cx, double cy, double norm,
     double xd, double yd, double *xu, double *yu)
 {
   double dx = (xd - cx) / norm, dy = (yd - cy) / norm, rd = hypot (dx, dy);
@@ -214,7 +240,7 @@ barrel_spec (double k1)
 {
   BgGridSpec spec = pinhole_spec (1600, 1200, 100.0);
 
-  spec.lens.k1 = k1;
+  spec.camera = radial_camera (k1, 0, 800, 600, 1000);
   spec.samples = 64;
   return spec;
 }
@@ -230,7 +256,6 @@ START_TEST (test_distorted_centre_lines_straight)
     BgGridLine line;
 
     ck_assert_int_eq (bg_grid_line (grid, i, &line), BG_OK);
-    ck_assert_int_eq (line.n_points, 64);
     if (line.index != 0)
       continue;
     found++;
@@ -240,7 +265,7 @@ START_TEST (test_distorted_centre_lines_straight)
           line.vertical ? 800.0 : 600.0);
     /* It runs off both edges of the image. */
     ck_assert_double_le (line.points[line.vertical], 0.0);
-    ck_assert_double_ge (line.points[2 * 63 + line.vertical],
+    ck_assert_double_ge (line.points[2 * (line.n_points - 1) + line.vertical],
         line.vertical ? 1200.0 : 1600.0);
   }
   ck_assert_int_eq (found, 2);
@@ -261,6 +286,7 @@ START_TEST (test_distorted_bow)
   double k1 = k1s[_i];
   BgGridSpec spec = barrel_spec (k1);
   BgGrid *grid = grid_new_ok (&spec);
+  Radial lens = { k1, 0 };
   int i, j, l, outer = 0;
 
   for (i = 0; i < bg_grid_n_lines (grid); i++) {
@@ -277,7 +303,7 @@ START_TEST (test_distorted_bow)
     for (j = 0; j < line.n_points; j++) {
       double xu, yu;
 
-      undistort (&spec.lens, 800.0, 600.0, 1000.0, line.points[2 * j],
+      undistort (&lens, 800.0, 600.0, 1000.0, line.points[2 * j],
           line.points[2 * j + 1], &xu, &yu);
       ck_assert_double_eq_tol (a == 0 ? xu : yu, pos, 1e-6);
     }
@@ -389,10 +415,7 @@ START_TEST (test_distorted_lens_centre)
   BgGrid *grid;
   int i, j, straight = 0, curved = 0;
 
-  spec.lens.cx = 700.0;
-  spec.lens.cy = 650.0;
-  spec.lens.norm = 900.0;
-  spec.lens.k2 = 0.02;
+  spec.camera = radial_camera (-0.2, 0.02, 700, 650, 900);
   spec.origin_x = 700.0;
   spec.origin_y = 650.0;
   grid = grid_new_ok (&spec);
@@ -467,6 +490,7 @@ START_TEST (test_distorted_chord_error)
   double k1 = k1s[_i / 2];
   BgGridSpec spec = barrel_spec (k1);
   BgGrid *grid;
+  Radial lens = { k1, 0 };
   double worst = 0.0;
   int i, j, t, total = 0;
 
@@ -481,8 +505,8 @@ START_TEST (test_distorted_chord_error)
       const double *a = line.points + 2 * j, *b = a + 2;
       double au[2], bu[2], len = hypot (b[0] - a[0], b[1] - a[1]);
 
-      undistort (&spec.lens, 800, 600, 1000, a[0], a[1], &au[0], &au[1]);
-      undistort (&spec.lens, 800, 600, 1000, b[0], b[1], &bu[0], &bu[1]);
+      undistort (&lens, 800, 600, 1000, a[0], a[1], &au[0], &au[1]);
+      undistort (&lens, 800, 600, 1000, b[0], b[1], &bu[0], &bu[1]);
       /* On the line: its undistorted coordinate is constant (to 1e-3 px:
        * near the fold, where dr_d/dr_u -> 0, the inversion loses digits). */
       ck_assert_double_le (fabs (line.vertical ? au[0] - bu[0] :
@@ -532,6 +556,7 @@ START_TEST (test_refusals)
 {
   static const double bad[] = { NAN, INFINITY, -INFINITY };
   BgGridSpec ok = pinhole_spec (385, 289, 10.0), spec;
+  BgCamera lens = radial_camera (-0.1, 0, 192.5, 144.5, 240);
   BgGrid *grid = BAD_GRID;
   guint i;
 
@@ -552,24 +577,30 @@ START_TEST (test_refusals)
     REFUSED (spec.spacing_px = bad[i]);
     REFUSED (spec.origin_x = bad[i]; spec.origin_y = 1.0);
     REFUSED (spec.origin_y = bad[i]; spec.origin_x = 1.0);
-    REFUSED (spec.lens.k1 = bad[i]);
-    REFUSED (spec.lens.k2 = bad[i]);
-    REFUSED (spec.lens.k1 = -0.1; spec.lens.norm = bad[i]);
-    REFUSED (spec.lens.k1 = -0.1; spec.lens.norm = 500; spec.lens.cx = bad[i]);
+    REFUSED (spec.camera = lens; spec.camera.dist[0] = bad[i]);
+    REFUSED (spec.camera = lens; spec.camera.fx = bad[i]);
+    REFUSED (spec.camera = lens; spec.camera.cx = bad[i]);
   }
-  REFUSED (spec.lens.k1 = -0.1; spec.lens.norm = -1.0);
-  REFUSED (spec.lens.k1 = 1e6);
+  REFUSED (spec.camera = lens; spec.camera.fx = -1.0);
+  REFUSED (spec.camera = lens; spec.camera.dist[0] = 1e6);
+  REFUSED (spec.camera = lens; spec.camera.model = 7);
+  /* A fisheye has no fifth coefficient: refused, not dropped. */
+  REFUSED (spec.camera = lens; spec.camera.model = BG_LENS_FISHEYE;
+      spec.camera.dist[4] = 0.1);
+  /* Another aspect ratio than the frame's. */
+  REFUSED (spec.camera = lens; spec.camera.width = 640;
+      spec.camera.height = 640);
   /* A distorted line needs at least its two ends, and a sane maximum. */
-  REFUSED (spec.lens.k1 = -0.1; spec.samples = 1);
-  REFUSED (spec.lens.k1 = -0.1; spec.samples = 0);
-  REFUSED (spec.lens.k1 = -0.1; spec.samples = 100000);
+  REFUSED (spec.camera = lens; spec.samples = 1);
+  REFUSED (spec.camera = lens; spec.samples = 0);
+  REFUSED (spec.camera = lens; spec.samples = 100000);
   /* Too many points in all: 16384 px at 2 px is 16k lines of 4096. */
   spec = pinhole_spec (16384, 16384, 2.0);
-  spec.lens.k1 = -0.01;
+  spec.camera = radial_camera (-0.01, 0, 8192, 8192, 11585);
   spec.samples = 4096;
   assert_refused (&spec);
   /* The same size without distortion is 2 points a line: accepted. */
-  spec.lens.k1 = 0.0;
+  bg_camera_init (&spec.camera);
   grid = grid_new_ok (&spec);
   ck_assert_int_eq (bg_grid_n_lines (grid), 2 * (2 * 4096 + 1));
   bg_grid_free (grid);
@@ -597,6 +628,330 @@ START_TEST (test_accessors)
 
 END_TEST;
 
+
+/* -- OpenCV's full models (BgCamera) -- */
+
+/* OpenCV's sample camera (left*.jpg, 640x480: k1 k2 p1 p2 k3), drawn on
+ * 1600x1200 (scaled by the grid); a strong pinhole lens with tangential
+ * terms, off-centre, whose fold lies just past the frame's corners; a
+ * fisheye whose image circle lies inside the frame's corners. */
+static BgCamera
+model_camera (int i)
+{
+  BgCamera c;
+
+  bg_camera_init (&c);
+  c.model = BG_LENS_PINHOLE;
+  switch (i) {
+    case 0:
+      c.width = 640;
+      c.height = 480;
+      c.fx = c.fy = 536.07;
+      c.cx = 342.28;
+      c.cy = 235.53;
+      c.dist[0] = -0.26637;
+      c.dist[1] = -0.038588;
+      c.dist[2] = 0.0017831;
+      c.dist[3] = -0.00028122;
+      c.dist[4] = 0.23837;
+      break;
+    case 1:
+      c.fx = 1020;
+      c.fy = 1000;
+      c.cx = 830.2;
+      c.cy = 570.7;
+      c.dist[0] = -0.3;
+      c.dist[1] = 0.08;
+      c.dist[2] = 0.004;
+      c.dist[3] = -0.003;
+      c.dist[4] = -0.01;
+      break;
+    default:
+      c.model = BG_LENS_FISHEYE;
+      c.fx = c.fy = 500;
+      c.cx = 799.5;
+      c.cy = 599.5;
+      c.dist[0] = 0.05;
+      c.dist[1] = -0.02;
+      c.dist[2] = 0.003;
+      c.dist[3] = -0.0005;
+      break;
+  }
+  return c;
+}
+
+/* Continuous pixels through the library's model (OpenCV's convention). */
+static void
+cam_map (const BgCamera * c, double *xy, int n, gboolean undistort)
+{
+  int i;
+
+  for (i = 0; i < 2 * n; i++)
+    xy[i] -= 0.5;
+  if (undistort)
+    bg_camera_undistort_points (c, xy, n);
+  else
+    bg_camera_distort_points (c, xy, n);
+  for (i = 0; i < 2 * n; i++)
+    xy[i] += 0.5;
+}
+
+/* The image point of the object-plane line @pos (x = pos when @vertical)
+ * nearest @p: @p undistorted, put on the line, distorted back. */
+static void
+on_line (const BgCamera * c, int vertical, double pos, const double *p,
+    double *out)
+{
+  out[0] = p[0];
+  out[1] = p[1];
+  cam_map (c, out, 1, TRUE);
+  out[vertical ? 0 : 1] = pos;
+  cam_map (c, out, 1, FALSE);
+}
+
+static double
+seg_dist (const double *a, const double *b, const double *p)
+{
+  double dx = b[0] - a[0], dy = b[1] - a[1], l2 = dx * dx + dy * dy, t;
+
+  t = l2 > 0 ? ((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / l2 : 0;
+  t = CLAMP (t, 0, 1);
+  return hypot (p[0] - a[0] - t * dx, p[1] - a[1] - t * dy);
+}
+
+/* How far the polyline @pts (@n) strays from the true image of the
+ * object-plane line x = pos (vertical) or y = pos through @c, inside the
+ * 1600x1200 frame: each vertex from the line's image, and the true curve
+ * between two vertices (9 points, evenly along the line between their
+ * undistorted feet) from the segment between them. */
+/* Vertices the test's inverse could not map (at the fold itself, where
+ * the undistortion is ill-conditioned). */
+static int n_unmapped;
+
+static double
+polyline_error (const BgCamera * c, int vertical, double pos,
+    const double *pts, int n, double *vertex_error)
+{
+  double worst = 0, vworst = 0;
+  int j, t;
+
+  for (j = 0; j < n; j++) {
+    double q[2];
+
+    /* Off the frame (the vertex a line runs off the edge to) nothing is
+     * seen, and near the fold the inverse may pick the other branch. */
+    if (!inside (pts[2 * j], pts[2 * j + 1], 1600, 1200))
+      continue;
+    on_line (c, vertical, pos, pts + 2 * j, q);
+    if (isnan (q[0]))
+      n_unmapped++;
+    else
+      vworst = MAX (vworst, hypot (q[0] - pts[2 * j], q[1] - pts[2 * j + 1]));
+  }
+  for (j = 0; j + 1 < n; j++) {
+    double ua[2] = { pts[2 * j], pts[2 * j + 1] }, ub[2] = { pts[2 * j + 2],
+      pts[2 * j + 3]
+    };
+
+    if (!inside (ua[0], ua[1], 1600, 1200)
+        || !inside (ub[0], ub[1], 1600, 1200))
+      continue;
+    cam_map (c, ua, 1, TRUE);
+    cam_map (c, ub, 1, TRUE);
+    ua[vertical ? 0 : 1] = ub[vertical ? 0 : 1] = pos;
+    for (t = 1; t < 10; t++) {
+      double m[2] = { ua[0] + (ub[0] - ua[0]) * t / 10.0,
+        ua[1] + (ub[1] - ua[1]) * t / 10.0
+      };
+
+      cam_map (c, m, 1, FALSE);
+      if (!isnan (m[0]))
+        worst = MAX (worst, seg_dist (pts + 2 * j, pts + 2 * j + 2, m));
+    }
+  }
+  *vertex_error = vworst;
+  return worst;
+}
+
+/* The drawn vertices of every line lie on the image of their object-plane
+ * line (x or y = principal point + k spacing, undistorted pixels), and the
+ * polyline keeps within BG_GRID_MAX_ERROR_PX of the true curve. */
+START_TEST (test_model_lines)
+{
+  BgCamera c = model_camera (_i), scaled;
+  BgGridSpec spec = pinhole_spec (1600, 1200, 80.0);
+  double worst = 0, vworst = 0;
+  int i, total = 0, curved = 0;
+  BgGrid *grid;
+
+  spec.camera = c;
+  spec.samples = 16;
+  n_unmapped = 0;
+  grid = grid_new_ok (&spec);
+  if (c.width > 0)
+    ck_assert_int_eq (bg_camera_scaled (&c, 1600, 1200, &scaled), BG_OK);
+  else
+    scaled = c;
+  ck_assert_int_gt (bg_grid_n_lines (grid), 20);
+  for (i = 0; i < bg_grid_n_lines (grid); i++) {
+    BgGridLine line;
+    double pos, e, ve;
+
+    ck_assert_int_eq (bg_grid_line (grid, i, &line), BG_OK);
+    ck_assert_int_ge (line.n_points, 2);
+    pos = (line.vertical ? scaled.cx : scaled.cy) + 0.5 + 80.0 * line.index;
+    e = polyline_error (&scaled, line.vertical, pos, line.points,
+        line.n_points, &ve);
+    worst = MAX (worst, e);
+    vworst = MAX (vworst, ve);
+    total += line.n_points;
+    curved += line.n_points > 2;
+  }
+  printf ("grid model %d: %d lines, %d points (%d not invertible), "
+      "vertices off by %.2g px, curve off its polyline by %.3f px\n", _i,
+      bg_grid_n_lines (grid), total, n_unmapped, vworst, worst);
+  ck_assert_double_le (vworst, 1e-6);
+  ck_assert_double_le (worst, BG_GRID_MAX_ERROR_PX);
+  ck_assert_int_gt (curved, 10);
+  bg_grid_free (grid);
+}
+
+END_TEST;
+
+/* A strong barrel lens folds inside the frame (k1 = -0.5 at f = 800 px:
+ * r_u = 1/sqrt(1.5), r_d = 2/3 of it, 435 px from the centre): lines stop
+ * at the fold, reach it, and nothing is drawn past it. */
+START_TEST (test_model_fold)
+{
+  BgGridSpec spec = pinhole_spec (1600, 1200, 40.0);
+  double fold, rd_fold, rmax = 0;
+  int i, j;
+  BgGrid *grid;
+
+  spec.camera = radial_camera (-0.5, 0, 800, 600, 800);
+  spec.samples = 8;
+  fold = bg_camera_fold_radius (&spec.camera);
+  ck_assert_double_eq_tol (fold, sqrt (1 / 1.5), 1e-9);
+  rd_fold = fold * (1 - 0.5 * fold * fold);
+  grid = grid_new_ok (&spec);
+  for (i = 0; i < bg_grid_n_lines (grid); i++) {
+    BgGridLine line;
+
+    bg_grid_line (grid, i, &line);
+    for (j = 0; j < line.n_points; j++) {
+      double r = hypot (line.points[2 * j] - 800,
+          line.points[2 * j + 1] - 600) / 800;
+
+      ck_assert (isfinite (r));
+      ck_assert_double_le (r, rd_fold + 1e-9);
+      rmax = MAX (rmax, r);
+    }
+  }
+  /* The lines reach the fold: within 0.1 px of its circle. */
+  ck_assert_double_ge (rmax * 800, rd_fold * 800 - 0.1);
+  bg_grid_free (grid);
+}
+
+END_TEST;
+
+/* An object-plane segment through a lens: ends as given, every vertex on
+ * the segment's image, within BG_GRID_MAX_ERROR_PX between them; straight
+ * without a lens; refused past the fold and on bad input. */
+START_TEST (test_segment)
+{
+  BgCamera c = model_camera (1), fold = radial_camera (-0.5, 0, 800, 600, 800);
+  double a[2] = { 300, 250 }, b[2] = { 1300, 950 }, xy[2 * 512], ua[2],
+      ub[2], worst = 0;
+  int n = 0, j, t;
+
+
+  ck_assert_int_eq (bg_grid_segment (&c, 1600, 1200, a, b, 512, xy, &n), BG_OK);
+  ck_assert_int_gt (n, 2);
+  ck_assert_double_eq (xy[0], a[0]);
+  ck_assert_double_eq (xy[2 * n - 1], b[1]);
+  memcpy (ua, a, sizeof ua);
+  memcpy (ub, b, sizeof ub);
+  cam_map (&c, ua, 1, TRUE);
+  cam_map (&c, ub, 1, TRUE);
+  for (t = 0; t <= 2000; t++) {
+    double m[2] = { ua[0] + (ub[0] - ua[0]) * t / 2000.0,
+      ua[1] + (ub[1] - ua[1]) * t / 2000.0
+    }, best = G_MAXDOUBLE;
+    int k;
+
+    cam_map (&c, m, 1, FALSE);
+    for (k = 0; k + 1 < n; k++)
+      best = MIN (best, seg_dist (xy + 2 * k, xy + 2 * k + 2, m));
+    worst = MAX (worst, best);
+  }
+  printf ("segment: %d points, curve off its polyline by %.3f px\n", n, worst);
+  ck_assert_double_le (worst, BG_GRID_MAX_ERROR_PX);
+  /* Its vertices on the curve: undistorted, on the straight segment. */
+  for (j = 0; j < n; j++) {
+    double p[2] = { xy[2 * j], xy[2 * j + 1] }, ex = ub[0] - ua[0], ey =
+        ub[1] - ua[1];
+
+    cam_map (&c, p, 1, TRUE);
+    ck_assert_double_le (fabs (ex * (p[1] - ua[1]) - ey * (p[0] - ua[0])) /
+        hypot (ex, ey), 1e-6);
+  }
+  ck_assert_int_eq (bg_grid_segment (NULL, 1600, 1200, a, b, 512, xy, &n),
+      BG_OK);
+  ck_assert_int_eq (n, 2);
+  /* (0, 0) is past the fold of k1 = -0.5 at f = 800 px. */
+  a[0] = a[1] = 0;
+  ck_assert_int_eq (bg_grid_segment (&fold, 1600, 1200, a, b, 512, xy, &n),
+      BG_E_NOT_FOUND);
+  a[0] = NAN;
+  ck_assert_int_eq (bg_grid_segment (&c, 1600, 1200, a, b, 512, xy, &n),
+      BG_E_INVALID);
+  a[0] = 1;
+  ck_assert_int_eq (bg_grid_segment (&c, 1600, 1200, a, b, 1, xy, &n),
+      BG_E_INVALID);
+  ck_assert_int_eq (bg_grid_segment (&c, 0, 1200, a, b, 512, xy, &n),
+      BG_E_INVALID);
+}
+
+END_TEST;
+
+/* The reference outline: a square at the object plane, its corners where
+ * the lens shows them; each side drawn from corner to corner is curved,
+ * every vertex on the square's side at the object plane. */
+START_TEST (test_outline)
+{
+  BgCamera c = model_camera (0), scaled;
+  double sq[8] = { 500, 350, 1100, 350, 1100, 850, 500, 850 }, img[8];
+  double xy[2 * 256];
+  int side, n, j;
+
+  ck_assert_int_eq (bg_camera_scaled (&c, 1600, 1200, &scaled), BG_OK);
+  memcpy (img, sq, sizeof img);
+  cam_map (&scaled, img, 4, FALSE);
+  for (side = 0; side < 4; side++) {
+    const double *a = img + 2 * side, *b = img + 2 * ((side + 1) % 4);
+    const double *ua = sq + 2 * side, *ub = sq + 2 * ((side + 1) % 4);
+    double bow = 0;
+
+    ck_assert_int_eq (bg_grid_segment (&c, 1600, 1200, a, b, 256, xy, &n),
+        BG_OK);
+    ck_assert_double_eq (xy[0], a[0]);
+    ck_assert_double_eq (xy[2 * n - 2], b[0]);
+    for (j = 0; j < n; j++) {
+      double p[2] = { xy[2 * j], xy[2 * j + 1] };
+
+      bow = MAX (bow, seg_dist (a, b, p));
+      cam_map (&scaled, p, 1, TRUE);
+      ck_assert_double_le (fabs ((ub[0] - ua[0]) * (p[1] - ua[1]) -
+              (ub[1] - ua[1]) * (p[0] - ua[0])) / hypot (ub[0] - ua[0],
+              ub[1] - ua[1]), 1e-6);
+    }
+    /* Barrel bows a side 300 px off the centre by pixels. */
+    ck_assert_double_gt (bow, 2.0);
+  }
+}
+
+END_TEST;
+
 static Suite *
 grid_suite (void)
 {
@@ -618,6 +973,10 @@ grid_suite (void)
   tcase_add_test (td, test_distorted_lens_centre);
   tcase_add_test (td, test_distorted_strong);
   tcase_add_loop_test (td, test_distorted_chord_error, 0, 8);
+  tcase_add_loop_test (td, test_model_lines, 0, 3);
+  tcase_add_test (td, test_model_fold);
+  tcase_add_test (td, test_segment);
+  tcase_add_test (td, test_outline);
   suite_add_tcase (s, td);
 
   tcase_add_test (te, test_refusals);

@@ -24,7 +24,7 @@ parse (const char *spec)
 
 static BgMeasureResult *
 measure (const BgMeasurement * m, double ppm, double ppm_sigma,
-    double sigma_px, const BgLens * lens)
+    double sigma_px, const BgCamera * lens)
 {
   BgMeasureResult *r = g_new0 (BgMeasureResult, 1);
 
@@ -205,14 +205,33 @@ START_TEST (test_sigma_monte_carlo)
 
 END_TEST;
 
-/* grid.c's radial model forward: the test's own, independent of the
- * library's inverse. */
+/* A radial lens r_d = r_u (1 + k1 r_u^2 + k2 r_u^4), radius normalised by
+ * the half diagonal about the frame centre, as OpenCV's pinhole model
+ * (fx = fy = that radius; its pixel centres on integers, half a pixel
+ * off the continuous coordinates measured in). */
+static BgCamera
+radial_camera (double k1, double k2)
+{
+  BgCamera c;
+
+  bg_camera_init (&c);
+  c.model = BG_LENS_PINHOLE;
+  c.fx = c.fy = hypot (W / 2.0, H / 2.0);
+  c.cx = W / 2.0 - 0.5;
+  c.cy = H / 2.0 - 0.5;
+  c.dist[0] = k1;
+  c.dist[1] = k2;
+  return c;
+}
+
+/* That model forward: the test's own, independent of the library's
+ * inverse. */
 static void
-distort (const BgLens * l, double *x, double *y)
+distort (const BgCamera * l, double *x, double *y)
 {
   double cx = W / 2.0, cy = H / 2.0, nm = hypot (cx, cy);
   double dx = (*x - cx) / nm, dy = (*y - cy) / nm, r2 = dx * dx + dy * dy;
-  double f = 1 + l->k1 * r2 + l->k2 * r2 * r2;
+  double f = 1 + l->dist[0] * r2 + l->dist[1] * r2 * r2;
 
   *x = cx + dx * f * nm;
   *y = cy + dy * f * nm;
@@ -222,7 +241,7 @@ START_TEST (test_lens)
 {
   /* A 400 px segment across a barrel lens, its ends placed where the lens
    * shows them: the value is the undistorted one. */
-  BgLens lens = { -0.2, 0.05, 0, 0, 0 };
+  BgCamera lens = radial_camera (-0.2, 0.05);
   BgMeasurement *m = g_new0 (BgMeasurement, 1);
   BgMeasureResult *r, *plain;
   double x0 = 100, y0 = 60, x1 = 500, y1 = 60;
@@ -244,13 +263,126 @@ START_TEST (test_lens)
   g_free (plain);
   g_free (r);
   /* A lens past its fold inside the frame: the corner is refused. */
-  lens.k1 = -0.6;
-  lens.k2 = 0;
+  lens = radial_camera (-0.6, 0);
   m->points[0] = 0;
   m->points[1] = 0;
   r = g_new0 (BgMeasureResult, 1);
   ck_assert_int_eq (bg_measure_compute (m, W, H, 10, 0, 0.5, &lens, r),
       BG_MEASURE_E_LENS);
+  g_free (r);
+  g_free (m);
+}
+
+END_TEST;
+
+
+/* Continuous pixels undistorted by the library (its pixel centres on
+ * integers). */
+static void
+undistort_px (const BgCamera * c, double *xy)
+{
+  xy[0] -= 0.5;
+  xy[1] -= 0.5;
+  bg_camera_undistort_points (c, xy, 1);
+  xy[0] += 0.5;
+  xy[1] += 0.5;
+}
+
+/* The point-to-line's perpendicular through a lens with tangential terms:
+ * its foot is where the measured distance ends at the object plane (on
+ * the undistorted line, at right angles, at the measured distance), it
+ * is not the image's straight-line foot, and the perpendicular drawn to
+ * it is straight at the object plane. */
+START_TEST (test_lens_foot)
+{
+  BgCamera lens = radial_camera (-0.25, 0.05);
+  BgMeasurement *m = parse ("point-to-line:60,420,600,380,330,80");
+  BgMeasureResult *r;
+  double foot[2], fu[2], a[2], b[2], c[2], ex, ey, img_foot[2], t, xy[2 * 256];
+  int n, j;
+
+  lens.dist[2] = 0.002;
+  lens.dist[3] = -0.0015;
+  r = measure (m, 10, 0, 0.5, &lens);
+  ck_assert_int_eq (bg_measure_foot (&lens, W, H, m->points, m->points + 2,
+          m->points + 4, foot), BG_MEASURE_OK);
+  memcpy (a, m->points, sizeof a);
+  memcpy (b, m->points + 2, sizeof b);
+  memcpy (c, m->points + 4, sizeof c);
+  memcpy (fu, foot, sizeof fu);
+  undistort_px (&lens, a);
+  undistort_px (&lens, b);
+  undistort_px (&lens, c);
+  undistort_px (&lens, fu);
+  ex = b[0] - a[0];
+  ey = b[1] - a[1];
+  /* On the line, at right angles, at the distance measured. */
+  ck_assert_double_le (fabs (ex * (fu[1] - a[1]) - ey * (fu[0] - a[0])) /
+      hypot (ex, ey), 1e-6);
+  ck_assert_double_le (fabs ((c[0] - fu[0]) * ex + (c[1] - fu[1]) * ey) /
+      hypot (ex, ey), 1e-6);
+  ck_assert_double_eq_tol (hypot (c[0] - fu[0], c[1] - fu[1]), r->value_px,
+      1e-6);
+  /* Not where a straight image line would put it. */
+  ex = m->points[2] - m->points[0];
+  ey = m->points[3] - m->points[1];
+  t = ((m->points[4] - m->points[0]) * ex + (m->points[5] -
+          m->points[1]) * ey) / (ex * ex + ey * ey);
+  img_foot[0] = m->points[0] + t * ex;
+  img_foot[1] = m->points[1] + t * ey;
+  ck_assert_double_gt (hypot (img_foot[0] - foot[0], img_foot[1] - foot[1]),
+      2.0);
+  /* The perpendicular as drawn: every vertex on the object-plane segment
+   * from the point to the foot. */
+  ck_assert_int_eq (bg_grid_segment (&lens, W, H, m->points + 4, foot, 256,
+          xy, &n), BG_OK);
+  ck_assert_int_gt (n, 2);
+  for (j = 0; j < n; j++) {
+    double p[2] = { xy[2 * j], xy[2 * j + 1] }, dx = fu[0] - c[0], dy =
+        fu[1] - c[1];
+
+    undistort_px (&lens, p);
+    ck_assert_double_le (fabs (dx * (p[1] - c[1]) - dy * (p[0] - c[0])) /
+        hypot (dx, dy), 1e-6);
+  }
+  /* Degenerate and bad input. */
+  ck_assert_int_eq (bg_measure_foot (&lens, W, H, m->points, m->points,
+          m->points + 4, foot), BG_MEASURE_E_DEGENERATE);
+  c[0] = NAN;
+  ck_assert_int_eq (bg_measure_foot (&lens, W, H, m->points, m->points + 2,
+          c, foot), BG_MEASURE_E_INVALID);
+  g_free (r);
+  g_free (m);
+}
+
+END_TEST;
+
+/* The full model: a length through a lens with all five pinhole terms
+ * (and through a fisheye) is the undistorted one, its ends placed where
+ * the lens shows them (distorted by the library's forward model). */
+START_TEST (test_lens_models)
+{
+  BgCamera c;
+  BgMeasurement *m = parse ("length:1,1,2,2");
+  BgMeasureResult *r;
+  double p[4] = { 100 - 0.5, 70 - 0.5, 520 - 0.5, 400 - 0.5 };
+  int i;
+
+  bg_camera_init (&c);
+  c.model = _i ? BG_LENS_FISHEYE : BG_LENS_PINHOLE;
+  c.fx = c.fy = 420;
+  c.cx = 330.2;
+  c.cy = 231.7;
+  c.dist[0] = _i ? 0.04 : -0.27;
+  c.dist[1] = _i ? -0.01 : 0.06;
+  c.dist[2] = _i ? 0.002 : 0.0018;
+  c.dist[3] = _i ? 0 : -0.0009;
+  c.dist[4] = _i ? 0 : 0.01;
+  bg_camera_distort_points (&c, p, 2);
+  for (i = 0; i < 4; i++)
+    m->points[i] = p[i] + 0.5;
+  r = measure (m, 10, 0, 0.5, &c);
+  ck_assert_double_eq_tol (r->value_px, hypot (420, 330), 1e-6);
   g_free (r);
   g_free (m);
 }
@@ -357,7 +489,7 @@ START_TEST (test_compute_refusals)
 {
   BgMeasurement *m = parse ("length:10,20,40,60");
   BgMeasureResult *r = g_new0 (BgMeasureResult, 1);
-  BgLens bad_lens = { NAN, 0, 0, 0, 0 };
+  BgCamera bad_lens = radial_camera (NAN, 0);
 
   r->value = -42;
   /* No scale yet: a reason, no number. */
@@ -430,6 +562,8 @@ measure_suite (void)
   tcase_add_test (tc, test_area_triangle);
   tcase_add_loop_test (tc, test_sigma_monte_carlo, 0, 4);
   tcase_add_test (tc, test_lens);
+  tcase_add_test (tc, test_lens_foot);
+  tcase_add_loop_test (tc, test_lens_models, 0, 2);
   tcase_add_test (tc, test_transform);
   tcase_add_loop_test (tc, test_parse_bad, 0, G_N_ELEMENTS (bad_specs));
   tcase_add_test (tc, test_parse_limit);
