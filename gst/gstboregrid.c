@@ -116,6 +116,34 @@
  *   carried by tracking, or the continuous fit) or "manual" (#GstBoregrid:ppm
  *   set by hand; held, not tracked).
  * * `tracking` (#gboolean): whether the tracker held the last frame.
+ * * `lens-model` (#gchararray): the lens model of the measurement session
+ *   (from #GstBoregrid:calibration-file): "pinhole", "fisheye" or "none".
+ * * `lens-used` (#gboolean): whether this distance was measured through
+ *   the lens (frames undistorted before the scale was measured). Always
+ *   %FALSE for a tracking or continuous message: the tracked scale change
+ *   is measured on the frames as they are.
+ * * `lens-reason` (#gchararray): present when `lens-used` is %FALSE:
+ *   "no-calibration" (no #GstBoregrid:calibration-file), "no-distortion"
+ *   (its camera has no lens model), "calibration-unreadable" (missing,
+ *   not a regular file, corrupt), "calibration-mismatch" (made for another
+ *   aspect ratio), "no-estimate" (a lens, but no distance this time), or
+ *   "tracking" (a tracked scale).
+ *
+ * ## Lens
+ *
+ * With a calibration whose camera has a lens model (OpenCV's pinhole k1 k2
+ * p1 p2 k3 or fisheye k1..k4), everything drawn is drawn through it: the
+ * grid (lines straight at the object plane, spaced in pixels of the lens'
+ * ideal pinhole image, one through the principal point) as curves within
+ * 0.5 px of the model, stopping where the model folds; the reference's
+ * outline (its corners as detected, its sides straight at the object
+ * plane); and the measurements, whose points are undistorted before they
+ * are measured. The stations are measured on frames remapped through it.
+ * Setting #GstBoregrid:calibration-file while playing reads the file on
+ * the caller's thread; the frame after it is drawn through the new lens,
+ * and a new measurement session starts with it (stations measured through
+ * the old lens are not compared with new ones). An empty value removes
+ * the lens at the next frame.
  *
  * ## Measurements
  *
@@ -131,7 +159,9 @@
  * before are kept.
  *
  * Each frame they are measured at its scale (through the calibration's
- * lens, when one is loaded) and drawn: their lines (dark-outlined), a
+ * lens, when one is loaded: see Lens) and drawn: their lines (dark-outlined,
+ * curved through the lens, a point-to-line's perpendicular to its foot at
+ * the object plane), a
  * cross on each point and the value with its 1-sigma, e.g. `12.41 ± 0.03
  * mm`, on a dark box. The 1-sigma carries the scale's (the distance's
  * relative 1-sigma) and the points' placement (0.5 px per coordinate),
@@ -235,7 +265,14 @@ GST_DEBUG_CATEGORY (gst_boregrid_debug);
     "long side, only when known); method (string: contour, features); " \
     "reason (string, only when not valid: not-found, no-change, " \
     "direction, no-travel, too-few, invalid); short-travel (gboolean: " \
-    "the 1-sigma exceeds 1 % of the distance). Formats: I420, YV12, NV12, " \
+    "the 1-sigma exceeds 1 % of the distance); scale-source, tracking; " \
+    "lens-model (string: pinhole, fisheye, none), lens-used (gboolean: " \
+    "measured through the calibration's lens), lens-reason (string, when " \
+    "not used: no-calibration, no-distortion, calibration-unreadable, " \
+    "calibration-mismatch, no-estimate, tracking). With a lens the grid, " \
+    "the outline and measurements are drawn through it (within 0.5 px, " \
+    "clipped at its fold); a calibration-file set while playing applies " \
+    "from the next frame, with a new session. Formats: I420, YV12, NV12, " \
     "NV21, Y42B, NV16, NV61, Y444, YUY2, UYVY, YVYU, GRAY8, 8-bit RGB with " \
     "or without alpha, I420_10LE, in place. The grid is not drawn (the " \
     "legend says why, with a warning) under 2 px spacing, at a spacing " \
@@ -1581,7 +1618,10 @@ gst_boregrid_class_init (GstBoregridClass * klass)
           "calibration YAML/XML or cameracalibrate's settings; read when set "
           "(a regular file of at most 1 MiB), scaled to another video size "
           "of the same aspect ratio, refused with a warning when corrupt or "
-          "made for another aspect ratio", NULL, RW_FLAGS));
+          "made for another aspect ratio. Its lens draws the grid, outline "
+          "and measurements and remaps the stations; set while playing, it "
+          "applies from the next frame (a new measurement session); empty: "
+          "no lens", NULL, RW_FLAGS));
 
   g_object_class_install_property (gobject_class, PROP_MESSAGE_INTERVAL,
       g_param_spec_uint ("message-interval", "Message interval",

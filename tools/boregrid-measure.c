@@ -73,6 +73,8 @@ typedef struct
 static MeasureUse *measures = NULL;
 static int n_measures = 0;
 static gboolean opt_no_calibration = FALSE, opt_no_selfcal = FALSE;
+/* The lens model given to the session (calibration or --lens). */
+static BgLensModel given_model = BG_LENS_NONE;
 static char *opt_lens = NULL, *opt_lens_sigma = NULL;
 
 static GOptionEntry entries[] = {
@@ -196,14 +198,39 @@ parse_lens (const char *arg, BgCamera * cam)
   return ok && cam->fx > 0 && cam->fy > 0;
 }
 
+/* Why no lens measured the distance (as the element's lens-reason). */
+static const char *
+lens_reason (const BgEstimate * e, const CalibrationUse * cu)
+{
+  if (given_model != BG_LENS_NONE)
+    return "no-estimate";
+  if (cu->file && !cu->used)
+    return "calibration-mismatch";
+  if (cu->used)
+    return "no-distortion";
+  if (opt_no_selfcal)
+    return "no-calibration";
+  return e->valid ? "self-calibration-not-significant" : "no-estimate";
+}
+
 static void
-add_lens_result (JsonBuilder * b, const BgEstimate * e)
+add_lens_result (JsonBuilder * b, const BgEstimate * e,
+    const CalibrationUse * cu)
 {
   json_builder_set_member_name (b, "lens");
   json_builder_add_string_value (b, e->lens_used == 1 ? "given" :
       e->lens_used == 2 ? "self-calibrated" : "none");
   json_builder_set_member_name (b, "lens_used");
   json_builder_add_boolean_value (b, e->lens_used != 0);
+  /* The model measured through (a self-calibration fits pinhole terms). */
+  json_builder_set_member_name (b, "lens_model");
+  json_builder_add_string_value (b, bg_lens_model_nick (e->lens_used == 2 ?
+          BG_LENS_PINHOLE : e->lens_used == 1 ? given_model : BG_LENS_NONE));
+  json_builder_set_member_name (b, "lens_reason");
+  if (e->lens_used)
+    json_builder_add_null_value (b);
+  else
+    json_builder_add_string_value (b, lens_reason (e, cu));
   json_builder_set_member_name (b, "lens_uncertain");
   json_builder_add_boolean_value (b, e->lens_uncertain);
   json_builder_set_member_name (b, "distortion_suspected");
@@ -243,7 +270,8 @@ add_number_or_null (JsonBuilder * b, const char *name, double v)
 }
 
 static void
-add_calibration (JsonBuilder * b, const CalibrationUse * cu)
+add_calibration (JsonBuilder * b, const CalibrationUse * cu,
+    const BgEstimate * e)
 {
   json_builder_set_member_name (b, "calibration");
   if (!cu->file) {
@@ -266,10 +294,10 @@ add_calibration (JsonBuilder * b, const CalibrationUse * cu)
     json_builder_set_member_name (b, "model");
     json_builder_add_string_value (b,
         bg_lens_model_nick (cu->fitted.camera.model));
-    /* Only the focal length reaches the session so far: the distortion is
-     * for the lens-aware measurement (issue 10 item 1) to apply. */
+    /* Its lens measured the distance (unless --lens replaced it). */
     json_builder_set_member_name (b, "lens_used");
-    json_builder_add_boolean_value (b, FALSE);
+    json_builder_add_boolean_value (b, !opt_lens && e->lens_used == 1
+        && cu->fitted.camera.model != BG_LENS_NONE);
   }
   json_builder_set_member_name (b, "note");
   if (cu->note)
@@ -380,10 +408,10 @@ print_result (const BgEstimate * e, const BgSession * session,
   json_builder_add_boolean_value (b, e->focal_calibrated);
   json_builder_set_member_name (b, "aligned_stations");
   json_builder_add_int_value (b, e->aligned);
-  add_calibration (b, cu);
+  add_calibration (b, cu, e);
   if (n_measures > 0)
     add_measurements (b);
-  add_lens_result (b, e);
+  add_lens_result (b, e, cu);
 
   json_builder_set_member_name (b, "images");
   json_builder_begin_array (b);
@@ -637,6 +665,7 @@ main (int argc, char **argv)
 
   /* The measurements and the overlay go through the session's lens. */
   lens = config.camera;
+  given_model = config.camera.model;
   session = bg_session_new (&config);
   if (session == NULL) {
     ret = usage_error ("invalid lens values in --lens");

@@ -8,6 +8,7 @@
 #include <gst/video/video.h>
 #include <gst/base/gstbasetransform.h>
 #include <boregrid/boregrid.h>
+#include <glib/gstdio.h>
 
 /* What cameras and decoders give: Y42B is a UVC camera's 4:2:2 MJPEG
  * through jpegdec, Y444 a 4:4:4 JPEG, I420_10LE a 10-bit decoder's. */
@@ -226,6 +227,105 @@ has_grid (GstBuffer * in, GstBuffer * out, const GstVideoInfo * info,
   grid_counts (in, out, info, spacing, &on, &on_changed, &away, &away_changed);
   return on_changed == on && away_changed == 0;
 }
+
+/* The fraction of the lens grid's vertices (inside the frame, off its
+ * edges) whose pixel @out changed from @in (GRAY8). */
+static double
+lens_grid_hits (GstBuffer * in, GstBuffer * out, const GstVideoInfo * info,
+    const BgCamera * camera)
+{
+  BgGridSpec spec = { 0, };
+  BgGrid *grid = NULL;
+  GstMapInfo mi, mo;
+  gint i, j, n = 0, hit = 0;
+
+  spec.width = info->width;
+  spec.height = info->height;
+  spec.spacing_px = PPM * GRID_MM;
+  spec.origin_x = spec.origin_y = -1;
+  spec.camera = *camera;
+  spec.samples = 32;
+  fail_unless_equals_int (bg_grid_new (&spec, &grid), BG_OK);
+  fail_unless (gst_buffer_map (in, &mi, GST_MAP_READ));
+  fail_unless (gst_buffer_map (out, &mo, GST_MAP_READ));
+  for (i = 0; i < bg_grid_n_lines (grid); i++) {
+    BgGridLine line;
+
+    bg_grid_line (grid, i, &line);
+    for (j = 0; j < line.n_points; j++) {
+      gint x = (gint) floor (line.points[2 * j]);
+      gint y = (gint) floor (line.points[2 * j + 1]);
+      gsize o = (gsize) y * GST_VIDEO_INFO_PLANE_STRIDE (info, 0) + x;
+
+      if (x < 2 || y < 2 || x >= info->width - 2 || y >= info->height - 2)
+        continue;
+      n++;
+      hit += mi.data[o] != mo.data[o];
+    }
+  }
+  gst_buffer_unmap (in, &mi);
+  gst_buffer_unmap (out, &mo);
+  bg_grid_free (grid);
+  fail_unless (n > 100, "%d vertices", n);
+  return (double) hit / n;
+}
+
+/* A calibration-file set while playing: the very next frame's grid is
+ * drawn through its lens (not at the next caps), and clearing it draws
+ * the straight grid again at the next frame. */
+GST_START_TEST (test_calibration_while_playing)
+{
+  GstHarness *h = grid_harness ("GRAY8", W, H);
+  gchar *dir = g_dir_make_tmp ("boregrid-lens-XXXXXX", NULL);
+  gchar *path = g_build_filename (dir, "lens.yml", NULL);
+  BgCalibration cal = { 0, };
+  GstVideoInfo info;
+  GstBuffer *in, *out;
+  GstCaps *caps;
+
+  cal.focal_px = 300;
+  cal.width = W;
+  cal.height = H;
+  bg_camera_init (&cal.camera);
+  cal.camera.model = BG_LENS_PINHOLE;
+  cal.camera.width = W;
+  cal.camera.height = H;
+  cal.camera.fx = cal.camera.fy = 300;
+  cal.camera.cx = 190.3;
+  cal.camera.cy = 146.1;
+  /* 40 px of barrel at the corners */
+  cal.camera.dist[0] = -0.3;
+  cal.camera.dist[2] = 0.002;
+  fail_unless_equals_int (bg_calibration_save (path, &cal, NULL), BG_OK);
+
+  caps = make_caps ("GRAY8", W, H);
+  fail_unless (gst_video_info_from_caps (&info, caps));
+  gst_caps_unref (caps);
+  in = make_frame (&info, 3);
+  out = gst_harness_push_and_pull (h, gst_buffer_ref (in));
+  fail_unless (has_grid (in, out, &info, PPM * GRID_MM));
+  gst_buffer_unref (out);
+
+  g_object_set (h->element, "calibration-file", path, NULL);
+  out = gst_harness_push_and_pull (h, gst_buffer_ref (in));
+  fail_if (has_grid (in, out, &info, PPM * GRID_MM));
+  fail_unless (lens_grid_hits (in, out, &info, &cal.camera) > 0.97);
+  gst_buffer_unref (out);
+
+  g_object_set (h->element, "calibration-file", "", NULL);
+  out = gst_harness_push_and_pull (h, gst_buffer_ref (in));
+  fail_unless (has_grid (in, out, &info, PPM * GRID_MM));
+  gst_buffer_unref (out);
+
+  gst_buffer_unref (in);
+  gst_harness_teardown (h);
+  g_unlink (path);
+  g_rmdir (dir);
+  g_free (path);
+  g_free (dir);
+}
+
+GST_END_TEST;
 
 GST_START_TEST (test_blend_every_format)
 {
@@ -1153,6 +1253,7 @@ boregrid_element_suite (void)
   tcase_add_loop_test (tc, test_blend_matches_gstreamer, 0,
       G_N_ELEMENTS (formats));
   tcase_add_test (tc, test_meta_needs_caps_feature);
+  tcase_add_test (tc, test_calibration_while_playing);
   tcase_add_test (tc, test_redraw_while_streaming);
   tcase_add_test (tc, test_no_scale_label);
   tcase_add_test (tc, test_negotiate_convert);

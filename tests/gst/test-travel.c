@@ -939,6 +939,7 @@ GST_START_TEST (test_calibration_lens)
   BgCalibration cal = { 0, };
   GstMessage *m;
   const GstStructure *s;
+  gboolean used = FALSE;
   Run r;
 
   cal.focal_px = FOCAL;
@@ -966,7 +967,33 @@ GST_START_TEST (test_calibration_lens)
   gst_buffer_unref (push_station (&r, D0 - TRAVEL, SETTLE + 1));
   s = wait_distance (&r, &m);
   check_valid_estimate (s, D0 - TRAVEL, TRAVEL, 2, TRUE);
+  /* Measured through the calibration's lens, and said so. */
+  fail_unless_equals_string (gst_structure_get_string (s, "lens-model"),
+      "pinhole");
+  fail_unless (gst_structure_get_boolean (s, "lens-used", &used) && used);
+  fail_if (gst_structure_has_field (s, "lens-reason"));
   fail_if (gst_bus_pop_filtered (r.bus, GST_MESSAGE_WARNING));
+  gst_message_unref (m);
+  run_stop (&r);
+
+  /* No calibration: no lens, and why. */
+  r.h = gst_harness_new ("boregrid");
+  r.bus = gst_bus_new ();
+  gst_element_set_bus (r.h->element, r.bus);
+  r.format = GST_VIDEO_FORMAT_GRAY8;
+  r.index = 0;
+  g_object_set (r.h->element, "settle-frames", SETTLE, "focal-px", FOCAL, NULL);
+  gst_harness_set_src_caps_str (r.h, caps);
+  gst_buffer_unref (push_station (&r, D0, SETTLE + 1));
+  g_object_set (r.h->element, "travel-m", TRAVEL, NULL);
+  gst_buffer_unref (push_station (&r, D0 - TRAVEL, SETTLE + 1));
+  s = wait_distance (&r, &m);
+  check_valid_estimate (s, D0 - TRAVEL, TRAVEL, 2, TRUE);
+  fail_unless_equals_string (gst_structure_get_string (s, "lens-model"),
+      "none");
+  fail_unless (gst_structure_get_boolean (s, "lens-used", &used) && !used);
+  fail_unless_equals_string (gst_structure_get_string (s, "lens-reason"),
+      "no-calibration");
   gst_message_unref (m);
   run_stop (&r);
   g_unlink (path);
