@@ -56,6 +56,7 @@ typedef struct
   int straight;                 /* no lens, or no distortion */
   BgCamera cam;
   double ccx, ccy;              /* principal point, continuous pixels */
+  double fold;                  /* bg_camera_fold_radius, found once */
 } Lens;
 
 typedef struct
@@ -104,6 +105,9 @@ lens_prepare (const BgCamera * in, int width, int height, Lens * l)
       l->straight = 0;
   l->ccx = l->cam.cx + 0.5;
   l->ccy = l->cam.cy + 0.5;
+  l->fold = bg_camera_fold_radius (&l->cam);
+  if (!(l->fold > 0))
+    return BG_E_INVALID;
   return BG_OK;
 }
 
@@ -115,7 +119,7 @@ distort_cont (const Lens * l, double *xy, int n)
 
   for (i = 0; i < 2 * n; i++)
     xy[i] -= 0.5;
-  if (bg_camera_distort_points (&l->cam, xy, n) != BG_OK)
+  if (bg_camera_map_points_folded (&l->cam, l->fold, 0, xy, n) != BG_OK)
     for (i = 0; i < 2 * n; i++)
       xy[i] = NAN;
   for (i = 0; i < 2 * n; i++)
@@ -129,7 +133,7 @@ undistort_cont (const Lens * l, double *xy, int n)
 
   for (i = 0; i < 2 * n; i++)
     xy[i] -= 0.5;
-  if (bg_camera_undistort_points (&l->cam, xy, n) != BG_OK)
+  if (bg_camera_map_points_folded (&l->cam, l->fold, 1, xy, n) != BG_OK)
     for (i = 0; i < 2 * n; i++)
       xy[i] = NAN;
   for (i = 0; i < 2 * n; i++)
@@ -190,7 +194,7 @@ static double
 limit_radius (const Spec * s)
 {
   const Lens *l = &s->lens;
-  double fold = bg_camera_fold_radius (&l->cam), corner = 0.0, lim, r;
+  double fold = l->fold, corner = 0.0, lim, r;
   int i;
 
   for (i = 0; i < 4; i++) {
@@ -322,32 +326,58 @@ segment_meets_rect (const double *p0, const double *p1, double w, double h)
  * part does: near the fold two object points share an image point, and
  * the inverse (which measurements use) takes the other one. Such points
  * are not drawn: an image point is kept only where it undistorts back to
- * its own object point (to ROUND_TRIP_PX). */
+ * its own object point (to ROUND_TRIP_PX), checked where the map may
+ * fold at all. */
 #define ROUND_TRIP_PX 1e-3
+
+/* Whether the full map may fold near normalised undistorted radius @r:
+ * the tangential terms' Jacobian (2-norm at most 12 (|p1| + |p2|) r) is
+ * within a factor 2 of the radial map's smallest stretch there, min
+ * (rho', rho / r) (rho = r (1 + k1 r^2 + k2 r^4 + k3 r^6), OpenCV's). */
+static gboolean
+may_fold (const BgCamera * c, double r)
+{
+  const double *k = c->dist;
+  double r2 = r * r;
+  double slope = 1 + r2 * (3 * k[0] + r2 * (5 * k[1] + r2 * 7 * k[4]));
+  double stretch = 1 + r2 * (k[0] + r2 * (k[1] + r2 * k[4]));
+
+  return fmin (slope, stretch) < 24.0 * (fabs (k[2]) + fabs (k[3])) * r;
+}
 
 static void
 distort_checked (const Lens * l, double *xy, int n)
 {
-  double *u;
-  int i;
+  double *u, *back;
+  int *idx, i, m = 0;
 
   if (l->cam.model != BG_LENS_PINHOLE || (l->cam.dist[2] == 0
           && l->cam.dist[3] == 0)) {
     distort_cont (l, xy, n);
     return;
   }
-  u = g_memdup2 (xy, 2 * n * sizeof (double));
+  u = g_new (double, 2 * n);
+  idx = g_new (int, n);
+  for (i = 0; i < n; i++)
+    if (may_fold (&l->cam, hypot ((xy[2 * i] - l->ccx) / l->cam.fx,
+                (xy[2 * i + 1] - l->ccy) / l->cam.fy))) {
+      u[2 * m] = xy[2 * i];
+      u[2 * m + 1] = xy[2 * i + 1];
+      idx[m++] = i;
+    }
   distort_cont (l, xy, n);
-  {
-    double *back = g_memdup2 (xy, 2 * n * sizeof (double));
-
-    undistort_cont (l, back, n);
-    for (i = 0; i < n; i++)
-      if (!(hypot (back[2 * i] - u[2 * i], back[2 * i + 1] - u[2 * i + 1])
-              <= ROUND_TRIP_PX))
-        xy[2 * i] = xy[2 * i + 1] = NAN;
-    g_free (back);
+  back = g_new (double, 2 * MAX (m, 1));
+  for (i = 0; i < m; i++) {
+    back[2 * i] = xy[2 * idx[i]];
+    back[2 * i + 1] = xy[2 * idx[i] + 1];
   }
+  undistort_cont (l, back, m);
+  for (i = 0; i < m; i++)
+    if (!(hypot (back[2 * i] - u[2 * i], back[2 * i + 1] - u[2 * i + 1])
+            <= ROUND_TRIP_PX))
+      xy[2 * idx[i]] = xy[2 * idx[i] + 1] = NAN;
+  g_free (back);
+  g_free (idx);
   g_free (u);
 }
 

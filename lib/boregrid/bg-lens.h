@@ -54,5 +54,13 @@ BG_API BgStatus bg_camera_distort_points (const BgCamera * camera,
  * model folds (dr_d/dr_u reaches 0); INFINITY when it never does. */
 BG_API double bg_camera_fold_radius (const BgCamera * camera);
 
+/* bg_camera_distort_points (@undistort 0) or bg_camera_undistort_points
+ * (1) with the fold radius given: @fold_radius must be
+ * bg_camera_fold_radius (@camera)'s value, found once (its search costs
+ * some thousands of evaluations of the model a call), for callers that
+ * map many small batches (drawing). BG_E_INVALID for a radius <= 0. */
+BG_API BgStatus bg_camera_map_points_folded (const BgCamera * camera,
+    double fold_radius, int undistort, double *xy, int n);
+
 BG_END_DECLS
 #endif

@@ -579,3 +579,27 @@ bg_camera_scale_sigma (const BgCamera * camera, int width, int height,
   }
   return std::sqrt (var);
 }
+
+/* --- mapping many small batches (grid.c's drawing) --- */
+
+BgStatus
+bg_camera_map_points_folded (const BgCamera * camera, double fold_radius,
+    int undistort, double *xy, int n)
+{
+  if (bg_camera_check (camera) != BG_OK || n < 0 || (n > 0 && !xy)
+      || !(fold_radius > 0))
+    return BG_E_INVALID;
+  if (camera->model == BG_LENS_NONE)
+    return BG_OK;
+  const BgCamera & c = *camera;
+  for (int i = 0; i < n; i++) {
+    double *p = xy + 2 * i, x, y;
+    double xn = (p[0] - c.cx) / c.fx, yn = (p[1] - c.cy) / c.fy;
+    bool ok = std::isfinite (p[0]) && std::isfinite (p[1])
+        && (undistort ? undistort_norm (&c, fold_radius, xn, yn, &x, &y)
+        : distort_norm (&c, fold_radius, xn, yn, &x, &y));
+    p[0] = ok ? c.cx + c.fx * x : NAN;
+    p[1] = ok ? c.cy + c.fy * y : NAN;
+  }
+  return BG_OK;
+}

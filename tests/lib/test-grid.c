@@ -952,6 +952,35 @@ START_TEST (test_outline)
 
 END_TEST;
 
+/* The folded variant maps as the plain calls do, and refuses a bad
+ * radius. */
+START_TEST (test_map_folded)
+{
+  BgCamera c = model_camera (_i);
+  double a[6] = { 100, 80, 700, 500, 1500, 1100 }, b[6];
+  double fold = bg_camera_fold_radius (&c);
+  int i, undist;
+
+  for (undist = 0; undist < 2; undist++) {
+    memcpy (b, a, sizeof b);
+    ck_assert_int_eq (bg_camera_map_points_folded (&c, fold, undist, b, 3),
+        BG_OK);
+    if (undist)
+      bg_camera_undistort_points (&c, a, 3);
+    else
+      bg_camera_distort_points (&c, a, 3);
+    for (i = 0; i < 6; i++)
+      ck_assert (a[i] == b[i] || (isnan (a[i]) && isnan (b[i])));
+  }
+  ck_assert_int_eq (bg_camera_map_points_folded (&c, 0, 0, b, 3), BG_E_INVALID);
+  ck_assert_int_eq (bg_camera_map_points_folded (&c, NAN, 0, b, 3),
+      BG_E_INVALID);
+  ck_assert_int_eq (bg_camera_map_points_folded (NULL, 1, 0, b, 3),
+      BG_E_INVALID);
+}
+
+END_TEST;
+
 static Suite *
 grid_suite (void)
 {
@@ -977,6 +1006,7 @@ grid_suite (void)
   tcase_add_test (td, test_model_fold);
   tcase_add_test (td, test_segment);
   tcase_add_test (td, test_outline);
+  tcase_add_loop_test (td, test_map_folded, 0, 3);
   suite_add_tcase (s, td);
 
   tcase_add_test (te, test_refusals);
