@@ -373,6 +373,34 @@ parse_camera (GKeyFile * kf, const char *path, BgCalibration * cal,
       && read_double (kf, path, "camera-c-sigma", FALSE, &c->c_sigma, error);
 }
 
+/* An old file's radial lens (lens-k1, lens-k2 about lens-cx, lens-cy,
+ * radius normalised by lens-norm, or the image's centre and half
+ * diagonal), with no camera of its own, is the same map as OpenCV's
+ * pinhole model at the focal length with k1 (f / norm)^2, k2 (f /
+ * norm)^4: drawn and measured through as before BgLens was retired. */
+static void
+camera_from_old_lens (BgCalibration * cal)
+{
+  const BgLens *l = &cal->lens;
+  double cx = l->norm > 0 ? l->cx : cal->width / 2.0;
+  double cy = l->norm > 0 ? l->cy : cal->height / 2.0;
+  double norm = l->norm > 0 ? l->norm : hypot (cx, cy), q;
+  BgCamera c = cal->camera;
+
+  if ((l->k1 == 0 && l->k2 == 0) || !(cal->focal_px > 0) || !(norm > 0))
+    return;
+  q = cal->focal_px / norm;
+  c.model = BG_LENS_PINHOLE;
+  c.fx = c.fy = cal->focal_px;
+  /* The old lens's centre is in continuous pixels, OpenCV's on integers. */
+  c.cx = cx - 0.5;
+  c.cy = cy - 0.5;
+  c.dist[0] = l->k1 * q * q;
+  c.dist[1] = l->k2 * q * q * q * q;
+  if (bg_camera_check (&c) == BG_OK)
+    cal->camera = c;
+}
+
 static BgStatus
 parse_key_file (const char *data, gsize len, const char *path,
     BgCalibration * cal, char **error)
@@ -419,6 +447,8 @@ parse_key_file (const char *data, gsize len, const char *path,
   cal->format = BG_CALIBRATION_KEY_FILE;
   if (parse_camera (kf, path, cal, error))
     status = BG_OK;
+  if (status == BG_OK && !g_key_file_has_key (kf, GROUP, "camera-model", NULL))
+    camera_from_old_lens (cal);
 out:
   g_key_file_free (kf);
   return status;

@@ -9,8 +9,10 @@
 
 BG_BEGIN_DECLS
 /* The key file's old radial lens (lens-k1, lens-k2 about lens-cx, lens-cy,
- * radius normalised by lens-norm px): read and written for old files
- * only. Nothing draws or measures through it any more: the camera does. */
+ * radius normalised by lens-norm px), read and written for old files. A
+ * file with it and no camera-model loads it as its camera (the same map
+ * in OpenCV's pinhole model); everything draws and measures through the
+ * camera. */
     typedef struct
 {
   double k1;
@@ -33,7 +35,7 @@ typedef struct
   int width;                    /* image size the values are for; 0 = not */
   int height;                   /*   recorded (a GStreamer settings string) */
   double reference_mm;          /* reference used, 0 if not recorded */
-  BgLens lens;                  /* old radial lens (key file only; unused) */
+  BgLens lens;                  /* old radial lens (key file only) */
   BgCamera camera;              /* intrinsics and distortion; always set on load */
   double rms_px;                /* reprojection RMS of the calibration, 0 = unknown */
   BgCalibrationFormat format;   /* what the file was */

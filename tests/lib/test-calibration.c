@@ -1043,6 +1043,35 @@ START_TEST (test_camera_files)
 
 END_TEST;
 
+/* An old key file's radial lens, with no camera of its own, loads as the
+ * same map in OpenCV's pinhole model: k1 (f / norm)^2, k2 (f / norm)^4
+ * about its centre (continuous pixels there, OpenCV's here). */
+START_TEST (test_old_lens_camera)
+{
+  static const char text[] = "[boregrid-calibration]\nversion=1\n"
+      "lens-k1=-0.2\nlens-k2=0.04\nlens-cx=810\nlens-cy=590\n"
+      "lens-norm=900\nfocal-px=1200\nimage-width=1600\nimage-height=1200\n";
+  BgCalibration cal;
+  double p[2] = { 1400 - 0.5, 1000 - 0.5 }, dx, dy, r2, f;
+
+  ck_assert_int_eq (bg_calibration_parse (text, -1, "old", &cal, NULL), BG_OK);
+  ck_assert_int_eq (cal.camera.model, BG_LENS_PINHOLE);
+  ck_assert_double_eq (cal.camera.fx, 1200);
+  ck_assert_double_eq (cal.camera.cx, 809.5);
+  ck_assert_double_eq_tol (cal.camera.dist[0], -0.2 * (1200 / 900.0) *
+      (1200 / 900.0), 1e-12);
+  /* The same point through both. */
+  bg_camera_distort_points (&cal.camera, p, 1);
+  dx = (1400 - 810) / 900.0;
+  dy = (1000 - 590) / 900.0;
+  r2 = dx * dx + dy * dy;
+  f = 1 - 0.2 * r2 + 0.04 * r2 * r2;
+  ck_assert_double_eq_tol (p[0] + 0.5, 810 + 900 * dx * f, 1e-9);
+  ck_assert_double_eq_tol (p[1] + 0.5, 590 + 900 * dy * f, 1e-9);
+}
+
+END_TEST;
+
 static Suite *
 calibration_suite (void)
 {
@@ -1054,6 +1083,7 @@ calibration_suite (void)
   tcase_add_checked_fixture (tr, setup, teardown);
   tcase_add_test (tr, test_round_trip);
   tcase_add_test (tr, test_round_trip_minimal);
+  tcase_add_test (tr, test_old_lens_camera);
   tcase_add_test (tr, test_load_hand_written);
   tcase_add_test (tr, test_default_path);
   tcase_add_test (tr, test_mismatch_after_load);
