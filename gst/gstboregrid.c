@@ -119,6 +119,34 @@
  *   carried by tracking, or the continuous fit) or "manual" (#GstBoregrid:ppm
  *   set by hand; held, not tracked).
  * * `tracking` (#gboolean): whether the tracker held the last frame.
+ * * `lens-model` (#gchararray): the lens model of the measurement session
+ *   (from #GstBoregrid:calibration-file): "pinhole", "fisheye" or "none".
+ * * `lens-used` (#gboolean): whether this distance was measured through
+ *   the lens (frames undistorted before the scale was measured). Always
+ *   %FALSE for a tracking or continuous message: the tracked scale change
+ *   is measured on the frames as they are.
+ * * `lens-reason` (#gchararray): present when `lens-used` is %FALSE:
+ *   "no-calibration" (no #GstBoregrid:calibration-file), "no-distortion"
+ *   (its camera has no lens model), "calibration-unreadable" (missing,
+ *   not a regular file, corrupt), "calibration-mismatch" (made for another
+ *   aspect ratio), "no-estimate" (a lens, but no distance this time), or
+ *   "tracking" (a tracked scale).
+ *
+ * ## Lens
+ *
+ * With a calibration whose camera has a lens model (OpenCV's pinhole k1 k2
+ * p1 p2 k3 or fisheye k1..k4), everything drawn is drawn through it: the
+ * grid (lines straight at the object plane, spaced in pixels of the lens'
+ * ideal pinhole image, one through the principal point) as curves within
+ * 0.5 px of the model, stopping where the model folds; the reference's
+ * outline (its corners as detected, its sides straight at the object
+ * plane); and the measurements, whose points are undistorted before they
+ * are measured. The stations are measured on frames remapped through it.
+ * Setting #GstBoregrid:calibration-file while playing reads the file on
+ * the caller's thread; the frame after it is drawn through the new lens,
+ * and a new measurement session starts with it (stations measured through
+ * the old lens are not compared with new ones). An empty value removes
+ * the lens at the next frame.
  *
  * ## Measurements
  *
@@ -134,7 +162,9 @@
  * before are kept.
  *
  * Each frame they are measured at its scale (through the calibration's
- * lens, when one is loaded) and drawn: their lines (dark-outlined), a
+ * lens, when one is loaded: see Lens) and drawn: their lines (dark-outlined,
+ * curved through the lens, a point-to-line's perpendicular to its foot at
+ * the object plane), a
  * cross on each point and the value with its 1-sigma, e.g. `12.41 ± 0.03
  * mm`, on a dark box. The 1-sigma carries the scale's (the distance's
  * relative 1-sigma) and the points' placement (0.5 px per coordinate),
@@ -240,7 +270,14 @@ GST_DEBUG_CATEGORY (gst_boregrid_debug);
     "long side, only when known); method (string: contour, features); " \
     "reason (string, only when not valid: not-found, no-change, " \
     "direction, no-travel, too-few, invalid); short-travel (gboolean: " \
-    "the 1-sigma exceeds 1 % of the distance). Formats: I420, YV12, NV12, " \
+    "the 1-sigma exceeds 1 % of the distance); scale-source, tracking; " \
+    "lens-model (string: pinhole, fisheye, none), lens-used (gboolean: " \
+    "measured through the calibration's lens), lens-reason (string, when " \
+    "not used: no-calibration, no-distortion, calibration-unreadable, " \
+    "calibration-mismatch, no-estimate, tracking). With a lens the grid, " \
+    "the outline and measurements are drawn through it (within 0.5 px, " \
+    "clipped at its fold); a calibration-file set while playing applies " \
+    "from the next frame, with a new session. Formats: I420, YV12, NV12, " \
     "NV21, Y42B, NV16, NV61, Y444, YUY2, UYVY, YVYU, GRAY8, 8-bit RGB with " \
     "or without alpha, I420_10LE, in place. The grid is not drawn (the " \
     "legend says why, with a warning) under 2 px spacing, at a spacing " \
@@ -349,6 +386,7 @@ typedef struct
   gboolean post_messages;
   gboolean manual_ppm;
   gboolean have_measurements;
+  guint lens_gen;               /* of grid.camera and settings.camera */
 } Snapshot;
 
 static void
@@ -360,7 +398,8 @@ snapshot (GstBoregrid * self, Snapshot * s)
   s->grid.color = self->line_color;
   s->grid.line_width = self->line_width;
   s->grid.show_labels = self->show_labels;
-  s->grid.lens = self->lens;
+  s->grid.camera = self->camera;
+  s->lens_gen = self->lens_gen;
   s->grid.distance_m = self->distance_m;
   s->grid.uncertainty_m = self->uncertainty_m;
   s->grid.short_travel = self->short_travel;
@@ -440,6 +479,14 @@ on_estimate (const BgEstimate * est, const GstBoregridLiveStation * station,
     if (!est->valid)
       gst_structure_set (s, "reason", G_TYPE_STRING,
           bg_status_nick (est->reason), NULL);
+    /* The session's lens, and whether this distance went through it. */
+    gst_structure_set (s, "lens-model", G_TYPE_STRING,
+        bg_lens_model_nick (self->session_lens_model), "lens-used",
+        G_TYPE_BOOLEAN, est->lens_used != 0, NULL);
+    if (!est->lens_used)
+      gst_structure_set (s, "lens-reason", G_TYPE_STRING,
+          self->session_lens_model == BG_LENS_NONE ?
+          self->session_lens_reason : "no-estimate", NULL);
   }
   GST_OBJECT_UNLOCK (self);
 
@@ -474,9 +521,25 @@ read_calibration (const gchar * path, BgCalibration * cal, gchar ** error)
   return status;
 }
 
+/* Sets the lens (model NONE: none, for @reason) under the lock: the
+ * streaming thread takes it at its next frame. */
+static void
+set_lens_locked (GstBoregrid * self, const BgCamera * camera,
+    const gchar * reason)
+{
+  if (camera)
+    self->camera = *camera;
+  else
+    bg_camera_init (&self->camera);
+  self->lens_reason = self->camera.model == BG_LENS_NONE ?
+      (reason ? reason : "no-distortion") : NULL;
+  self->lens_gen++;
+}
+
 /* Applies the calibration read at set_property to @width x @height, whole
  * (scaled from another size of the same aspect ratio), or warns and
- * applies nothing. No file is read here. */
+ * applies no lens. No file is read here. The lens reaches the drawing and
+ * a new measurement session at the next frame (see process). */
 static void
 apply_calibration (GstBoregrid * self, gint width, gint height)
 {
@@ -495,6 +558,9 @@ apply_calibration (GstBoregrid * self, gint width, gint height)
     GST_ELEMENT_WARNING (self, RESOURCE, READ,
         ("Calibration file \"%s\" not applied: %s", path,
             error ? error : bg_status_message (status)), (NULL));
+    GST_OBJECT_LOCK (self);
+    set_lens_locked (self, NULL, "calibration-unreadable");
+    GST_OBJECT_UNLOCK (self);
     goto out;
   }
   status = bg_calibration_fit (&cal, width, height, &fitted);
@@ -504,14 +570,17 @@ apply_calibration (GstBoregrid * self, gint width, gint height)
             "the video is %dx%d (another aspect ratio); the distance is "
             "measured without its focal length and lens", path, cal.width,
             cal.height, width, height), (NULL));
+    GST_OBJECT_LOCK (self);
+    set_lens_locked (self, NULL, "calibration-mismatch");
+    GST_OBJECT_UNLOCK (self);
     goto out;
   }
   GST_INFO_OBJECT (self, "calibration %s (made at %dx%d): focal %.2f px at "
-      "%dx%d", path, cal.width, cal.height, fitted.focal_px, width, height);
+      "%dx%d, lens %s", path, cal.width, cal.height, fitted.focal_px, width,
+      height, bg_lens_model_nick (fitted.camera.model));
   GST_OBJECT_LOCK (self);
   self->focal_px = fitted.focal_px;
-  self->lens = fitted.lens;
-  self->camera = fitted.camera;
+  set_lens_locked (self, &fitted.camera, NULL);
   GST_OBJECT_UNLOCK (self);
   g_object_notify (G_OBJECT (self), "focal-px");
 out:
@@ -602,6 +671,7 @@ gst_boregrid_set_property (GObject * object, guint prop_id,
         height = self->height;
       } else {
         self->calibration_pending = FALSE;
+        set_lens_locked (self, NULL, "no-calibration");
       }
       break;
     default:
@@ -794,6 +864,41 @@ replace_live (GstBoregrid * self, GstBoregridLive * live)
   gst_boregrid_live_free (old);
 }
 
+/* A new measurement session for @width x @height frames with the lens
+ * and settings of now: at new caps of another size (the stations cannot
+ * be compared), and when the lens changes (they were measured through
+ * the old one). Streaming thread (or set_info). */
+static gboolean
+start_session (GstBoregrid * self, gint width, gint height)
+{
+  GstBoregridLive *live;
+  guint settle;
+  Snapshot s;
+
+  snapshot (self, &s);
+  GST_OBJECT_LOCK (self);
+  settle = self->settle_frames;
+  GST_OBJECT_UNLOCK (self);
+  replace_live (self, NULL);
+  live = gst_boregrid_live_new (&s.settings, width, height, settle,
+      on_estimate, self);
+  GST_OBJECT_LOCK (self);
+  self->session_lens_gen = s.lens_gen;
+  self->session_lens_model = s.settings.camera.model;
+  self->session_lens_reason = self->lens_reason;
+  GST_OBJECT_UNLOCK (self);
+  replace_live (self, live);
+  if (!live) {
+    GST_ELEMENT_ERROR (self, LIBRARY, INIT,
+        ("Cannot start a measurement session"), (NULL));
+    return FALSE;
+  }
+  reset_station (self);
+  GST_INFO_OBJECT (self, "measurement session for %dx%d, lens %s", width,
+      height, bg_lens_model_nick (s.settings.camera.model));
+  return TRUE;
+}
+
 static gboolean
 gst_boregrid_set_info (GstVideoFilter * filter, GstCaps * incaps,
     GstVideoInfo * in_info, GstCaps * outcaps, GstVideoInfo * out_info)
@@ -804,8 +909,6 @@ gst_boregrid_set_info (GstVideoFilter * filter, GstCaps * incaps,
   gint width = GST_VIDEO_INFO_WIDTH (in_info);
   gint height = GST_VIDEO_INFO_HEIGHT (in_info);
   gboolean resized, calibration;
-  GstBoregridLiveSettings settings;
-  guint settle;
 
   g_clear_pointer (&self->convert, gst_video_converter_free);
   if (!in_place) {
@@ -850,28 +953,8 @@ gst_boregrid_set_info (GstVideoFilter * filter, GstCaps * incaps,
 
   gst_boregrid_overlay_set_info (self->overlay, out_info);
   gst_boregrid_measurements_reset_drawn (self);
-  if (resized || !self->live) {
-    GstBoregridLive *live;
-    Snapshot s;
-
-    snapshot (self, &s);
-    settings = s.settings;
-    GST_OBJECT_LOCK (self);
-    settle = self->settle_frames;
-    GST_OBJECT_UNLOCK (self);
-    /* A new size is a new session: the stations cannot be compared. */
-    replace_live (self, NULL);
-    live =
-        gst_boregrid_live_new (&settings, width, height, settle, on_estimate,
-        self);
-    replace_live (self, live);
-    if (!live) {
-      GST_ELEMENT_ERROR (self, LIBRARY, INIT,
-          ("Cannot start a measurement session"), (NULL));
-      return FALSE;
-    }
-    reset_station (self);
-  }
+  if ((resized || !self->live) && !start_session (self, width, height))
+    return FALSE;
   self->check_allocation = TRUE;
   return TRUE;
 }
@@ -1098,6 +1181,20 @@ track_station (GstBoregrid * self, const Snapshot * s,
   self->last_settings = s->settings;
 }
 
+/* The lens fields of a tracked message: the tracker measures the scale
+ * change on the frames as they are, not through the lens. */
+static void
+add_tracking_lens (GstBoregrid * self, GstStructure * st)
+{
+  GST_OBJECT_LOCK (self);
+  gst_structure_set (st, "lens-model", G_TYPE_STRING,
+      bg_lens_model_nick (self->session_lens_model), "lens-used",
+      G_TYPE_BOOLEAN, FALSE, "lens-reason", G_TYPE_STRING,
+      self->session_lens_model == BG_LENS_NONE ? self->session_lens_reason :
+      "tracking", NULL);
+  GST_OBJECT_UNLOCK (self);
+}
+
 /* A continuous-travel message (scale-source "tracked") from the approach
  * fit: at most every message-interval ms of stream time, and always at EOS
  * (@times NULL: the last frame's). */
@@ -1153,6 +1250,7 @@ post_continuous (GstBoregrid * self, const GstBoregridFrameTimes * times,
       "short-travel", G_TYPE_BOOLEAN, short_travel,
       "scale-source", G_TYPE_STRING, "tracked",
       "tracking", G_TYPE_BOOLEAN, tracking, NULL);
+  add_tracking_lens (self, st);
   gst_element_post_message (GST_ELEMENT (self),
       gst_message_new_element (GST_OBJECT (self), st));
 }
@@ -1189,6 +1287,7 @@ post_tracking_lost (GstBoregrid * self, const GstBoregridFrameTimes * t)
       "reason", G_TYPE_STRING, "tracking-lost",
       "scale-source", G_TYPE_STRING, "tracked",
       "tracking", G_TYPE_BOOLEAN, FALSE, NULL);
+  add_tracking_lens (self, st);
   gst_element_post_message (GST_ELEMENT (self),
       gst_message_new_element (GST_OBJECT (self), st));
 }
@@ -1309,6 +1408,14 @@ process (GstBoregrid * self, const GstVideoFrame * src, GstVideoFrame * dst)
   GstVideoOverlayComposition *comp;
 
   snapshot (self, &s);
+  /* A lens set since the session started (calibration-file set while
+   * playing): this frame is drawn and measured through it, in a new
+   * session. */
+  if (self->live && s.lens_gen != self->session_lens_gen) {
+    if (!start_session (self, self->width, self->height))
+      return GST_FLOW_ERROR;
+    gst_boregrid_measurements_reset_drawn (self);
+  }
   self->track_valid = FALSE;
   if (self->check_allocation) {
     self->attach_meta = downstream_takes_meta (self);
@@ -1416,6 +1523,10 @@ gst_boregrid_init (GstBoregrid * self)
   self->last_message = GST_CLOCK_TIME_NONE;
   self->measure_last_message = GST_CLOCK_TIME_NONE;
   self->measurements_spec = g_strdup ("");
+  bg_camera_init (&self->camera);
+  self->lens_reason = "no-calibration";
+  self->session_lens_model = BG_LENS_NONE;
+  self->session_lens_reason = "no-calibration";
   gst_boregrid_luma_init (&self->luma);
   self->overlay = gst_boregrid_overlay_new ();
   bg_detect_params_init (&self->detect);
@@ -1514,7 +1625,10 @@ gst_boregrid_class_init (GstBoregridClass * klass)
           "calibration YAML/XML or cameracalibrate's settings; read when set "
           "(a regular file of at most 1 MiB), scaled to another video size "
           "of the same aspect ratio, refused with a warning when corrupt or "
-          "made for another aspect ratio", NULL, RW_FLAGS));
+          "made for another aspect ratio. Its lens draws the grid, outline "
+          "and measurements and remaps the stations; set while playing, it "
+          "applies from the next frame (a new measurement session); empty: "
+          "no lens", NULL, RW_FLAGS));
 
   g_object_class_install_property (gobject_class, PROP_MESSAGE_INTERVAL,
       g_param_spec_uint ("message-interval", "Message interval",
