@@ -699,8 +699,10 @@ main (int argc, char **argv)
   bg_session_estimate (session, &est);
   for (i = 0; i < n_measures; i++) {
     double ppm = est.valid ? est.ppm : 0;
-    /* ppm = f / d: the distance's relative sigma is the scale's. */
-    double ppm_sigma = ppm > 0 && est.distance_m > 0 ?
+    /* ppm = f / d: the estimate's ppm sigma carries f's and d's; without
+     * it (no focal sigma) the distance's relative sigma is the scale's. */
+    double ppm_sigma = ppm > 0 && est.ppm_sigma > 0 ? est.ppm_sigma :
+        ppm > 0 && est.distance_m > 0 ?
         ppm * est.uncertainty_m / est.distance_m : 0;
 
     measures[i].status = bg_measure_compute (&measures[i].m, width, height,
