@@ -49,6 +49,17 @@ struct _GstBoregrid
   gdouble anchor_ppm;
   gdouble anchor_distance_m;
   gdouble anchor_uncertainty_m;
+  gdouble anchor_scale_sigma;
+  gdouble anchor_ppm_sigma;
+  gdouble anchor_travel_m;
+  gint anchor_stations;
+  const gchar *anchor_method;
+  gdouble ppm_sigma;            /* of ppm, 0 = unknown */
+  gboolean scale_of_station;    /* ppm is the last station's (carried) */
+  /* The last frame tracked: an estimate that returns after it (at EOS)
+   * is carried to it. */
+  GstBoregridLiveTrack last_track;
+  gboolean last_track_set;
   gboolean manual_ppm;          /* ppm set by hand since the last estimate */
   gboolean tracking;            /* the tracker holds this frame */
   const gchar *scale_source;    /* "station", "tracked", "manual" */
@@ -69,7 +80,7 @@ struct _GstBoregrid
   gdouble last_travel_m;        /* of the frame before */
   gboolean tracked_before;      /* the frame before was locked */
   GstClockTime last_message;    /* stream time of the last continuous one */
-  GstBoregridFrameTimes last_frame;     /* of the last frame tracked */
+  GstBoregridFrameTimes last_frame;     /* of the last frame seen */
   GstBoregridOverlayGrid drawn; /* the grid last handed to the overlay */
 
   /* Measurements (measurements.c): set under the lock ... */

@@ -65,6 +65,10 @@
  * EOS is held back until the worker has posted the estimates still due (at
  * most 30 s; a flush or a state change to READY ends the wait), so that an
  * application that stops at EOS gets the last `boregrid-distance` message.
+ * A station estimate that returns after later frames is carried to the
+ * last of them by the scale tracked since the station: after EOS,
+ * #GstBoregrid:ppm and #GstBoregrid:distance-m are the last frame's, and
+ * one last message (after the estimates) gives that scale with its sigma.
  *
  * Frames are modified in place. When upstream and downstream have no raw
  * format in common (a YUY2-only camera into x264enc), the element converts
@@ -114,7 +118,11 @@
  * * `scale-source` (#gchararray): where the scale in the message comes
  *   from: "station" (a station estimate), "tracked" (a station's scale
  *   carried by tracking, or the continuous fit) or "manual" (#GstBoregrid:ppm
- *   set by hand; held, not tracked).
+ *   set by hand; held, not tracked). The message at EOS gives the last
+ *   frame's scale: a station's carried there by tracking (`stations` and
+ *   `travel-m` are that station estimate's; `ppm-sigma` and
+ *   `uncertainty-m` add the tracked ratio's 1-sigma) or the continuous
+ *   fit's.
  * * `tracking` (#gboolean): whether the tracker held the last frame.
  *
  * ## Measurements
@@ -373,6 +381,37 @@ snapshot (GstBoregrid * self, Snapshot * s)
   GST_OBJECT_UNLOCK (self);
 }
 
+/* With the lock: the scale of a frame tracked in the last station's
+ * epoch, the station's carried by the tracked change since it:
+ * ppm = ppm_station r, d = d_station / r, r = s(frame) / s(station), the
+ * ratio's 1-sigma from both ends' tracked sigmas (each at least one
+ * alignment's precision). FALSE when @tr is not in that epoch. */
+static gboolean
+carry_anchor_locked (GstBoregrid * self, const GstBoregridLiveTrack * tr)
+{
+  double r, rel_r = 0, floor_ = GST_BOREGRID_LIVE_SCALE_SIGMA_FLOOR;
+
+  if (!self->anchor_set || self->anchor_epoch != tr->epoch
+      || !(self->anchor_scale > 0) || !(tr->scale > 0))
+    return FALSE;
+  r = tr->scale / self->anchor_scale;
+  /* the station's own frame is the station's scale, exactly */
+  if (r != 1.0)
+    rel_r = hypot (MAX (tr->scale_sigma / tr->scale, floor_),
+        MAX (self->anchor_scale_sigma / self->anchor_scale, floor_));
+  if (self->anchor_ppm > 0) {
+    self->ppm = self->anchor_ppm * r;
+    self->ppm_sigma = self->ppm * hypot (self->anchor_ppm_sigma /
+        self->anchor_ppm, rel_r);
+  }
+  self->distance_m = self->anchor_distance_m / r;
+  self->uncertainty_m = self->distance_m *
+      hypot (self->anchor_uncertainty_m / self->anchor_distance_m, rel_r);
+  self->scale_source = r == 1.0 ? "station" : "tracked";
+  self->scale_of_station = TRUE;
+  return TRUE;
+}
+
 /* Worker thread: apply the estimate under the lock, post and notify after. */
 static void
 on_estimate (const BgEstimate * est, const GstBoregridLiveStation * station,
@@ -382,17 +421,16 @@ on_estimate (const BgEstimate * est, const GstBoregridLiveStation * station,
   const GstBoregridFrameTimes *t = &station->times;
   GstStructure *s = NULL;
   gboolean ppm_changed = FALSE, distance_changed = FALSE, focal_changed = FALSE;
+  double ppm0, distance0;
 
   GST_OBJECT_LOCK (self);
+  ppm0 = self->ppm;
+  distance0 = self->distance_m;
   if (est->valid) {
-    if (est->ppm > 0 && est->ppm != self->ppm) {
+    if (est->ppm > 0)
       self->ppm = est->ppm;
-      ppm_changed = TRUE;
-    }
-    if (est->distance_m != self->distance_m) {
-      self->distance_m = est->distance_m;
-      distance_changed = TRUE;
-    }
+    self->ppm_sigma = est->ppm > 0 ? est->ppm_sigma : 0;
+    self->distance_m = est->distance_m;
     self->uncertainty_m = est->uncertainty_m;
     self->short_travel = est->short_travel;
     if (est->focal_px > 0 && est->focal_px != self->focal_px) {
@@ -406,8 +444,20 @@ on_estimate (const BgEstimate * est, const GstBoregridLiveStation * station,
     self->anchor_ppm = est->ppm;
     self->anchor_distance_m = est->distance_m;
     self->anchor_uncertainty_m = est->uncertainty_m;
+    self->anchor_scale_sigma = station->scale_sigma;
+    self->anchor_ppm_sigma = est->ppm_sigma;
+    self->anchor_travel_m = est->travel_m;
+    self->anchor_stations = est->stations;
+    self->anchor_method = bg_method_nick (est->method);
     self->manual_ppm = FALSE;
     self->scale_source = "station";
+    self->scale_of_station = TRUE;
+    /* The frames since that station (all of them, when it returns after
+     * the last) have their scale now, not at the next frame. */
+    if (self->last_track_set && self->last_track.locked)
+      carry_anchor_locked (self, &self->last_track);
+    ppm_changed = self->ppm != ppm0;
+    distance_changed = self->distance_m != distance0;
   }
   if (self->post_messages) {
     s = gst_structure_new ("boregrid-distance",
@@ -541,6 +591,7 @@ gst_boregrid_set_property (GObject * object, guint prop_id,
       break;
     case PROP_PPM:
       self->ppm = g_value_get_double (value);
+      self->ppm_sigma = 0;
       /* Held as set (not tracked) until the next estimate; 0 is unknown:
        * tracking and travel may give one. */
       self->manual_ppm = self->ppm > 0;
@@ -767,9 +818,11 @@ reset_station (GstBoregrid * self)
   self->have_station = FALSE;
   self->tracked_before = FALSE;
   self->last_message = GST_CLOCK_TIME_NONE;
+  self->last_frame.timestamp = GST_CLOCK_TIME_NONE;
   GST_OBJECT_LOCK (self);
   self->anchor_set = FALSE;
   self->tracking = FALSE;
+  self->last_track_set = FALSE;
   GST_OBJECT_UNLOCK (self);
 }
 
@@ -931,7 +984,6 @@ drain (GstBoregrid * self)
 
   if (!self->live)
     return;
-  post_continuous (self, NULL, TRUE);
   left =
       gst_boregrid_live_drain (self->live,
       DRAIN_TIMEOUT_S * G_TIME_SPAN_SECOND);
@@ -939,6 +991,8 @@ drain (GstBoregrid * self)
     GST_WARNING_OBJECT (self, "EOS: %u stations not estimated (flushing, "
         "or still running after %d s); forwarding EOS without them", left,
         DRAIN_TIMEOUT_S);
+  /* After them: the last frame's scale, the last station's carried to it */
+  post_continuous (self, NULL, TRUE);
 }
 
 static gboolean
@@ -1092,38 +1146,49 @@ track_station (GstBoregrid * self, const Snapshot * s,
 }
 
 /* A continuous-travel message (scale-source "tracked") from the approach
- * fit: at most every message-interval ms of stream time, and always at EOS
- * (@times NULL: the last frame's). */
+ * fit, at most every message-interval ms of stream time (@times: this
+ * frame's). At EOS (@times NULL: the last frame's), after the estimates
+ * still due: the scale in use for the last frame, whatever it came from
+ * (the last station's carried by tracking, or the fit), with its sigma. */
 static void
 post_continuous (GstBoregrid * self, const GstBoregridFrameTimes * times,
     gboolean at_eos)
 {
   const GstBoregridFrameTimes *last = &self->last_frame;
-  double d = 0, sigma = 0, travel = 0, ppm, focal;
-  int samples = 0;
+  double d = 0, sigma = 0, travel = 0, ppm, ppm_sigma, focal;
+  int samples = 0, stations = 0;
   guint interval;
-  gboolean post, tracking, short_travel;
-  BgStatus status;
+  gboolean post, tracking, short_travel, fit, of_station;
+  const gchar *source, *method = "tracking";
   GstStructure *st;
 
   if (times)
     self->last_frame = *times;
-  status =
-      gst_boregrid_live_approach (self->live, &d, &sigma, &travel, &samples);
-  if (status != BG_OK || travel <= 0)
+  fit = gst_boregrid_live_approach (self->live, &d, &sigma, &travel,
+      &samples) == BG_OK && travel > 0;
+  if (!fit && !at_eos)
     return;
   /* The scale in use: the fit's, or a station's carried by tracking. */
   GST_OBJECT_LOCK (self);
   interval = self->message_interval;
   post = self->post_messages;
   ppm = self->ppm;
+  ppm_sigma = self->ppm_sigma;
   focal = self->focal_px;
   tracking = self->tracking;
   d = self->distance_m;
   sigma = self->uncertainty_m;
   short_travel = self->short_travel;
+  source = at_eos ? self->scale_source : "tracked";
+  of_station = self->scale_of_station && self->anchor_set;
+  if (at_eos && of_station) {
+    stations = self->anchor_stations;
+    travel = self->anchor_travel_m;
+    if (g_strcmp0 (source, "station") == 0 && self->anchor_method)
+      method = self->anchor_method;
+  }
   GST_OBJECT_UNLOCK (self);
-  if (!post || !(d > 0))
+  if (!post || !(d > 0) || !GST_CLOCK_TIME_IS_VALID (last->timestamp))
     return;
   if (!at_eos && GST_CLOCK_TIME_IS_VALID (self->last_message)
       && GST_CLOCK_TIME_IS_VALID (last->stream_time)
@@ -1138,14 +1203,16 @@ post_continuous (GstBoregrid * self, const GstBoregridFrameTimes * times,
       "distance-m", G_TYPE_DOUBLE, d,
       "uncertainty-m", G_TYPE_DOUBLE, sigma,
       "travel-m", G_TYPE_DOUBLE, travel,
-      "stations", G_TYPE_INT, 0,
-      "samples", G_TYPE_INT, samples,
+      "stations", G_TYPE_INT, stations,
       "ppm", G_TYPE_DOUBLE, ppm,
+      "ppm-sigma", G_TYPE_DOUBLE, ppm > 0 ? ppm_sigma : 0.0,
       "focal-px", G_TYPE_DOUBLE, focal,
-      "method", G_TYPE_STRING, "tracking",
+      "method", G_TYPE_STRING, method,
       "short-travel", G_TYPE_BOOLEAN, short_travel,
-      "scale-source", G_TYPE_STRING, "tracked",
+      "scale-source", G_TYPE_STRING, source,
       "tracking", G_TYPE_BOOLEAN, tracking, NULL);
+  if (fit && !(at_eos && of_station))
+    gst_structure_set (st, "samples", G_TYPE_INT, samples, NULL);
   gst_element_post_message (GST_ELEMENT (self),
       gst_message_new_element (GST_OBJECT (self), st));
 }
@@ -1204,26 +1271,23 @@ follow_scale (GstBoregrid * self, const GstBoregridLiveTrack * tr)
       &samples) == BG_OK && d > 0 && sigma <= SHORT_TRAVEL * d;
   GST_OBJECT_LOCK (self);
   self->tracking = tr->locked;
+  self->last_track = *tr;
+  self->last_track_set = TRUE;
   if (self->manual_ppm || !tr->locked) {
     GST_OBJECT_UNLOCK (self);
     return;
   }
-  if (self->anchor_set && self->anchor_epoch == tr->epoch
-      && self->anchor_scale > 0) {
-    double r = tr->scale / self->anchor_scale;
-
-    if (self->anchor_ppm > 0)
-      self->ppm = self->anchor_ppm * r;
-    self->distance_m = self->anchor_distance_m / r;
-    self->uncertainty_m = self->anchor_uncertainty_m / r;
-    self->scale_source = r == 1.0 ? "station" : "tracked";
-  } else if (approach) {
+  if (!carry_anchor_locked (self, tr) && approach) {
     self->distance_m = d;
     self->uncertainty_m = sigma;
     self->short_travel = FALSE;
-    if (self->focal_px > 0)
+    if (self->focal_px > 0) {
       self->ppm = self->focal_px / (d * 1000.0);
+      /* the focal length given: its sigma unknown, 0 */
+      self->ppm_sigma = self->ppm * sigma / d;
+    }
     self->scale_source = "tracked";
+    self->scale_of_station = FALSE;
   }
   GST_OBJECT_UNLOCK (self);
 }
@@ -1313,6 +1377,8 @@ process (GstBoregrid * self, const GstVideoFrame * src, GstVideoFrame * dst)
       GST_FORMAT_TIME, ts);
   times.running_time = gst_segment_to_running_time (&trans->segment,
       GST_FORMAT_TIME, ts);
+  /* the EOS message is this frame's, if it is the last */
+  self->last_frame = times;
 
   /* A hand-set ppm is held, not tracked: no tracking cost then. */
   tracking = self->live && gst_boregrid_live_can_track (self->live)

@@ -32,12 +32,9 @@ GST_DEBUG_CATEGORY_EXTERN (gst_boregrid_debug);
 #define SPARE_STATIONS 2
 /* Samples of the continuous approach (the fit merges older ones). */
 #define APPROACH_SAMPLES 600
-/* One alignment of a 200 px plane is good to about 1/20 px at 100 px
- * from the centre: 5e-4 of scale. The fit weighs each frame by at least
- * that (the tracker's own sigma is its precision, and it was found up to
- * 5x optimistic on the first frames of a push), and the anchor, exact by
- * definition, likewise. */
-#define SCALE_SIGMA_FLOOR 5e-4
+/* The fit weighs each frame by at least one alignment's precision (live.h),
+ * and the anchor, exact by definition, likewise. */
+#define SCALE_SIGMA_FLOOR GST_BOREGRID_LIVE_SCALE_SIGMA_FLOOR
 #define ANCHOR_SIGMA SCALE_SIGMA_FLOOR
 
 /* Workers still running, abandoned ones included: the process waits for
@@ -76,6 +73,9 @@ typedef struct
   GstBoregridFrameTimes times;
   guint epoch;
   double scale;
+  double scale_sigma;
+  gint64 begun_us;              /* monotonic: its first frame, its commit */
+  gint64 committed_us;
 } Station;
 
 struct _GstBoregridLive
@@ -169,6 +169,7 @@ station_new (GstBoregridLive * live, double position_m)
 
   st->position_m = position_m;
   st->frames = g_new0 (guint8 *, live->station_frames);
+  st->begun_us = g_get_monotonic_time ();
   return st;
 }
 
@@ -247,6 +248,10 @@ run_batch (GstBoregridLive * live, GQueue * batch, guint generation)
   BgStatus status;
   GList *l;
   guint i;
+  /* Where a station's latency goes: this thread's CPU time against the
+   * wall clock shows the time the streaming thread (or another process)
+   * takes the core. */
+  gint64 wall0 = g_get_monotonic_time (), cpu0 = thread_ns (), wall1, cpu1;
 
   apply_settings (live, &last->settings);
   for (l = batch->head; l; l = l->next) {
@@ -266,16 +271,22 @@ run_batch (GstBoregridLive * live, GQueue * batch, guint generation)
             bg_status_message (status));
     }
   }
-  GST_DEBUG ("took %u stations (last at %.4f m): %d in the session",
-      batch->length, last->position_m, bg_session_n_stations (live->session));
+  wall1 = g_get_monotonic_time ();
+  cpu1 = thread_ns ();
+  GST_DEBUG ("took %u stations (last at %.4f m, committed %.1f ms ago): %d "
+      "in the session; frames added in %.1f ms (CPU %.1f ms)", batch->length,
+      last->position_m, (wall0 - last->committed_us) / 1e3,
+      bg_session_n_stations (live->session), (wall1 - wall0) / 1e3,
+      (cpu1 - cpu0) / 1e6);
   if (bg_session_n_stations (live->session) < 2
       || g_atomic_int_get (&live->stopping))
     return;
 
   memset (&estimate, 0, sizeof (estimate));
   status = bg_session_estimate (live->session, &estimate);
-  GST_DEBUG ("estimate: %s, d %.4f m +- %.4f", bg_status_nick (status),
-      estimate.distance_m, estimate.uncertainty_m);
+  GST_DEBUG ("estimate: %s, d %.4f m +- %.4f, in %.1f ms (CPU %.1f ms)",
+      bg_status_nick (status), estimate.distance_m, estimate.uncertainty_m,
+      (g_get_monotonic_time () - wall1) / 1e3, (thread_ns () - cpu1) / 1e6);
   if (status == BG_E_CANCELLED)
     return;
   /* A calibrated focal is the session's own: not a change to apply. */
@@ -287,6 +298,7 @@ run_batch (GstBoregridLive * live, GQueue * batch, guint generation)
   where.stations_taken = batch->length;
   where.epoch = last->epoch;
   where.scale = last->scale;
+  where.scale_sigma = last->scale_sigma;
   g_mutex_lock (&live->report_lock);
   /* generation changes only with both locks held. */
   if (!live->abandoned && generation == live->generation)
@@ -508,6 +520,7 @@ commit (GstBoregridLive * live)
       g_queue_delete_link (&live->waiting, fold);
     }
   }
+  st->committed_us = g_get_monotonic_time ();
   g_queue_push_tail (&live->waiting, st);
   live->stats.committed++;
   g_cond_broadcast (&live->cond);
@@ -577,6 +590,7 @@ gst_boregrid_live_add (GstBoregridLive * live, const BgPlane * plane,
   /* The scale of its last frame (the element tracks before it adds). */
   st->epoch = live->locked ? live->epoch : 0;
   st->scale = live->scale;
+  st->scale_sigma = live->scale_sigma;
   if (st->n_frames < live->station_frames)
     return FALSE;
   if (live->tracker && !live->locked) {
@@ -584,6 +598,7 @@ gst_boregrid_live_add (GstBoregridLive * live, const BgPlane * plane,
      * station's scale as its 1. */
     st->epoch = live->epochs + 1;
     st->scale = 1.0;
+    st->scale_sigma = ANCHOR_SIGMA;
     live->relock_due = TRUE;
   }
   commit (live);

@@ -38,7 +38,13 @@ typedef struct
   guint epoch;                  /* tracking epoch of its scale, 0 = none */
   double scale;                 /* tracked scale of the station in that
                                  * epoch (see GstBoregridLiveTrack) */
+  double scale_sigma;
 } GstBoregridLiveStation;
+
+/* One alignment of the ~200 px tracked plane is good to about 1/20 px at
+ * 100 px from the centre: 5e-4 of scale, the least a tracked scale is
+ * trusted to (its own sigma was found up to 5x optimistic). */
+#define GST_BOREGRID_LIVE_SCALE_SIGMA_FLOOR 5e-4
 
 /* Called from the worker after each estimate over two or more stations,
  * never after gst_boregrid_live_reset() or gst_boregrid_live_free() returned. */

@@ -360,6 +360,92 @@ GST_START_TEST (test_message_interval_property)
 
 GST_END_TEST;
 
+/* Pushes @buf (a frame at some distance) with travel-m at @travel_m. */
+static void
+push_at (Run * r, GstBuffer * buf, double travel_m)
+{
+  g_object_set (r->h->element, "travel-m", travel_m, NULL);
+  gst_buffer_unref (gst_harness_push_and_pull (r->h, buf));
+  r->index++;
+}
+
+/* Travel read at two stops only, the scope moving on after the last one
+ * (the last station's estimate returns after the last frame, or close to
+ * it): after EOS, ppm and distance-m are the last frame's, the last
+ * station's scale carried by the scale tracked since (not the station's,
+ * 2 cm = 18 % behind), and the EOS message says so with its sigma. */
+GST_START_TEST (test_final_scale_after_last_station)
+{
+  Run r;
+  GstMessage *m;
+  GstBuffer *after[20];
+  guint i, n_after = G_N_ELEMENTS (after);
+  double d, last_d = D0 - 0.04, truth = FOCAL / (last_d * 1000.0);
+  double ppm = 0, dist = 0, station_ppm = 0, station_sigma = 0, eos_ppm = 0;
+  double eos_sigma = 0, station_err;
+  gchar *source = NULL;
+  gboolean tracking = FALSE;
+
+  run_start (&r, 500);
+  /* a stop at D0, then 2 cm of travel the encoder does not report */
+  for (i = 0; i < SETTLE; i++)
+    push_at (&r, frame (&r, D0, FALSE), 0.0);
+  for (d = D0 - STEP; d > D0 - 0.02 + STEP / 2; d -= STEP)
+    push_at (&r, frame (&r, d, FALSE), 0.0);
+  /* Rendered before the station, so that they follow it at once. */
+  for (i = 0; i < n_after; i++) {
+    r.index += SETTLE + i;
+    after[i] = frame (&r, D0 - 0.02 - (i + 1) * STEP, FALSE);
+    r.index -= SETTLE + i;
+  }
+  /* a stop at D0 - 2 cm, read; then on to D0 - 4 cm, not read */
+  for (i = 0; i < SETTLE; i++)
+    push_at (&r, frame (&r, D0 - 0.02, FALSE), 0.02);
+  for (i = 0; i < n_after; i++)
+    push_at (&r, after[i], 0.02);
+  fail_unless (gst_harness_push_event (r.h, gst_event_new_eos ()));
+
+  g_object_get (r.h->element, "ppm", &ppm, "distance-m", &dist, NULL);
+  while ((m = gst_bus_pop_filtered (r.bus, GST_MESSAGE_ELEMENT))) {
+    const GstStructure *s = gst_message_get_structure (m);
+
+    if (is_distance (m) && gst_structure_has_field (s, "scale-source")) {
+      check_common (s);
+      if (!strcmp (gst_structure_get_string (s, "scale-source"), "station")) {
+        station_ppm = get_double (s, "ppm");
+        station_sigma = get_double (s, "ppm-sigma");
+      } else {
+        /* the last one: EOS's */
+        g_free (source);
+        source = g_strdup (gst_structure_get_string (s, "scale-source"));
+        eos_ppm = get_double (s, "ppm");
+        eos_sigma = get_double (s, "ppm-sigma");
+        fail_unless (gst_structure_get_boolean (s, "tracking", &tracking));
+      }
+    }
+    gst_message_unref (m);
+  }
+  fail_unless (station_ppm > 0, "no station estimate");
+  station_err = station_ppm / (FOCAL / ((D0 - 0.02) * 1000.0)) - 1;
+  g_print ("after EOS: ppm %.4f, truth %.4f (%+.3f %%; station's own "
+      "%+.3f %%), sigma %.3f %%\n", ppm, truth, 100 * (ppm / truth - 1),
+      100 * station_err, 100 * eos_sigma / eos_ppm);
+  /* the station's error carries over; tracking 2 cm adds its share */
+  fail_unless (fabs ((ppm / truth) / (1 + station_err) - 1) <= TRACK_REL_TOL,
+      "final ppm %.4f, truth %.4f", ppm, truth);
+  fail_unless (fabs (dist / last_d - 1) <= fabs (station_err) + TRACK_REL_TOL,
+      "final distance %.4f m, truth %.4f", dist, last_d);
+  fail_unless_equals_string (source, "tracked");
+  g_free (source);
+  fail_unless (tracking);
+  fail_unless_equals_float (eos_ppm, ppm);
+  /* the ratio's sigma adds to the station's */
+  fail_unless (eos_sigma / eos_ppm > station_sigma / station_ppm);
+  run_stop (&r);
+}
+
+GST_END_TEST;
+
 static Suite *
 boregrid_live_suite (void)
 {
@@ -372,6 +458,7 @@ boregrid_live_suite (void)
   tcase_add_test (tc, test_grid_follows_approach);
   tcase_add_loop_test (tc, test_message_rate_limit, 0, 2);
   tcase_add_test (tc, test_tracking_lost_and_recovered);
+  tcase_add_test (tc, test_final_scale_after_last_station);
   return s;
 }
 
