@@ -274,6 +274,10 @@ def analyse(name, clip, mode, truth, res):
             err[k] = p / fr[k]["ppm"] - 1.0
     first = next((k for k in range(n) if err[k] is not None), None)
     after = [abs(e) for e in err[first:] if e is not None] if first is not None else []
+    # travel (from the first frame) when the first scale came: the issue
+    # asks for one from the second centimetre on
+    first_cm = (100.0 * abs(fr[first]["travel_m"] - fr[0]["travel_m"])
+                if first is not None else None)
     noscale = sum(1 for e in err if e is None)
     noscale_after = sum(1 for e in err[first:] if e is None) if first is not None else 0
     final = (res["final_ppm"] / fr[-1]["ppm"] - 1.0) if res["final_ppm"] > 0 else None
@@ -319,6 +323,7 @@ def analyse(name, clip, mode, truth, res):
     return {
         "name": name, "clip": clip, "mode": mode, "frames": n,
         "travel_changes": len(points), "first_scale_frame": first,
+        "first_scale_cm": first_cm,
         "median_err_pct": pct(statistics.median(after)) if after else None,
         "max_err_pct": pct(max(after)) if after else None,
         "no_scale": noscale, "no_scale_after_first": noscale_after,
@@ -359,22 +364,24 @@ def table(rows, label=None):
     out = []
     if label:
         out += [f"**{label}**", ""]
-    out += ["| run | frames (stream s / clip s) | no scale | scale error median / max (%) | final error (%) "
+    out += ["| run | frames (stream s / clip s) | no scale | first scale: frame (travel, cm) | scale error median / max (%) | final error (%) "
             "| travel change -> station message, median / max (ms) (-> first frame out "
             "with its scale, median) | travel positions set "
             "| messages (by scale-source) | stations dropped (warnings) "
             "| stations committed / estimated (element) | stations in last station estimate "
             "| element ms/frame, wall (latency tracer) median / p95 "
             "| element ms/frame, CPU of the streaming thread, median / p95 | tracker ms/frame (thread CPU) median / max |",
-            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
         lat = r["lat_msg_ms"]
         msgs = str(r["messages"])
         if set(r["sources"]) - {"-"}:
             msgs += " (" + ", ".join(f"{k} {v}" for k, v in sorted(r["sources"].items())) + ")"
         out.append(
-            "| %s | %d (%.1f / %.1f) | %d | %s / %s | %s | %s | %d | %s | %d | %s | %s | %s / %s | %s / %s | %s |" % (
+            "| %s | %d (%.1f / %.1f) | %d | %s | %s / %s | %s | %s | %d | %s | %d | %s | %s | %s / %s | %s / %s | %s |" % (
                 r["name"], r["frames"], r["stream_s"] or 0, r["clip_s"], r["no_scale"],
+                ("%d (%.2f)" % (r["first_scale_frame"], r["first_scale_cm"]))
+                if r.get("first_scale_cm") is not None else "-",
                 f1(r["median_err_pct"]), f1(r["max_err_pct"]),
                 f1(r["final_err_pct"], "%+.2f"),
                 (("%.0f / %.0f" % (statistics.median(lat), max(lat))) if lat else "-")

@@ -68,7 +68,8 @@
  * A station estimate that returns after later frames is carried to the
  * last of them by the scale tracked since the station: after EOS,
  * #GstBoregrid:ppm and #GstBoregrid:distance-m are the last frame's, and
- * one last message (after the estimates) gives that scale with its sigma.
+ * one last message (after the estimates; none when the last frame's scale
+ * is a station's own) gives that scale with its sigma.
  *
  * Frames are modified in place. When upstream and downstream have no raw
  * format in common (a YUY2-only camera into x264enc), the element converts
@@ -118,8 +119,9 @@
  * * `scale-source` (#gchararray): where the scale in the message comes
  *   from: "station" (a station estimate), "tracked" (a station's scale
  *   carried by tracking, or the continuous fit) or "manual" (#GstBoregrid:ppm
- *   set by hand; held, not tracked). The message at EOS gives the last
- *   frame's scale: a station's carried there by tracking (`stations` and
+ *   set by hand; held, not tracked). The message at EOS (scale-source
+ *   "tracked") gives the last frame's scale: a station's carried there by
+ *   tracking (`stations` and
  *   `travel-m` are that station estimate's; `ppm-sigma` and
  *   `uncertainty-m` add the tracked ratio's 1-sigma) or the continuous
  *   fit's.
@@ -1148,8 +1150,8 @@ track_station (GstBoregrid * self, const Snapshot * s,
 /* A continuous-travel message (scale-source "tracked") from the approach
  * fit, at most every message-interval ms of stream time (@times: this
  * frame's). At EOS (@times NULL: the last frame's), after the estimates
- * still due: the scale in use for the last frame, whatever it came from
- * (the last station's carried by tracking, or the fit), with its sigma. */
+ * still due: the scale in use for the last frame when tracked (the last
+ * station's carried by tracking, or the fit), with its sigma. */
 static void
 post_continuous (GstBoregrid * self, const GstBoregridFrameTimes * times,
     gboolean at_eos)
@@ -1189,6 +1191,10 @@ post_continuous (GstBoregrid * self, const GstBoregridFrameTimes * times,
   }
   GST_OBJECT_UNLOCK (self);
   if (!post || !(d > 0) || !GST_CLOCK_TIME_IS_VALID (last->timestamp))
+    return;
+  /* The last frame's scale is a station's own (or set by hand): its
+   * message said it already. */
+  if (at_eos && g_strcmp0 (source, "tracked") != 0)
     return;
   if (!at_eos && GST_CLOCK_TIME_IS_VALID (self->last_message)
       && GST_CLOCK_TIME_IS_VALID (last->stream_time)

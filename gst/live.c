@@ -278,9 +278,17 @@ run_batch (GstBoregridLive * live, GQueue * batch, guint generation)
       last->position_m, (wall0 - last->committed_us) / 1e3,
       bg_session_n_stations (live->session), (wall1 - wall0) / 1e3,
       (cpu1 - cpu0) / 1e6);
-  if (bg_session_n_stations (live->session) < 2
-      || g_atomic_int_get (&live->stopping))
+  if (g_atomic_int_get (&live->stopping))
     return;
+  if (bg_session_n_stations (live->session) < 2) {
+    /* Idle until the next station: its first estimate then extracts the
+     * new station's keypoints only (~60 ms of CPU less at 1600x1200). */
+    cpu1 = thread_ns ();
+    bg_session_prepare (live->session);
+    GST_DEBUG ("first station prepared in %.1f ms of CPU",
+        (thread_ns () - cpu1) / 1e6);
+    return;
+  }
 
   memset (&estimate, 0, sizeof (estimate));
   status = bg_session_estimate (live->session, &estimate);

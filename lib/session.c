@@ -1243,6 +1243,28 @@ done:
   return BG_OK;
 }
 
+BgStatus
+bg_session_prepare (BgSession * session)
+{
+  gboolean seed;
+  guint i;
+
+  if (session == NULL)
+    return BG_E_INVALID;
+  if (session->config.method == BG_METHOD_CONTOUR)
+    return BG_OK;
+  seed = session->config.method == BG_METHOD_AUTO;
+  for (i = 0; i < session->stations->len; i++) {
+    Station *st = g_ptr_array_index (session->stations, i);
+
+    if (is_cancelled (session))
+      return BG_E_CANCELLED;
+    if (st->plane != NULL)
+      station_features (session, st, seed);
+  }
+  return BG_OK;
+}
+
 void
 bg_session_cancel (BgSession * session)
 {

@@ -146,6 +146,13 @@ typedef struct
  * measurement: BG_E_NO_CHANGE (a static scene). */
 BG_API BgStatus bg_session_estimate (BgSession * session, BgEstimate * estimate);
 
+/* Does ahead of time what the next bg_session_estimate() would do first:
+ * extracts the keypoints of the kept frames that have none yet (AUTO's
+ * seeds or FEATURES' own), so that a worker idle until the second station
+ * does the first one's share then. Nothing for CONTOUR. Cancellable:
+ * BG_OK, BG_E_CANCELLED or BG_E_INVALID. */
+BG_API BgStatus bg_session_prepare (BgSession * session);
+
 /* From any thread: makes a bg_session_estimate() running in another thread
  * return BG_E_CANCELLED promptly (@estimate then not valid), and every later
  * one until bg_session_uncancel(). */

@@ -713,9 +713,8 @@ GST_START_TEST (test_eos_waits_for_estimate)
   gst_buffer_unref (push_station (&r, D0 - TRAVEL, partial));
   fail_unless (gst_harness_push_event (r.h, gst_event_new_eos ()));
 
-  /* EOS went out after the station's message and the EOS one after it
-   * (the last frame's scale)... */
-  fail_unless_equals_int (g_atomic_int_get (&counts[1]), 2);
+  /* EOS went out after the message... */
+  fail_unless_equals_int (g_atomic_int_get (&counts[1]), 1);
   /* ...and reached the harness; the message is on the bus already. */
   while ((ev = gst_harness_try_pull_event (r.h))) {
     eos |= GST_EVENT_TYPE (ev) == GST_EVENT_EOS;

@@ -210,6 +210,52 @@ START_TEST (test_auto_aligns)
 }
 
 END_TEST
+/* bg_session_prepare() does the next estimate's first share ahead (the
+ * first station's keypoints): the estimate after it is the one without
+ * it, to the last bit; cancelled, it says so; bad input is refused. */
+START_TEST (test_prepare_ahead)
+{
+  const double pos[] = { 0.0, 0.03 };
+  BgSession *s[2];
+  BgSessionConfig c;
+  BgSessionStats before, after;
+  BgEstimate e[2];
+  int i, k;
+
+  bg_session_config_init (&c);
+  c.focal_px = 1400;
+  c.self_calibrate = 0;
+  c.lens_check = 0;
+  for (k = 0; k < 2; k++)
+    s[k] = bg_session_new (&c);
+  for (i = 0; i < 2; i++) {
+    BgSynthScene sc;
+
+    scene_at (&sc, 0.30 - pos[i]);
+    sc.noise_seed = 20 + i;
+    for (k = 0; k < 2; k++)
+      add_render (s[k], &sc, pos[i], NULL);
+    if (i == 0) {
+      bg_session_stats (s[0], &before);
+      ck_assert_int_eq (bg_session_prepare (s[0]), BG_OK);
+      bg_session_stats (s[0], &after);
+      /* the keypoints are held now */
+      ck_assert_uint_gt (after.bytes, before.bytes);
+    }
+  }
+  for (k = 0; k < 2; k++)
+    ck_assert_int_eq (bg_session_estimate (s[k], &e[k]), BG_OK);
+  ck_assert_double_eq (e[0].distance_first_m, e[1].distance_first_m);
+  ck_assert_double_eq (e[0].uncertainty_first_m, e[1].uncertainty_first_m);
+
+  ck_assert_int_eq (bg_session_prepare (NULL), BG_E_INVALID);
+  bg_session_cancel (s[1]);
+  ck_assert_int_eq (bg_session_prepare (s[1]), BG_E_CANCELLED);
+  for (k = 0; k < 2; k++)
+    bg_session_free (s[k]);
+}
+
+END_TEST
 /* Travel is short when the estimate is less precise than wanted: the
  * contour's 0.5 px at 30 cm with 5 cm gives about 2.7 % (see
  * test_contour_two_stations), beyond the default 1 % but within 5 %. */
@@ -669,6 +715,7 @@ session_suite (void)
   tcase_add_test (tc, test_auto_picks_features);
   tcase_add_test (tc, test_auto_falls_back_to_contour);
   tcase_add_test (tc, test_auto_aligns);
+  tcase_add_test (tc, test_prepare_ahead);
   tcase_add_test (tc, test_short_travel);
   tcase_add_test (tc, test_reference_calibrates_focal);
   tcase_add_test (tc, test_object_size_from_focal);
