@@ -41,6 +41,8 @@ gst_boregrid_luma_clear (GstBoregridLuma * luma)
   luma->small_mapped = FALSE;
   gst_clear_buffer (&luma->small);
   g_clear_pointer (&luma->convert_small, gst_video_converter_free);
+  g_clear_pointer (&luma->box, g_free);
+  luma->box_k = 0;
   if (luma->mapped)
     gst_video_frame_unmap (&luma->gray_frame);
   luma->mapped = FALSE;
@@ -88,6 +90,13 @@ gst_boregrid_luma_configure (GstBoregridLuma * luma, const GstVideoInfo * info,
   if (plane0_is_luma (GST_VIDEO_INFO_FORMAT (info))) {
     GST_DEBUG ("%s: luma read in place",
         gst_video_format_to_string (GST_VIDEO_INFO_FORMAT (info)));
+    if (small_side > 0 && long_side > small_side) {
+      /* as the detector would reduce it (INTER_AREA, integer factor) */
+      luma->box_k = (long_side + small_side - 1) / small_side;
+      luma->box_width = MAX (1, w / luma->box_k);
+      luma->box_height = MAX (1, h / luma->box_k);
+      luma->box = g_malloc ((gsize) luma->box_width * luma->box_height);
+    }
     return TRUE;
   }
   GST_DEBUG ("%s: luma converted to GRAY8",
@@ -128,10 +137,53 @@ plane_of (const GstVideoFrame * f, BgPlane * plane)
   plane->stride = GST_VIDEO_FRAME_COMP_STRIDE (f, 0);
 }
 
+/* Each output pixel the rounded mean of its k x k block (cv::INTER_AREA
+ * at an integer factor gives the same). Rows of sums, so that the
+ * inner loops run over contiguous bytes. */
+static void
+box_reduce (GstBoregridLuma * luma, const BgPlane * in)
+{
+  int k = luma->box_k, w = luma->box_width, h = luma->box_height, x, y, i, j;
+  guint n = (guint) (k * k), half = n / 2;
+  guint32 *acc = g_alloca (sizeof (guint32) * w);
+
+  for (y = 0; y < h; y++) {
+    guint8 *o = luma->box + (gsize) y * w;
+
+    memset (acc, 0, sizeof (guint32) * w);
+    for (j = 0; j < k; j++) {
+      const guint8 *r = in->data + (gsize) (y * k + j) * in->stride;
+
+      if (k == 4) {
+        for (x = 0; x < w; x++, r += 4)
+          acc[x] += r[0] + r[1] + r[2] + r[3];
+      } else {
+        for (x = 0; x < w; x++, r += k)
+          for (i = 0; i < k; i++)
+            acc[x] += r[i];
+      }
+    }
+    for (x = 0; x < w; x++)
+      o[x] = (acc[x] + half) / n;
+  }
+}
+
 gboolean
 gst_boregrid_luma_get_small (GstBoregridLuma * luma,
     const GstVideoFrame * frame, BgPlane * plane, double *scale)
 {
+  if (luma->box) {
+    BgPlane full;
+
+    if (!gst_boregrid_luma_get (luma, frame, &full))
+      return FALSE;
+    box_reduce (luma, &full);
+    plane->data = luma->box;
+    plane->width = plane->stride = luma->box_width;
+    plane->height = luma->box_height;
+    *scale = luma->box_k;
+    return TRUE;
+  }
   if (!luma->convert_small) {
     *scale = 1.0;
     return gst_boregrid_luma_get (luma, frame, plane);

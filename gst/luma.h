@@ -23,6 +23,13 @@ G_BEGIN_DECLS
   GstBuffer *small;
   GstVideoFrame small_frame;
   gboolean small_mapped;
+  /* Read in place: the plane reduced by an integer factor (k x k means),
+   * once per frame, for the detector and the tracker alike (each would
+   * otherwise read the full plane to downscale it). */
+  guint8 *box;
+  int box_k;
+  int box_width;
+  int box_height;
 } GstBoregridLuma;
 
 void gst_boregrid_luma_init (GstBoregridLuma * luma);
@@ -37,9 +44,10 @@ void gst_boregrid_luma_clear (GstBoregridLuma * luma);
 gboolean gst_boregrid_luma_get (GstBoregridLuma * luma,
     const GstVideoFrame * frame, BgPlane * plane);
 
-/* A luma plane for detection: plane 0 in place where the format has it
- * (full size: the detector downscales), else converted straight to at
- * most small_side. *@scale (>= 1) maps its pixels to the frame's. */
+/* A luma plane for detection and tracking, at most small_side: plane 0
+ * reduced by an integer factor (k x k means) where the format has it, else
+ * converted straight to it. *@scale (>= 1) maps its pixels to the
+ * frame's. */
 gboolean gst_boregrid_luma_get_small (GstBoregridLuma * luma,
     const GstVideoFrame * frame, BgPlane * plane, double *scale);
 
