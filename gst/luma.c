@@ -42,6 +42,7 @@ gst_boregrid_luma_clear (GstBoregridLuma * luma)
   gst_clear_buffer (&luma->small);
   g_clear_pointer (&luma->convert_small, gst_video_converter_free);
   g_clear_pointer (&luma->box, g_free);
+  g_clear_pointer (&luma->box_acc, g_free);
   luma->box_k = 0;
   if (luma->mapped)
     gst_video_frame_unmap (&luma->gray_frame);
@@ -96,6 +97,7 @@ gst_boregrid_luma_configure (GstBoregridLuma * luma, const GstVideoInfo * info,
       luma->box_width = MAX (1, w / luma->box_k);
       luma->box_height = MAX (1, h / luma->box_k);
       luma->box = g_malloc ((gsize) luma->box_width * luma->box_height);
+      luma->box_acc = g_new (guint32, (gsize) luma->box_width * luma->box_k);
     }
     return TRUE;
   }
@@ -138,33 +140,34 @@ plane_of (const GstVideoFrame * f, BgPlane * plane)
 }
 
 /* Each output pixel the rounded mean of its k x k block (cv::INTER_AREA
- * at an integer factor gives the same). Rows of sums, so that the
- * inner loops run over contiguous bytes. */
+ * at an integer factor gives the same): the k rows summed column by column
+ * first (contiguous, so the compiler vectorises it), then each k columns. */
 static void
 box_reduce (GstBoregridLuma * luma, const BgPlane * in)
 {
   int k = luma->box_k, w = luma->box_width, h = luma->box_height, x, y, i, j;
+  int cols = w * k;
   guint n = (guint) (k * k), half = n / 2;
-  guint32 *acc = g_alloca (sizeof (guint32) * w);
+  guint32 *acc = luma->box_acc;
 
   for (y = 0; y < h; y++) {
     guint8 *o = luma->box + (gsize) y * w;
+    const guint8 *r = in->data + (gsize) y * k * in->stride;
 
-    memset (acc, 0, sizeof (guint32) * w);
-    for (j = 0; j < k; j++) {
-      const guint8 *r = in->data + (gsize) (y * k + j) * in->stride;
-
-      if (k == 4) {
-        for (x = 0; x < w; x++, r += 4)
-          acc[x] += r[0] + r[1] + r[2] + r[3];
-      } else {
-        for (x = 0; x < w; x++, r += k)
-          for (i = 0; i < k; i++)
-            acc[x] += r[i];
-      }
+    for (x = 0; x < cols; x++)
+      acc[x] = r[x];
+    for (j = 1; j < k; j++) {
+      r += in->stride;
+      for (x = 0; x < cols; x++)
+        acc[x] += r[x];
     }
-    for (x = 0; x < w; x++)
-      o[x] = (acc[x] + half) / n;
+    for (x = 0; x < w; x++) {
+      guint sum = 0;
+
+      for (i = 0; i < k; i++)
+        sum += acc[x * k + i];
+      o[x] = (sum + half) / n;
+    }
   }
 }
 

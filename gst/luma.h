@@ -27,6 +27,7 @@ G_BEGIN_DECLS
    * once per frame, for the detector and the tracker alike (each would
    * otherwise read the full plane to downscale it). */
   guint8 *box;
+  guint32 *box_acc;             /* a row of column sums */
   int box_k;
   int box_width;
   int box_height;
