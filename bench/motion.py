@@ -53,6 +53,13 @@ RUN_IDS = {f"{clip}:{mode}": (name, clip, mode) for name, clip, mode in RUNS}
 STATS_RE = re.compile(r"stations committed (\d+), estimated (\d+), (\d+) still "
                       r"waiting \((\d+) thinned[^)]*\); tracked (\d+) frames, "
                       r"([\d.]+) ms each")
+# The worker, per station estimate (live.c, boregrid:5): the frames added and
+# the estimate, wall and the worker's own CPU time.
+WORKER_RE = re.compile(r"took (\d+) stations \(last at [-\d.]+ m, committed ([\d.]+) ms "
+                       r"ago\): (\d+) in the session; frames added in ([\d.]+) ms "
+                       r"\(CPU ([\d.]+) ms\)")
+ESTIMATE_RE = re.compile(r"estimate: \S+, d [-\d.]+ m \+- [-\d.]+, in ([\d.]+) ms "
+                         r"\(CPU ([\d.]+) ms\)")
 # Per frame, at LOG level, when the element tracks: its thread CPU time.
 TRACK_RE = re.compile(r"tracked in ([\d.]+) ms: (locked|lost)")
 LINE_RE = re.compile(r"element-latency, element-id=\(string\)\S+, "
@@ -248,6 +255,14 @@ def run_child(spec, build, cores):
         res["track_ms"] = [float(m.group(1)) for m in TRACK_RE.finditer(log)]
         res["track_lost_frames"] = sum(1 for m in TRACK_RE.finditer(log)
                                        if m.group(2) == "lost")
+        # each estimate over 2+ stations follows its "took" line
+        took = [(float(m.group(2)), float(m.group(4)), float(m.group(5)))
+                for m in WORKER_RE.finditer(log) if int(m.group(3)) >= 2]
+        est = [(float(m.group(1)), float(m.group(2)))
+               for m in ESTIMATE_RE.finditer(log)]
+        res["worker"] = [{"wait_ms": a[0], "add_ms": a[1], "add_cpu_ms": a[2],
+                          "est_ms": b[0], "est_cpu_ms": b[1]}
+                         for a, b in zip(took, est)]
         m = STATS_RE.search(log)
         res["live_stats"] = None if not m else {
             "committed": int(m.group(1)), "estimated": int(m.group(2)),
@@ -316,6 +331,9 @@ def analyse(name, clip, mode, truth, res):
     used = [m.get("stations") or m.get("samples") or 0 for m in msgs if m.get("valid")]
     lost = sum(1 for m in msgs if m.get("tracking") is False or
                m.get("reason") == "tracking-lost")
+    wk = res.get("worker") or []
+    wk_cpu = [w["add_cpu_ms"] + w["est_cpu_ms"] for w in wk]
+    wk_wall = [w["add_ms"] + w["est_ms"] for w in wk]
     cost = res["cost_ms"].get("bg", [])
     cpu_ms = res.get("cpu_ms") or []
     ks = sorted(t_in)
@@ -344,6 +362,8 @@ def analyse(name, clip, mode, truth, res):
         "cost_p95_ms": sorted(cost)[int(0.95 * (len(cost) - 1))] if cost else None,
         "cost_max_ms": max(cost) if cost else None,
         "cpu_median_ms": statistics.median(cpu_ms) if cpu_ms else None,
+        "worker_cpu_ms": statistics.median(wk_cpu) if wk_cpu else None,
+        "worker_share": (sum(wk_cpu) / sum(wk_wall)) if wk_wall and sum(wk_wall) > 0 else None,
         "cpu_p95_ms": sorted(cpu_ms)[int(0.95 * (len(cpu_ms) - 1))] if cpu_ms else None,
         "stream_s": stream_s, "clip_s": (n - 1) / truth["fps"],
         "eos_after_s": res["t_eos"] - res["t_start"],
@@ -370,15 +390,16 @@ def table(rows, label=None):
             "| messages (by scale-source) | stations dropped (warnings) "
             "| stations committed / estimated (element) | stations in last station estimate "
             "| element ms/frame, wall (latency tracer) median / p95 "
-            "| element ms/frame, CPU of the streaming thread, median / p95 | tracker ms/frame (thread CPU) median / max |",
-            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+            "| element ms/frame, CPU of the streaming thread, median / p95 | tracker ms/frame (thread CPU) median / max "
+            "| worker per station estimate: CPU ms, median (its share of the core) |",
+            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
         lat = r["lat_msg_ms"]
         msgs = str(r["messages"])
         if set(r["sources"]) - {"-"}:
             msgs += " (" + ", ".join(f"{k} {v}" for k, v in sorted(r["sources"].items())) + ")"
         out.append(
-            "| %s | %d (%.1f / %.1f) | %d | %s | %s / %s | %s | %s | %d | %s | %d | %s | %s | %s / %s | %s / %s | %s |" % (
+            "| %s | %d (%.1f / %.1f) | %d | %s | %s / %s | %s | %s | %d | %s | %d | %s | %s | %s / %s | %s / %s | %s | %s |" % (
                 r["name"], r["frames"], r["stream_s"] or 0, r["clip_s"], r["no_scale"],
                 ("%d (%.2f)" % (r["first_scale_frame"], r["first_scale_cm"]))
                 if r.get("first_scale_cm") is not None else "-",
@@ -394,7 +415,9 @@ def table(rows, label=None):
                 f1(r["cost_median_ms"]), f1(r["cost_p95_ms"]),
                 f1(r.get("cpu_median_ms")), f1(r.get("cpu_p95_ms")),
                 ("%.2f / %.2f" % (r["track_ms_median"], r["track_ms_max"]))
-                if r.get("track_ms_median") is not None else "-"))
+                if r.get("track_ms_median") is not None else "-",
+                ("%.0f (%.0f %%)" % (r["worker_cpu_ms"], 100 * r["worker_share"]))
+                if r.get("worker_cpu_ms") is not None else "-"))
     return out
 
 
