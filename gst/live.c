@@ -74,8 +74,7 @@ typedef struct
   guint epoch;
   double scale;
   double scale_sigma;
-  gint64 begun_us;              /* monotonic: its first frame, its commit */
-  gint64 committed_us;
+  gint64 committed_us;          /* monotonic */
 } Station;
 
 struct _GstBoregridLive
@@ -169,7 +168,6 @@ station_new (GstBoregridLive * live, double position_m)
 
   st->position_m = position_m;
   st->frames = g_new0 (guint8 *, live->station_frames);
-  st->begun_us = g_get_monotonic_time ();
   return st;
 }
 
