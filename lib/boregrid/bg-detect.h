@@ -1,4 +1,4 @@
-/* boregrid: the reference object as the largest contour (paper, 3.3).
+/* boregrid: the reference object (paper, 3.3): a plate with a rim first.
  * SPDX-License-Identifier: LGPL-2.1-or-later */
 #ifndef BG_DETECT_H
 #define BG_DETECT_H
@@ -37,9 +37,16 @@ typedef struct
   int refined;                  /* sides refined to sub-pixel; 0: the coarse
                                  * box (within ~1.5 coarse px), not to
                                  * calibrate a focal length on */
+  int rim;                      /* refined, with a rim all round (a plate's
+                                 * dark border): sides are its outer edge */
+  int rivals;                   /* other refined outlines of the same kind
+                                 * (rim or not) and at least half the area:
+                                 * which one is the reference is uncertain */
 } BgReference;
 
-/* Finds the largest contour and measures its rotated box.
+/* Finds the reference and measures its rotated box: of the largest few
+ * compact outlines whose sides refine, the largest with a rim all round,
+ * else the largest (@ref->rim, @ref->rivals say which and how sure).
  * @params may be NULL for defaults. Returns BG_E_NOT_FOUND on frames with
  * no such object (flat, black, saturated, pure noise), BG_E_INVALID on a
  * bad plane or parameters. */

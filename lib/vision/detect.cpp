@@ -1,5 +1,6 @@
-/* boregrid: the reference object as the largest contour (paper, 3.3),
- * found on a downscaled plane and refined to sub-pixel on the full one.
+/* boregrid: the reference object (paper, 3.3): of the largest contours
+ * found on a downscaled plane and refined to sub-pixel on the full one,
+ * the largest with a rim all round, else the largest.
  * SPDX-License-Identifier: LGPL-2.1-or-later */
 #include <algorithm>
 #include <climits>
@@ -448,7 +449,7 @@ rim_offset (const View & v, cv::Point2d a, cv::Point2d b, cv::Point2d n,
  * caller with the coarse box. */
 static bool
 refine_box (const View & v, const cv::Point2d in[4], double search,
-    cv::Point2d sides[4], cv::Point2d out[4])
+    cv::Point2d sides[4], cv::Point2d out[4], bool *rim)
 {
   cv::Point2d c = 0.25 * (in[0] + in[1] + in[2] + in[3]);
   Line lines[4];
@@ -456,6 +457,7 @@ refine_box (const View & v, const cv::Point2d in[4], double search,
   cv::Point2d normals[4];
   std::vector < cv::Point2d > pts;
 
+  *rim = false;
   for (int i = 0; i < 4; i++) {
     cv::Point2d a = in[i], b = in[(i + 1) % 4];
     double len = cv::norm (b - a);
@@ -546,6 +548,7 @@ refine_box (const View & v, const cv::Point2d in[4], double search,
         inner++;
     }
     if (inner == 4) {
+      *rim = true;
       for (int i = 0; i < 4; i++)
         lines[i].p -= main_off[i] * normals[i];
       for (int i = 0; i < 4; i++)
@@ -555,6 +558,7 @@ refine_box (const View & v, const cv::Point2d in[4], double search,
     return true;
   }
   if (rims > 0 && outer == 4) {
+    *rim = true;
     for (int i = 0; i < 4; i++)
       lines[i].p += off[i] * normals[i];
     for (int i = 0; i < 4; i++)
@@ -739,16 +743,25 @@ bg_detect_reference (const BgPlane * plane, const BgDetectParams * params,
         [](const auto & a, const auto & b) {
           return a.first > b.first;
         });
-    /* The largest outline that passes, checked largest first; with
-     * refinement, the largest whose four sides refine (a straight,
-     * consistent edge all round): an outline welded to the texture beside
-     * it can still look compact, and then the next candidate, often the
-     * same object's clean inside, is the one to measure. */
-    const int max_tries = 3;
-    int tries = 0;
-    double best_area = 0.0;
-    cv::Point2d coarse_best[4], refined_best[4];
-    bool have_refined = false;
+    /* The outlines that pass, largest first; with refinement, those whose
+     * four sides refine (a straight, consistent edge all round: an outline
+     * welded to the texture beside it can still look compact, and then the
+     * next candidate, often the same object's clean inside, is the one to
+     * measure). Of those, the largest with a rim all round (a plate's dark
+     * border) is the reference, else the largest: a larger dark or bright
+     * shape beside the plate (clutter) has one step at its edge, the plate
+     * two. Others of the same kind and of comparable size are rivals: the
+     * caller cannot tell which is the reference. */
+    const int max_tries = 12;
+    struct Candidate
+    {
+      double area;
+      cv::Point2d q[4];
+      bool rim;
+    } cands[max_tries];
+    int n_cands = 0, tries = 0;
+    double coarse_area = 0.0;
+    cv::Point2d coarse_best[4];
     const double search = 1.5 / std::min (kx, ky) + 1.5;
     View v { plane->data, plane->width, plane->height, plane->stride };
     for (const auto & o:sc.order) {
@@ -765,32 +778,69 @@ bg_detect_reference (const BgPlane * plane, const BgDetectParams * params,
       for (int i = 0; i < 4; i++)
         corners[i] = cv::Point2d (roi.x + (p4[i].x + 0.5) / kx - 0.5,
             roi.y + (p4[i].y + 0.5) / ky - 0.5);
-      if (best_area <= 0.0) {
-        best_area = area;
+      if (coarse_area <= 0.0) {
+        coarse_area = area;
         std::copy (corners, corners + 4, coarse_best);
       }
       if (!params->refine)
         break;
+      /* an object already refined shows again as its outline's inside:
+       * not another candidate */
+      cv::Point2d cc = 0.25 * (corners[0] + corners[1] + corners[2]
+          + corners[3]);
+      bool seen = false;
+      for (int i = 0; i < n_cands && !seen; i++) {
+        const Candidate & k = cands[i];
+        cv::Point2d kc = 0.25 * (k.q[0] + k.q[1] + k.q[2] + k.q[3]);
+        seen = cv::norm (kc - cc) < 0.25 * std::min (cv::norm (k.q[1] -
+                k.q[0]), cv::norm (k.q[2] - k.q[1]));
+      }
+      if (seen)
+        continue;
       /* the coarse outline lies within about 1.5 coarse pixels of the
        * edge; a refinement of the sides that moved a corner further than
        * that could explain has locked onto something else */
-      if (refine_box (v, corners, search, sides, refined)) {
+      bool rim = false;
+      if (refine_box (v, corners, search, sides, refined, &rim)) {
         bool sane = true;
         for (int i = 0; i < 4; i++)
           sane = sane && cv::norm (sides[i] - corners[i]) < 2.5 * search;
         if (sane) {
-          best_area = area;
-          std::copy (refined, refined + 4, refined_best);
-          have_refined = true;
-          break;
+          Candidate & k = cands[n_cands++];
+          k.area = area;
+          k.rim = rim;
+          std::copy (refined, refined + 4, k.q);
         }
       }
       if (++tries >= max_tries)
         break;
     }
-    if (best_area <= 0.0)
+    if (coarse_area <= 0.0)
       return BG_E_NOT_FOUND;
-    const cv::Point2d *q = have_refined ? refined_best : coarse_best;
+    int pick = -1, rivals = 0;
+    for (int i = 0; i < n_cands && pick < 0; i++)
+      if (cands[i].rim)
+        pick = i;
+    if (pick < 0 && n_cands > 0)
+      pick = 0;
+    if (pick >= 0) {
+      const Candidate & p = cands[pick];
+      cv::Point2d pc = 0.25 * (p.q[0] + p.q[1] + p.q[2] + p.q[3]);
+      double reach = 0.5 * std::min (cv::norm (p.q[1] - p.q[0]),
+          cv::norm (p.q[2] - p.q[1]));
+      for (int i = 0; i < n_cands; i++) {
+        const Candidate & k = cands[i];
+        cv::Point2d kc = 0.25 * (k.q[0] + k.q[1] + k.q[2] + k.q[3]);
+        /* the same object's other outline (the inside of its rim) is no
+         * rival */
+        if (i != pick && k.rim == p.rim && k.area >= 0.5 * p.area
+            && cv::norm (kc - pc) > reach)
+          rivals++;
+      }
+    }
+    const bool have_refined = pick >= 0;
+    const double best_area = have_refined ? cands[pick].area : coarse_area;
+    const cv::Point2d *q = have_refined ? cands[pick].q : coarse_best;
 
     /* sides from edge midpoint to edge midpoint */
     cv::Point2d mid[4];
@@ -814,6 +864,8 @@ bg_detect_reference (const BgPlane * plane, const BgDetectParams * params,
     r.angle_deg = angle;
     r.area_px = best_area / (kx * ky);
     r.refined = have_refined;
+    r.rim = have_refined && cands[pick].rim;
+    r.rivals = rivals;
     for (int i = 0; i < 4; i++) {
       r.corners[2 * i] = q[i].x;
       r.corners[2 * i + 1] = q[i].y;

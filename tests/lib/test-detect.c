@@ -180,6 +180,87 @@ START_TEST (test_rim)
 
 END_TEST;
 
+/* A plate with a dark rim among larger shapes without one (the
+ * generator's clutter: each 2.4-2.8 times its area, one as dark as the
+ * rim): the largest outline is not the reference, the one with a rim all
+ * round is, and no other rimmed outline rivals it. */
+START_TEST (test_rim_beats_clutter)
+{
+  BgSynthScene s;
+  BgReference r;
+  uint8_t *data;
+  BgPlane p;
+  double want, tol;
+  const double level[] = { 25.0, 230.0, 60.0 };
+  int i;
+
+  scene (&s, 0.20, 10.0);
+  s.plate_level = 30.0;
+  s.n_shapes = 4;
+  s.shapes[0].kind = BG_SYNTH_RECT;
+  s.shapes[0].x_mm = s.plate_x_mm;
+  s.shapes[0].y_mm = s.plate_y_mm;
+  s.shapes[0].long_mm = s.plate_long_mm - 2.0;
+  s.shapes[0].short_mm = s.plate_short_mm - 2.0;
+  s.shapes[0].angle_deg = s.plate_angle_deg;
+  s.shapes[0].level = 200.0;
+  for (i = 1; i < 4; i++) {
+    BgSynthShape *k = &s.shapes[i];
+
+    k->kind = BG_SYNTH_RECT;
+    k->x_mm = s.plate_x_mm + 40.0 * cos (2.1 * i);
+    k->y_mm = s.plate_y_mm + 40.0 * sin (2.1 * i);
+    k->long_mm = 40.0;
+    k->short_mm = 26.0;
+    k->angle_deg = 25.0 * i;
+    k->level = level[i - 1];
+  }
+  data = bg_synth_render (&s);
+  p = bg_synth_plane (&s, data);
+  ck_assert_int_eq (bg_detect_reference (&p, NULL, &r), BG_OK);
+  ck_assert (r.refined);
+  ck_assert (r.rim);
+  ck_assert_int_eq (r.rivals, 0);
+  want = bg_synth_plate_long_px (&s);
+  s.plate_level = 2.0 * s.background - 30.0;
+  tol = size_tolerance (&s, bg_synth_plate_short_px (&s));
+  ck_assert_msg (fabs (r.long_px - want) <= tol, "long %.4f px, want %.4f "
+      "+- %.3f", r.long_px, want, tol);
+  g_free (data);
+}
+
+END_TEST;
+
+/* Two outlines of the same kind and comparable size (a plate without a rim
+ * beside a larger bright rectangle): the largest is taken, and the other is
+ * counted as its rival, so a caller knows the choice is not sure. */
+START_TEST (test_rivals)
+{
+  BgSynthScene s;
+  BgReference r;
+  uint8_t *data;
+  BgPlane p;
+
+  scene (&s, 0.20, 0.0);
+  s.n_shapes = 1;
+  s.shapes[0].kind = BG_SYNTH_RECT;
+  s.shapes[0].x_mm = s.plate_x_mm - 35.0;
+  s.shapes[0].y_mm = s.plate_y_mm + 10.0;
+  s.shapes[0].long_mm = 34.0;
+  s.shapes[0].short_mm = 17.0;
+  s.shapes[0].level = s.plate_level;
+  data = bg_synth_render (&s);
+  p = bg_synth_plane (&s, data);
+  ck_assert_int_eq (bg_detect_reference (&p, NULL, &r), BG_OK);
+  ck_assert (r.refined);
+  ck_assert (!r.rim);
+  ck_assert_int_ge (r.rivals, 1);
+  ck_assert_double_gt (r.long_px, 1.1 * bg_synth_plate_long_px (&s));
+  g_free (data);
+}
+
+END_TEST;
+
 /* Without refinement the paper's method stands: the box around the closed
  * edge outline (or the inside of it, for a hole), which sits up to about
  * 1.5 coarse pixels from each edge (Canny's peak +- 0.5, closing +- 1). At
@@ -587,6 +668,8 @@ detect_suite (void)
 
   tcase_add_loop_test (tc, test_sizes, 0, G_N_ELEMENTS (distances));
   tcase_add_loop_test (tc, test_rim, 0, G_N_ELEMENTS (rim_distances));
+  tcase_add_test (tc, test_rim_beats_clutter);
+  tcase_add_test (tc, test_rivals);
   tcase_add_test (tc, test_coarse);
   tcase_add_test (tc, test_shift_roll);
   tcase_add_test (tc, test_stride);
