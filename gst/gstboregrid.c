@@ -99,6 +99,10 @@
  *   distance's errors), 0 when unknown.
  * * `focal-sigma-px` (#gdouble): 1-sigma of `focal-px` when calibrated
  *   from the reference, 0 when given or unknown.
+ * * `reference-inconsistent` (#gboolean): the outline taken for the
+ *   reference did not scale as the plane between stations (glare, another
+ *   object) or had a rival of its kind: no focal length was calibrated
+ *   from it (`focal-px` is a calibration from before, or 0).
  * * `object-mm` (#gdouble): real long side of the detected reference in
  *   millimetres; present only when known.
  * * `method` (#gchararray): the estimator used: "contour" or "features"
@@ -231,7 +235,9 @@ GST_DEBUG_CATEGORY (gst_boregrid_debug);
     "valid); travel-m (gdouble, first to last station used); stations " \
     "(gint); ppm (gdouble, px/mm at the last station, 0 = unknown); " \
     "focal-px (gdouble, 0 = unknown); ppm-sigma, focal-sigma-px " \
-    "(gdouble, 1-sigma, 0 = unknown); object-mm (gdouble, the reference's " \
+    "(gdouble, 1-sigma, 0 = unknown); reference-inconsistent (gboolean: " \
+    "no focal length from a reference that does not scale as the plane); " \
+    "object-mm (gdouble, the reference's " \
     "long side, only when known); method (string: contour, features); " \
     "reason (string, only when not valid: not-found, no-change, " \
     "direction, no-travel, too-few, invalid); short-travel (gboolean: " \
@@ -427,7 +433,9 @@ on_estimate (const BgEstimate * est, const GstBoregridLiveStation * station,
         self->scale_source, "tracking", G_TYPE_BOOLEAN, self->tracking, NULL);
     gst_structure_set (s,
         "ppm-sigma", G_TYPE_DOUBLE, est->valid ? est->ppm_sigma : 0.0,
-        "focal-sigma-px", G_TYPE_DOUBLE, est->focal_sigma_px, NULL);
+        "focal-sigma-px", G_TYPE_DOUBLE, est->focal_sigma_px,
+        "reference-inconsistent", G_TYPE_BOOLEAN, est->reference_inconsistent,
+        NULL);
     if (est->valid && est->object_mm > 0)
       gst_structure_set (s, "object-mm", G_TYPE_DOUBLE, est->object_mm, NULL);
     if (!est->valid)

@@ -77,6 +77,7 @@ typedef struct
   guint next_size;              /* ring position once sizes is full */
   int reference_frames;
   int coarse_frames;            /* of those, sizes from the coarse box */
+  int rival_frames;             /* of those, with a rival outline */
   /* the kept frame, reduced (KEPT_SIDE); NULL once given up */
   guint8 *plane;
   BgFeatures *features;         /* of plane, lazily extracted */
@@ -299,10 +300,14 @@ station_keep_frame (BgSession * s, Station * st, const BgPlane * plane,
 }
 
 static void
-station_add_size (Station * st, double long_px, int refined)
+station_add_size (Station * st, const BgReference * ref)
 {
-  if (!refined)
+  double long_px = ref->long_px;
+
+  if (!ref->refined)
     st->coarse_frames++;
+  if (ref->rivals > 0)
+    st->rival_frames++;
   if (st->sizes->len < MAX_SIZES)
     g_array_append_val (st->sizes, long_px);
   else {
@@ -444,7 +449,7 @@ bg_session_add_frame (BgSession * session, const BgPlane * plane,
 
   status = bg_detect_reference (plane, &session->config.detect, &found);
   if (status == BG_OK) {
-    station_add_size (st, found.long_px, found.refined);
+    station_add_size (st, &found);
     if (ref)
       *ref = found;
   }
@@ -842,22 +847,49 @@ fill_contour_stations (BgSession * s, BgStation * fit_in)
 typedef struct
 {
   double f, sigma;
-  double size_rel_var;          /* of f, from the sizes' noise alone */
+  double size_rel_var;          /* of f, from the sizes' noise alone (and
+                                 * their scatter beyond it) */
   double mean_inv_d;            /* <1/d_i>, weighted as f */
+  int stations;                 /* that calibrated it */
+  double chi2;                  /* of the f_i about f */
+  gboolean inconsistent;        /* the outline does not scale as the plane */
 } Focal;
+
+/* The 99.87 % quantile (3 sigma, one-sided) of chi^2 with @dof degrees of
+ * freedom, by Wilson and Hilferty's cube-root approximation (within 2 %
+ * of the exact one from 1 dof up). */
+static double
+chi2_3sigma (int dof)
+{
+  double v = 2.0 / (9.0 * dof), c = 1.0 - v + 3.0 * sqrt (v);
+
+  return dof * c * c * c;
+}
 
 /* Eq. 4 at every station where the reference was refined (a coarse box is
  * off by up to a coarse pixel), f_i = a_i d_i / h with d_i from the fit:
  * the weighted least-squares f of a_i = f h / d_i, weights from the size
  * noise alone. The distance fit's own error moves every d_i alike
  * (df/dD = f <1/d>), so it is added once, never averaged over stations.
- * A reference lost at the last station still calibrates. */
+ * A reference lost at the last station still calibrates.
+ *
+ * The plate is the plate only if its size follows 1/d: where the distances
+ * come from the plane's own scale (features, alignment) the f_i of the
+ * stations must agree within their noise. A glare blob fixed in the image,
+ * or another object taken at some stations, makes them disagree: chi^2
+ * beyond its 3-sigma quantile marks the reference inconsistent, and so
+ * does an outline that had a rival of its kind at a station (which of the
+ * two is the plate is a guess). Scatter within that bound but beyond the
+ * noise (edge fits biased by rim, blur or tilt differently at each
+ * distance) widens sigma by the Birge ratio sqrt (chi^2 / dof). */
 static gboolean
 calibrate_focal (const BgSession * s, const BgFit * fit, Focal * out)
 {
-  double sum = 0, wsum = 0, wid = 0, x0;
+  double sum = 0, wsum = 0, wid = 0, x0, fi[MAX_STATIONS], wi[MAX_STATIONS];
   guint i;
+  int n = 0, rivals = 0;
 
+  memset (out, 0, sizeof (*out));
   x0 = ((Station *) g_ptr_array_index (s->stations, 0))->position_m;
   for (i = 0; i < s->stations->len; i++) {
     const Station *st = g_ptr_array_index (s->stations, i);
@@ -873,14 +905,28 @@ calibrate_focal (const BgSession * s, const BgFit * fit, Focal * out)
     sum += w * f;
     wsum += w;
     wid += w / d;
+    fi[n] = f;
+    wi[n] = w;
+    n++;
+    if (2 * st->rival_frames >= st->reference_frames)
+      rivals++;
   }
   if (!(wsum > 0))
     return FALSE;
   out->f = sum / wsum;
+  out->stations = n;
+  for (i = 0; i < (guint) n; i++)
+    out->chi2 += wi[i] * (fi[i] - out->f) * (fi[i] - out->f);
+  out->inconsistent = rivals > 0 || (n > 1 && out->chi2 > chi2_3sigma (n - 1));
   out->mean_inv_d = wid / wsum;
   out->size_rel_var = 1.0 / (wsum * out->f * out->f);
+  if (n > 1 && out->chi2 > n - 1)
+    out->size_rel_var *= out->chi2 / (n - 1);
   out->sigma = out->f * sqrt (out->size_rel_var +
       pow (out->mean_inv_d * fit->sigma_first_m, 2));
+  g_debug ("focal from the reference: %.3f +- %.3f px over %d stations, "
+      "chi2 %.2f, %d with rivals%s", out->f, out->sigma, n, out->chi2, rivals,
+      out->inconsistent ? ": inconsistent" : "");
   return isfinite (out->sigma);
 }
 
@@ -890,14 +936,19 @@ fill_scale (BgSession * s, const BgFit * fit, BgEstimate * e)
   const Station *last = g_ptr_array_index (s->stations,
       s->stations->len - 1);
   double ref_px, ref_sigma, f, v, rel_ppm = 0;
-  gboolean focal_given = s->config.focal_px > 0, fresh = FALSE;
+  gboolean focal_given = s->config.focal_px > 0, fresh = FALSE, calibrated;
   Focal cal;
 
   station_reference (s, last, &ref_px, &ref_sigma);
   e->reference_px = ref_px;
 
-  if (!focal_given && s->config.reference_mm > 0
-      && calibrate_focal (s, fit, &cal)) {
+  calibrated = !focal_given && s->config.reference_mm > 0
+      && calibrate_focal (s, fit, &cal);
+  if (calibrated && cal.inconsistent) {
+    /* no focal length from a reference that is not one: a calibration
+     * from before (a consistent one) stands */
+    e->reference_inconsistent = 1;
+  } else if (calibrated) {
     s->calibrated_focal_px = cal.f;
     s->calibrated_focal_sigma_px = cal.sigma;
     e->focal_calibrated = 1;

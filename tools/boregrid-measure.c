@@ -378,6 +378,8 @@ print_result (const BgEstimate * e, const BgSession * session,
   json_builder_add_boolean_value (b, e->short_travel);
   json_builder_set_member_name (b, "focal_calibrated");
   json_builder_add_boolean_value (b, e->focal_calibrated);
+  json_builder_set_member_name (b, "reference_inconsistent");
+  json_builder_add_boolean_value (b, e->reference_inconsistent);
   json_builder_set_member_name (b, "aligned_stations");
   json_builder_add_int_value (b, e->aligned);
   add_calibration (b, cu);
@@ -397,6 +399,9 @@ print_result (const BgEstimate * e, const BgSession * session,
         shots[i].detect == BG_OK ? shots[i].ref.long_px : 0);
     add_number_or_null (b, "reference_short_px",
         shots[i].detect == BG_OK ? shots[i].ref.short_px : 0);
+    json_builder_set_member_name (b, "reference_rim");
+    json_builder_add_boolean_value (b, shots[i].detect == BG_OK
+        && shots[i].ref.rim);
     json_builder_end_object (b);
   }
   json_builder_end_array (b);

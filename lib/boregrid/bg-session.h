@@ -117,9 +117,10 @@ typedef struct
   int aligned;                  /* stations whose scale AUTO refined by direct
                                  * image alignment (bg_refine_scale) */
   double focal_sigma_px;        /* 1-sigma of focal_px when calibrated here
-                                 * (sizes' noise and the distance fit's own
-                                 * error, shared by all stations); 0 when
-                                 * given or unknown */
+                                 * (sizes' noise, widened by the stations'
+                                 * scatter beyond it, and the distance fit's
+                                 * own error, shared by all stations); 0
+                                 * when given or unknown */
   double ppm_sigma;             /* 1-sigma of ppm, 0 = unknown */
   double object_sigma_mm;       /* 1-sigma of object_mm, 0 = unknown */
   /* The lens (see BgSessionConfig.camera and self_calibrate). */
@@ -136,6 +137,10 @@ typedef struct
   double lens_norm_px;          /* the focal the k1 is normalised by */
   double lens_sigma_rel;        /* relative 1-sigma of the distance that the
                                  * lens contributes (included) */
+  int reference_inconsistent;   /* the outline taken for the reference does
+                                 * not scale as the plane between stations
+                                 * (glare, another object), or had a rival:
+                                 * no focal length calibrated from it */
 } BgEstimate;
 
 /* Estimates the distance over all stations so far. Always fills @estimate;

@@ -38,3 +38,9 @@ test('tool-lens-options', python3,
   args : [files('test-lens-options.py'), boregrid_measure,
     meson.project_source_root() / 'data' / 'sample'],
   suite : 'tools', timeout : 180)
+# --reference-mm with a decoy that does not scale as the plane: no focal
+# length, reference_inconsistent (issue 13).
+test('tool-reference-decoy', python3,
+  args : [files('test-reference-decoy.py'), boregrid_measure,
+    meson.project_source_root() / 'data' / 'sample'],
+  suite : 'tools', timeout : 240)
