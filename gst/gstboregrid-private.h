@@ -19,6 +19,8 @@ struct _GstBoregrid
   /* Properties and estimate results, under the object lock. */
   gdouble grid_mm;
   gdouble ppm;
+  gdouble ppm_rel_sigma;        /* of ppm, for the legend; 0 = unknown */
+  gdouble focal_rel_sigma;      /* of focal_px, when calibrated here */
   gdouble travel_m;
   gdouble focal_px;
   gdouble reference_mm;

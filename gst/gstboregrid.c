@@ -357,6 +357,7 @@ snapshot (GstBoregrid * self, Snapshot * s)
 {
   GST_OBJECT_LOCK (self);
   s->grid.ppm = self->ppm;
+  s->grid.ppm_rel_sigma = self->ppm_rel_sigma;
   s->grid.grid_mm = self->grid_mm;
   s->grid.color = self->line_color;
   s->grid.line_width = self->line_width;
@@ -395,6 +396,9 @@ on_estimate (const BgEstimate * est, const GstBoregridLiveStation * station,
       self->ppm = est->ppm;
       ppm_changed = TRUE;
     }
+    self->ppm_rel_sigma = est->ppm > 0 ? est->ppm_sigma / est->ppm : 0;
+    if (est->focal_calibrated)
+      self->focal_rel_sigma = est->focal_sigma_px / est->focal_px;
     if (est->distance_m != self->distance_m) {
       self->distance_m = est->distance_m;
       distance_changed = TRUE;
@@ -511,6 +515,7 @@ apply_calibration (GstBoregrid * self, gint width, gint height)
       "%dx%d", path, cal.width, cal.height, fitted.focal_px, width, height);
   GST_OBJECT_LOCK (self);
   self->focal_px = fitted.focal_px;
+  self->focal_rel_sigma = 0;
   self->lens = fitted.lens;
   self->camera = fitted.camera;
   GST_OBJECT_UNLOCK (self);
@@ -552,6 +557,7 @@ gst_boregrid_set_property (GObject * object, guint prop_id,
       /* Held as set (not tracked) until the next estimate; 0 is unknown:
        * tracking and travel may give one. */
       self->manual_ppm = self->ppm > 0;
+      self->ppm_rel_sigma = 0;
       self->scale_source = "manual";
       break;
     case PROP_TRAVEL_M:
@@ -559,6 +565,7 @@ gst_boregrid_set_property (GObject * object, guint prop_id,
       break;
     case PROP_FOCAL_PX:
       self->focal_px = g_value_get_double (value);
+      self->focal_rel_sigma = 0;
       break;
     case PROP_REFERENCE_MM:
       self->reference_mm = g_value_get_double (value);
@@ -1017,7 +1024,7 @@ update_passthrough (GstBoregrid * self)
     /* A grid asked for and refused: the legend says so too. */
     if (state >= BG_RENDER_GRID_FILL) {
       gchar *why = bg_render_grid_text (state, s.grid.ppm, s.grid.grid_mm,
-          s.grid.line_width);
+          s.grid.line_width, s.grid.ppm_rel_sigma);
       GST_ELEMENT_WARNING (self, STREAM, FAILED, ("%s", why),
           ("frame %dx%d; the grid is drawn at a spacing of at least 2 line "
               "widths + 2 px, on frames up to %d pixels",
@@ -1229,8 +1236,10 @@ follow_scale (GstBoregrid * self, const GstBoregridLiveTrack * tr)
     self->distance_m = d;
     self->uncertainty_m = sigma;
     self->short_travel = FALSE;
-    if (self->focal_px > 0)
+    if (self->focal_px > 0) {
       self->ppm = self->focal_px / (d * 1000.0);
+      self->ppm_rel_sigma = hypot (self->focal_rel_sigma, sigma / d);
+    }
     self->scale_source = "tracked";
   }
   GST_OBJECT_UNLOCK (self);
@@ -1261,6 +1270,7 @@ track_scale (GstBoregrid * self, const Snapshot * s, const BgPlane * small,
   /* What this frame draws. */
   GST_OBJECT_LOCK (self);
   out->grid.ppm = self->ppm;
+  out->grid.ppm_rel_sigma = self->ppm_rel_sigma;
   out->grid.distance_m = self->distance_m;
   out->grid.uncertainty_m = self->uncertainty_m;
   out->grid.short_travel = self->short_travel;

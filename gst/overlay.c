@@ -167,7 +167,8 @@ canvas_end (Canvas * c)
 static gboolean
 grid_equal (const GstBoregridOverlayGrid * a, const GstBoregridOverlayGrid * b)
 {
-  return a->ppm == b->ppm && a->grid_mm == b->grid_mm && a->color == b->color
+  return a->ppm == b->ppm && a->ppm_rel_sigma == b->ppm_rel_sigma
+      && a->grid_mm == b->grid_mm && a->color == b->color
       && a->line_width == b->line_width && a->show_labels == b->show_labels
       && a->lens.k1 == b->lens.k1 && a->lens.k2 == b->lens.k2
       && a->lens.cx == b->lens.cx && a->lens.cy == b->lens.cy
@@ -241,7 +242,8 @@ draw_legend (Picture * pic, int width, int height, BgRenderGrid state)
   double box[4];
   Canvas c;
 
-  lines[n++] = bg_render_grid_text (state, g->ppm, g->grid_mm, g->line_width);
+  lines[n++] = bg_render_grid_text (state, g->ppm, g->grid_mm, g->line_width,
+      g->ppm_rel_sigma);
   if (g->distance_m > 0)
     lines[n] = bg_legend_distance (g->distance_m, g->uncertainty_m,
         g->short_travel);

@@ -13,6 +13,7 @@ G_BEGIN_DECLS
     typedef struct
 {
   double ppm;                   /* pixels per mm, 0 = no scale: no grid */
+  double ppm_rel_sigma;         /* its relative 1-sigma, 0 = unknown */
   double grid_mm;
   guint32 color;                /* ARGB */
   double line_width;            /* pixels */

@@ -17,19 +17,31 @@ fixed (gchar * buf, gsize len, double v, int decimals)
   return g_ascii_formatd (buf, len, format, v);
 }
 
+static int last_place (double sigma);
+
 gchar *
-bg_legend_grid (double grid_mm, double ppm)
+bg_legend_grid (double grid_mm, double ppm, double ppm_rel_sigma)
 {
   gchar mm[G_ASCII_DTOSTR_BUF_SIZE], px[G_ASCII_DTOSTR_BUF_SIZE];
-  double spacing = ppm * grid_mm;
+  gchar sg[G_ASCII_DTOSTR_BUF_SIZE];
+  double spacing = ppm * grid_mm, sigma = spacing * ppm_rel_sigma;
+  int decimals;
 
   if (!(ppm > 0) || !isfinite (spacing))
     return g_strdup ("no scale");
   g_ascii_formatd (mm, sizeof (mm), "%g", grid_mm);
   if (spacing < 2.0)
     return g_strdup_printf ("grid %s mm: under 2 px, not drawn", mm);
-  return g_strdup_printf ("grid %s mm = %s px", mm,
-      fixed (px, sizeof (px), spacing, 1));
+  if (!isfinite (sigma) || !(sigma > 0))
+    return g_strdup_printf ("grid %s mm = %s px", mm,
+        fixed (px, sizeof (px), spacing, 1));
+  /* the spacing's 1-sigma to two significant digits, as the distance's,
+   * but never coarser than 0.1 px nor finer than 0.01 px: the grid's
+   * lines are drawn to a fraction of a pixel, not to the nearest ten */
+  decimals = CLAMP (-last_place (sigma), 1, 2);
+  return g_strdup_printf ("grid %s mm = %s \xc2\xb1 %s px", mm,
+      fixed (px, sizeof (px), spacing, decimals),
+      fixed (sg, sizeof (sg), sigma, decimals));
 }
 
 /* The power of ten of the last digit shown of @sigma (> 0): its second

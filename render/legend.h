@@ -6,9 +6,12 @@
 #include <glib.h>
 
 G_BEGIN_DECLS
-/* The grid line: "grid 5 mm = 40.0 px", "no scale" when @ppm <= 0, or
- * "grid 0.1 mm: under 2 px, not drawn". Free with g_free(). */
-    gchar * bg_legend_grid (double grid_mm, double ppm);
+/* The grid line: "grid 5 mm = 40.0 px", with ppm's relative 1-sigma
+ * @ppm_rel_sigma (0 = unknown) "grid 5 mm = 40.0 \xc2\xb1 0.2 px" (the
+ * spacing's sigma to 2 significant digits, 1 or 2 decimals), "no scale"
+ * when @ppm <= 0, or "grid 0.1 mm: under 2 px, not drawn". Free with
+ * g_free(). */
+    gchar * bg_legend_grid (double grid_mm, double ppm, double ppm_rel_sigma);
 
 /* The distance line: the 1-sigma uncertainty to 2 significant digits (a
  * trailing zero after the point not shown) and the distance rounded to

@@ -38,9 +38,9 @@ bg_render_grid_state (double ppm, double grid_mm, double line_width,
 
 gchar *
 bg_render_grid_text (BgRenderGrid state, double ppm, double grid_mm,
-    double line_width)
+    double line_width, double ppm_rel_sigma)
 {
-  gchar *base = bg_legend_grid (grid_mm, ppm), *res;
+  gchar *base = bg_legend_grid (grid_mm, ppm, ppm_rel_sigma), *res;
   gchar lw[G_ASCII_DTOSTR_BUF_SIZE];
 
   switch (state) {

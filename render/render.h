@@ -31,11 +31,12 @@ G_BEGIN_DECLS
 BgRenderGrid bg_render_grid_state (double ppm, double grid_mm,
     double line_width, int width, int height);
 
-/* The legend's grid line for @state: "grid 5 mm = 40.0 px", "no scale",
+/* The legend's grid line for @state: "grid 5 mm = 40.0 px" (with ppm's
+ * relative 1-sigma @ppm_rel_sigma > 0: "= 40.0 \xc2\xb1 0.2 px"), "no scale",
  * "grid 0.1 mm: under 2 px, not drawn", "grid 5 mm = 2.0 px: lines
  * 32 px wide would fill it, not drawn", ... Free with g_free(). */
 gchar *bg_render_grid_text (BgRenderGrid state, double ppm, double grid_mm,
-    double line_width);
+    double line_width, double ppm_rel_sigma);
 
 /* The grid's lines through @lens (all zero: pinhole), or NULL when
  * @state is not DRAWN or the spec is refused. The projection of the

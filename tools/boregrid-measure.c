@@ -725,7 +725,8 @@ main (int argc, char **argv)
       ret = EXIT_USAGE;
     } else if (!drawn && est.ppm > 0) {
       gchar *why = bg_render_grid_text (bg_render_grid_state (est.ppm,
-              opt_grid, 2.0, width, height), est.ppm, opt_grid, 2.0);
+              opt_grid, 2.0, width, height), est.ppm, opt_grid, 2.0,
+          est.ppm_sigma / est.ppm);
 
       fprintf (stderr, "boregrid-measure: warning: %s\n", why);
       g_free (why);

@@ -61,7 +61,9 @@ bg_overlay_png_write (const char *in, const char *out, double ppm,
   if (state == BG_RENDER_GRID_DRAWN)
     draw_grid (cr, w, h, ppm * grid_mm, lens);
   *drawn = state == BG_RENDER_GRID_DRAWN;
-  lines[n++] = bg_render_grid_text (state, ppm, grid_mm, LINE_WIDTH);
+  lines[n++] = bg_render_grid_text (state, ppm, grid_mm, LINE_WIDTH,
+      est->valid && est->ppm > 0 && ppm == est->ppm ?
+      est->ppm_sigma / est->ppm : 0);
   if (est->valid)
     lines[n] = bg_legend_distance (est->distance_m, est->uncertainty_m,
         est->short_travel);

@@ -65,9 +65,18 @@ GST_START_TEST (test_distance_bad_values)
 GST_END_TEST;
 
 static void
+check_grid_sigma (double grid_mm, double ppm, double rel, const gchar * expect)
+{
+  gchar *got = bg_legend_grid (grid_mm, ppm, rel);
+
+  fail_unless_equals_string (got, expect);
+  g_free (got);
+}
+
+static void
 check_grid (double grid_mm, double ppm, const gchar * expect)
 {
-  gchar *got = bg_legend_grid (grid_mm, ppm);
+  gchar *got = bg_legend_grid (grid_mm, ppm, 0);
 
   fail_unless_equals_string (got, expect);
   g_free (got);
@@ -87,12 +96,29 @@ GST_START_TEST (test_grid_line)
 
 GST_END_TEST;
 
+/* With ppm's relative sigma: the spacing's sigma to 2 significant digits,
+ * between 1 and 2 decimals (0.3 % of 60.1 px is 0.18 px; 0.03 % of 40 px
+ * is 0.012 px: 0.01; 3 % of 40 px is 1.2 px: one decimal); none when the
+ * sigma is unknown or not finite. */
+GST_START_TEST (test_grid_line_sigma)
+{
+  check_grid_sigma (5.0, 12.02, 0.003, "grid 5 mm = 60.10 \xc2\xb1 0.18 px");
+  check_grid_sigma (5.0, 8.0, 0.0003, "grid 5 mm = 40.00 \xc2\xb1 0.01 px");
+  check_grid_sigma (5.0, 8.0, 0.03, "grid 5 mm = 40.0 \xc2\xb1 1.2 px");
+  check_grid_sigma (5.0, 8.0, 0.25, "grid 5 mm = 40.0 \xc2\xb1 10.0 px");
+  check_grid_sigma (5.0, 8.0, NAN, "grid 5 mm = 40.0 px");
+  check_grid_sigma (5.0, 8.0, -0.01, "grid 5 mm = 40.0 px");
+  check_grid_sigma (5.0, 0.0, 0.01, "no scale");
+}
+
+GST_END_TEST;
+
 static void
 check_state (double ppm, double grid_mm, double lw, int w, int h,
     BgRenderGrid expect, const gchar * text)
 {
   BgRenderGrid got = bg_render_grid_state (ppm, grid_mm, lw, w, h);
-  gchar *t = bg_render_grid_text (got, ppm, grid_mm, lw);
+  gchar *t = bg_render_grid_text (got, ppm, grid_mm, lw, 0);
 
   fail_unless_equals_int (got, expect);
   fail_unless_equals_string (t, text);
@@ -161,6 +187,7 @@ boregrid_legend_suite (void)
   tcase_add_test (tc, test_distance_digits);
   tcase_add_test (tc, test_distance_bad_values);
   tcase_add_test (tc, test_grid_line);
+  tcase_add_test (tc, test_grid_line_sigma);
   tcase_add_test (tc, test_grid_refused);
   tcase_add_test (tc, test_locale);
   return s;
