@@ -908,6 +908,9 @@ calibrate_focal (const BgSession * s, const BgFit * fit, Focal * out)
     fi[n] = f;
     wi[n] = w;
     n++;
+    g_debug ("station %u: reference %.3f +- %.3f px (%d frames, %d with "
+        "rivals) at %.5f m: f %.3f", i, px, sigma, st->reference_frames,
+        st->rival_frames, d, f);
     if (2 * st->rival_frames >= st->reference_frames)
       rivals++;
   }

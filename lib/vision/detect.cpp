@@ -559,8 +559,24 @@ refine_box (const View & v, const cv::Point2d in[4], double search,
   }
   if (rims > 0 && outer == 4) {
     *rim = true;
+    /* a side whose main edge is the rim's outer one has the inner edge's
+     * blur in its levels, as above: the inward two-step fit places it
+     * (the metal plane decoded by GStreamer's jpegdec: three such sides
+     * and one inner, the plate 1.8 px short at 30 cm without it) */
+    double main_off[4] = { 0.0, 0.0, 0.0, 0.0 };
+    for (int i = 0; i < 4; i++) {
+      if (off[i] > 0.0)
+        continue;
+      double other = cv::norm (out[(i + 2) % 4] - out[(i + 1) % 4]);
+      double reach = std::min (0.25 * other, 32.0), m = 0.0;
+      double r = rim_offset (v, out[i], out[(i + 1) % 4], -normals[i],
+          -signs[i], reach, &m);
+      if (std::isfinite (r) && r > 0.0 && std::isfinite (m)
+          && std::fabs (m) < 2.0)
+        main_off[i] = m;
+    }
     for (int i = 0; i < 4; i++)
-      lines[i].p += off[i] * normals[i];
+      lines[i].p += (off[i] - main_off[i]) * normals[i];
     for (int i = 0; i < 4; i++)
       if (!intersect (lines[(i + 3) % 4], lines[i], out[i]))
         return false;
