@@ -1185,10 +1185,15 @@ selfcal_estimate (BgSession * s, BgEstimate * e)
   for (i = 0; i < s->child->stations->len; i++)
     ((Station *) g_ptr_array_index (s->stations, s->child_station[i]))->scale
         = ((Station *) g_ptr_array_index (s->child->stations, i))->scale;
-  if (e->focal_calibrated)
+  if (e->focal_calibrated) {
     s->calibrated_focal_px = e->focal_px * k;
+    s->calibrated_focal_sigma_px = e->focal_sigma_px * k;
+  }
+  /* pixel figures and their sigmas alike */
   e->ppm *= k;
+  e->ppm_sigma *= k;
   e->focal_px *= k;
+  e->focal_sigma_px *= k;
   e->reference_px *= k;
   e->lens_used = 2;
   e->lens_k1 = f->camera.dist[0];
