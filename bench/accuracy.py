@@ -138,6 +138,13 @@ def pct(x):
     return "—" if x is None else f"{x:+.3f}"
 
 
+def f_txt(r, key):
+    # no focal length from a reference that does not scale as the plane
+    if r[key] is None and r.get("flag"):
+        return f"flagged ({r['flag']})"
+    return pct(r[key])
+
+
 def sig_txt(x):
     return "—" if x is None else f"{x:.3f}"
 
@@ -213,6 +220,8 @@ def main(argv=None):
                 if dft["valid"] and dft.get("ppm"):
                     r["ppm"] = 100 * (dft["ppm"] - ppm_true) / ppm_true
                     r["ppm_sigma"] = 100 * (dft.get("ppm_sigma") or 0) / ppm_true
+                r["flag"] = ("reference-inconsistent"
+                             if dft.get("reference_inconsistent") else None)
                 r["f_within3"] = (None if r["f"] is None else
                                   abs(r["f"]) <= 3 * r["f_sigma"])
                 r["ppm_within3"] = (None if r["ppm"] is None else
@@ -253,8 +262,15 @@ def main(argv=None):
     print(f"\nrows outside 3 sigma (or no estimate): {bad} of {len(rows)}; "
           f"table in {a.md}, plot in {a.plot}", file=sys.stderr)
     bad_s = sum(1 for r in rows if not r["ppm_within3"] or not r["f_within3"])
+    flagged = sum(1 for r in rows if r.get("flag"))
     print(f"rows with f or ppm outside 3 sigma (or none): {bad_s} of "
-          f"{len(rows)}", file=sys.stderr)
+          f"{len(rows)}, of which flagged reference-inconsistent: {flagged}",
+          file=sys.stderr)
+    good_f = sum(1 for r in rows if r["f"] is not None and abs(r["f"]) <= 0.1)
+    good_p = sum(1 for r in rows
+                 if r["ppm"] is not None and abs(r["ppm"]) <= 0.15)
+    print(f"rows with |f error| <= 0.1 %: {good_f}, |ppm error| <= 0.15 %: "
+          f"{good_p} of {len(rows)}", file=sys.stderr)
     return 0
 
 
@@ -285,8 +301,8 @@ def render_table(rows, seeds, element):
         out.append(f"| {case} | {r['seed']} | {100 * r['d_true']:g} | "
                    f"{r['stations']} x {100 * r['travel'] / max(1, r['stations'] - 1):g} cm | "
                    f"{con} | {dft} | {sig} | {w3} | {el} | "
-                   f"{pct(r['f'])} | {sig_txt(r['f_sigma'])} | {yn(r['f_within3'])} | "
-                   f"{pct(r['ppm'])} | {sig_txt(r['ppm_sigma'])} | {yn(r['ppm_within3'])} | "
+                   f"{f_txt(r, 'f')} | {sig_txt(r['f_sigma'])} | {yn(r['f_within3'])} | "
+                   f"{f_txt(r, 'ppm')} | {sig_txt(r['ppm_sigma'])} | {yn(r['ppm_within3'])} | "
                    f"{eppm} |")
     out.append("")
     out.append("Errors are of the distance at the first station (the paper's d), "
@@ -295,7 +311,10 @@ def render_table(rows, seeds, element):
                "f: the focal length calibrated from the 27 mm plate (eq. 4, "
                "all stations), against the generator's; ppm: pixels per mm at "
                "the plate at the last station (f / d), against the truth's "
-               "ppm_at_plate; sigmas as reported (focal_sigma_px, ppm_sigma).")
+               "ppm_at_plate; sigmas as reported (focal_sigma_px, ppm_sigma); "
+               "flagged: no focal length, the tool's reference_inconsistent "
+               "(the outline taken for the plate does not scale as the "
+               "plane, or had a rival).")
     out.append("")
     return "\n".join(out)
 
