@@ -15,6 +15,7 @@ lib_tests = [
   'test-detect',
   'test-features',
   'test-session',
+  'test-reference',
   'test-track',
   'test-measure',
   'test-lens',
