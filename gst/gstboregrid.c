@@ -104,6 +104,10 @@
  *   distance's errors), 0 when unknown.
  * * `focal-sigma-px` (#gdouble): 1-sigma of `focal-px` when calibrated
  *   from the reference, 0 when given or unknown.
+ * * `reference-inconsistent` (#gboolean): the outline taken for the
+ *   reference did not scale as the plane between stations (glare, another
+ *   object) or had a rival of its kind: no focal length was calibrated
+ *   from it (`focal-px` is a calibration from before, or 0).
  * * `object-mm` (#gdouble): real long side of the detected reference in
  *   millimetres; present only when known.
  * * `method` (#gchararray): the estimator used: "contour" or "features"
@@ -276,7 +280,9 @@ GST_DEBUG_CATEGORY (gst_boregrid_debug);
     "valid); travel-m (gdouble, first to last station used); stations " \
     "(gint); ppm (gdouble, px/mm at the last station, 0 = unknown); " \
     "focal-px (gdouble, 0 = unknown); ppm-sigma, focal-sigma-px " \
-    "(gdouble, 1-sigma, 0 = unknown); object-mm (gdouble, the reference's " \
+    "(gdouble, 1-sigma, 0 = unknown); reference-inconsistent (gboolean: " \
+    "no focal length from a reference that does not scale as the plane); " \
+    "object-mm (gdouble, the reference's " \
     "long side, only when known); method (string: contour, features); " \
     "reason (string, only when not valid: not-found, no-change, " \
     "direction, no-travel, too-few, invalid); short-travel (gboolean: " \
@@ -404,6 +410,7 @@ snapshot (GstBoregrid * self, Snapshot * s)
 {
   GST_OBJECT_LOCK (self);
   s->grid.ppm = self->ppm;
+  s->grid.ppm_rel_sigma = self->ppm > 0 ? self->ppm_sigma / self->ppm : 0;
   s->grid.grid_mm = self->grid_mm;
   s->grid.color = self->line_color;
   s->grid.line_width = self->line_width;
@@ -476,6 +483,8 @@ on_estimate (const BgEstimate * est, const GstBoregridLiveStation * station,
     if (est->ppm > 0)
       self->ppm = est->ppm;
     self->ppm_sigma = est->ppm > 0 ? est->ppm_sigma : 0;
+    if (est->focal_calibrated)
+      self->focal_rel_sigma = est->focal_sigma_px / est->focal_px;
     self->distance_m = est->distance_m;
     self->uncertainty_m = est->uncertainty_m;
     self->short_travel = est->short_travel;
@@ -523,7 +532,9 @@ on_estimate (const BgEstimate * est, const GstBoregridLiveStation * station,
         self->scale_source, "tracking", G_TYPE_BOOLEAN, self->tracking, NULL);
     gst_structure_set (s,
         "ppm-sigma", G_TYPE_DOUBLE, est->valid ? est->ppm_sigma : 0.0,
-        "focal-sigma-px", G_TYPE_DOUBLE, est->focal_sigma_px, NULL);
+        "focal-sigma-px", G_TYPE_DOUBLE, est->focal_sigma_px,
+        "reference-inconsistent", G_TYPE_BOOLEAN, est->reference_inconsistent,
+        NULL);
     gst_structure_set (s, "distortion-suspected", G_TYPE_BOOLEAN,
         est->distortion_suspected != 0, NULL);
     if (est->valid && est->object_mm > 0)
@@ -632,6 +643,7 @@ apply_calibration (GstBoregrid * self, gint width, gint height)
       height, bg_lens_model_nick (fitted.camera.model));
   GST_OBJECT_LOCK (self);
   self->focal_px = fitted.focal_px;
+  self->focal_rel_sigma = 0;
   set_lens_locked (self, &fitted.camera, NULL);
   GST_OBJECT_UNLOCK (self);
   g_object_notify (G_OBJECT (self), "focal-px");
@@ -680,6 +692,7 @@ gst_boregrid_set_property (GObject * object, guint prop_id,
       break;
     case PROP_FOCAL_PX:
       self->focal_px = g_value_get_double (value);
+      self->focal_rel_sigma = 0;
       break;
     case PROP_REFERENCE_MM:
       self->reference_mm = g_value_get_double (value);
@@ -1155,7 +1168,7 @@ update_passthrough (GstBoregrid * self)
     /* A grid asked for and refused: the legend says so too. */
     if (state >= BG_RENDER_GRID_FILL) {
       gchar *why = bg_render_grid_text (state, s.grid.ppm, s.grid.grid_mm,
-          s.grid.line_width);
+          s.grid.line_width, s.grid.ppm_rel_sigma);
       GST_ELEMENT_WARNING (self, STREAM, FAILED, ("%s", why),
           ("frame %dx%d; the grid is drawn at a spacing of at least 2 line "
               "widths + 2 px, on frames up to %d pixels",
@@ -1395,8 +1408,8 @@ follow_scale (GstBoregrid * self, const GstBoregridLiveTrack * tr)
     self->short_travel = FALSE;
     if (self->focal_px > 0) {
       self->ppm = self->focal_px / (d * 1000.0);
-      /* the focal length given: its sigma unknown, 0 */
-      self->ppm_sigma = self->ppm * sigma / d;
+      /* a focal length given has no sigma (0); one calibrated here has */
+      self->ppm_sigma = self->ppm * hypot (self->focal_rel_sigma, sigma / d);
     }
     self->scale_source = "tracked";
     self->scale_of_station = FALSE;
@@ -1429,6 +1442,7 @@ track_scale (GstBoregrid * self, const Snapshot * s, const BgPlane * small,
   /* What this frame draws. */
   GST_OBJECT_LOCK (self);
   out->grid.ppm = self->ppm;
+  out->grid.ppm_rel_sigma = self->ppm > 0 ? self->ppm_sigma / self->ppm : 0;
   out->grid.distance_m = self->distance_m;
   out->grid.uncertainty_m = self->uncertainty_m;
   out->grid.short_travel = self->short_travel;

@@ -303,8 +303,11 @@ gst_boregrid_measure_frame (GstBoregrid * self,
     }
     return;
   }
-  /* ppm = f / d: the distance's relative sigma is the scale's. */
-  if (ppm > 0 && grid->distance_m > 0 && grid->uncertainty_m > 0)
+  /* ppm = f / d: the scale's sigma carries f's and d's; without it (no
+   * focal sigma known) the distance's relative sigma is the scale's. */
+  if (ppm > 0 && grid->ppm_rel_sigma > 0)
+    ppm_sigma = ppm * grid->ppm_rel_sigma;
+  else if (ppm > 0 && grid->distance_m > 0 && grid->uncertainty_m > 0)
     ppm_sigma = ppm * grid->uncertainty_m / grid->distance_m;
   {
     const BgMeasurement *shown = follow (self, ms, n, gen, width, height);

@@ -187,7 +187,8 @@ camera_equal (const BgCamera * a, const BgCamera * b)
 static gboolean
 grid_equal (const GstBoregridOverlayGrid * a, const GstBoregridOverlayGrid * b)
 {
-  return a->ppm == b->ppm && a->grid_mm == b->grid_mm && a->color == b->color
+  return a->ppm == b->ppm && a->ppm_rel_sigma == b->ppm_rel_sigma
+      && a->grid_mm == b->grid_mm && a->color == b->color
       && a->line_width == b->line_width && a->show_labels == b->show_labels
       && camera_equal (&a->camera, &b->camera)
       && a->distance_m == b->distance_m
@@ -260,7 +261,8 @@ draw_legend (Picture * pic, int width, int height, BgRenderGrid state)
   double box[4];
   Canvas c;
 
-  lines[n++] = bg_render_grid_text (state, g->ppm, g->grid_mm, g->line_width);
+  lines[n++] = bg_render_grid_text (state, g->ppm, g->grid_mm, g->line_width,
+      g->ppm_rel_sigma);
   if (g->distance_m > 0)
     lines[n] = bg_legend_distance (g->distance_m, g->uncertainty_m,
         g->short_travel);
