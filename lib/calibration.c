@@ -870,3 +870,13 @@ bg_calibration_fit (const BgCalibration * cal, int width, int height,
   *out = c;
   return BG_OK;
 }
+
+void
+bg_calibration_init (BgCalibration * cal)
+{
+  if (!cal)
+    return;
+  memset (cal, 0, sizeof *cal);
+  bg_camera_init (&cal->camera);
+  cal->format = BG_CALIBRATION_KEY_FILE;
+}

@@ -425,3 +425,14 @@ bg_grid_line (const BgGrid * grid, int i, BgGridLine * line)
   *line = g_array_index (grid->lines, BgGridLine, i);
   return BG_OK;
 }
+
+void
+bg_grid_spec_init (BgGridSpec * spec)
+{
+  if (!spec)
+    return;
+  *spec = (BgGridSpec) {
+  0};
+  spec->origin_x = spec->origin_y = -1.0;
+  spec->samples = 32;
+}

@@ -66,17 +66,15 @@ BgGrid *
 bg_render_grid_lines (double spacing_px, int width, int height,
     const BgLens * lens)
 {
-  BgGridSpec spec = { 0, };
+  BgGridSpec spec;
   BgGrid *grid = NULL;
 
+  bg_grid_spec_init (&spec);    /* centred, 32 samples a line */
   spec.width = width;
   spec.height = height;
   spec.spacing_px = spacing_px;
-  spec.origin_x = -1;
-  spec.origin_y = -1;
   if (lens)
     spec.lens = *lens;
-  spec.samples = 32;
   if (bg_grid_new (&spec, &grid) != BG_OK)
     return NULL;
   return grid;

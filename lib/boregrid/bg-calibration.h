@@ -1,5 +1,9 @@
 /* boregrid: camera calibration files: the project's key file, OpenCV's
  * calibration YAML/XML and GStreamer cameracalibrate's settings string.
+ * Threads: every function is thread-safe (saves are atomic renames; two
+ * saves to one path race only in which one is kept). Ownership:
+ * BgCalibration is a plain value; paths and messages handed out are the
+ * caller's, freed with bg_free().
  * SPDX-License-Identifier: LGPL-2.1-or-later */
 #ifndef BG_CALIBRATION_H
 #define BG_CALIBRATION_H
@@ -24,7 +28,13 @@ typedef struct
   BgCamera camera;              /* intrinsics and distortion; always set on load */
   double rms_px;                /* reprojection RMS of the calibration, 0 = unknown */
   BgCalibrationFormat format;   /* what the file was */
+  double reserved[8];           /* zero (_init): room to grow */
 } BgCalibration;
+
+/* An empty calibration (every value 0, camera as bg_camera_init(), key
+ * file format), to fill before bg_calibration_save() or _fit(); it zeroes
+ * the reserved tail. Loading fills a whole BgCalibration itself. */
+BG_API void bg_calibration_init (BgCalibration * cal);
 
 /* Files over this size are refused before they are read. */
 #define BG_CALIBRATION_MAX_FILE_SIZE (1024 * 1024)

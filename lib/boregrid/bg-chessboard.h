@@ -1,6 +1,10 @@
 /* boregrid: camera calibration from views of a chessboard (OpenCV's
  * findChessboardCorners, cornerSubPix, calibrateCamera and
  * fisheye::calibrate behind C), and reading frames from a video.
+ * Threads: a board or a video is used by one thread at a time. Ownership:
+ * the caller's, freed with bg_chessboard_free() / bg_video_close(); a
+ * view's corners are copied in; bg_chessboard_view() and bg_video_read()
+ * lend memory that the object owns.
  * SPDX-License-Identifier: LGPL-2.1-or-later */
 #ifndef BG_CHESSBOARD_H
 #define BG_CHESSBOARD_H

@@ -1,4 +1,6 @@
 /* boregrid: the reference object as the largest contour (paper, 3.3).
+ * Threads: thread-safe (scratch memory is per thread). Ownership: the
+ * plane is borrowed for the call, nothing is kept.
  * SPDX-License-Identifier: LGPL-2.1-or-later */
 #ifndef BG_DETECT_H
 #define BG_DETECT_H
@@ -19,9 +21,11 @@ typedef struct
   double min_area_fraction;     /* smaller contours (of the ROI area) are noise */
   int refine;                   /* sub-pixel refinement of the box sides */
   BgRect roi;                   /* search only here; width 0 = whole plane */
+  double reserved[8];           /* zero (_init): room to grow */
 } BgDetectParams;
 
-/* Fills @params with defaults that suit a 1600x1200 borescope frame. */
+/* Fills @params with defaults that suit a 1600x1200 borescope frame; call
+ * it before changing fields (it zeroes the reserved tail). */
 BG_API void bg_detect_params_init (BgDetectParams * params);
 
 typedef struct

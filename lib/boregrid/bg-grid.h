@@ -1,4 +1,7 @@
 /* boregrid: grid line geometry for a scale, a spacing and a lens.
+ * Threads: a grid is not changed after bg_grid_new(), so it may be read
+ * from several threads at once. Ownership: the caller's, freed with
+ * bg_grid_free(); a line's points belong to the grid.
  * SPDX-License-Identifier: LGPL-2.1-or-later */
 #ifndef BG_GRID_H
 #define BG_GRID_H
@@ -27,7 +30,13 @@ typedef struct
   double origin_y;              /*   image when both are negative) */
   BgLens lens;
   int samples;                  /* points per line when distorted (>= 2) */
+  double reserved[8];           /* zero (_init): room to grow */
 } BgGridSpec;
+
+/* Every field 0 (no lens) but origin at the centre (-1, -1) and 32
+ * samples; then set width, height and spacing_px. Call it before setting
+ * fields: it zeroes the reserved tail. */
+BG_API void bg_grid_spec_init (BgGridSpec * spec);
 
 typedef struct
 {

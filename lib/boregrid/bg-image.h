@@ -1,4 +1,8 @@
 /* boregrid: a borrowed 8-bit plane, and loading stills.
+ * Threads: loading is thread-safe; an image is used by one thread at a
+ * time while its pixels are written (bg_image_pixels), else read from any.
+ * Ownership: a BgPlane's pixels are the caller's; a BgImage is the
+ * caller's, freed with bg_image_free(), and its plane lives as long.
  * SPDX-License-Identifier: LGPL-2.1-or-later */
 #ifndef BG_IMAGE_H
 #define BG_IMAGE_H

@@ -1,5 +1,6 @@
 /* boregrid: a camera's intrinsics and lens distortion, in OpenCV's models.
- * Plain values; every function is thread-safe.
+ * Threads: plain values; every function is thread-safe. Ownership:
+ * nothing is allocated; points are converted in the caller's array.
  * SPDX-License-Identifier: LGPL-2.1-or-later */
 #ifndef BG_LENS_H
 #define BG_LENS_H
@@ -32,7 +33,8 @@ typedef struct
 } BgCamera;
 
 /* -- values (lib/camera.c) -- */
-/* No lens: model NONE, every value 0. */
+/* No lens: model NONE, every value 0 (the reserved tail too); call it
+ * before setting fields. */
 BG_API void bg_camera_init (BgCamera * camera);
 /* BG_E_INVALID unless every value is finite and in a physical range. */
 BG_API BgStatus bg_camera_check (const BgCamera * camera);

@@ -1,7 +1,7 @@
 /* boregrid: measurements an inspector points at (length, polyline,
  * point-to-line, area) in image pixels, to millimetres with the frame's
- * scale and a 1-sigma uncertainty. Plain values; thread-safe; no
- * allocation. Errors are BgStatus codes (BG_E_SYNTAX .. BG_E_LENS_FOLD,
+ * scale and a 1-sigma uncertainty. Threads: plain values; thread-safe.
+ * Ownership: nothing is allocated (the structs are the caller's). Errors are BgStatus codes (BG_E_SYNTAX .. BG_E_LENS_FOLD,
  * BG_E_INVALID), named by bg_status_nick() and bg_status_message().
  * SPDX-License-Identifier: LGPL-2.1-or-later */
 #ifndef BG_MEASURE_H

@@ -1,6 +1,7 @@
 /* boregrid: the single-camera optics of the paper (eqs. 3 to 6).
  * Units: distances and travel in metres, real sizes in millimetres,
  * image sizes and focal length in pixels.
+ * Threads: pure functions, thread-safe. Ownership: no allocation.
  * SPDX-License-Identifier: LGPL-2.1-or-later */
 #ifndef BG_OPTICS_H
 #define BG_OPTICS_H

@@ -1,4 +1,8 @@
 /* boregrid: the image scale change between two frames of the same plane.
+ * Threads: every function is thread-safe; a feature set is not changed
+ * after extraction, so it may be matched from several threads at once.
+ * Ownership: planes are borrowed for the call; a BgFeatures is the
+ * caller's, freed with bg_features_free().
  * SPDX-License-Identifier: LGPL-2.1-or-later */
 #ifndef BG_SCALE_H
 #define BG_SCALE_H
@@ -38,8 +42,11 @@ typedef struct
   int max_side;                 /* extract on a plane downscaled to this (0 = full) */
   int mask_glare;               /* ignore saturated / specular pixels */
   int glare_level;              /* luma at or above which a pixel is glare */
+  double reserved[8];           /* zero (_init): room to grow */
 } BgFeatureParams;
 
+/* Defaults (2000 features, 800 px, glare masked at 250); call it before
+ * changing fields (it zeroes the reserved tail). */
 BG_API void bg_feature_params_init (BgFeatureParams * params);
 
 /* Keypoints and descriptors of one frame, to match against others. */

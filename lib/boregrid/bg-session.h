@@ -1,6 +1,9 @@
 /* boregrid: a measurement session, the stations of one approach to a plane.
  * Shared by the GStreamer element and the command-line tool.
- * Not thread-safe: one thread owns a session at a time.
+ * Threads: one thread uses a session at a time, except bg_session_cancel()
+ * and bg_session_uncancel(), from any thread. Ownership: the caller's,
+ * freed with bg_session_free(); the config is copied and each frame added
+ * is copied (reduced) as the session needs it, never borrowed.
  * SPDX-License-Identifier: LGPL-2.1-or-later */
 #ifndef BG_SESSION_H
 #define BG_SESSION_H
@@ -39,8 +42,11 @@ typedef struct
    * fit costs as much as the self-calibration (seconds at 1600x1200); 0
    * skips it: no lens flag is then computed. */
   int lens_check;
+  double reserved[8];           /* zero (_init): room to grow */
 } BgSessionConfig;
 
+/* Defaults (the params' own _init() for detect and features); call it
+ * before changing fields (it zeroes the reserved tails). */
 BG_API void bg_session_config_init (BgSessionConfig * config);
 
 typedef struct BgSession BgSession;

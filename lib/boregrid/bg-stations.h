@@ -1,4 +1,5 @@
 /* boregrid: weighted least-squares distance over many travel stations.
+ * Threads: a pure function, thread-safe. Ownership: no allocation.
  * SPDX-License-Identifier: LGPL-2.1-or-later */
 #ifndef BG_STATIONS_H
 #define BG_STATIONS_H

@@ -1,4 +1,6 @@
 /* boregrid: status codes shared by every part of the library.
+ * Threads: thread-safe. Ownership: the names are static strings;
+ * bg_free() frees what the library hands out as a plain pointer.
  * SPDX-License-Identifier: LGPL-2.1-or-later */
 #ifndef BG_STATUS_H
 #define BG_STATUS_H

@@ -1,5 +1,5 @@
 /* boregrid: numbers as users type them and as JSON carries them.
- * Thread-safe; no allocation.
+ * Threads: thread-safe. Ownership: no allocation; repairs in place.
  * SPDX-License-Identifier: LGPL-2.1-or-later */
 #ifndef BG_TEXT_H
 #define BG_TEXT_H

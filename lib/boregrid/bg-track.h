@@ -1,6 +1,8 @@
 /* boregrid: following the image scale between stations, frame by frame,
  * and the distance from a continuous approach.
- * Not thread-safe: one thread owns a tracker (or an approach) at a time.
+ * Threads: one thread uses a tracker (or an approach) at a time. Ownership:
+ * the caller's, freed with bg_tracker_free() / bg_approach_free(); planes
+ * are borrowed for the call (the keyframe is copied, reduced).
  * SPDX-License-Identifier: LGPL-2.1-or-later */
 #ifndef BG_TRACK_H
 #define BG_TRACK_H
@@ -15,12 +17,14 @@ typedef struct
   int max_side;                 /* align on planes downscaled to this, px (~200) */
   double rekey_scale;           /* take a new keyframe once |s/s_key - 1| exceeds this (0.08) */
   double min_correlation;       /* below this the frame is not aligned: lost */
+  double reserved[8];           /* zero (_init): room to grow */
 } BgTrackParams;
 
 /* Defaults: max_side 200 (48..2048; the input is reduced by the smallest
  * integer factor that brings its long side within it), rekey_scale 0.08
  * (0..0.5], min_correlation 0.6 [0, 1) (of the high-passed planes once
- * aligned; an aligned frame of a textured plane scores above 0.95). */
+ * aligned; an aligned frame of a textured plane scores above 0.95). Call
+ * it before changing fields (it zeroes the reserved tail). */
 BG_API void bg_track_params_init (BgTrackParams * params);
 
 typedef struct

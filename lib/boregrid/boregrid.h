@@ -19,6 +19,27 @@
  *   object), nick lookups (static strings; bg_measure_kind_nick gives NULL
  *   for no kind), pure geometry that marks its own edge
  *   (bg_camera_fold_radius: INFINITY), and bg_calibration_default_path.
+ * - Ownership: an object made by bg_X_new / bg_X_open / bg_X_load /
+ *   bg_X_extract is the caller's, freed by its bg_X_free / bg_X_close
+ *   (each takes NULL). Strings handed out are freed with bg_free().
+ *   Planes (BgPlane) are borrowed: the caller owns the pixels, and the
+ *   library copies what it keeps. Results returned by pointer into an
+ *   object (bg_grid_line's points, bg_chessboard_view) live as long as it.
+ * - Threads: plain-value functions (optics, fits, lens, measurements,
+ *   text, calibration files, detection) are thread-safe. An object
+ *   (session, tracker, approach, chessboard, video, image) is used by one
+ *   thread at a time; distinct objects on distinct threads are
+ *   independent. Grids and feature sets, never changed once made, may be
+ *   read from several threads; bg_session_cancel() may be called from any.
+ * - Configuration structs (BgSessionConfig, BgDetectParams,
+ *   BgFeatureParams, BgTrackParams, BgGridSpec, BgCamera, BgCalibration)
+ *   are filled by their _init() function before a caller changes fields;
+ *   each ends in a reserved tail that _init() zeroes, so that a later
+ *   version can add fields (taking the tail's place, the size unchanged)
+ *   without breaking the ABI. Result structs (BgEstimate, BgScale,
+ *   ...) have no such tail: one that grows is an ABI break.
+ * - Each header's first lines say which of its objects may be used from
+ *   several threads, and who frees what.
  *
  * SPDX-License-Identifier: LGPL-2.1-or-later */
 #ifndef BOREGRID_H

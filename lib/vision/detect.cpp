@@ -16,6 +16,7 @@ bg_detect_params_init (BgDetectParams * params)
 {
   if (!params)
     return;
+  *params = {};                 /* the reserved tail */
   /* 640: the integer factor 3 at 1600x1200 keeps the contour search at
    * about 2.5 ms a frame on a textured plane (factor 2 costs twice that,
    * most of it tracing texture contours); the price is a plate under

@@ -55,6 +55,7 @@ bg_feature_params_init (BgFeatureParams * params)
 {
   if (!params)
     return;
+  *params = {};                 /* the reserved tail */
   params->max_features = 2000;
   params->max_side = 800;
   params->mask_glare = 1;

@@ -141,6 +141,7 @@ bg_track_params_init (BgTrackParams * params)
 {
   if (!params)
     return;
+  *params = {};                 /* the reserved tail */
   params->max_side = 200;
   params->rekey_scale = 0.08;
   params->min_correlation = 0.6;

@@ -101,14 +101,14 @@ typedef struct
 static void
 expected_lines (Lines * l, gint w, gint h, double spacing)
 {
-  BgGridSpec spec = { 0, };
+  BgGridSpec spec;
   BgGrid *grid;
   int i;
 
+  bg_grid_spec_init (&spec);
   spec.width = w;
   spec.height = h;
   spec.spacing_px = spacing;
-  spec.origin_x = spec.origin_y = -1;
   spec.samples = 2;
   fail_unless_equals_int (bg_grid_new (&spec, &grid), BG_OK);
   l->xs = g_array_new (FALSE, FALSE, sizeof (double));

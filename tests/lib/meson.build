@@ -18,6 +18,7 @@ lib_tests = [
   'test-track',
   'test-measure',
   'test-lens',
+  'test-abi',
 ]
 # Every test listed must exist: a missing one fails the configure step.
 foreach t : lib_tests

@@ -68,8 +68,9 @@ write_file (const char *name, const char *contents, gssize len)
 static BgCalibration
 full_calibration (void)
 {
-  BgCalibration cal = { 0 };
+  BgCalibration cal;
 
+  bg_calibration_init (&cal);
   cal.focal_px = 1380.0 / 3.0;
   cal.width = 1600;
   cal.height = 1200;

@@ -9,13 +9,12 @@
 static BgGridSpec
 pinhole_spec (int w, int h, double spacing)
 {
-  BgGridSpec spec = { 0 };
+  BgGridSpec spec;
 
+  bg_grid_spec_init (&spec);    /* origin at the centre */
   spec.width = w;
   spec.height = h;
   spec.spacing_px = spacing;
-  spec.origin_x = -1.0;
-  spec.origin_y = -1.0;
   spec.samples = 2;
   return spec;
 }
