@@ -158,15 +158,22 @@ bg_image_decode_gray (const uint8_t * data, size_t size, BgImage ** image)
   }
 }
 
-BgStatus
-bg_image_load_gray (const char *path, BgImage ** image)
+/* load() into *@image, only on BG_OK. */
+static BgStatus
+load_into (const char *path, bool color, BgImage ** image)
 {
   BgStatus st = BG_E_IO;
 
   if (!image)
     return BG_E_INVALID;
-  BgImage *img = load (path, false, &st);
+  BgImage *img = load (path, color, &st);
   return give (img, st, image);
+}
+
+BgStatus
+bg_image_load_gray (const char *path, BgImage ** image)
+{
+  return load_into (path, false, image);
 }
 
 /* cairo's RGB24 is a native-endian 32-bit xRGB word: on little-endian
@@ -174,12 +181,7 @@ bg_image_load_gray (const char *path, BgImage ** image)
 BgStatus
 bg_image_load_bgrx (const char *path, BgImage ** image)
 {
-  BgStatus st = BG_E_IO;
-
-  if (!image)
-    return BG_E_INVALID;
-  BgImage *img = load (path, true, &st);
-  return give (img, st, image);
+  return load_into (path, true, image);
 }
 
 uint8_t *
