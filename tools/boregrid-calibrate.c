@@ -22,12 +22,7 @@
 
 #include <boregrid/boregrid.h>
 
-enum
-{
-  EXIT_VALID = 0,
-  EXIT_NO_ESTIMATE = 1,
-  EXIT_USAGE = 2,
-};
+#include "common.h"
 
 /* A view from a video must move its corners less than this between two
  * frames (blur and rolling shutter spoil a moving board), and differ from
@@ -76,20 +71,6 @@ typedef struct
   int views;                    /* taken */
   const char *error;            /* why none was taken, or NULL */
 } Input;
-
-static int
-G_GNUC_PRINTF (1, 2)
-usage_error (const char *fmt, ...)
-{
-  va_list ap;
-
-  fputs ("boregrid-calibrate: ", stderr);
-  va_start (ap, fmt);
-  vfprintf (stderr, fmt, ap);
-  va_end (ap);
-  fputc ('\n', stderr);
-  return EXIT_USAGE;
-}
 
 static gboolean
 parse_board (const char *s, int *cols, int *rows)
@@ -413,6 +394,7 @@ main (int argc, char **argv)
   char *msg = NULL;
   BgStatus st;
 
+  g_set_prgname ("boregrid-calibrate"); /* usage_error's prefix */
   ctx = g_option_context_new ("INPUT...");
   g_option_context_set_summary (ctx,
       "Calibrates a camera from still images, videos or a V4L2 device\n"

@@ -27,16 +27,10 @@
 
 #include <boregrid/boregrid.h>
 
+#include "common.h"
 #include "json-out.h"
 #include "overlay-png.h"
 #include "render.h"
-
-enum
-{
-  EXIT_VALID = 0,
-  EXIT_NO_ESTIMATE = 1,
-  EXIT_USAGE = 2,
-};
 
 typedef struct
 {
@@ -118,20 +112,6 @@ static GOptionEntry entries[] = {
       "With no lens, do not fit one from the travel itself", NULL},
   {NULL}
 };
-
-static int
-G_GNUC_PRINTF (1, 2)
-usage_error (const char *fmt, ...)
-{
-  va_list ap;
-
-  fputs ("boregrid-measure: ", stderr);
-  va_start (ap, fmt);
-  vfprintf (stderr, fmt, ap);
-  va_end (ap);
-  fputc ('\n', stderr);
-  return EXIT_USAGE;
-}
 
 /* --lens-sigma f,c,d0,...,d4 */
 static gboolean
@@ -507,6 +487,7 @@ main (int argc, char **argv)
   char *cal_path = NULL;
   int n_shots, i, ret = EXIT_USAGE, width = 0, height = 0;
 
+  g_set_prgname ("boregrid-measure");   /* usage_error's prefix */
   ctx = g_option_context_new ("IMAGE@TRAVEL_M IMAGE@TRAVEL_M [...]");
   g_option_context_set_summary (ctx,
       "Measures the working distance from stills taken at known insertion\n"
