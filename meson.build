@@ -39,6 +39,11 @@ warning_c_flags = [
 add_project_arguments(cc.get_supported_arguments(warning_flags + warning_c_flags), language : 'c')
 add_project_arguments(cxx.get_supported_arguments(warning_flags), language : 'cpp')
 add_project_arguments('-DG_LOG_USE_STRUCTURED=1', language : ['c', 'cpp'])
+# libFuzzer steers by the coverage of the library's code, not only the
+# targets': instrument all of it (tests/fuzz/meson.build links the fuzzer).
+if get_option('fuzzing').enabled() and cc.get_id() == 'clang'
+  add_project_arguments('-fsanitize=fuzzer-no-link', language : ['c', 'cpp'])
+endif
 
 glib_dep = dependency('glib-2.0', version : '>= 2.68')
 opencv_dep = dependency('opencv4', version : '>= 4.2')

@@ -18,6 +18,8 @@ BG_PACKAGES=(
   python3-skimage
   # OpenCV's sample chessboard views (left01..14.jpg) for tool-calibrate
   opencv-doc
+  # libFuzzer (./run-tests --fuzz): clang and its sanitizer/fuzzer runtimes
+  clang libclang-rt-14-dev
 )
 
 bg_install_deps () {

@@ -3,7 +3,8 @@
 # replays the seed corpus in corpus/TARGET and runs a bounded number of
 # deterministic mutations; the suite runs them (under ASan and UBSan in
 # ./run-tests --sanitize). With clang, -Dfuzzing=enabled builds libFuzzer
-# binaries instead: build/tests/fuzz/fuzz-image tests/fuzz/corpus/image.
+# binaries instead, run for a bounded number of inputs by libfuzzer.sh
+# (./run-tests --fuzz).
 fuzz_iterations = {
   'fuzz-image' : '20000',
   'fuzz-calibration' : '20000',
