@@ -251,9 +251,10 @@ GST_START_TEST (test_blend_every_format)
 GST_END_TEST;
 
 /* Redraws are done beside the streaming thread: a bound on how long one
- * may take to show, far above the ~25 ms a redraw of a full HD grid costs,
- * for a loaded machine or a sanitizer build. */
-#define REDRAW_WAIT_US (2 * G_USEC_PER_SEC)
+ * may take to show (a hang, not a speed check), far above the ~25 ms a
+ * redraw of a full HD grid costs, for a loaded machine or a sanitizer
+ * build (under TSan on a loaded 2-core machine, 2 s was exceeded). */
+#define REDRAW_WAIT_US (20 * G_USEC_PER_SEC)
 
 /* Pushes @in until the attached composition is not @old; every frame on
  * the way carries one. */
@@ -273,7 +274,7 @@ push_until_composition_changes (GstHarness * h, GstBuffer * in,
     if (meta->overlay != old)
       return out;
     gst_buffer_unref (out);
-    fail_unless (g_get_monotonic_time () < end, "no redraw within 2 s");
+    fail_unless (g_get_monotonic_time () < end, "no redraw within 20 s");
     g_usleep (G_USEC_PER_SEC / 200);
   }
 }
