@@ -774,3 +774,14 @@ bg_grid_segment (const BgCamera * camera, int width, int height,
   g_array_unref (out);
   return BG_OK;
 }
+
+void
+bg_grid_spec_init (BgGridSpec * spec)
+{
+  if (!spec)
+    return;
+  *spec = (BgGridSpec) {
+  0};
+  spec->origin_x = spec->origin_y = -1.0;
+  spec->samples = 32;
+}

@@ -1,5 +1,6 @@
 /* boregrid: a camera's intrinsics and lens distortion, in OpenCV's models.
- * Plain values; every function is thread-safe.
+ * Threads: plain values; every function is thread-safe. Ownership:
+ * nothing is allocated; points are converted in the caller's array.
  * SPDX-License-Identifier: LGPL-2.1-or-later */
 #ifndef BG_LENS_H
 #define BG_LENS_H
@@ -28,13 +29,13 @@ typedef struct
   double dist_sigma[5];         /* 1-sigma of each, 0 = unknown */
   double f_sigma;               /* 1-sigma of fx and fy, pixels, 0 = unknown */
   double c_sigma;               /* 1-sigma of cx and cy, pixels, 0 = unknown */
-  double reserved[8];           /* zero: room to grow */
   /* Full covariance of fx fy cx cy dist[0..4] (OpenCV's order of
    * calibrateCamera's intrinsics; fisheye: fx fy cx cy k1..k4, row 8 zero),
    * from the calibration's Jacobian; all zero = unknown (the marginal
    * sigmas above are then taken as independent). Symmetric; the entries of
    * coefficients the model lacks are 0. */
   double cov[9][9];
+  double reserved[8];           /* zero: room to grow */
 } BgCamera;
 
 /* Index of fx fy cx cy and dist[0] in BgCamera.cov. */
@@ -42,7 +43,8 @@ typedef struct
 #define BG_CAMERA_COV_DIST 4
 
 /* -- values (lib/camera.c) -- */
-/* No lens: model NONE, every value 0. */
+/* No lens: model NONE, every value 0 (the reserved tail too); call it
+ * before setting fields. */
 BG_API void bg_camera_init (BgCamera * camera);
 /* BG_E_INVALID unless every value is finite and in a physical range. */
 BG_API BgStatus bg_camera_check (const BgCamera * camera);
