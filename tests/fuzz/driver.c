@@ -17,7 +17,7 @@
 int LLVMFuzzerTestOneInput (const uint8_t * data, size_t size);
 
 /* Mutated inputs stay small: the targets parse, they are not benchmarks. */
-#define MAX_INPUT (256 * 1024)
+#define MAX_INPUT_BYTES (256 * 1024)
 
 static guint64 rng_state;
 
@@ -78,7 +78,7 @@ mutate (GByteArray * buf, const GPtrArray * corpus)
           g_byte_array_remove_range (buf, pos, n);
         break;
       case 3:                  /* duplicate a run */
-        if (len && len < MAX_INPUT / 2) {
+        if (len && len < MAX_INPUT_BYTES / 2) {
           gsize from = below (len);
           guint8 *copy;
 
@@ -93,7 +93,7 @@ mutate (GByteArray * buf, const GPtrArray * corpus)
         g_byte_array_set_size (buf, pos);
         break;
       case 5:                  /* random bytes */
-        if (len < MAX_INPUT) {
+        if (len < MAX_INPUT_BYTES) {
           guint8 b[8];
           gsize i;
 
@@ -112,7 +112,7 @@ mutate (GByteArray * buf, const GPtrArray * corpus)
 
         g_byte_array_set_size (buf, pos);
         g_byte_array_append (buf, odata + from, MIN (olen - from,
-                MAX_INPUT - pos));
+                MAX_INPUT_BYTES - pos));
         break;
       }
     }

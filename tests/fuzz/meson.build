@@ -1,5 +1,6 @@
 # Fuzz targets for what a user can feed boregrid: stills, calibration files,
-# typed numbers, measurement specs. Without libFuzzer each target is linked with driver.c, which
+# typed numbers, measurement specs, control lines and property strings.
+# Without libFuzzer each target is linked with driver.c, which
 # replays the seed corpus in corpus/TARGET and runs a bounded number of
 # deterministic mutations; the suite runs them (under ASan and UBSan in
 # ./run-tests --sanitize). With clang, -Dfuzzing=enabled builds libFuzzer
@@ -29,3 +30,19 @@ foreach t, iterations : fuzz_iterations
       suite : 'fuzz', timeout : 600)
   endif
 endforeach
+
+# The control stream and the property strings go through the element, so
+# this target runs with the replay driver only (the libFuzzer build makes
+# the library alone, not the plugin).
+if not libfuzzer
+  exe = executable('fuzz-control',
+    ['fuzz-control.c', 'driver.c', '..' / '..' / 'examples' / 'control.c'],
+    include_directories : include_directories('..' / '..' / 'examples'),
+    dependencies : [boregrid_dep, gst_dep, glib_dep, math_dep])
+  test('fuzz-control', exe,
+    args : ['--iterations', '20000', meson.current_source_dir() / 'corpus' / 'control'],
+    env : ['GST_PLUGIN_PATH_1_0=' + meson.project_build_root() / 'gst',
+      'GST_REGISTRY_1_0=' + meson.current_build_dir() / 'registry.bin',
+      'G_DEBUG=fatal-criticals'],
+    suite : 'fuzz', timeout : 600)
+endif
