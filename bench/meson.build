@@ -2,3 +2,6 @@
 executable('bench-station-time', 'station-time.c',
   include_directories : include_directories('../tests/lib'),
   dependencies : [synth_dep, glib_dep, math_dep])
+executable('bench-track-remap', 'track-remap.c',
+  include_directories : include_directories('../tests/lib'),
+  dependencies : [synth_dep, glib_dep])

@@ -136,15 +136,16 @@
  * * `lens-model` (#gchararray): the lens model of the measurement session
  *   (from #GstBoregrid:calibration-file): "pinhole", "fisheye" or "none".
  * * `lens-used` (#gboolean): whether this distance was measured through
- *   the lens (frames undistorted before the scale was measured). Always
- *   %FALSE for a tracking or continuous message: the tracked scale change
- *   is measured on the frames as they are.
+ *   the lens (frames undistorted before the scale was measured). For a
+ *   tracked or continuous message too: with a lens the tracker aligns the
+ *   small tracking plane remapped to undistorted geometry.
  * * `lens-reason` (#gchararray): present when `lens-used` is %FALSE:
  *   "no-calibration" (no #GstBoregrid:calibration-file), "no-distortion"
  *   (its camera has no lens model), "calibration-unreadable" (missing,
  *   not a regular file, corrupt), "calibration-mismatch" (made for another
  *   aspect ratio), "no-estimate" (a lens, but no distance this time), or
- *   "tracking" (a tracked scale).
+ *   "tracking" (a tracked scale whose plane could not be remapped through
+ *   the lens: measured on the frames as they are).
  *
  * ## Lens
  *
@@ -1250,17 +1251,24 @@ track_station (GstBoregrid * self, const Snapshot * s,
   self->last_settings = s->settings;
 }
 
-/* The lens fields of a tracked message: the tracker measures the scale
- * change on the frames as they are, not through the lens. */
+/* The lens fields of a tracked message: with a lens, the tracker measures
+ * the scale change on the plane remapped through it (live.c); "tracking"
+ * only if that remap could not be made. */
 static void
 add_tracking_lens (GstBoregrid * self, GstStructure * st)
 {
+  gboolean used = self->live
+      && gst_boregrid_live_tracks_through_lens (self->live);
+
   GST_OBJECT_LOCK (self);
+  used = used && self->session_lens_model != BG_LENS_NONE;
   gst_structure_set (st, "lens-model", G_TYPE_STRING,
       bg_lens_model_nick (self->session_lens_model), "lens-used",
-      G_TYPE_BOOLEAN, FALSE, "lens-reason", G_TYPE_STRING,
-      self->session_lens_model == BG_LENS_NONE ? self->session_lens_reason :
-      "tracking", NULL);
+      G_TYPE_BOOLEAN, used, NULL);
+  if (!used)
+    gst_structure_set (st, "lens-reason", G_TYPE_STRING,
+        self->session_lens_model == BG_LENS_NONE ? self->session_lens_reason :
+        "tracking", NULL);
   GST_OBJECT_UNLOCK (self);
 }
 

@@ -12,7 +12,10 @@
  * Tracking (streaming thread): each frame's scale against a keyframe, in a
  * chain of scales that spans stations (an epoch, broken only when the
  * tracker is lost at a station and re-anchors), fed with the position to a
- * continuous-approach fit.
+ * continuous-approach fit. With a calibration's lens the tracker sees the
+ * small plane remapped to undistorted geometry (a barrel lens magnifies
+ * the centre more than the edges, which biases a scale fitted on the
+ * frames as they are), through maps built once for the plane's size.
  * SPDX-License-Identifier: LGPL-2.1-or-later */
 #include "live.h"
 
@@ -114,6 +117,12 @@ struct _GstBoregridLive
   gboolean building_committed;
   BgTracker *tracker;
   BgApproach *approach;
+  /* The lens' remap of the tracked plane, for planes of track_w x track_h
+   * (built on the first of that size; NULL: tracked as it is). */
+  BgUndistortMap *track_map;
+  guint8 *track_buf;
+  int track_w;
+  int track_h;
   guint epoch;                  /* 0 = no anchor */
   guint epochs;
   double key_scale;             /* the tracker's anchor, in the epoch */
@@ -482,6 +491,8 @@ gst_boregrid_live_free (GstBoregridLive * live)
   }
   bg_tracker_free (live->tracker);
   bg_approach_free (live->approach);
+  bg_undistort_map_free (live->track_map);
+  g_free (live->track_buf);
   live_unref (live);
 }
 
@@ -617,13 +628,67 @@ gst_boregrid_live_can_track (const GstBoregridLive * live)
   return live->tracker != NULL;
 }
 
+/* The maps for planes of @small's size: once per size (per session, that
+ * is per caps and calibration), never per frame. The camera is the
+ * session's, scaled from the frame to the plane. */
+static void
+track_map_prepare (GstBoregridLive * live, const BgPlane * small)
+{
+  BgCamera cam = live->applied.camera, sc;
+
+  if (small->width == live->track_w && small->height == live->track_h)
+    return;
+  g_clear_pointer (&live->track_map, bg_undistort_map_free);
+  g_clear_pointer (&live->track_buf, g_free);
+  live->track_w = small->width;
+  live->track_h = small->height;
+  if (cam.model == BG_LENS_NONE)
+    return;
+  if (cam.width == 0) {
+    cam.width = live->width;
+    cam.height = live->height;
+  }
+  if (bg_camera_scaled (&cam, small->width, small->height, &sc) == BG_OK)
+    live->track_map = bg_undistort_map_new (&sc, small->width, small->height);
+  if (!live->track_map) {
+    GST_WARNING ("no lens remap for the %dx%d tracked plane: tracked on "
+        "distorted frames", small->width, small->height);
+    return;
+  }
+  live->track_buf = g_malloc ((gsize) small->width * small->height);
+  GST_DEBUG ("tracked plane %dx%d remapped through the lens (%.0f %% valid)",
+      small->width, small->height,
+      100 * bg_undistort_map_valid_fraction (live->track_map));
+}
+
+gboolean
+gst_boregrid_live_tracks_through_lens (const GstBoregridLive * live)
+{
+  return live->applied.camera.model != BG_LENS_NONE
+      && (live->track_w == 0 || live->track_map != NULL);
+}
+
 void
-gst_boregrid_live_track (GstBoregridLive * live, const BgPlane * small,
+gst_boregrid_live_track (GstBoregridLive * live, const BgPlane * in,
     double position_m, GstBoregridLiveTrack * out)
 {
   gint64 t0 = thread_ns ();
   BgTrackResult res;
   BgStatus status = BG_E_NOT_FOUND;
+  BgPlane remapped;
+  const BgPlane *small = in;
+
+  track_map_prepare (live, in);
+  /* Pixels with no image are 0: the tracker has no mask, and a mild lens
+   * leaves none on the plane (its undistorted view is inside the frame). */
+  if (live->track_map
+      && bg_undistort_map_apply (live->track_map, in, live->track_buf,
+          0) == BG_OK) {
+    remapped.data = live->track_buf;
+    remapped.width = remapped.stride = in->width;
+    remapped.height = in->height;
+    small = &remapped;
+  }
 
   if (live->epoch != 0 && !live->relock_due) {
     status = bg_tracker_update (live->tracker, small, &res);

@@ -108,6 +108,9 @@ gboolean gst_boregrid_live_wants_frames (const GstBoregridLive * live);
 void gst_boregrid_live_track (GstBoregridLive * live, const BgPlane * small,
     double position_m, GstBoregridLiveTrack * out);
 gboolean gst_boregrid_live_can_track (const GstBoregridLive * live);
+/* TRUE when the session has a lens and the tracker sees the plane remapped
+ * through it (before the first plane: whether it will). */
+gboolean gst_boregrid_live_tracks_through_lens (const GstBoregridLive * live);
 /* The continuous-approach distance at the last tracked position and its
  * 1-sigma, from every (position, tracked scale) since the epoch began. */
 BgStatus gst_boregrid_live_approach (GstBoregridLive * live, double *distance_m,

@@ -5,6 +5,7 @@
 #define BG_LENS_H
 
 #include <boregrid/bg-status.h>
+#include <boregrid/bg-image.h>
 
 BG_BEGIN_DECLS
 
@@ -76,6 +77,29 @@ BG_API double bg_camera_fold_radius (const BgCamera * camera);
  * map many small batches (drawing). BG_E_INVALID for a radius <= 0. */
 BG_API BgStatus bg_camera_map_points_folded (const BgCamera * camera,
     double fold_radius, int undistort, double *xy, int n);
+
+/* -- remapping planes to undistorted geometry (lib/vision/lens.cpp) -- */
+/* A plane of one camera remapped to its ideal pinhole image (same fx, fy;
+ * the principal point moved to the plane's centre), maps built once by
+ * bg_undistort_map_new() (some ms for a 400 x 300 plane: at setup, not per
+ * frame). Pixels with no image (past the fold, or sourced off the plane)
+ * get the fill value. A map is read only once built: apply may run on
+ * several threads at once, each with its own @out. */
+typedef struct BgUndistortMap BgUndistortMap;
+
+/* A map for planes of @width x @height seen through @camera (whose size
+ * must be that, see bg_camera_scaled()); NULL for a camera without a lens
+ * (model NONE), an invalid one or a size under 16 px. */
+BG_API BgUndistortMap *bg_undistort_map_new (const BgCamera * camera,
+    int width, int height);
+BG_API void bg_undistort_map_free (BgUndistortMap * map);
+/* Fraction of the output that has image, 0..1. */
+BG_API double bg_undistort_map_valid_fraction (const BgUndistortMap * map);
+/* @in (the map's size) remapped (bilinear) into @out (width x height,
+ * stride width); BG_E_INVALID for a NULL map, a bad plane or
+ * BG_E_MISMATCH for another size. */
+BG_API BgStatus bg_undistort_map_apply (const BgUndistortMap * map,
+    const BgPlane * in, uint8_t * out, int fill);
 
 BG_END_DECLS
 #endif

@@ -721,3 +721,54 @@ bg_camera_map_points_folded (const BgCamera * camera, double fold_radius,
   }
   return BG_OK;
 }
+
+/* --- the public remap of planes (bg-lens.h): the undistorter's maps --- */
+
+struct BgUndistortMap
+{
+  BgUndistorter *u;
+};
+
+BgUndistortMap *
+bg_undistort_map_new (const BgCamera * camera, int width, int height)
+{
+  if (!camera)
+    return nullptr;
+  BgUndistorter *u = bg_undistorter_new (camera, width, height);
+  if (!u)
+    return nullptr;
+  BgUndistortMap *map = new (std::nothrow) BgUndistortMap;
+  if (!map) {
+    bg_undistorter_free (u);
+    return nullptr;
+  }
+  map->u = u;
+  return map;
+}
+
+void
+bg_undistort_map_free (BgUndistortMap * map)
+{
+  if (!map)
+    return;
+  bg_undistorter_free (map->u);
+  delete map;
+}
+
+double
+bg_undistort_map_valid_fraction (const BgUndistortMap * map)
+{
+  return map ? bg_undistorter_valid_fraction (map->u) : 0;
+}
+
+BgStatus
+bg_undistort_map_apply (const BgUndistortMap * map, const BgPlane * in,
+    uint8_t * out, int fill)
+{
+  if (!map || !out || bg_plane_check (in) != BG_OK)
+    return BG_E_INVALID;
+  if (in->width != bg_undistorter_width (map->u)
+      || in->height != bg_undistorter_height (map->u))
+    return BG_E_MISMATCH;
+  return bg_undistorter_apply (map->u, in, out, fill) ? BG_OK : BG_E_INVALID;
+}

@@ -4,6 +4,7 @@
  * SPDX-License-Identifier: LGPL-2.1-or-later */
 #include <math.h>
 #include <string.h>
+#include <glib/gstdio.h>
 #include <gst/check/gstcheck.h>
 #include <gst/check/gstharness.h>
 #include <gst/video/video.h>
@@ -26,6 +27,7 @@ typedef struct
   GstHarness *h;
   GstBus *bus;
   guint index;                  /* frames pushed */
+  double lens_k1;               /* the frames' barrel lens (0: pinhole) */
 } Run;
 
 static void
@@ -35,6 +37,7 @@ run_start (Run * r, guint interval_ms)
   r->bus = gst_bus_new ();
   gst_element_set_bus (r->h->element, r->bus);
   r->index = 0;
+  r->lens_k1 = 0;
   /* A known focal length: ppm = f / d, no reference needed. */
   g_object_set (r->h->element, "settle-frames", SETTLE, "focal-px", FOCAL,
       "message-interval", interval_ms, "show-reference", FALSE, NULL);
@@ -50,6 +53,24 @@ run_stop (Run * r)
   gst_object_unref (r->bus);
 }
 
+/* Frames through a lens cost over a second each to render: each position's
+ * is rendered once (its noise seeded by the position), for every frame
+ * there and both runs of test_tracked_through_lens. */
+#define LENS_CACHE 128
+static struct
+{
+  long key;
+  guint8 *luma;
+} lens_cache[LENS_CACHE];
+static guint lens_cached;
+
+static void
+lens_cache_clear (void)
+{
+  while (lens_cached > 0)
+    g_free (lens_cache[--lens_cached].luma);
+}
+
 /* The plane at @distance_m, or a flat grey frame (a cap over the lens). */
 static GstBuffer *
 frame (Run * r, double distance_m, gboolean capped)
@@ -57,6 +78,32 @@ frame (Run * r, double distance_m, gboolean capped)
   BgSynthScene s;
   GstBuffer *buf;
   guint8 *luma;
+  long key = lround (distance_m * 1e5);
+  guint i;
+
+  if (r->lens_k1 != 0 && !capped) {
+    for (i = 0; i < lens_cached; i++)
+      if (lens_cache[i].key == key)
+        break;
+    if (i == lens_cached) {
+      fail_unless (lens_cached < LENS_CACHE);
+      bg_synth_scene_init (&s);
+      s.width = W;
+      s.height = H;
+      s.focal_px = FOCAL;
+      s.distance_m = distance_m;
+      s.noise_sigma = 1.0;
+      s.noise_seed = 1000 + key;
+      s.lens_k1 = r->lens_k1;
+      lens_cache[i].key = key;
+      lens_cache[i].luma = bg_synth_render (&s);
+      lens_cached++;
+    }
+    buf = gst_buffer_new_memdup (lens_cache[i].luma, W * H);
+    GST_BUFFER_PTS (buf) = gst_util_uint64_scale (r->index, GST_SECOND, 30);
+    GST_BUFFER_DURATION (buf) = GST_SECOND / 30;
+    return buf;
+  }
 
   bg_synth_scene_init (&s);
   s.width = W;
@@ -446,6 +493,140 @@ GST_START_TEST (test_final_scale_after_last_station)
 
 GST_END_TEST;
 
+/* The lens of the frames of test_tracked_through_lens: OpenCV's pinhole
+ * model, k1 -0.1 at f 560 px (the issue's k1 -0.1 lens, f 800 px at
+ * 1600x1200, is k1 -0.1 at this field too, near enough). */
+#define LENS_K1 -0.1
+
+/* Worst error of the tracked scale beyond the station's own, from a
+ * station at 0.10 m on to 0.08 m, over frames through the barrel lens,
+ * with a calibration that has the lens (@with_lens) or only its focal
+ * length (model NONE: the plane is tracked as it is). */
+static double
+tracked_error_through_lens (gboolean with_lens)
+{
+  gchar *dir = g_dir_make_tmp ("boregrid-lens-XXXXXX", NULL);
+  gchar *path = g_build_filename (dir, "lens.ini", NULL);
+  BgCalibration cal = { 0, };
+  BgSynthScene scene;
+  Run r;
+  GstMessage *m;
+  gboolean station = FALSE;
+  double d, ppm, truth, worst = 0, station_ppm = 0, station_err = 0;
+  guint i, n = 0, used_seen = 0;
+
+  bg_synth_scene_init (&scene);
+  scene.width = W;
+  scene.height = H;
+  scene.focal_px = FOCAL;
+  scene.lens_k1 = LENS_K1;
+  cal.focal_px = FOCAL;
+  cal.width = W;
+  cal.height = H;
+  if (with_lens)
+    bg_synth_camera (&scene, &cal.camera);
+  else
+    bg_camera_init (&cal.camera);
+  fail_unless_equals_int (bg_calibration_save (path, &cal, NULL), BG_OK);
+
+  r.h = gst_harness_new ("boregrid");
+  r.bus = gst_bus_new ();
+  gst_element_set_bus (r.h->element, r.bus);
+  r.index = 0;
+  r.lens_k1 = LENS_K1;
+  g_object_set (r.h->element, "settle-frames", SETTLE, "calibration-file",
+      path, "message-interval", 0, "show-reference", FALSE, NULL);
+  gst_harness_set_src_caps_str (r.h, "video/x-raw,format=GRAY8,width=640,"
+      "height=480,framerate=30/1");
+
+  for (i = 0; i < SETTLE + 1; i++)
+    push (&r, D0 - 0.05, FALSE);
+  for (d = D0 - 0.05 - STEP; d > D0 - 0.05 - 0.02 - STEP / 2; d -= STEP)
+    push (&r, d, FALSE);
+  for (i = 0; i < SETTLE + 1; i++)
+    push (&r, D0 - 0.07, FALSE);
+  /* the station pair's estimate (through the lens or not: its own error
+   * is divided out below) */
+  while (!station && (m = gst_bus_timed_pop_filtered (r.bus,
+              120 * GST_SECOND, GST_MESSAGE_ELEMENT))) {
+    const GstStructure *s = gst_message_get_structure (m);
+    gboolean valid = FALSE;
+
+    if (is_distance (m) && strcmp (method_of (m), "tracking") != 0
+        && gst_structure_get_boolean (s, "valid", &valid) && valid) {
+      station_ppm = get_double (s, "ppm");
+      station = TRUE;
+    }
+    gst_message_unref (m);
+  }
+  fail_unless (station);
+  station_err = station_ppm / (FOCAL / ((D0 - 0.07) * 1000.0)) - 1;
+  /* On 2.5 cm: the station's scale carried by tracking, a change of 1.45. */
+  for (d = D0 - 0.07 - STEP; d > 0.055 - STEP / 2; d -= STEP) {
+    ppm = push (&r, d, FALSE);
+    truth = FOCAL / (d * 1000.0);
+    worst = MAX (worst, fabs ((ppm / truth) / (1 + station_err) - 1));
+    n++;
+  }
+  fail_unless (n >= 24);
+  fail_unless (gst_harness_push_event (r.h, gst_event_new_eos ()));
+  /* tracked messages say whether the tracker saw the lens */
+  while ((m = gst_bus_pop_filtered (r.bus, GST_MESSAGE_ELEMENT))) {
+    const GstStructure *s = gst_message_get_structure (m);
+    gboolean used = !with_lens;
+
+    if (is_distance (m) && !g_strcmp0 (gst_structure_get_string (s,
+                "scale-source"), "tracked")) {
+      fail_unless (gst_structure_get_boolean (s, "lens-used", &used));
+      fail_unless (used == with_lens);
+      if (!with_lens) {
+        fail_unless_equals_string (gst_structure_get_string (s,
+                "lens-reason"), "no-distortion");
+      } else {
+        fail_if (gst_structure_has_field (s, "lens-reason"));
+      }
+      used_seen++;
+    }
+    gst_message_unref (m);
+  }
+  fail_unless (used_seen > 0);
+  run_stop (&r);
+  g_unlink (path);
+  g_rmdir (dir);
+  g_free (path);
+  g_free (dir);
+  return worst;
+}
+
+/* The tracked scale through a barrel lens: with the calibration's lens the
+ * tracker aligns undistorted planes and is as good as on pinhole frames
+ * (TRACK_REL_TOL). Without it, a barrel lens shrinks the outer image: a
+ * radius r (normalised) images at r (1 + k1 r^2), so a point at r in the
+ * frame, r / s in the anchor's, reads a change s (1 + k1 r^2 (1 - 1/s^2));
+ * over the frame (mean r^2 (W^2 + H^2) / 12 / f^2 = 0.17) and s = 1.45
+ * that is 0.9 % low (less where the tracker weighs the centre more). */
+GST_START_TEST (test_tracked_through_lens)
+{
+  double with = tracked_error_through_lens (TRUE);
+  double without = tracked_error_through_lens (FALSE);
+  double mean_r2 = (W * W + H * H) / 12.0 / (FOCAL * FOCAL);
+  double s = (D0 - 0.07) / 0.055;
+  double bias = -LENS_K1 * mean_r2 * (1 - 1 / (s * s));
+
+  lens_cache_clear ();
+
+  g_print ("tracked through a k1 %.2f lens: worst %.3f %% with its remap, "
+      "%.3f %% without (expected bias %.2f %%)\n", LENS_K1, 100 * with,
+      100 * without, 100 * bias);
+  fail_unless (with <= TRACK_REL_TOL, "through the lens: off by %.3f %%",
+      100 * with);
+  /* biased without: at least half the expected bias, beyond the bound */
+  fail_unless (without > MAX (TRACK_REL_TOL, 0.5 * bias),
+      "without the lens: off by only %.3f %%", 100 * without);
+}
+
+GST_END_TEST;
+
 static Suite *
 boregrid_live_suite (void)
 {
@@ -459,6 +640,7 @@ boregrid_live_suite (void)
   tcase_add_loop_test (tc, test_message_rate_limit, 0, 2);
   tcase_add_test (tc, test_tracking_lost_and_recovered);
   tcase_add_test (tc, test_final_scale_after_last_station);
+  tcase_add_test (tc, test_tracked_through_lens);
   return s;
 }
 
