@@ -571,6 +571,74 @@ START_TEST (test_chessboard_covariance)
 
 END_TEST;
 
+/* BgUndistortMap: a ramp (value = x) remapped reads, at each output pixel,
+ * the x its source has through the lens (bilinear of a ramp is exact: 1/32
+ * px of fixed-point map and 0.5 of rounding, so within 1 level); bad
+ * input gets NULL or a clear status. */
+START_TEST (test_undistort_map)
+{
+  BgCamera c;
+  BgUndistortMap *map;
+  BgPlane in;
+  guint8 ramp[200 * 150], out[200 * 150];
+  int x, y, checked = 0;
+
+  bg_camera_init (&c);
+  c.model = BG_LENS_PINHOLE;
+  c.width = 200;
+  c.height = 150;
+  c.fx = c.fy = 120;
+  c.cx = 99.5;
+  c.cy = 74.5;
+  c.dist[0] = -0.1;
+  for (y = 0; y < 150; y++)
+    for (x = 0; x < 200; x++)
+      ramp[y * 200 + x] = x;
+  in.data = ramp;
+  in.width = in.stride = 200;
+  in.height = 150;
+  map = bg_undistort_map_new (&c, 200, 150);
+  ck_assert_ptr_nonnull (map);
+  ck_assert (bg_undistort_map_valid_fraction (map) > 0.99);
+  ck_assert_int_eq (bg_undistort_map_apply (map, &in, out, 0), BG_OK);
+  for (y = 0; y < 150; y += 7)
+    for (x = 0; x < 200; x += 7) {
+      double p[2] = { x, y };
+
+      ck_assert_int_eq (bg_camera_distort_points (&c, p, 1), BG_OK);
+      if (!(p[0] >= 1 && p[0] <= 198 && p[1] >= 1 && p[1] <= 148))
+        continue;
+      ck_assert_msg (fabs (out[y * 200 + x] - p[0]) <= 1.0,
+          "(%d, %d): %d, expected %.2f", x, y, out[y * 200 + x], p[0]);
+      checked++;
+    }
+  ck_assert_int_gt (checked, 400);
+
+  /* another size, no plane, no output */
+  in.width = 100;
+  ck_assert_int_eq (bg_undistort_map_apply (map, &in, out, 0), BG_E_MISMATCH);
+  in.width = 200;
+  in.data = NULL;
+  ck_assert_int_eq (bg_undistort_map_apply (map, &in, out, 0), BG_E_INVALID);
+  in.data = ramp;
+  ck_assert_int_eq (bg_undistort_map_apply (map, &in, NULL, 0), BG_E_INVALID);
+  ck_assert_int_eq (bg_undistort_map_apply (NULL, &in, out, 0), BG_E_INVALID);
+  bg_undistort_map_free (map);
+  bg_undistort_map_free (NULL);
+  /* no lens, a bad camera, a tiny plane: no map */
+  ck_assert_ptr_null (bg_undistort_map_new (NULL, 200, 150));
+  c.fx = NAN;
+  ck_assert_ptr_null (bg_undistort_map_new (&c, 200, 150));
+  c.fx = 120;
+  ck_assert_ptr_null (bg_undistort_map_new (&c, 8, 6));
+  c.model = BG_LENS_NONE;
+  c.dist[0] = 0;
+  ck_assert_ptr_null (bg_undistort_map_new (&c, 200, 150));
+  ck_assert (bg_undistort_map_valid_fraction (NULL) == 0);
+}
+
+END_TEST;
+
 static Suite *
 lens_suite (void)
 {
@@ -583,6 +651,7 @@ lens_suite (void)
   tcase_add_test (tc, test_no_lens);
   tcase_add_test (tc, test_bad_input);
   tcase_add_test (tc, test_chessboard_covariance);
+  tcase_add_test (tc, test_undistort_map);
   suite_add_tcase (s, tc);
 
   tc = tcase_create ("session");
