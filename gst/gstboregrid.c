@@ -156,7 +156,9 @@
  * 0.5 px of the model, stopping where the model folds; the reference's
  * outline (its corners as detected, its sides straight at the object
  * plane); and the measurements, whose points are undistorted before they
- * are measured. The stations are measured on frames remapped through it.
+ * are measured. The stations are measured on frames remapped through it,
+ * and the tracker aligns its small plane remapped through it too (maps
+ * built once per session; pixels past the model's fold are black to it).
  * Setting #GstBoregrid:calibration-file while playing reads the file on
  * the caller's thread; the frame after it is drawn through the new lens,
  * and a new measurement session starts with it (stations measured through
