@@ -32,6 +32,12 @@
 #define AUTO_MIN_INLIERS 20
 /* Relative sigma floor of an alignment seeded by references (see auto_pair). */
 #define CONTOUR_ALIGN_FLOOR 1e-3
+/* A pair seeded from the station before without keypoints is kept only
+ * when the alignment lands this close to the predicted scale (the
+ * prediction is good to ~1e-3; the alignment's basin is a few percent)
+ * and correlates at least this well; else the full path runs. */
+#define PREDICT_MAX_JUMP 0.01
+#define PREDICT_MIN_CORR 0.5
 /* Positions closer than this (1 um) are the same station. */
 #define SAME_POSITION_M 1e-6
 /* Stations kept: beyond, the middle station whose neighbours are closest
@@ -67,6 +73,7 @@ typedef struct
   int inliers;
   int seeded_by_features;
   int aligned;
+  BgScale sim;                  /* the aligned similarity, if aligned */
 } ScaleCache;
 
 typedef struct
@@ -117,6 +124,7 @@ struct BgSession
   guint *child_station;         /* the child's stations' indices here */
   const BgSelfcal *child_of;    /* in a child: the parent's fit */
   BgSession *parent;            /* in a child: cancelled with it */
+  gboolean no_predict;          /* BG_NO_PREDICT set: every pair by keypoints */
 };
 
 void
@@ -177,6 +185,8 @@ bg_session_new (const BgSessionConfig * config, BgSession ** session)
   s = g_new0 (BgSession, 1);
   s->config = *config;
   s->stations = g_ptr_array_new_with_free_func (station_free);
+  /* for benchmarks and tests: the full path on every pair */
+  s->no_predict = g_getenv ("BG_NO_PREDICT") != NULL;
   *session = s;
   return BG_OK;
 }
@@ -678,6 +688,7 @@ auto_pair (BgSession * s, Station * a, Station * b, ScaleCache * out)
       r.scale_sigma = hypot (r.scale_sigma, CONTOUR_ALIGN_FLOOR * r.scale);
     sc = r;
     out->aligned = 1;
+    out->sim = r;
   }
   out->scale = sc.scale;
   out->sigma = sc.scale_sigma;
@@ -689,6 +700,65 @@ static gboolean
 cache_fresh (const ScaleCache * c, const Station * s0, const Station * st)
 {
   return c->gen != 0 && c->gen == st->gen && c->gen0 == s0->gen;
+}
+
+/* AUTO on station 0 @a and @b without keypoints: the alignment seeded by
+ * the aligned similarity of @prev (the station before @b) against @a,
+ * its scale carried to @b's position by 1/s linear in travel (what the
+ * fit assumes) about the same fixed point (the focus of expansion), the
+ * keypoint extraction and matching of @b saved. FALSE when there is no
+ * such seed or the alignment does not land close to it and correlate
+ * well: the caller then runs the full path, never a doubtful lock. */
+static gboolean
+predicted_pair (BgSession * s, Station * a, Station * prev, Station * b,
+    ScaleCache * out, BgStatus * status)
+{
+  const ScaleCache *pc = &prev->auto_cache;
+  BgPlane pa = kept_plane (s, a), pb = kept_plane (s, b);
+  double dp = prev->position_m - a->position_m;
+  double inv, th, c, sn, m00, m01, m10, m11, det, fx, fy, pred;
+  BgScale r;
+
+  if (prev == a || !cache_fresh (pc, a, prev) || pc->status != BG_OK
+      || !pc->aligned || !pc->seeded_by_features || fabs (dp) < 1e-4)
+    return FALSE;
+  inv = 1.0 + (1.0 / pc->sim.scale - 1.0) * (b->position_m - a->position_m)
+      / dp;
+  if (!(inv > 0.05 && inv < 20.0))
+    return FALSE;
+  pred = 1.0 / inv;
+  r = pc->sim;
+  r.scale = pred;
+  /* x_to = s R x + t keeps x* = (I - s R)^-1 t fixed; where the old scale
+   * is too close to 1 for that, the translation stands */
+  th = r.rotation_deg * G_PI / 180.0;
+  c = cos (th);
+  sn = sin (th);
+  m00 = 1.0 - pc->sim.scale * c;
+  m01 = pc->sim.scale * sn;
+  m10 = -pc->sim.scale * sn;
+  m11 = 1.0 - pc->sim.scale * c;
+  det = m00 * m11 - m01 * m10;
+  if (fabs (det) > 1e-6) {
+    fx = (m11 * pc->sim.tx - m01 * pc->sim.ty) / det;
+    fy = (-m10 * pc->sim.tx + m00 * pc->sim.ty) / det;
+    r.tx = (1.0 - pred * c) * fx + pred * sn * fy;
+    r.ty = -pred * sn * fx + (1.0 - pred * c) * fy;
+  }
+  *status = bg_refine_scale_cancellable (&pa, &pb, &s->config.features, &r,
+      &s->cancelled);
+  if (*status == BG_E_CANCELLED)
+    return TRUE;
+  if (*status != BG_OK || fabs (r.scale / pred - 1.0) > PREDICT_MAX_JUMP
+      || r.confidence < PREDICT_MIN_CORR)
+    return FALSE;
+  out->seeded_by_features = 1;
+  out->aligned = 1;
+  out->sim = r;
+  out->scale = r.scale;
+  out->sigma = r.scale_sigma;
+  out->inliers = pc->inliers;
+  return TRUE;
 }
 
 /* The scale of @st against station 0 @s0 by AUTO or by keypoints alone
@@ -711,9 +781,14 @@ station_scale (BgSession * s, Station * s0, Station * prev, Station * st,
     *skip = TRUE;
     return BG_E_NOT_FOUND;
   }
-  if (use_auto)
-    status = auto_pair (s, s0, st, &fresh);
-  else {
+  if (use_auto) {
+    if (!s->no_predict && prev != NULL
+        && predicted_pair (s, s0, prev, st, &fresh, &status)) {
+      if (status == BG_E_CANCELLED)
+        return status;
+    } else
+      status = auto_pair (s, s0, st, &fresh);
+  } else {
     BgScale sc;
 
     status = features_pair (s, s0, st, FALSE, &sc);

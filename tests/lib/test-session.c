@@ -255,6 +255,85 @@ START_TEST (test_prepare_ahead)
 }
 
 END_TEST
+/* Three AUTO stations, the third at @d_last (its travel says 0.04 m from
+ * 0.30 m), estimated with the pair seeded by the station before (the
+ * default) and with every pair by keypoints (BG_NO_PREDICT). */
+    static void
+three_stations (double d_last, BgEstimate * e, BgEstimate * e_full)
+{
+  const double pos[] = { 0.0, 0.02, 0.04 };
+  BgSession *s[2];
+  BgSessionConfig c;
+  int i, k;
+
+  bg_session_config_init (&c);
+  c.focal_px = 1400;
+  c.self_calibrate = 0;
+  c.lens_check = 0;
+  ck_assert_int_eq (bg_session_new (&c, &s[0]), BG_OK);
+  g_setenv ("BG_NO_PREDICT", "1", TRUE);
+  ck_assert_int_eq (bg_session_new (&c, &s[1]), BG_OK);
+  g_unsetenv ("BG_NO_PREDICT");
+  for (i = 0; i < 3; i++) {
+    BgSynthScene sc;
+
+    scene_at (&sc, i == 2 ? d_last : 0.30 - pos[i]);
+    sc.noise_seed = 30 + i;
+    for (k = 0; k < 2; k++)
+      add_render (s[k], &sc, pos[i], NULL);
+    /* the estimates after each station, as the element runs them: the
+     * second station's pair is cached for the third's seed */
+    if (i >= 1) {
+      bg_session_estimate (s[0], e);
+      bg_session_estimate (s[1], e_full);
+    }
+  }
+  for (k = 0; k < 2; k++)
+    bg_session_free (s[k]);
+}
+
+/* The third station's pair seeded by the second's gives the estimate of
+ * the full path: both converge on the same alignment optimum, which ECC
+ * leaves after a few fine iterations with the scale still moving by a few
+ * 1e-6, against a pair's sigma of at least 3e-5 (the alignment's floor);
+ * so the distances agree within half a sigma and the sigmas (the same
+ * residuals) within 5 %. */
+START_TEST (test_predicted_pair)
+{
+  BgEstimate e, ef;
+
+  three_stations (0.26, &e, &ef);
+  ck_assert_int_eq (e.reason, BG_OK);
+  ck_assert_int_eq (ef.reason, BG_OK);
+  ck_assert_int_eq (e.method, BG_METHOD_FEATURES);
+  ck_assert_int_eq (e.aligned, 2);
+  ck_assert_msg (fabs (e.distance_first_m - ef.distance_first_m)
+      <= 0.5 * ef.uncertainty_first_m, "seeded %.7f m, full %.7f m +- %.7f",
+      e.distance_first_m, ef.distance_first_m, ef.uncertainty_first_m);
+  ck_assert_double_le (fabs (e.uncertainty_first_m / ef.uncertainty_first_m
+          - 1.0), 0.05);
+}
+
+END_TEST
+/* A wrong seed (the third station 0.7 cm or 3 cm nearer than its travel
+ * says, its scale 2.8 % or 13 % off the prediction: inside and beyond the
+ * alignment's basin) is not kept: the full path runs, to the last bit. */
+START_TEST (test_predicted_pair_wrong_seed)
+{
+  const double d_last[] = { 0.253, 0.23 };
+  int i;
+
+  for (i = 0; i < 2; i++) {
+    BgEstimate e, ef;
+
+    three_stations (d_last[i], &e, &ef);
+    ck_assert_int_eq (e.reason, ef.reason);
+    ck_assert_double_eq (e.distance_first_m, ef.distance_first_m);
+    ck_assert_double_eq (e.uncertainty_first_m, ef.uncertainty_first_m);
+  }
+}
+
+END_TEST
 /* Travel is short when the estimate is less precise than wanted: the
  * contour's 0.5 px at 30 cm with 5 cm gives about 2.7 % (see
  * test_contour_two_stations), beyond the default 1 % but within 5 %. */
@@ -715,6 +794,8 @@ session_suite (void)
   tcase_add_test (tc, test_auto_falls_back_to_contour);
   tcase_add_test (tc, test_auto_aligns);
   tcase_add_test (tc, test_prepare_ahead);
+  tcase_add_test (tc, test_predicted_pair);
+  tcase_add_test (tc, test_predicted_pair_wrong_seed);
   tcase_add_test (tc, test_short_travel);
   tcase_add_test (tc, test_reference_calibrates_focal);
   tcase_add_test (tc, test_object_size_from_focal);
