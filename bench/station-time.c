@@ -4,7 +4,7 @@
  *
  *   OPENCV_FOR_THREADS_NUM=1 taskset -c 0 build/bench/bench-station-time \
  *       [--stations N] [--frames N] [--step-m M] [--method auto|contour|features]
- *       [--cancel N] [--parts N] [--soak FRAMES]
+ *       [--cancel N] [--parts N] [--soak FRAMES] [--no-lens]
  *
  * Frames are rendered first (not timed). Per station it times adding the
  * station's frames (bg_session_add_frame: contour detection plus what the
@@ -13,7 +13,10 @@
  * estimate). The sum is what a worker spends from a station's travel
  * change to its estimate. Times are CPU time of the process (the machine
  * may be shared); run with OpenCV on one thread so that they are one
- * core's.
+ * core's. --no-lens leaves out the lens fit and check, so that the estimate
+ * is the new station's pair and the fit. With BG_NO_PREDICT set in the
+ * environment every pair is seeded by keypoints (the path before pairs
+ * were seeded by the station before), for before/after figures.
  * SPDX-License-Identifier: LGPL-2.1-or-later */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
@@ -276,6 +279,7 @@ main (int argc, char **argv)
   double step_m = 0.02, d0 = 0.30;
   gchar *method_nick = NULL;
   int parts = 0, cancel_trials = 0;
+  gboolean no_lens = FALSE;
   gint64 soak_frames = 0;
   GOptionEntry entries[] = {
     {"stations", 0, 0, G_OPTION_ARG_INT, &n_stations, "stations (2..50)",
@@ -290,6 +294,8 @@ main (int argc, char **argv)
         "instead, add N small frames and report memory", "N"},
     {"cancel", 0, 0, G_OPTION_ARG_INT, &cancel_trials,
         "then time N cancelled estimates", "N"},
+    {"no-lens", 0, 0, G_OPTION_ARG_NONE, &no_lens,
+        "no lens fit or check in the estimate", NULL},
     {"method", 0, 0, G_OPTION_ARG_STRING, &method_nick,
         "auto, contour or features", "NAME"},
     {NULL}
@@ -322,6 +328,8 @@ main (int argc, char **argv)
     return 2;
   }
   bg_session_config_init (&config);
+  if (no_lens)
+    config.self_calibrate = config.lens_check = 0;
   if (method_nick && bg_method_from_nick (method_nick, &config.method) != BG_OK) {
     fprintf (stderr, "unknown method %s\n", method_nick);
     return 2;
