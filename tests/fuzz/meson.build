@@ -43,6 +43,9 @@ if not libfuzzer
     args : ['--iterations', '20000', meson.current_source_dir() / 'corpus' / 'control'],
     env : ['GST_PLUGIN_PATH_1_0=' + meson.project_build_root() / 'gst',
       'GST_REGISTRY_1_0=' + meson.current_build_dir() / 'registry.bin',
-      'G_DEBUG=fatal-criticals'],
+      'G_DEBUG=fatal-criticals',
+      # scanned in this process: under ASan the uninstrumented
+      # gst-plugin-scanner cannot load the instrumented plugin
+      'GST_REGISTRY_FORK=no'],
     suite : 'fuzz', timeout : 600)
 endif
