@@ -35,10 +35,10 @@ GST_DEBUG_CATEGORY_EXTERN (gst_boregrid_debug);
 #define SPARE_STATIONS 2
 /* Samples of the continuous approach (the fit merges older ones). */
 #define APPROACH_SAMPLES 600
-/* The fit weighs each frame by at least one alignment's precision (live.h),
- * and the anchor, exact by definition, likewise. */
-#define SCALE_SIGMA_FLOOR GST_BOREGRID_LIVE_SCALE_SIGMA_FLOOR
-#define ANCHOR_SIGMA SCALE_SIGMA_FLOOR
+/* The anchor's weight in the continuous fit: exact by definition, it is
+ * given one alignment's precision (live.h); tracked frames bring their own
+ * sigma. */
+#define ANCHOR_SIGMA GST_BOREGRID_LIVE_SCALE_SIGMA_FLOOR
 
 /* Workers still running, abandoned ones included: the process waits for
  * them at exit (bounded), as OpenCV's static state must outlive them.
