@@ -131,7 +131,7 @@ def test_quit_and_duration():
     out = os.path.join(TMP, "quit.mp4")
     p = Proc([RECORDER, "--output", out, "--source", "test"])
     try:
-        time.sleep(1.5)
+        time.sleep(1.5 * SLOW)   # under ASan start-up takes seconds
         p.send("quit")
         rc = p.wait(20)
     finally:
