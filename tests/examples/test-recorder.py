@@ -58,6 +58,15 @@ def check_png(path):
     return img
 
 
+def wait_recording(p, timeout=30):
+    """Until the recorder says it records: its start-up (seconds under
+    ASan) is not part of the stream the tests time."""
+    deadline = time.monotonic() + timeout * SLOW
+    while not any(l.startswith("recording ") for l in p.err):
+        assert time.monotonic() < deadline, ("no 'recording' line", p.err[-5:])
+        time.sleep(0.05)
+
+
 def test_whole_sample():
     """Records the whole sample with its travel positions: every frame in
     the MP4, a sidecar row per estimate, snapshots from stdin and SIGUSR1."""
@@ -111,6 +120,7 @@ def test_sigint_finalises():
     p = Proc([RECORDER, "--output", out, "--source", "test", "--container",
               "mp4"])
     try:
+        wait_recording(p)
         time.sleep(2.5)
         p.p.send_signal(signal.SIGINT)
         rc = p.wait(20)
@@ -131,7 +141,8 @@ def test_quit_and_duration():
     out = os.path.join(TMP, "quit.mp4")
     p = Proc([RECORDER, "--output", out, "--source", "test"])
     try:
-        time.sleep(1.5 * SLOW)   # under ASan start-up takes seconds
+        wait_recording(p)
+        time.sleep(1.5)
         p.send("quit")
         rc = p.wait(20)
     finally:
