@@ -74,6 +74,7 @@ typedef struct
   BgCalibration cal;
   gboolean have_cal;
   gboolean focal_from_cal;      /* focal-px came from the file */
+  gint first_frame;             /* atomic: a frame has reached the tee */
 } Recorder;
 
 static gboolean
@@ -152,6 +153,29 @@ on_sigusr1 (gpointer user_data)
 {
   take_snapshot (user_data);
   return G_SOURCE_CONTINUE;
+}
+
+/* "recording" is said once the first frame is through the element, not at
+ * the state change: a source can take seconds to give one, and a stop
+ * before it leaves a file with no video (said at exit). */
+static gboolean
+on_first_frame (gpointer user_data)
+{
+  Recorder *rec = user_data;
+
+  g_printerr ("recording %s, distances to %s\n", rec->output,
+      rec->sidecar_path);
+  return G_SOURCE_REMOVE;
+}
+
+static GstPadProbeReturn
+first_frame_probe (GstPad * pad, GstPadProbeInfo * info, gpointer user_data)
+{
+  Recorder *rec = user_data;
+
+  g_atomic_int_set (&rec->first_frame, 1);
+  g_main_context_invoke (NULL, on_first_frame, rec);
+  return GST_PAD_PROBE_REMOVE;
 }
 
 static gboolean
@@ -647,6 +671,10 @@ main (int argc, char *argv[])
     rec.status = 2;
     goto out;
   }
+  pad = gst_element_get_static_pad (rec.bg, "src");
+  gst_pad_add_probe (pad, GST_PAD_PROBE_TYPE_BUFFER, first_frame_probe, &rec,
+      NULL);
+  gst_object_unref (pad);
   if (rec.have_cal) {
     pad = gst_element_get_static_pad (rec.bg, "sink");
     g_signal_connect (pad, "notify::caps", G_CALLBACK (on_caps), &rec);
@@ -680,10 +708,14 @@ main (int argc, char *argv[])
     /* The bus says why; let on_message print it. */
     rec.status = 1;
   }
-  g_printerr ("recording %s, distances to %s\n", output, sidecar);
   g_main_loop_run (rec.loop);
   if (!rec.eos && rec.status == 0)
     rec.status = 1;
+  if (!g_atomic_int_get (&rec.first_frame) && rec.status == 0) {
+    g_printerr ("error: stopped before the source gave a frame: %s holds "
+        "no video\n", output);
+    rec.status = 1;
+  }
   /* The last rows are on disk only once the file closes without error. */
   if (rec.sidecar) {
     errno = 0;

@@ -75,7 +75,10 @@ def test_whole_sample():
               "--reference-mm", "27", "--grid-mm", "2",
               "--positions", "0:0,1.5:0.02,3:0.04"])
     try:
-        time.sleep(2.0)   # the clip plays in real time: mid-recording
+        # The clip (4.5 s) plays in real time from the 'recording' line on:
+        # a second later is mid-recording, whatever start-up cost.
+        wait_recording(p)
+        time.sleep(1.0)
         p.send("snapshot")
         p.expect(lambda l: l.startswith("snapshot "), 10, "snapshot 1")
         p.p.send_signal(signal.SIGUSR1)
@@ -335,8 +338,7 @@ def test_control_bounds():
     out = os.path.join(TMP, "bounds.mp4")
     p = Proc([RECORDER, "--output", out, "--source", "test"])
     try:
-        # recording before the flood (under ASan start-up takes seconds)
-        time.sleep(1.0 * SLOW)
+        wait_recording(p)   # recording before the flood
         w = p.p.stdin.buffer
         for _ in range(16):
             w.write(b"\0" * (1 << 20))
@@ -369,7 +371,7 @@ def test_measure():
     out = os.path.join(TMP, "measure.mp4")
     p = Proc([RECORDER, "--output", out, "--source", "test", "--ppm", "4"])
     try:
-        time.sleep(1.0)
+        wait_recording(p)
         p.send("measure length 10 10 110 10")
         p.expect(lambda l: l == "ok measurements=length:10,10,110,10", 10,
                  "measure accepted")

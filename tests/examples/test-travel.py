@@ -181,8 +181,15 @@ def test_keyboard():
               "--focal-px", "480"], env=interpreter_env())
     try:
         import time
+        # The clip's clock starts as the pipeline plays, just after the
+        # prompt: the interpreter's start-up (seconds under load) is not
+        # part of the stream.
+        deadline = time.monotonic() + TIMEOUT
+        while not any(l.startswith("Enter: advance") for l in p.err):
+            assert time.monotonic() < deadline, ("no prompt", p.err[-5:])
+            time.sleep(0.02)
         t0 = time.monotonic()
-        time.sleep(2.0)            # mid-station 1 at start-up under 0.5 s
+        time.sleep(2.0)            # mid-station 1
         p.send("")
         time.sleep(max(0.0, 2.6 - (time.monotonic() - t0)))
         p.send("q")
