@@ -535,6 +535,8 @@ main (int argc, char *argv[])
     {"focal-px", &focal_px}, {"ppm", &ppm},
   };
 
+  /* stdout carries JSON lines: GLib's debug and info go to stderr */
+  g_log_writer_default_set_use_stderr (TRUE);
   ctx = g_option_context_new ("- record an inspection with boregrid");
   g_option_context_add_main_entries (ctx, entries, NULL);
   g_option_context_add_group (ctx, gst_init_get_option_group ());

@@ -1231,6 +1231,8 @@ main (int argc, char *argv[])
   guint i;
 
   setvbuf (stdout, NULL, _IOLBF, 0);
+  /* stdout carries JSON lines: GLib's debug and info go to stderr */
+  g_log_writer_default_set_use_stderr (TRUE);
   ctx = g_option_context_new ("- serve the boregrid measured stream over RTSP");
   g_option_context_add_main_entries (ctx, entries, NULL);
   g_option_context_add_group (ctx, gst_init_get_option_group ());

@@ -71,9 +71,12 @@ def test_whole_sample():
     """Records the whole sample with its travel positions: every frame in
     the MP4, a sidecar row per estimate, snapshots from stdin and SIGUSR1."""
     out = os.path.join(TMP, "whole.mp4")
+    # GLib's debug output on, as someone chasing a problem would: it must
+    # go to stderr, not into the JSON lines on stdout.
     p = Proc([RECORDER, "--output", out, "--input", CLIP,
               "--reference-mm", "27", "--grid-mm", "2",
-              "--positions", "0:0,1.5:0.02,3:0.04"])
+              "--positions", "0:0,1.5:0.02,3:0.04"],
+             env=dict(os.environ, G_MESSAGES_DEBUG="all"))
     try:
         # The clip (4.5 s) plays in real time from the 'recording' line on:
         # a second later is mid-recording, whatever start-up cost.
@@ -107,6 +110,9 @@ def test_whole_sample():
         assert st["t_start_s"] <= rt / 1e9 < st["t_end_s"], (row, st)
         assert row["valid"] is True and row["stations"] == st["index"] + 1
         last = rt
+    assert not any("DEBUG" in l for l in p.out), \
+        [l for l in p.out if "DEBUG" in l][:3]
+    assert any("DEBUG" in l for l in p.err), "no debug output to check"
     # Printed on stdout too, one line per row.
     assert sum(1 for l in p.out if l.startswith("{")
                and json.loads(l).get("method") != "tracking") == len(rows)
