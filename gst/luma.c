@@ -79,6 +79,32 @@ gray_target (const GstVideoInfo * info, int width, int height,
   return gst_video_frame_map (frame, gray_info, *buf, GST_MAP_READWRITE);
 }
 
+/* Packed 4:2:2: component 0 is Y, every second byte. */
+static gboolean
+packed_luma (GstVideoFormat format)
+{
+  return format == GST_VIDEO_FORMAT_YUY2 || format == GST_VIDEO_FORMAT_UYVY
+      || format == GST_VIDEO_FORMAT_YVYU;
+}
+
+/* The k x k reduction the detector would make (INTER_AREA, integer
+ * factor) of the luma read in place. */
+static void
+box_configure (GstBoregridLuma * luma, int w, int h, int small_side,
+    int pstride)
+{
+  int long_side = MAX (w, h);
+
+  if (small_side <= 0 || long_side <= small_side)
+    return;
+  luma->box_k = (long_side + small_side - 1) / small_side;
+  luma->box_width = MAX (1, w / luma->box_k);
+  luma->box_height = MAX (1, h / luma->box_k);
+  luma->box_pstride = pstride;
+  luma->box = g_malloc ((gsize) luma->box_width * luma->box_height);
+  luma->box_acc = g_new (guint32, (gsize) luma->box_width * luma->box_k);
+}
+
 gboolean
 gst_boregrid_luma_configure (GstBoregridLuma * luma, const GstVideoInfo * info,
     int small_side)
@@ -91,14 +117,7 @@ gst_boregrid_luma_configure (GstBoregridLuma * luma, const GstVideoInfo * info,
   if (plane0_is_luma (GST_VIDEO_INFO_FORMAT (info))) {
     GST_DEBUG ("%s: luma read in place",
         gst_video_format_to_string (GST_VIDEO_INFO_FORMAT (info)));
-    if (small_side > 0 && long_side > small_side) {
-      /* as the detector would reduce it (INTER_AREA, integer factor) */
-      luma->box_k = (long_side + small_side - 1) / small_side;
-      luma->box_width = MAX (1, w / luma->box_k);
-      luma->box_height = MAX (1, h / luma->box_k);
-      luma->box = g_malloc ((gsize) luma->box_width * luma->box_height);
-      luma->box_acc = g_new (guint32, (gsize) luma->box_width * luma->box_k);
-    }
+    box_configure (luma, w, h, small_side, 1);
     return TRUE;
   }
   GST_DEBUG ("%s: luma converted to GRAY8",
@@ -108,7 +127,9 @@ gst_boregrid_luma_configure (GstBoregridLuma * luma, const GstVideoInfo * info,
       &luma->gray, &luma->gray_frame);
   if (!luma->mapped)
     goto failed;
-  if (small_side > 0 && long_side > small_side) {
+  if (packed_luma (GST_VIDEO_INFO_FORMAT (info))) {
+    box_configure (luma, w, h, small_side, 2);
+  } else if (small_side > 0 && long_side > small_side) {
     /* The integer factor the detector takes for a plane read in place, so
      * that every format detects on the same number of pixels (640x480
      * gives 320x240, not 480x360: half the per-frame detection). */
@@ -154,12 +175,22 @@ box_reduce (GstBoregridLuma * luma, const BgPlane * in)
     guint8 *o = luma->box + (gsize) y * w;
     const guint8 *r = in->data + (gsize) y * k * in->stride;
 
-    for (x = 0; x < cols; x++)
-      acc[x] = r[x];
-    for (j = 1; j < k; j++) {
-      r += in->stride;
+    if (luma->box_pstride == 1) {
       for (x = 0; x < cols; x++)
-        acc[x] += r[x];
+        acc[x] = r[x];
+      for (j = 1; j < k; j++) {
+        r += in->stride;
+        for (x = 0; x < cols; x++)
+          acc[x] += r[x];
+      }
+    } else {
+      for (x = 0; x < cols; x++)
+        acc[x] = r[2 * x];
+      for (j = 1; j < k; j++) {
+        r += in->stride;
+        for (x = 0; x < cols; x++)
+          acc[x] += r[2 * x];
+      }
     }
     for (x = 0; x < w; x++) {
       guint sum = 0;
@@ -178,8 +209,13 @@ gst_boregrid_luma_get_small (GstBoregridLuma * luma,
   if (luma->box) {
     BgPlane full;
 
-    if (!gst_boregrid_luma_get (luma, frame, &full))
+    if (luma->box_pstride == 2) {
+      /* the Y samples in place: no full conversion per frame */
+      full.data = GST_VIDEO_FRAME_COMP_DATA (frame, 0);
+      full.stride = GST_VIDEO_FRAME_COMP_STRIDE (frame, 0);
+    } else if (!gst_boregrid_luma_get (luma, frame, &full)) {
       return FALSE;
+    }
     box_reduce (luma, &full);
     plane->data = luma->box;
     plane->width = plane->stride = luma->box_width;

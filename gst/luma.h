@@ -31,6 +31,10 @@ G_BEGIN_DECLS
   int box_k;
   int box_width;
   int box_height;
+  /* Bytes from one luma sample to the next in the reduced plane: 1, or 2
+   * for packed 4:2:2 (YUY2, UYVY, YVYU), whose Y is read in place for the
+   * reduction too (a UVC borescope's own format: no aliasing). */
+  int box_pstride;
 } GstBoregridLuma;
 
 void gst_boregrid_luma_init (GstBoregridLuma * luma);
@@ -45,9 +49,10 @@ void gst_boregrid_luma_clear (GstBoregridLuma * luma);
 gboolean gst_boregrid_luma_get (GstBoregridLuma * luma,
     const GstVideoFrame * frame, BgPlane * plane);
 
-/* A luma plane for detection and tracking, at most small_side: plane 0
- * reduced by an integer factor (k x k means) where the format has it, else
- * converted straight to it. *@scale (>= 1) maps its pixels to the
+/* A luma plane for detection and tracking, at most small_side: the luma
+ * samples reduced by an integer factor (k x k means) where the format
+ * stores them apart from colour (planar, semi-planar, packed 4:2:2), else
+ * (RGB) converted straight to it, nearest. *@scale (>= 1) maps its pixels to the
  * frame's. */
 gboolean gst_boregrid_luma_get_small (GstBoregridLuma * luma,
     const GstVideoFrame * frame, BgPlane * plane, double *scale);

@@ -48,3 +48,10 @@ foreach t, link : gst_tests
   test(t, exe, suite : 'gst', env : gst_test_env, timeout : 300,
     depends : gstboregrid)
 endforeach
+
+# The element's luma module on its own (it is not exported by the plugin).
+test('test-luma', executable('test-luma', 'test-luma.c', '../../gst/luma.c',
+    dependencies : [boregrid_dep, gstcheck_dep, gst_dep, gstvideo_dep,
+      glib_dep],
+    include_directories : include_directories('../../gst')),
+  suite : 'gst', env : gst_test_env, timeout : 60)
