@@ -587,18 +587,37 @@ read_calibration (const gchar * path, BgCalibration * cal, gchar ** error)
   return status;
 }
 
+/* Value for value (not memcmp: the padding after the ints is not). */
+static gboolean
+camera_same (const BgCamera * a, const BgCamera * b)
+{
+  return a->model == b->model && a->width == b->width
+      && a->height == b->height && memcmp (&a->fx, &b->fx,
+      sizeof (BgCamera) - G_STRUCT_OFFSET (BgCamera, fx)) == 0;
+}
+
 /* Sets the lens (model NONE: none, for @reason) under the lock: the
- * streaming thread takes it at its next frame. */
+ * streaming thread takes it at its next frame, in a new session, unless
+ * it is the lens in use (the same file set again, or re-read at a
+ * renegotiation of the same size): the stations so far stay. */
 static void
 set_lens_locked (GstBoregrid * self, const BgCamera * camera,
     const gchar * reason)
 {
+  BgCamera next;
+  const gchar *next_reason;
+
   if (camera)
-    self->camera = *camera;
+    next = *camera;
   else
-    bg_camera_init (&self->camera);
-  self->lens_reason = self->camera.model == BG_LENS_NONE ?
+    bg_camera_init (&next);
+  next_reason = next.model == BG_LENS_NONE ?
       (reason ? reason : "no-distortion") : NULL;
+  if (camera_same (&next, &self->camera)
+      && g_strcmp0 (next_reason, self->lens_reason) == 0)
+    return;
+  self->camera = next;
+  self->lens_reason = next_reason;
   self->lens_gen++;
 }
 

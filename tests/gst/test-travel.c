@@ -963,6 +963,9 @@ GST_START_TEST (test_calibration_lens)
       path, NULL);
   gst_harness_set_src_caps_str (r.h, caps);
   gst_buffer_unref (push_station (&r, D0, SETTLE + 1));
+  /* The same file set again (a script re-applying its settings): the lens
+   * in use, so the session and its first station stay. */
+  g_object_set (r.h->element, "calibration-file", path, NULL);
   g_object_set (r.h->element, "travel-m", TRAVEL, NULL);
   gst_buffer_unref (push_station (&r, D0 - TRAVEL, SETTLE + 1));
   s = wait_distance (&r, &m);
