@@ -249,6 +249,12 @@ def run_child(spec, build, cores):
         cost = {}
         with open(env["GST_DEBUG_FILE"], errors="replace") as f:
             log = f.read()
+        keep = os.environ.get("BG_MOTION_KEEP_LOG")
+        if keep:  # the element's log of each run, for a closer look
+            with open(f"{keep}-{spec['clip']}-{spec['mode']}.log", "w") as f:
+                f.write(log)
+            with open(f"{keep}-{spec['clip']}-{spec['mode']}.stderr", "w") as f:
+                f.write(p.stderr + p.stdout)
         for m in LINE_RE.finditer(log):
             cost.setdefault(m.group(1), []).append(int(m.group(2)) / 1e6)
         res["cost_ms"] = cost

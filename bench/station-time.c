@@ -4,7 +4,8 @@
  *
  *   OPENCV_FOR_THREADS_NUM=1 taskset -c 0 build/bench/bench-station-time \
  *       [--stations N] [--frames N] [--step-m M] [--method auto|contour|features]
- *       [--cancel N] [--parts N] [--soak FRAMES] [--no-lens]
+ *       [--cancel N] [--parts N] [--soak FRAMES] [--no-lens] [--prepare]
+ *       [--seed]
  *
  * Frames are rendered first (not timed). Per station it times adding the
  * station's frames (bg_session_add_frame: contour detection plus what the
@@ -17,6 +18,12 @@
  * is the new station's pair and the fit. With BG_NO_PREDICT set in the
  * environment every pair is seeded by keypoints (the path before pairs
  * were seeded by the station before), for before/after figures.
+ * --prepare runs bg_session_prepare() after the first station, untimed, as
+ * the element's worker does while it waits for the second. --seed (implies
+ * --prepare) also tracks every frame as the element does (BgTracker on the
+ * 4 x 4-mean plane, untimed: the streaming thread's work) and seeds each
+ * station with the tracked similarity against the first station
+ * (bg_session_seed_station), as the element's worker does.
  * SPDX-License-Identifier: LGPL-2.1-or-later */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
@@ -68,6 +75,43 @@ halve (const uint8_t * in, int w, int h)
       out[(gsize) y * (w / 2) + x] = (p[0] + p[1] + p[w] + p[w + 1] + 2) / 4;
     }
   return out;
+}
+
+/* A 4 x 4 block mean, the element's tracked plane of a 1600x1200 frame. */
+static uint8_t *
+quarter (const uint8_t * in, int w, int h)
+{
+  uint8_t *out = g_malloc ((gsize) (w / 4) * (h / 4));
+  int x, y, i, j;
+
+  for (y = 0; y < h / 4; y++)
+    for (x = 0; x < w / 4; x++) {
+      unsigned sum = 0;
+
+      for (j = 0; j < 4; j++)
+        for (i = 0; i < 4; i++)
+          sum += in[(gsize) (4 * y + j) * w + 4 * x + i];
+      out[(gsize) y * (w / 4) + x] = (sum + 8) / 16;
+    }
+  return out;
+}
+
+/* The tracker's similarity (anchor -> frame, centred on the tracked plane,
+ * its shift in that plane's pixels) as full-frame pixels from the top-left
+ * centre: the planes' pixel centres map as x_f + 1/2 = f (x_s + 1/2). */
+static BgScale
+tracked_seed (const BgTrackResult * r, int w, int h, double f)
+{
+  double th = r->rotation_deg * G_PI / 180.0;
+  double a = r->scale * cos (th), b = r->scale * sin (th);
+  double cx = 0.5 * (w - 1), cy = 0.5 * (h - 1);
+  BgScale sc = { 0 };
+
+  sc.scale = r->scale;
+  sc.rotation_deg = r->rotation_deg;
+  sc.tx = cx + f * r->tx - (a * cx - b * cy);
+  sc.ty = cy + f * r->ty - (b * cx + a * cy);
+  return sc;
 }
 
 /* --parts: the median cost of each stage of one pair on the kept planes. */
@@ -279,7 +323,8 @@ main (int argc, char **argv)
   double step_m = 0.02, d0 = 0.30;
   gchar *method_nick = NULL;
   int parts = 0, cancel_trials = 0;
-  gboolean no_lens = FALSE;
+  gboolean no_lens = FALSE, prepare = FALSE, seed = FALSE;
+  BgTracker *tracker = NULL;
   gint64 soak_frames = 0;
   GOptionEntry entries[] = {
     {"stations", 0, 0, G_OPTION_ARG_INT, &n_stations, "stations (2..50)",
@@ -296,6 +341,10 @@ main (int argc, char **argv)
         "then time N cancelled estimates", "N"},
     {"no-lens", 0, 0, G_OPTION_ARG_NONE, &no_lens,
         "no lens fit or check in the estimate", NULL},
+    {"prepare", 0, 0, G_OPTION_ARG_NONE, &prepare,
+        "prepare the first station untimed, as the element does", NULL},
+    {"seed", 0, 0, G_OPTION_ARG_NONE, &seed,
+        "seed each station by tracking, as the element does", NULL},
     {"method", 0, 0, G_OPTION_ARG_STRING, &method_nick,
         "auto, contour or features", "NAME"},
     {NULL}
@@ -353,6 +402,10 @@ main (int argc, char **argv)
     }
   }
 
+  if (seed) {
+    prepare = TRUE;
+    bg_tracker_new (NULL, &tracker);
+  }
   t_add = g_new0 (double, n_stations);
   t_est = g_new0 (double, n_stations);
   t_sum = g_new0 (double, n_stations);
@@ -361,7 +414,7 @@ main (int argc, char **argv)
   for (i = 0; i < n_stations; i++) {
     BgSynthScene s;
     BgEstimate e;
-    gint64 t0, t1, t2;
+    gint64 t0, t1, t1e, t2;
 
     bg_synth_scene_init (&s);
     t0 = cpu_us ();
@@ -370,10 +423,48 @@ main (int argc, char **argv)
       bg_session_add_frame (session, &p, i * step_m, NULL);
     }
     t1 = cpu_us ();
+    if (tracker) {
+      /* untimed: the streaming thread's share; the tracker sees every
+       * frame, its anchor the first station's last (the kept one) */
+      BgTrackResult tr = { 0 };
+      int ok = 0;
+
+      for (k = 0; k < n_frames; k++) {
+        uint8_t *q = quarter (frames[i][k], s.width, s.height);
+        BgPlane qp = { q, s.width / 4, s.height / 4, s.width / 4 };
+
+        if (i == 0 && k == n_frames - 1)
+          bg_tracker_anchor (tracker, &qp);
+        else if (i > 0)
+          ok = bg_tracker_update (tracker, &qp, &tr) == BG_OK && tr.locked;
+        g_free (q);
+      }
+      if (i > 0 && ok) {
+        BgScale sd = tracked_seed (&tr, s.width, s.height, 4.0);
+
+        bg_session_seed_station (session, &sd);
+        printf ("  tracked seed: scale %.6f (truth %.6f)\n", tr.scale,
+            d0 / (d0 - i * step_m));
+      } else if (i > 0)
+        printf ("  no tracked seed (tracker lost)\n");
+    }
+    if (i == 0 && prepare)
+      bg_session_prepare (session);
+    t1e = cpu_us ();
     memset (&e, 0, sizeof (e));
     if (i > 0)
       bg_session_estimate (session, &e);
     t2 = cpu_us ();
+    /* the untimed share left out */
+    t2 -= t1e - t1;
+    if (i > 0) {
+      BgStationInfo info;
+
+      if (bg_session_station (session, i, &info) == BG_OK)
+        printf ("  scale %.7f, truth %.7f (%+.1e)\n", info.scale,
+            d0 / (d0 - i * step_m), info.scale / (d0 / (d0 - i * step_m))
+            - 1.0);
+    }
     printf ("%7d  %13.1f  %11.1f  %6.1f  %.5f  %.2e  %s\n", i + 1,
         (t1 - t0) / 1e3, (t2 - t1) / 1e3, (t2 - t0) / 1e3, e.distance_first_m,
         e.uncertainty_first_m, i > 0 ? bg_status_nick (e.reason) : "-");
@@ -401,6 +492,7 @@ main (int argc, char **argv)
   g_free (t_est);
   g_free (t_sum);
   g_free (method_nick);
+  bg_tracker_free (tracker);
   bg_session_free (session);
   return 0;
 }

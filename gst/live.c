@@ -77,6 +77,11 @@ typedef struct
   guint epoch;
   double scale;
   double scale_sigma;
+  /* the tracked similarity of its last frame against the epoch's anchor
+   * (GstBoregridLiveTrack's), its shift in full-frame pixels */
+  double rotation_deg;
+  double tx;
+  double ty;
   gint64 committed_us;          /* monotonic */
 } Station;
 
@@ -111,6 +116,13 @@ struct _GstBoregridLive
   /* worker only */
   BgSession *session;
   GstBoregridLiveSettings applied;
+  /* the tracked similarity of the session's first station (epoch 0: none),
+   * which the later ones' pairs are seeded from */
+  guint first_epoch;
+  double first_scale;
+  double first_rotation_deg;
+  double first_tx;
+  double first_ty;
 
   /* streaming thread only */
   Station *building;
@@ -244,6 +256,38 @@ apply_settings (GstBoregridLive * live, const GstBoregridLiveSettings * s)
     live->applied.focal_px = s->focal_px;
 }
 
+/* The session's pair of @st (new in it) against its first station, seeded
+ * by the similarity the tracker followed between their last frames, both
+ * of one epoch (x - c = t + s R (x_anchor - c), c the frame's centre):
+ * x_st - c = S (x_first - c) + t_st - S t_first, S = A_st A_first^-1. The
+ * session checks the seed (the full path runs when its alignment lands
+ * far from it), so a seed off by a hop or a lost frame costs time only. */
+static void
+seed_station (GstBoregridLive * live, const Station * st)
+{
+  double th, a, b, cx = 0.5 * (live->width - 1), cy = 0.5 * (live->height - 1);
+  double ux, uy;
+  BgScale seed = { 0 };
+  BgStatus status;
+
+  if (live->first_epoch == 0 || st->epoch != live->first_epoch
+      || live->applied.method != BG_METHOD_AUTO || !(live->first_scale > 0))
+    return;
+  seed.scale = st->scale / live->first_scale;
+  seed.rotation_deg = st->rotation_deg - live->first_rotation_deg;
+  th = seed.rotation_deg * G_PI / 180.0;
+  a = seed.scale * cos (th);
+  b = seed.scale * sin (th);
+  ux = st->tx - (a * live->first_tx - b * live->first_ty);
+  uy = st->ty - (b * live->first_tx + a * live->first_ty);
+  seed.tx = cx + ux - (a * cx - b * cy);
+  seed.ty = cy + uy - (b * cx + a * cy);
+  status = bg_session_seed_station (live->session, &seed);
+  GST_DEBUG ("station at %.4f m seeded by tracking: scale %.6f, roll %.3f "
+      "deg, shift %.2f, %.2f px (%s)", st->position_m, seed.scale,
+      seed.rotation_deg, ux, uy, bg_status_nick (status));
+}
+
 /* Feeds the stations of @batch to the session and estimates over all the
  * session's stations; reports unless reset or abandoned meanwhile. */
 static void
@@ -263,6 +307,7 @@ run_batch (GstBoregridLive * live, GQueue * batch, guint generation)
   apply_settings (live, &last->settings);
   for (l = batch->head; l; l = l->next) {
     Station *st = l->data;
+    int before = bg_session_n_stations (live->session);
 
     for (i = 0; i < st->n_frames; i++) {
       BgPlane plane = { st->frames[i], live->width, live->height,
@@ -277,6 +322,14 @@ run_batch (GstBoregridLive * live, GQueue * batch, guint generation)
         GST_WARNING ("frame at %.4f m refused: %s", st->position_m,
             bg_status_message (status));
     }
+    if (before == 0 && bg_session_n_stations (live->session) == 1) {
+      live->first_epoch = st->epoch;
+      live->first_scale = st->scale;
+      live->first_rotation_deg = st->rotation_deg;
+      live->first_tx = st->tx;
+      live->first_ty = st->ty;
+    } else if (bg_session_n_stations (live->session) > before)
+      seed_station (live, st);
   }
   wall1 = g_get_monotonic_time ();
   cpu1 = thread_ns ();
@@ -344,6 +397,7 @@ worker (gpointer data)
       g_mutex_unlock (&live->lock);
       bg_session_reset (live->session);
       bg_session_uncancel (live->session);
+      live->first_epoch = 0;
       g_mutex_lock (&live->lock);
       continue;
     }
@@ -608,6 +662,11 @@ gst_boregrid_live_add (GstBoregridLive * live, const BgPlane * plane,
   st->epoch = live->locked ? live->epoch : 0;
   st->scale = live->scale;
   st->scale_sigma = live->scale_sigma;
+  /* the tracked plane's shift in full-frame pixels: pixel centres map as
+   * x + 1/2 = f (x_small + 1/2) */
+  st->rotation_deg = live->rotation_deg;
+  st->tx = live->track_w > 0 ? live->tx * live->width / live->track_w : 0.0;
+  st->ty = live->track_w > 0 ? live->ty * live->width / live->track_w : 0.0;
   if (st->n_frames < live->station_frames)
     return FALSE;
   if (live->tracker && !live->locked) {
@@ -616,6 +675,7 @@ gst_boregrid_live_add (GstBoregridLive * live, const BgPlane * plane,
     st->epoch = live->epochs + 1;
     st->scale = 1.0;
     st->scale_sigma = ANCHOR_SIGMA;
+    st->rotation_deg = st->tx = st->ty = 0.0;
     live->relock_due = TRUE;
   }
   commit (live);

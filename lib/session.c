@@ -13,6 +13,7 @@
 #include <glib.h>
 
 #include "boregrid/boregrid.h"
+#include "vision/align-private.h"
 #include "vision/lens-private.h"
 #include "vision/selfcal-private.h"
 
@@ -38,6 +39,23 @@
  * and correlates at least this well; else the full path runs. */
 #define PREDICT_MAX_JUMP 0.01
 #define PREDICT_MIN_CORR 0.5
+/* A pair seeded by the caller (bg_session_seed_station: a tracker's
+ * similarity, good to 2e-4 of scale and a fraction of a pixel) skips the
+ * keypoints and the coarse level; three fine iterations (each ~30 ms at
+ * 800 x 600) then give the full path's estimate: two were enough on 2 cm
+ * hops (within 3e-6 of its scale, a pair's sigma being at least 3e-5) but
+ * left the perspective of a tilted plane and a glare-masked pair of a 5 cm
+ * hop short (bench/accuracy.py's element column: 0.03 and 0.09 % off, 0.01
+ * % with three, as the full path). Kept only when it lands this close to
+ * the seed (10 times the tracker's error: a seed further off may not have
+ * converged) and correlates as PREDICT_MIN_CORR asks. */
+#define SEEDED_FINE_ITERS 3
+#define SEEDED_MAX_JUMP 2e-3
+/* Seeded pairs only where station 0 has at least this many keypoints
+ * (AUTO's seeds, extracted once, often ahead: bg_session_prepare): on a
+ * plane without detail the alignment converges slowly and may stay near a
+ * wrong seed, so the full path runs there. */
+#define TEXTURED_FEATURES (5 * AUTO_MIN_INLIERS)
 /* Positions closer than this (1 um) are the same station. */
 #define SAME_POSITION_M 1e-6
 /* Stations kept: beyond, the middle station whose neighbours are closest
@@ -94,6 +112,9 @@ typedef struct
   int has_ref;
   double scale;                 /* vs station 0, as last estimated; 0 unknown */
   guint gen;                    /* bumped whenever the kept frame changes */
+  BgScale seed;                 /* the caller's similarity against station
+                                 * 0, kept-plane pixels */
+  guint seed_gen;               /* gen of the frame it is for; 0 = none */
   ScaleCache auto_cache;
   ScaleCache feature_cache;
 } Station;
@@ -637,20 +658,26 @@ features_pair (BgSession * s, Station * a, Station * b, gboolean seed,
 /* The contour scale of two full-frame references, its translation moved to
  * kept-plane coordinates: x_full = k x_kept + o, o = (k - 1) / 2, so
  * t_kept = (t + s R o - o) / k. */
-static BgStatus
-contour_seed (const BgSession * s, const Station * a, const Station * b,
-    BgScale * sc)
+static void
+similarity_to_kept (const BgSession * s, BgScale * sc)
 {
   double k = s->reduce, o = 0.5 * (k - 1), th, c, sn;
 
-  if (!a->has_ref || !b->has_ref
-      || bg_contour_scale (&a->ref, &b->ref, sc) != BG_OK)
-    return BG_E_NOT_FOUND;
   th = sc->rotation_deg * G_PI / 180.0;
   c = sc->scale * cos (th);
   sn = sc->scale * sin (th);
   sc->tx = (sc->tx + (c - sn) * o - o) / k;
   sc->ty = (sc->ty + (sn + c) * o - o) / k;
+}
+
+static BgStatus
+contour_seed (const BgSession * s, const Station * a, const Station * b,
+    BgScale * sc)
+{
+  if (!a->has_ref || !b->has_ref
+      || bg_contour_scale (&a->ref, &b->ref, sc) != BG_OK)
+    return BG_E_NOT_FOUND;
+  similarity_to_kept (s, sc);
   return BG_OK;
 }
 
@@ -761,6 +788,49 @@ predicted_pair (BgSession * s, Station * a, Station * prev, Station * b,
   return TRUE;
 }
 
+/* AUTO on station 0 @a and @b from the caller's seed for @b's kept frame
+ * (bg_session_seed_station), without keypoints nor the coarse level, on a
+ * textured plane (TEXTURED_FEATURES). FALSE when there is no seed, too
+ * little texture, or the alignment does not land close to the seed and
+ * correlate well: the caller then runs the other paths. */
+static gboolean
+seeded_pair (BgSession * s, Station * a, Station * b, ScaleCache * out,
+    BgStatus * status)
+{
+  BgPlane pa = kept_plane (s, a), pb = kept_plane (s, b);
+  BgFeatures *fa;
+  BgScale r;
+
+  if (b == a || b->seed_gen == 0 || b->seed_gen != b->gen)
+    return FALSE;
+  fa = station_features (s, a, TRUE);
+  if (is_cancelled (s)) {
+    *status = BG_E_CANCELLED;
+    return TRUE;
+  }
+  if (fa == NULL || bg_features_count (fa) < TEXTURED_FEATURES)
+    return FALSE;
+  r = b->seed;
+  *status = bg_refine_scale_fine (&pa, &pb, &s->config.features, &r,
+      &s->cancelled, SEEDED_FINE_ITERS);
+  if (*status == BG_E_CANCELLED)
+    return TRUE;
+  if (*status != BG_OK || fabs (r.scale / b->seed.scale - 1.0)
+      > SEEDED_MAX_JUMP || r.confidence < PREDICT_MIN_CORR) {
+    g_debug ("seeded pair refused (%s, scale %.6f against the seed's %.6f, "
+        "correlation %.2f): the full path", bg_status_nick (*status), r.scale,
+        b->seed.scale, r.confidence);
+    return FALSE;
+  }
+  out->seeded_by_features = 1;
+  out->aligned = 1;
+  out->sim = r;
+  out->scale = r.scale;
+  out->sigma = r.scale_sigma;
+  out->inliers = bg_features_count (fa);
+  return TRUE;
+}
+
 /* The scale of @st against station 0 @s0 by AUTO or by keypoints alone
  * (chained through @prev, the station before, where a direct match fails:
  * large scale changes over many stations), cached while their frames stay
@@ -782,7 +852,10 @@ station_scale (BgSession * s, Station * s0, Station * prev, Station * st,
     return BG_E_NOT_FOUND;
   }
   if (use_auto) {
-    if (!s->no_predict && prev != NULL
+    if (!s->no_predict && seeded_pair (s, s0, st, &fresh, &status)) {
+      if (status == BG_E_CANCELLED)
+        return status;
+    } else if (!s->no_predict && prev != NULL
         && predicted_pair (s, s0, prev, st, &fresh, &status)) {
       if (status == BG_E_CANCELLED)
         return status;
@@ -1452,6 +1525,32 @@ done:
     e->lens_k1_sigma = sqrt (session->selfcal->cov[1][0][0]);
     e->lens_norm_px = session->selfcal->norm_px * session->reduce;
   }
+  return BG_OK;
+}
+
+BgStatus
+bg_session_seed_station (BgSession * session, const BgScale * seed)
+{
+  Station *st;
+
+  if (session == NULL || seed == NULL || !isfinite (seed->scale)
+      || !(seed->scale > 0.05 && seed->scale < 20.0)
+      || !isfinite (seed->rotation_deg) || !isfinite (seed->tx)
+      || !isfinite (seed->ty))
+    return BG_E_INVALID;
+  if (session->stations->len < 2)
+    return BG_E_TOO_FEW;
+  st = g_ptr_array_index (session->stations, session->stations->len - 1);
+  if (st->plane == NULL)
+    return BG_E_INVALID;
+  memset (&st->seed, 0, sizeof (st->seed));
+  st->seed.scale = seed->scale;
+  st->seed.rotation_deg = seed->rotation_deg;
+  st->seed.tx = seed->tx;
+  st->seed.ty = seed->ty;
+  st->seed.method = BG_METHOD_FEATURES;
+  similarity_to_kept (session, &st->seed);
+  st->seed_gen = st->gen;
   return BG_OK;
 }
 

@@ -162,6 +162,20 @@ typedef struct
  * measurement: BG_E_NO_CHANGE (a static scene). */
 BG_API BgStatus bg_session_estimate (BgSession * session, BgEstimate * estimate);
 
+/* A first estimate of the similarity from the first station's frame to the
+ * last station's (the one the last bg_session_add_frame() went to), such as
+ * a frame-by-frame tracker follows: x_last = scale R(rotation_deg) x_first
+ * + (tx, ty), full-frame pixels (centres, from the top-left one); the
+ * other fields of @seed are ignored. In AUTO, on a plane with detail (the
+ * first station's keypoints say so), it seeds that station's alignment
+ * without keypoints or the coarse level (~40 ms of one core less per
+ * station at 1600x1200); the full path runs when the alignment lands over
+ * 0.2 % from the seed or correlates under 0.5, so a wrong seed costs time,
+ * not accuracy. A later frame at that station drops it. BG_E_INVALID (bad @seed, or a station
+ * that gave its frame up), BG_E_TOO_FEW (no station beyond the first). */
+BG_API BgStatus bg_session_seed_station (BgSession * session,
+    const BgScale * seed);
+
 /* Does ahead of time what the next bg_session_estimate() would do first:
  * extracts the keypoints of the kept frames that have none yet (AUTO's
  * seeds or FEATURES' own), so that a worker idle until the second station

@@ -11,6 +11,7 @@
 #include <opencv2/video/tracking.hpp>
 
 #include "boregrid/bg-scale.h"
+#include "vision/align-private.h"
 
 /* The finest level's long side. Keypoints get a similarity to about 1e-3;
  * every pixel of a 800 px level voting through its gradient gets the
@@ -337,9 +338,14 @@ bg_refine_scale (const BgPlane * from, const BgPlane * to,
   return bg_refine_scale_cancellable (from, to, params, scale, nullptr);
 }
 
-BgStatus
-bg_refine_scale_cancellable (const BgPlane * from, const BgPlane * to,
-    const BgFeatureParams * params, BgScale * scale, const int *cancel)
+/* The alignment of bg_refine_scale_cancellable(); @fine_only: the coarse
+ * level skipped and @fine_iters fine iterations (a seed already inside the
+ * fine level's basin), else the levels and iterations the seed's kind
+ * needs. */
+static BgStatus
+refine (const BgPlane * from, const BgPlane * to,
+    const BgFeatureParams * params, BgScale * scale, const int *cancel,
+    bool fine_only, int fine_iters)
 {
   BgFeatureParams defaults;
 
@@ -382,8 +388,10 @@ bg_refine_scale_cancellable (const BgPlane * from, const BgPlane * to,
      * percent and several pixels and converges slowly: it gets 40 and 15. */
     bool good_seed = s0.method == BG_METHOD_FEATURES && s0.inliers >= 20;
     const int ks[2] = { 2 * kf, kf };
-    const int iters[2] = { good_seed ? 5 : 40, good_seed ? 3 : 15 };
-    for (int l = 0; l < 2; l++) {
+    const int iters[2] = { good_seed ? 5 : 40,
+      fine_only ? fine_iters : good_seed ? 3 : 15
+    };
+    for (int l = fine_only ? 1 : 0; l < 2; l++) {
       double cut = std::max (1.0, s0.scale);
       if (cancelled (cancel))
         return BG_E_CANCELLED;
@@ -442,4 +450,21 @@ bg_refine_scale_cancellable (const BgPlane * from, const BgPlane * to,
     /* ECC throws when it diverges */
     return BG_E_NOT_FOUND;
   }
+}
+
+BgStatus
+bg_refine_scale_cancellable (const BgPlane * from, const BgPlane * to,
+    const BgFeatureParams * params, BgScale * scale, const int *cancel)
+{
+  return refine (from, to, params, scale, cancel, false, 0);
+}
+
+BgStatus
+bg_refine_scale_fine (const BgPlane * from, const BgPlane * to,
+    const BgFeatureParams * params, BgScale * scale, const int *cancel,
+    int fine_iters)
+{
+  if (fine_iters < 1 || fine_iters > 100)
+    return BG_E_INVALID;
+  return refine (from, to, params, scale, cancel, true, fine_iters);
 }

@@ -334,6 +334,139 @@ START_TEST (test_predicted_pair_wrong_seed)
 }
 
 END_TEST
+/* Two AUTO stations, 0.30 and 0.28 m (travel 0.02 m), the second seeded
+ * (bg_session_seed_station) with the scale @seed_scale about the image
+ * centre, as a tracker gives it, shifted by @shift_px; into @e, and into
+ * @e_full without a seed. @texture 0: a lone plate on a flat ground. */
+    static void
+seeded_stations (double seed_scale, double shift_px, int texture,
+    BgEstimate * e, BgEstimate * e_full)
+{
+  const double pos[] = { 0.0, 0.02 };
+  BgSession *s[2];
+  BgSessionConfig c;
+  int i, k;
+
+  bg_session_config_init (&c);
+  c.focal_px = 1400;
+  c.self_calibrate = 0;
+  c.lens_check = 0;
+  for (k = 0; k < 2; k++)
+    ck_assert_int_eq (bg_session_new (&c, &s[k]), BG_OK);
+  for (i = 0; i < 2; i++) {
+    BgSynthScene sc;
+
+    scene_at (&sc, 0.30 - pos[i]);
+    if (!texture)
+      sc.texture = 0;
+    sc.noise_seed = 40 + i;
+    for (k = 0; k < 2; k++)
+      add_render (s[k], &sc, pos[i], NULL);
+    if (i == 1) {
+      double cx = 0.5 * (sc.width - 1), cy = 0.5 * (sc.height - 1);
+      BgScale seed = { 0 };
+
+      seed.scale = seed_scale;
+      seed.tx = cx * (1.0 - seed_scale) + shift_px;
+      seed.ty = cy * (1.0 - seed_scale) - shift_px;
+      ck_assert_int_eq (bg_session_seed_station (s[0], &seed), BG_OK);
+    }
+  }
+  bg_session_estimate (s[0], e);
+  bg_session_estimate (s[1], e_full);
+  for (k = 0; k < 2; k++)
+    bg_session_free (s[k]);
+}
+
+/* A seed as good as a tracker's (the true scale 0.30 / 0.28 to 3e-4, a
+ * pixel of shift) gives the full path's estimate: both end on the fine
+ * level's optimum, the seeded one after three iterations from within a
+ * fraction of a pixel, within a few 1e-6 of scale against a pair's sigma
+ * of at least 3e-5; so within half a sigma, and the sigmas (the same
+ * residuals) within 5 %. */
+START_TEST (test_seeded_pair)
+{
+  BgEstimate e, ef;
+
+  seeded_stations (0.30 / 0.28 * (1 + 3e-4), 1.0, 1, &e, &ef);
+  ck_assert_int_eq (e.reason, BG_OK);
+  ck_assert_int_eq (ef.reason, BG_OK);
+  ck_assert_int_eq (e.method, BG_METHOD_FEATURES);
+  ck_assert_int_eq (e.aligned, 1);
+  ck_assert_msg (fabs (e.distance_first_m - ef.distance_first_m)
+      <= 0.5 * ef.uncertainty_first_m, "seeded %.7f m, full %.7f m +- %.7f",
+      e.distance_first_m, ef.distance_first_m, ef.uncertainty_first_m);
+  ck_assert_double_le (fabs (e.uncertainty_first_m / ef.uncertainty_first_m
+          - 1.0), 0.05);
+}
+
+END_TEST
+/* A wrong seed (its scale 0.5 % or 3 % off: inside the alignment's basin,
+ * which then moves toward the truth, beyond the 0.2 % the seed may move;
+ * 15 % off: beyond the basin; or a 40 px shift) is not kept: the full path
+ * runs, to the last bit. */
+START_TEST (test_seeded_pair_wrong_seed)
+{
+  const double off[] = { 1.005, 1.03, 1.15, 1.0 }, shift[] = { 0, 0, 0, 40 };
+  int i;
+
+  for (i = 0; i < 4; i++) {
+    BgEstimate e, ef;
+
+    seeded_stations (0.30 / 0.28 * off[i], shift[i], 1, &e, &ef);
+    ck_assert_int_eq (e.reason, BG_OK);
+    ck_assert_int_eq (e.reason, ef.reason);
+    ck_assert_double_eq (e.distance_first_m, ef.distance_first_m);
+    ck_assert_double_eq (e.uncertainty_first_m, ef.uncertainty_first_m);
+  }
+}
+
+END_TEST
+/* On a textureless plane (too few keypoints to say it has detail, where
+ * two fine iterations may not leave a wrong seed) even a good seed is not
+ * used: the full path (a contour seed) runs, to the last bit. */
+START_TEST (test_seeded_pair_textureless)
+{
+  BgEstimate e, ef;
+
+  seeded_stations (0.30 / 0.28, 0.0, 0, &e, &ef);
+  ck_assert_int_eq (e.reason, BG_OK);
+  ck_assert_int_eq (ef.reason, BG_OK);
+  ck_assert_int_eq (e.method, BG_METHOD_CONTOUR);
+  ck_assert_int_eq (e.method, ef.method);
+  ck_assert_double_eq (e.distance_first_m, ef.distance_first_m);
+  ck_assert_double_eq (e.uncertainty_first_m, ef.uncertainty_first_m);
+}
+
+END_TEST
+/* bg_session_seed_station refuses what it cannot use. */
+START_TEST (test_seed_station_invalid)
+{
+  BgSession *s = session_with (BG_METHOD_AUTO, 0, 0);
+  BgSynthScene sc;
+  BgScale seed = { 0 };
+
+  seed.scale = 1.05;
+  ck_assert_int_eq (bg_session_seed_station (NULL, &seed), BG_E_INVALID);
+  ck_assert_int_eq (bg_session_seed_station (s, NULL), BG_E_INVALID);
+  ck_assert_int_eq (bg_session_seed_station (s, &seed), BG_E_TOO_FEW);
+  scene_at (&sc, 0.30);
+  add_render (s, &sc, 0.0, NULL);
+  ck_assert_int_eq (bg_session_seed_station (s, &seed), BG_E_TOO_FEW);
+  sc.distance_m = 0.28;
+  add_render (s, &sc, 0.02, NULL);
+  ck_assert_int_eq (bg_session_seed_station (s, &seed), BG_OK);
+  seed.scale = NAN;
+  ck_assert_int_eq (bg_session_seed_station (s, &seed), BG_E_INVALID);
+  seed.scale = 0.0;
+  ck_assert_int_eq (bg_session_seed_station (s, &seed), BG_E_INVALID);
+  seed.scale = 1.05;
+  seed.tx = INFINITY;
+  ck_assert_int_eq (bg_session_seed_station (s, &seed), BG_E_INVALID);
+  bg_session_free (s);
+}
+
+END_TEST
 /* Travel is short when the estimate is less precise than wanted: the
  * contour's 0.5 px at 30 cm with 5 cm gives about 2.7 % (see
  * test_contour_two_stations), beyond the default 1 % but within 5 %. */
@@ -796,6 +929,10 @@ session_suite (void)
   tcase_add_test (tc, test_prepare_ahead);
   tcase_add_test (tc, test_predicted_pair);
   tcase_add_test (tc, test_predicted_pair_wrong_seed);
+  tcase_add_test (tc, test_seeded_pair);
+  tcase_add_test (tc, test_seeded_pair_wrong_seed);
+  tcase_add_test (tc, test_seeded_pair_textureless);
+  tcase_add_test (tc, test_seed_station_invalid);
   tcase_add_test (tc, test_short_travel);
   tcase_add_test (tc, test_reference_calibrates_focal);
   tcase_add_test (tc, test_object_size_from_focal);
