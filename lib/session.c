@@ -1065,6 +1065,102 @@ fill_scale (BgSession * s, const BgFit * fit, BgEstimate * e)
   }
 }
 
+/* The plane's tilt (bg-session.h) from the perspective rows of the
+ * aligned pairs (station 0 to k): on a plane of depth
+ * Z = d / (1 + t . x) (x normalised about the principal point), an axial
+ * travel m maps x to s x / (1 - (s - 1) t . x), s = d / (d - m), so pair
+ * k's row, in normalised units, is y_k = -(s_k - 1) t: t by generalised
+ * least squares over the pairs, its covariance from theirs, widened by
+ * their scatter beyond it (chi^2 / dof), with f's relative error (y = f p
+ * scales t). */
+static void
+fit_tilt (BgSession * s, BgEstimate * e)
+{
+  Station *s0 = g_ptr_array_index (s->stations, 0);
+  double k = s->reduce, f = e->focal_px, n[3] = { 0 }, b[2] = { 0 };
+  double kc[2], pp[2], det, t[2] = { 0 }, cov[3] = { 0 }, chi2 = 0, rf;
+  int pairs = 0, pass;
+  guint i;
+
+  if (!(f > 0) || e->aligned == 0)
+    return;
+  /* the kept planes' centre, and the principal point, in frame pixels */
+  kc[0] = k * 0.5 * (s->kept_width - 1) + 0.5 * (k - 1);
+  kc[1] = k * 0.5 * (s->kept_height - 1) + 0.5 * (k - 1);
+  pp[0] = s->undist ? s->camera.cx : 0.5 * (s->width - 1);
+  pp[1] = s->undist ? s->camera.cy : 0.5 * (s->height - 1);
+  for (pass = 0; pass < 2; pass++) {
+    for (i = 1; i < s->stations->len; i++) {
+      const ScaleCache *c = &((Station *) g_ptr_array_index (s->stations,
+              i))->auto_cache;
+      double px, py, w, y[2], cv[3], wi[3], a, r[2];
+
+      if (!cache_fresh (c, s0, g_ptr_array_index (s->stations, i))
+          || c->status != BG_OK || !c->aligned || !c->sim.perspective_valid)
+        continue;
+      px = c->sim.px / k;
+      py = c->sim.py / k;
+      w = 1 + px * (pp[0] - kc[0]) + py * (pp[1] - kc[1]);
+      y[0] = f * px / w;
+      y[1] = f * py / w;
+      cv[0] = f * f * c->sim.perspective_cov[0] / (k * k);
+      cv[1] = f * f * c->sim.perspective_cov[1] / (k * k);
+      cv[2] = f * f * c->sim.perspective_cov[2] / (k * k);
+      det = cv[0] * cv[2] - cv[1] * cv[1];
+      if (!(det > 0) || !isfinite (y[0]) || !isfinite (y[1]))
+        continue;
+      wi[0] = cv[2] / det;
+      wi[1] = -cv[1] / det;
+      wi[2] = cv[0] / det;
+      a = c->sim.scale - 1;
+      if (pass == 0) {
+        n[0] += a * a * wi[0];
+        n[1] += a * a * wi[1];
+        n[2] += a * a * wi[2];
+        b[0] -= a * (wi[0] * y[0] + wi[1] * y[1]);
+        b[1] -= a * (wi[1] * y[0] + wi[2] * y[1]);
+        pairs++;
+      } else {
+        r[0] = y[0] + a * t[0];
+        r[1] = y[1] + a * t[1];
+        chi2 += wi[0] * r[0] * r[0] + 2 * wi[1] * r[0] * r[1]
+            + wi[2] * r[1] * r[1];
+      }
+    }
+    if (pass == 0) {
+      det = n[0] * n[2] - n[1] * n[1];
+      if (pairs == 0 || !(det > 0))
+        return;
+      cov[0] = n[2] / det;
+      cov[1] = -n[1] / det;
+      cov[2] = n[0] / det;
+      t[0] = cov[0] * b[0] + cov[1] * b[1];
+      t[1] = cov[1] * b[0] + cov[2] * b[1];
+    }
+  }
+  if (pairs > 1 && chi2 > 2 * (pairs - 1)) {
+    double birge = chi2 / (2 * (pairs - 1));
+
+    cov[0] *= birge;
+    cov[1] *= birge;
+    cov[2] *= birge;
+  }
+  rf = e->focal_sigma_px / f;
+  cov[0] += t[0] * t[0] * rf * rf;
+  cov[1] += t[0] * t[1] * rf * rf;
+  cov[2] += t[1] * t[1] * rf * rf;
+  if (!isfinite (t[0]) || !isfinite (t[1]) || !isfinite (cov[0])
+      || !isfinite (cov[1]) || !isfinite (cov[2]))
+    return;
+  e->tilt_valid = 1;
+  e->tilt_pairs = pairs;
+  e->tilt_x = t[0];
+  e->tilt_y = t[1];
+  e->tilt_x_sigma = sqrt (cov[0]);
+  e->tilt_y_sigma = sqrt (cov[2]);
+  e->tilt_xy_cov = cov[1];
+}
+
 /* The 1-sigma in a scale @ratio that the lens leaves: a given camera's
  * sigmas; a self-calibrated lens' marginal sigma (and, where the nested
  * models disagree at the top of the ladder, their difference: lens
@@ -1447,6 +1543,7 @@ done:
   e->short_travel = fit.sigma_first_m > session->config.target_accuracy *
       fit.distance_first_m;
   fill_scale (session, &fit, e);
+  fit_tilt (session, e);
   if (session->selfcal && session->selfcal->valid) {
     e->lens_k1 = session->selfcal->models[1].dist[0];
     e->lens_k1_sigma = sqrt (session->selfcal->cov[1][0][0]);

@@ -34,6 +34,18 @@ typedef struct
   int inliers;
   double confidence;            /* 0..1 */
   BgMethod method;              /* the estimator that produced it */
+  /* bg_refine_scale() only (0 otherwise, perspective_valid 0): the
+   * perspective row of the refined homography from 'from' to 'to', in
+   * pixels of 'from' centred on its centre c ((width - 1) / 2, pixel
+   * centres): x_to - c' ~ (A (x - c) + t) / (1 + px (x - c) + py (y - c)).
+   * Under axial travel on a plane of depth Z = d / (1 + a u / f + b v / f)
+   * (u, v about the principal point) it is -(scale - 1) (a, b) / f: the
+   * plane's tilt. Its covariance (xx, xy, yy) from the same sandwich as
+   * scale_sigma. */
+  int perspective_valid;
+  double px;
+  double py;
+  double perspective_cov[3];
 } BgScale;
 
 typedef struct

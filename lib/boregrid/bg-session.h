@@ -152,6 +152,23 @@ typedef struct
                                  * not scale as the plane between stations
                                  * (glare, another object), or had a rival:
                                  * no focal length calibrated from it */
+  /* The plane's tilt from the perspective of the stations' alignments
+   * (AUTO, bg_refine_scale): the depth of the plane point seen at
+   * normalised image coordinates (x, y) = ((u, v) - principal point) / f
+   * (undistorted, with a lens) is distance_m / (1 + tilt_x x + tilt_y y),
+   * i.e. its normal is along (tilt_x, tilt_y, 1): tilt_x is the tan of its
+   * tilt about the image's vertical axis (> 0: nearer on the right),
+   * tilt_y about the horizontal one (> 0: nearer below). Assumes the
+   * camera does not turn between stations (a turn shows as a tilt).
+   * tilt_valid 0 (and the rest 0) when it cannot be measured: no aligned
+   * station (contour or keypoints only), no focal length. */
+  int tilt_valid;
+  int tilt_pairs;               /* station pairs it was fitted over */
+  double tilt_x;
+  double tilt_y;
+  double tilt_x_sigma;          /* 1-sigma, widened by the pairs' scatter */
+  double tilt_y_sigma;
+  double tilt_xy_cov;           /* covariance of tilt_x and tilt_y */
 } BgEstimate;
 
 /* Estimates the distance over all stations so far. Always fills @estimate;

@@ -138,7 +138,7 @@ local_scale (const cv::Matx33d & G, cv::Point2d c, double *rot_deg)
  * correlation shorter than a block and any uneven noise. */
 static double
 scale_rel_sigma (const Level & from, const Level & to, const cv::Matx33d & H,
-    cv::Point2d c_to, double *corr)
+    cv::Point2d c_to, double *corr, cv::Matx22d * persp_cov)
 {
   const cv::Mat & T = to.img;
   cv::Mat Iw, valid, ones (from.img.size (), CV_8U, cv::Scalar (255));
@@ -241,7 +241,7 @@ scale_rel_sigma (const Level & from, const Level & to, const cv::Matx33d & H,
   /* Blocks of 1, 2 and 4 cells: a texture of long streaks (brushed metal)
    * correlates its residuals along whole rows, beyond one cell; the
    * largest of the three sigmas is kept. */
-  double var = 0.0;
+  double var = 0.0, persp_trace = -1.0;
   for (int f = 1; f <= 4; f *= 2) {
     int fx = (bx + f - 1) / f, fy = (by + f - 1) / f;
     std::vector < cv::Vec < double, P >> G ((size_t) fx * fy,
@@ -274,8 +274,51 @@ scale_rel_sigma (const Level & from, const Level & to, const cv::Matx33d & H,
     meat *= nb / (nb - 1.0);
     cv::Matx < double, P, P > C = inv * meat * inv;
     var = std::max (var, 0.25 * (C (0, 0) + C (4, 4) + 2.0 * C (0, 4)));
+    /* the perspective increment (p6, p7) / R, from the same block size
+     * that gives it the largest spread */
+    if (C (6, 6) + C (7, 7) > persp_trace) {
+      persp_trace = C (6, 6) + C (7, 7);
+      *persp_cov = cv::Matx22d (C (6, 6), C (6, 7), C (7, 6), C (7, 7)) *
+          (1.0 / (R * R));
+    }
   }
   return var > 0 ? std::sqrt (var) : NAN;
+}
+
+/* The perspective row of @G (x_to = G x_from, full pixels), centred on
+ * @c in both frames and normalised: (px, py). */
+static cv::Vec2d
+perspective_of (const cv::Matx33d & G, cv::Point2d c)
+{
+  double w = G (2, 0) * c.x + G (2, 1) * c.y + G (2, 2);
+  return cv::Vec2d (G (2, 0) / w, G (2, 1) / w);
+}
+
+/* The covariance of perspective_of (G) from that of the alignment's
+ * perspective increment @Ce (its row e about @c_to_l, level pixels of
+ * 'to', applied before @H: x_from = H W_e x_to), through the Jacobian by
+ * central differences. */
+static cv::Matx22d
+perspective_cov (const cv::Matx33d & H, const cv::Matx33d & D,
+    cv::Point2d c_to_l, cv::Point2d c_from, const cv::Matx22d & Ce)
+{
+  cv::Matx33d Tc (1, 0, c_to_l.x, 0, 1, c_to_l.y, 0, 0, 1);
+  cv::Matx22d J;
+  for (int k = 0; k < 2; k++) {
+    /* a step well inside the linear range: e ~ 1e-5 / level px */
+    const double h = 1e-7;
+    cv::Vec2d pm[2];
+    for (int sgn = 0; sgn < 2; sgn++) {
+      double e = sgn ? h : -h;
+      cv::Matx33d W (1, 0, 0, 0, 1, 0, k == 0 ? e : 0, k == 1 ? e : 0, 1);
+      cv::Matx33d Wf = D * Tc * W * Tc.inv () * D.inv ();
+      pm[sgn] = perspective_of ((H * Wf).inv (), c_from);
+    }
+    cv::Vec2d d = (pm[1] - pm[0]) * (0.5 / h);
+    J (0, k) = d[0];
+    J (1, k) = d[1];
+  }
+  return J * Ce * J.t ();
 }
 
 static bool
@@ -416,7 +459,8 @@ bg_refine_scale_cancellable (const BgPlane * from, const BgPlane * to,
     cv::Vec3d cl = D.inv () * cv::Vec3d (ct[0] / ct[2], ct[1] / ct[2], 1.0);
     cv::Point2d c_to (cl[0], cl[1]);
     double corr = 0;
-    double rel = scale_rel_sigma (la, lb, Hl, c_to, &corr);
+    cv::Matx22d Ce = cv::Matx22d::zeros ();
+    double rel = scale_rel_sigma (la, lb, Hl, c_to, &corr, &Ce);
     if (!std::isfinite (rel) || corr < 0.3)
       return BG_E_NOT_FOUND;
     /* On generated frames with exact truth the alignment leaves 1 to 3e-5
@@ -436,6 +480,17 @@ bg_refine_scale_cancellable (const BgPlane * from, const BgPlane * to,
     r.tx = ct[0] / ct[2] - s * (c * c_from.x - sn * c_from.y);
     r.ty = ct[1] / ct[2] - s * (sn * c_from.x + c * c_from.y);
     r.confidence = std::clamp (corr, 0.0, 1.0);
+    /* the plane's tilt is in the perspective row (bg-scale.h) */
+    cv::Vec2d pp = perspective_of (Gf, c_from);
+    cv::Matx22d Cp = perspective_cov (H, D, c_to, c_from, Ce);
+    r.perspective_valid = std::isfinite (pp[0]) && std::isfinite (pp[1])
+        && std::isfinite (Cp (0, 0)) && std::isfinite (Cp (0, 1))
+        && std::isfinite (Cp (1, 1)) && Cp (0, 0) > 0 && Cp (1, 1) > 0;
+    r.px = r.perspective_valid ? pp[0] : 0.0;
+    r.py = r.perspective_valid ? pp[1] : 0.0;
+    r.perspective_cov[0] = r.perspective_valid ? Cp (0, 0) : 0.0;
+    r.perspective_cov[1] = r.perspective_valid ? Cp (0, 1) : 0.0;
+    r.perspective_cov[2] = r.perspective_valid ? Cp (1, 1) : 0.0;
     *scale = r;
     return BG_OK;
   } catch (const std::exception &) {

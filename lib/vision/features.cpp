@@ -398,7 +398,7 @@ bg_features_scale (const BgFeatures * from, const BgFeatures * to,
     if (!std::isfinite (s) || !std::isfinite (sigma_s) || s < 0.05 || s > 20.0)
       return BG_E_NOT_FOUND;
 
-    BgScale r;
+    BgScale r {};
     r.scale = s;
     r.scale_sigma = sigma_s;
     r.rotation_deg = std::atan2 (b, a) * 180.0 / CV_PI;
@@ -448,7 +448,7 @@ bg_contour_scale (const BgReference * from, const BgReference * to,
   if (!std::isfinite (s) || !std::isfinite (rel) || s <= 0.0)
     return BG_E_INVALID;
 
-  BgScale r;
+  BgScale r {};
   r.scale = s;
   r.scale_sigma = s * rel;
   r.rotation_deg = rot;

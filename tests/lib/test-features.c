@@ -376,8 +376,8 @@ START_TEST (test_align_invalid)
   const int w = 320, h = 240;
   uint8_t *flat = g_malloc (w * h), *small = g_malloc (160 * 120);
   BgPlane a = { flat, w, h, w }, b = a, c = { small, 160, 120, 160 };
-  BgScale seed = { 1.2, 1e-3, 0.0, -30.0, -20.0, 100, 80, 0.9,
-    BG_METHOD_FEATURES
+  BgScale seed = {.scale = 1.2,.scale_sigma = 1e-3,.tx = -30.0,.ty = -20.0,
+    .matches = 100,.inliers = 80,.confidence = 0.9,.method = BG_METHOD_FEATURES
   }, sc;
 
   memset (flat, 128, w * h);
