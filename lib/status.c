@@ -40,6 +40,9 @@ static const struct
       "degenerate: a line through two equal points, or polygon edges that "
         "cross"},
   [BG_E_LENS_FOLD] = {"lens-fold", "a point is past the lens model's fold"},
+  [BG_E_HORIZON] = {"horizon",
+      "a point is at or past the tilted plane's horizon (its ray meets the "
+        "plane behind the camera or too far away)"},
 };
 
 const char *

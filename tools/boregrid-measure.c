@@ -197,32 +197,23 @@ static void
 add_lens_result (JsonBuilder * b, const BgEstimate * e,
     const CalibrationUse * cu)
 {
-  json_builder_set_member_name (b, "lens");
-  json_builder_add_string_value (b, e->lens_used == 1 ? "given" :
+  bg_json_add_string (b, "lens", e->lens_used == 1 ? "given" :
       e->lens_used == 2 ? "self-calibrated" : "none");
-  json_builder_set_member_name (b, "lens_used");
-  json_builder_add_boolean_value (b, e->lens_used != 0);
+  bg_json_add_bool (b, "lens_used", e->lens_used != 0);
   /* The model measured through (a self-calibration fits pinhole terms). */
-  json_builder_set_member_name (b, "lens_model");
-  json_builder_add_string_value (b, bg_lens_model_nick (e->lens_used == 2 ?
+  bg_json_add_string (b, "lens_model", bg_lens_model_nick (e->lens_used == 2 ?
           BG_LENS_PINHOLE : e->lens_used == 1 ? given_model : BG_LENS_NONE));
   json_builder_set_member_name (b, "lens_reason");
   if (e->lens_used)
     json_builder_add_null_value (b);
   else
     json_builder_add_string_value (b, lens_reason (e, cu));
-  json_builder_set_member_name (b, "lens_uncertain");
-  json_builder_add_boolean_value (b, e->lens_uncertain);
-  json_builder_set_member_name (b, "distortion_suspected");
-  json_builder_add_boolean_value (b, e->distortion_suspected);
-  json_builder_set_member_name (b, "lens_k1");
-  json_builder_add_double_value (b, e->lens_k1);
-  json_builder_set_member_name (b, "lens_k1_sigma");
-  json_builder_add_double_value (b, e->lens_k1_sigma);
-  json_builder_set_member_name (b, "lens_norm_px");
-  json_builder_add_double_value (b, e->lens_norm_px);
-  json_builder_set_member_name (b, "lens_sigma_rel");
-  json_builder_add_double_value (b, e->lens_sigma_rel);
+  bg_json_add_bool (b, "lens_uncertain", e->lens_uncertain);
+  bg_json_add_bool (b, "distortion_suspected", e->distortion_suspected);
+  bg_json_add_double (b, "lens_k1", e->lens_k1);
+  bg_json_add_double (b, "lens_k1_sigma", e->lens_k1_sigma);
+  bg_json_add_double (b, "lens_norm_px", e->lens_norm_px);
+  bg_json_add_double (b, "lens_sigma_rel", e->lens_sigma_rel);
 }
 
 /* "IMAGE@TRAVEL_M": split at the last '@' so paths may contain one. */
@@ -240,13 +231,29 @@ parse_shot (const char *arg, Shot * shot)
 }
 
 static void
-add_number_or_null (JsonBuilder * b, const char *name, double v)
+add_signed_or_null (JsonBuilder * b, const char *name, gboolean valid, double v)
 {
   json_builder_set_member_name (b, name);
-  if (v > 0 && isfinite (v))
+  if (valid && isfinite (v))
     json_builder_add_double_value (b, v);
   else
     json_builder_add_null_value (b);
+}
+
+static void
+add_tilt (JsonBuilder * b, const BgEstimate * e)
+{
+  gboolean v = e->tilt_valid;
+
+  add_signed_or_null (b, "tilt_x", v, e->tilt_x);
+  add_signed_or_null (b, "tilt_y", v, e->tilt_y);
+  add_signed_or_null (b, "tilt_x_sigma", v, e->tilt_x_sigma);
+  add_signed_or_null (b, "tilt_y_sigma", v, e->tilt_y_sigma);
+  add_signed_or_null (b, "tilt_xy_cov", v, e->tilt_xy_cov);
+  add_signed_or_null (b, "tilt_x_deg", v, atan (e->tilt_x) * 180 / G_PI);
+  add_signed_or_null (b, "tilt_y_deg", v, atan (e->tilt_y) * 180 / G_PI);
+  json_builder_set_member_name (b, "tilt_pairs");
+  json_builder_add_int_value (b, e->tilt_pairs);
 }
 
 static void
@@ -259,10 +266,8 @@ add_calibration (JsonBuilder * b, const CalibrationUse * cu,
     return;
   }
   json_builder_begin_object (b);
-  json_builder_set_member_name (b, "file");
-  json_builder_add_string_value (b, cu->file);
-  json_builder_set_member_name (b, "used");
-  json_builder_add_boolean_value (b, cu->used);
+  bg_json_add_string (b, "file", cu->file);
+  bg_json_add_bool (b, "used", cu->used);
   if (cu->width > 0) {
     json_builder_set_member_name (b, "made_at");
     json_builder_begin_array (b);
@@ -271,12 +276,10 @@ add_calibration (JsonBuilder * b, const CalibrationUse * cu,
     json_builder_end_array (b);
   }
   if (cu->used) {
-    json_builder_set_member_name (b, "model");
-    json_builder_add_string_value (b,
+    bg_json_add_string (b, "model",
         bg_lens_model_nick (cu->fitted.camera.model));
     /* Its lens measured the distance (unless --lens replaced it). */
-    json_builder_set_member_name (b, "lens_used");
-    json_builder_add_boolean_value (b, !opt_lens && e->lens_used == 1
+    bg_json_add_bool (b, "lens_used", !opt_lens && e->lens_used == 1
         && cu->fitted.camera.model != BG_LENS_NONE);
   }
   json_builder_set_member_name (b, "note");
@@ -299,8 +302,7 @@ add_measurements (JsonBuilder * b)
     gboolean area = u->m.kind == BG_MEASURE_AREA;
 
     json_builder_begin_object (b);
-    json_builder_set_member_name (b, "kind");
-    json_builder_add_string_value (b, bg_measure_kind_nick (u->m.kind));
+    bg_json_add_string (b, "kind", bg_measure_kind_nick (u->m.kind));
     json_builder_set_member_name (b, "points");
     json_builder_begin_array (b);
     for (j = 0; j < u->m.n_points; j++) {
@@ -310,25 +312,18 @@ add_measurements (JsonBuilder * b)
       json_builder_end_array (b);
     }
     json_builder_end_array (b);
-    json_builder_set_member_name (b, "valid");
-    json_builder_add_boolean_value (b, u->status == BG_OK);
+    bg_json_add_bool (b, "valid", u->status == BG_OK);
     if (u->status != BG_OK) {
-      json_builder_set_member_name (b, "reason");
-      json_builder_add_string_value (b, bg_status_message (u->status));
-      json_builder_set_member_name (b, "reason_code");
-      json_builder_add_string_value (b, bg_status_nick (u->status));
+      bg_json_add_string (b, "reason", bg_status_message (u->status));
+      bg_json_add_string (b, "reason_code", bg_status_nick (u->status));
       json_builder_end_object (b);
       continue;
     }
-    json_builder_set_member_name (b, area ? "area_mm2" : "value_mm");
-    json_builder_add_double_value (b, u->res.value);
-    json_builder_set_member_name (b, area ? "sigma_mm2" : "sigma_mm");
-    json_builder_add_double_value (b, u->res.sigma);
+    bg_json_add_double (b, area ? "area_mm2" : "value_mm", u->res.value);
+    bg_json_add_double (b, area ? "sigma_mm2" : "sigma_mm", u->res.sigma);
     if (area) {
-      json_builder_set_member_name (b, "perimeter_mm");
-      json_builder_add_double_value (b, u->res.perimeter_mm);
-      json_builder_set_member_name (b, "perimeter_sigma_mm");
-      json_builder_add_double_value (b, u->res.perimeter_sigma);
+      bg_json_add_double (b, "perimeter_mm", u->res.perimeter_mm);
+      bg_json_add_double (b, "perimeter_sigma_mm", u->res.perimeter_sigma);
     }
     if (u->res.n_segments > 0) {
       json_builder_set_member_name (b, "segments_mm");
@@ -337,12 +332,11 @@ add_measurements (JsonBuilder * b)
         json_builder_add_double_value (b, u->res.segment_mm[j]);
       json_builder_end_array (b);
     }
-    json_builder_set_member_name (b, "ppm");
-    json_builder_add_double_value (b, u->res.ppm);
-    json_builder_set_member_name (b, "ppm_sigma");
-    json_builder_add_double_value (b, u->res.ppm_sigma);
-    json_builder_set_member_name (b, "point_sigma_px");
-    json_builder_add_double_value (b, BG_MEASURE_POINT_SIGMA_PX);
+    bg_json_add_double (b, "ppm", u->res.ppm);
+    bg_json_add_double (b, "ppm_sigma", u->res.ppm_sigma);
+    bg_json_add_double (b, "point_sigma_px", BG_MEASURE_POINT_SIGMA_PX);
+    bg_json_add_bool (b, "tilted", u->res.tilted);
+    bg_json_add_double (b, "tilt_sigma", u->res.tilt_sigma);
     json_builder_end_object (b);
   }
   json_builder_end_array (b);
@@ -358,38 +352,31 @@ print_result (const BgEstimate * e, const BgSession * session,
   int i;
 
   json_builder_begin_object (b);
-  json_builder_set_member_name (b, "valid");
-  json_builder_add_boolean_value (b, e->valid);
+  bg_json_add_bool (b, "valid", e->valid);
   if (!e->valid) {
-    json_builder_set_member_name (b, "reason");
-    json_builder_add_string_value (b, bg_status_message (e->reason));
-    json_builder_set_member_name (b, "reason_code");
-    json_builder_add_string_value (b, bg_status_nick (e->reason));
+    bg_json_add_string (b, "reason", bg_status_message (e->reason));
+    bg_json_add_string (b, "reason_code", bg_status_nick (e->reason));
   }
-  add_number_or_null (b, "distance_m", e->distance_m);
-  add_number_or_null (b, "distance_first_m", e->distance_first_m);
-  add_number_or_null (b, "uncertainty_m", e->uncertainty_m);
-  add_number_or_null (b, "uncertainty_first_m", e->uncertainty_first_m);
-  add_number_or_null (b, "ppm", e->ppm);
-  add_number_or_null (b, "focal_px", e->focal_px);
-  add_number_or_null (b, "object_mm", e->object_mm);
-  add_number_or_null (b, "focal_sigma_px", e->focal_sigma_px);
-  add_number_or_null (b, "ppm_sigma", e->ppm_sigma);
-  add_number_or_null (b, "object_sigma_mm", e->object_sigma_mm);
-  json_builder_set_member_name (b, "method");
-  json_builder_add_string_value (b, bg_method_nick (e->method));
-  json_builder_set_member_name (b, "stations");
-  json_builder_add_int_value (b, e->stations);
-  json_builder_set_member_name (b, "travel_m");
-  json_builder_add_double_value (b, e->travel_m);
-  json_builder_set_member_name (b, "short_travel");
-  json_builder_add_boolean_value (b, e->short_travel);
-  json_builder_set_member_name (b, "focal_calibrated");
-  json_builder_add_boolean_value (b, e->focal_calibrated);
-  json_builder_set_member_name (b, "reference_inconsistent");
-  json_builder_add_boolean_value (b, e->reference_inconsistent);
-  json_builder_set_member_name (b, "aligned_stations");
-  json_builder_add_int_value (b, e->aligned);
+  bg_json_add_number_or_null (b, "distance_m", e->distance_m);
+  bg_json_add_number_or_null (b, "distance_first_m", e->distance_first_m);
+  bg_json_add_number_or_null (b, "uncertainty_m", e->uncertainty_m);
+  bg_json_add_number_or_null (b, "uncertainty_first_m", e->uncertainty_first_m);
+  bg_json_add_number_or_null (b, "ppm", e->ppm);
+  bg_json_add_number_or_null (b, "focal_px", e->focal_px);
+  bg_json_add_number_or_null (b, "object_mm", e->object_mm);
+  bg_json_add_number_or_null (b, "focal_sigma_px", e->focal_sigma_px);
+  bg_json_add_number_or_null (b, "ppm_sigma", e->ppm_sigma);
+  bg_json_add_number_or_null (b, "object_sigma_mm", e->object_sigma_mm);
+  bg_json_add_string (b, "method", bg_method_nick (e->method));
+  bg_json_add_int (b, "stations", e->stations);
+  bg_json_add_double (b, "travel_m", e->travel_m);
+  bg_json_add_bool (b, "short_travel", e->short_travel);
+  bg_json_add_bool (b, "focal_calibrated", e->focal_calibrated);
+  bg_json_add_bool (b, "reference_inconsistent", e->reference_inconsistent);
+  bg_json_add_int (b, "aligned_stations", e->aligned);
+  /* the plane's tilt (bg-session.h); null where not measured */
+  bg_json_add_bool (b, "tilt_valid", e->tilt_valid);
+  add_tilt (b, e);
   add_calibration (b, cu, e);
   if (n_measures > 0)
     add_measurements (b);
@@ -399,16 +386,13 @@ print_result (const BgEstimate * e, const BgSession * session,
   json_builder_begin_array (b);
   for (i = 0; i < n_shots; i++) {
     json_builder_begin_object (b);
-    json_builder_set_member_name (b, "file");
-    json_builder_add_string_value (b, shots[i].path);
-    json_builder_set_member_name (b, "travel_m");
-    json_builder_add_double_value (b, shots[i].travel_m);
-    add_number_or_null (b, "reference_px",
+    bg_json_add_string (b, "file", shots[i].path);
+    bg_json_add_double (b, "travel_m", shots[i].travel_m);
+    bg_json_add_number_or_null (b, "reference_px",
         shots[i].detect == BG_OK ? shots[i].ref.long_px : 0);
-    add_number_or_null (b, "reference_short_px",
+    bg_json_add_number_or_null (b, "reference_short_px",
         shots[i].detect == BG_OK ? shots[i].ref.short_px : 0);
-    json_builder_set_member_name (b, "reference_rim");
-    json_builder_add_boolean_value (b, shots[i].detect == BG_OK
+    bg_json_add_bool (b, "reference_rim", shots[i].detect == BG_OK
         && shots[i].ref.rim);
     json_builder_end_object (b);
   }
@@ -690,9 +674,14 @@ main (int argc, char **argv)
     double ppm_sigma = ppm > 0 && est.ppm_sigma > 0 ? est.ppm_sigma :
         ppm > 0 && est.distance_m > 0 ?
         ppm * est.uncertainty_m / est.distance_m : 0;
+    BgMeasurePlane plane;
 
-    measures[i].status = bg_measure_compute (&measures[i].m, width, height,
-        ppm, ppm_sigma, BG_MEASURE_POINT_SIGMA_PX, &lens, &measures[i].res);
+    /* on the plane as the stations measured it (tilt 0: facing) */
+    bg_measure_plane_from_estimate (&est, &plane);
+
+    measures[i].status = bg_measure_compute_on_plane (&measures[i].m, width,
+        height, ppm, ppm_sigma, BG_MEASURE_POINT_SIGMA_PX, &lens, &plane,
+        &measures[i].res);
     if (measures[i].status != BG_OK)
       fprintf (stderr, "boregrid-measure: --measure %s: %s\n",
           measures[i].spec, bg_status_message (measures[i].status));

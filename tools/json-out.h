@@ -11,5 +11,13 @@ G_BEGIN_DECLS
  * exponent form are written without that suffix here. */
     gchar * bg_json_to_text (JsonNode * root);
 
+/* Members of the object being built: @name and its value. */
+void bg_json_add_bool (JsonBuilder * b, const char *name, gboolean v);
+void bg_json_add_int (JsonBuilder * b, const char *name, gint64 v);
+void bg_json_add_double (JsonBuilder * b, const char *name, double v);
+void bg_json_add_string (JsonBuilder * b, const char *name, const char *v);
+/* @v, or null unless it is positive and finite (0: unknown). */
+void bg_json_add_number_or_null (JsonBuilder * b, const char *name, double v);
+
 G_END_DECLS
 #endif

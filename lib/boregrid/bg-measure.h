@@ -1,7 +1,7 @@
 /* boregrid: measurements an inspector points at (length, polyline,
  * point-to-line, area) in image pixels, to millimetres with the frame's
  * scale and a 1-sigma uncertainty. Threads: plain values; thread-safe.
- * Ownership: nothing is allocated (the structs are the caller's). Errors are BgStatus codes (BG_E_SYNTAX .. BG_E_LENS_FOLD,
+ * Ownership: nothing is allocated (the structs are the caller's). Errors are BgStatus codes (BG_E_SYNTAX .. BG_E_LENS_FOLD, BG_E_HORIZON,
  * BG_E_INVALID), named by bg_status_nick() and bg_status_message().
  * SPDX-License-Identifier: LGPL-2.1-or-later */
 #ifndef BG_MEASURE_H
@@ -9,6 +9,7 @@
 
 #include <boregrid/bg-status.h>
 #include <boregrid/bg-lens.h>
+#include <boregrid/bg-session.h>
 
 BG_BEGIN_DECLS
 /* A measurement takes at most this many points; more is refused
@@ -48,7 +49,31 @@ typedef struct
   double segment_sigma[BG_MEASURE_MAX_POINTS];
   double ppm;                   /* the scale used */
   double ppm_sigma;
+  int tilted;                   /* measured on a tilted plane (see
+                                 * bg_measure_compute_on_plane) */
+  double tilt_sigma;            /* the tilt's share of sigma, same unit */
 } BgMeasureResult;
+
+/* The plane a measurement lies on, as bg_session_estimate() measures it
+ * (BgEstimate's tilt): its depth at normalised image coordinates
+ * (x, y) = ((u, v) - principal point) / focal_px is that at the
+ * principal point divided by 1 + tilt_x x + tilt_y y. Tilt 0 is a plane
+ * facing the scope. */
+typedef struct
+{
+  double focal_px;              /* f, pixels of the measured frame */
+  double tilt_x;                /* tan of the tilt about the vertical axis */
+  double tilt_y;                /* about the horizontal one */
+  double tilt_cov[3];           /* covariance of (tilt_x, tilt_y): xx xy yy */
+  double reserved[8];           /* zero (_init): room to grow */
+} BgMeasurePlane;
+
+/* A facing plane (every field 0); call it before setting fields. */
+BG_API void bg_measure_plane_init (BgMeasurePlane * plane);
+/* The plane of @estimate: its focal length and, where measured
+ * (tilt_valid), its tilt and covariance; else a facing plane. */
+BG_API void bg_measure_plane_from_estimate (const BgEstimate * estimate,
+    BgMeasurePlane * plane);
 
 /* "length", "polyline", "point-to-line", "area"; NULL for no kind. */
 BG_API const char *bg_measure_kind_nick (BgMeasureKind kind);
@@ -78,6 +103,20 @@ BG_API BgStatus bg_measure_check (const BgMeasurement * m, int width,
 BG_API BgStatus bg_measure_compute (const BgMeasurement * m,
     int width, int height, double ppm, double ppm_sigma,
     double point_sigma_px, const BgCamera * camera, BgMeasureResult * res);
+
+/* As bg_measure_compute(), on the plane @plane (NULL, or tilt and its
+ * covariance 0: exactly bg_measure_compute()): each (undistorted) point's
+ * ray is met with the plane, ppm being the scale at the principal point
+ * (@camera's, else the frame centre), and the values are the plane's own
+ * lengths and areas. The sigma gains the tilt's share (first order, its
+ * covariance), also in tilt_sigma. BG_E_INVALID for a tilted plane with
+ * no focal length; BG_E_HORIZON for a point whose ray meets the plane
+ * behind the camera or more than 20 times as far as at the principal
+ * point (at or near the plane's horizon: no measurement there). */
+BG_API BgStatus bg_measure_compute_on_plane (const BgMeasurement * m,
+    int width, int height, double ppm, double ppm_sigma,
+    double point_sigma_px, const BgCamera * camera,
+    const BgMeasurePlane * plane, BgMeasureResult * res);
 
 /* Maps @in's points by the similarity from a reference frame to this one
  * (x' = c + t + s R(deg) (x - c), c = the frame centre (@cx, @cy)), into

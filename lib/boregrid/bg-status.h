@@ -41,6 +41,7 @@ typedef enum
   BG_E_DEGENERATE,              /* a line through two equal points, an area
                                  * whose edges cross */
   BG_E_LENS_FOLD,               /* a point past the lens model's fold */
+  BG_E_HORIZON,                 /* a point at or past a tilted plane's horizon */
 } BgStatus;
 
 /* A short, human-readable sentence for @status; never NULL, static storage. */

@@ -300,7 +300,7 @@ START_TEST (test_status_names)
 {
   int i, j;
 
-  for (i = BG_OK; i <= BG_E_LENS_FOLD; i++) {
+  for (i = BG_OK; i <= BG_E_HORIZON; i++) {
     const char *nick = bg_status_nick ((BgStatus) i);
 
     ck_assert_str_ne (nick, "unknown");
@@ -309,7 +309,7 @@ START_TEST (test_status_names)
       ck_assert_str_ne (nick, bg_status_nick ((BgStatus) j));
   }
   ck_assert_str_eq (bg_status_nick (BG_E_OUTSIDE), "outside-frame");
-  ck_assert_str_eq (bg_status_nick ((BgStatus) (BG_E_LENS_FOLD + 1)),
+  ck_assert_str_eq (bg_status_nick ((BgStatus) (BG_E_HORIZON + 1)),
       "unknown");
   ck_assert_str_eq (bg_status_message ((BgStatus) - 1), "unknown status");
 }
