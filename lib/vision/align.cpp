@@ -483,6 +483,11 @@ bg_refine_scale_cancellable (const BgPlane * from, const BgPlane * to,
     /* the plane's tilt is in the perspective row (bg-scale.h) */
     cv::Vec2d pp = perspective_of (Gf, c_from);
     cv::Matx22d Cp = perspective_cov (H, D, c_to, c_from, Ce);
+    /* the same floor as the scale's, as a perspective term: a relative
+     * scale change of REL_FLOOR at half the long side */
+    double pf = REL_FLOOR / (0.5 * std::max (from->width, from->height));
+    Cp (0, 0) += pf * pf;
+    Cp (1, 1) += pf * pf;
     r.perspective_valid = std::isfinite (pp[0]) && std::isfinite (pp[1])
         && std::isfinite (Cp (0, 0)) && std::isfinite (Cp (0, 1))
         && std::isfinite (Cp (1, 1)) && Cp (0, 0) > 0 && Cp (1, 1) > 0;
