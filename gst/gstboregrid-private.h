@@ -64,6 +64,8 @@ struct _GstBoregrid
   gint anchor_stations;
   const gchar *anchor_method;
   gdouble ppm_sigma;            /* of ppm, 0 = unknown */
+  BgMeasurePlane plane;         /* the last station estimate's plane (its
+                                 * tilt), which measurements are made on */
   gboolean scale_of_station;    /* ppm is the last station's (carried) */
   /* The last frame tracked: an estimate that returns after it (at EOS)
    * is carried to it. */

@@ -123,6 +123,13 @@
  * * `distortion-suspected` (#gboolean): %TRUE when no lens was used but the
  *   stations' matches show a radial pattern (a barrel lens): the
  *   uncertainty covers the bias; load a calibration with its lens.
+ * * `tilt-valid` (#gboolean), `tilt-x`, `tilt-y`, `tilt-x-sigma`,
+ *   `tilt-y-sigma` (#gdouble): station messages only: the plane's tilt
+ *   from the stations' alignments, the tan of its tilt about the image's
+ *   vertical (x) and horizontal (y) axes (> 0: nearer on the right,
+ *   below) and their 1-sigma; %FALSE and 0 when it could not be measured
+ *   (contour or keypoints only, no focal length). Measurements are made
+ *   on that plane until the next station estimate.
  * * `scale-source` (#gchararray): where the scale in the message comes
  *   from: "station" (a station estimate), "tracked" (a station's scale
  *   carried by tracking, or the continuous fit) or "manual" (#GstBoregrid:ppm
@@ -222,6 +229,10 @@
  * * `ppm` (#gdouble): the scale it used (0 when none).
  * * `distance-m` (#gdouble): the working distance then (0 = unknown).
  * * `point-sigma-px` (#gdouble): the placement 1-sigma assumed.
+ * * `tilted` (#gboolean): measured on the tilted plane of the last station
+ *   estimate (`tilt-x`, `tilt-y` of boregrid-distance; the uncertainty
+ *   includes the tilt's), each point's ray met with it; %FALSE: on a
+ *   plane facing the scope.
  * * `timestamp`, `stream-time`, `running-time` (#GstClockTime): of the
  *   frame measured.
  * * `reason` (#gchararray): when not valid, and no number then:
@@ -290,6 +301,9 @@ GST_DEBUG_CATEGORY (gst_boregrid_debug);
     "reason (string, only when not valid: not-found, no-change, " \
     "direction, no-travel, too-few, invalid); short-travel (gboolean: " \
     "the 1-sigma exceeds 1 % of the distance); scale-source, tracking; " \
+    "tilt-valid (gboolean), tilt-x, tilt-y, tilt-x-sigma, tilt-y-sigma " \
+    "(gdouble: tan of the plane's tilt about the image's vertical and " \
+    "horizontal axes, station messages only); " \
     "lens-model (string: pinhole, fisheye, none), lens-used (gboolean: " \
     "measured through the calibration's lens), lens-reason (string, when " \
     "not used: no-calibration, no-distortion, calibration-unreadable, " \
@@ -304,7 +318,8 @@ GST_DEBUG_CATEGORY (gst_boregrid_debug);
     "Measurements (the measurements property) post \"boregrid-measurement\" " \
     "messages: index, kind, points (array of x, y, ...), valid, value-mm " \
     "or area-mm2 and uncertainty-mm or uncertainty-mm2 (1-sigma), " \
-    "perimeter-mm (area), ppm, distance-m, point-sigma-px, timestamp, " \
+    "perimeter-mm (area), ppm, distance-m, point-sigma-px, tilted " \
+    "(gboolean: on the estimate's tilted plane), timestamp, " \
     "stream-time, running-time; reason (no-scale, outside-frame, ...) " \
     "and no number when not valid"
 
@@ -424,6 +439,7 @@ snapshot (GstBoregrid * self, Snapshot * s)
   s->grid.uncertainty_m = self->uncertainty_m;
   s->grid.short_travel = self->short_travel;
   s->grid.held = FALSE;
+  s->grid.plane = self->plane;
   s->settings.method = self->method;
   s->settings.focal_px = self->focal_px;
   s->settings.reference_mm = self->reference_mm;
@@ -491,6 +507,8 @@ on_estimate (const BgEstimate * est, const GstBoregridLiveStation * station,
     self->distance_m = est->distance_m;
     self->uncertainty_m = est->uncertainty_m;
     self->short_travel = est->short_travel;
+    /* the plane's tilt holds while the scope travels along its axis */
+    bg_measure_plane_from_estimate (est, &self->plane);
     if (est->focal_px > 0 && est->focal_px != self->focal_px) {
       self->focal_px = est->focal_px;
       focal_changed = TRUE;
@@ -540,6 +558,12 @@ on_estimate (const BgEstimate * est, const GstBoregridLiveStation * station,
         NULL);
     gst_structure_set (s, "distortion-suspected", G_TYPE_BOOLEAN,
         est->distortion_suspected != 0, NULL);
+    gst_structure_set (s, "tilt-valid", G_TYPE_BOOLEAN,
+        est->valid && est->tilt_valid, "tilt-x", G_TYPE_DOUBLE,
+        est->valid ? est->tilt_x : 0.0, "tilt-y", G_TYPE_DOUBLE,
+        est->valid ? est->tilt_y : 0.0, "tilt-x-sigma", G_TYPE_DOUBLE,
+        est->valid ? est->tilt_x_sigma : 0.0, "tilt-y-sigma", G_TYPE_DOUBLE,
+        est->valid ? est->tilt_y_sigma : 0.0, NULL);
     if (est->valid && est->object_mm > 0)
       gst_structure_set (s, "object-mm", G_TYPE_DOUBLE, est->object_mm, NULL);
     if (!est->valid)
@@ -918,6 +942,7 @@ reset_station (GstBoregrid * self)
   self->anchor_set = FALSE;
   self->tracking = FALSE;
   self->last_track_set = FALSE;
+  bg_measure_plane_init (&self->plane);
   GST_OBJECT_UNLOCK (self);
 }
 
@@ -1457,6 +1482,7 @@ track_scale (GstBoregrid * self, const Snapshot * s, const BgPlane * small,
   out->grid.uncertainty_m = self->uncertainty_m;
   out->grid.short_travel = self->short_travel;
   out->grid.held = !tr.locked;
+  out->grid.plane = self->plane;
   GST_OBJECT_UNLOCK (self);
 }
 

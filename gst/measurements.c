@@ -210,6 +210,7 @@ post_measurement (GstBoregrid * self, int index, const BgMeasurement * m,
       "ppm", G_TYPE_DOUBLE, st == BG_OK ? r->ppm : 0.0,
       "distance-m", G_TYPE_DOUBLE, distance_m,
       "point-sigma-px", G_TYPE_DOUBLE, BG_MEASURE_POINT_SIGMA_PX,
+      "tilted", G_TYPE_BOOLEAN, st == BG_OK && r->tilted,
       "timestamp", G_TYPE_UINT64, t->timestamp,
       "stream-time", G_TYPE_UINT64, t->stream_time,
       "running-time", G_TYPE_UINT64, t->running_time, NULL);
@@ -317,8 +318,9 @@ gst_boregrid_measure_frame (GstBoregrid * self,
   st = g_new0 (BgStatus, n);
   texts = g_new0 (gchar *, n + 1);
   for (i = 0; i < n; i++) {
-    st[i] = bg_measure_compute (&ms[i], width, height, ppm, ppm_sigma,
-        BG_MEASURE_POINT_SIGMA_PX, &grid->camera, &res[i]);
+    st[i] = bg_measure_compute_on_plane (&ms[i], width, height, ppm,
+        ppm_sigma, BG_MEASURE_POINT_SIGMA_PX, &grid->camera, &grid->plane,
+        &res[i]);
     texts[i] = bg_render_measure_text (&ms[i], st[i], &res[i]);
   }
   /* What is drawn changes with the shown (rounded) value only. */

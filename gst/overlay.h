@@ -25,6 +25,7 @@ G_BEGIN_DECLS
   double uncertainty_m;
   gboolean short_travel;
   gboolean held;                /* the scale is held: tracking lost */
+  BgMeasurePlane plane;         /* the plane measured on (its tilt) */
 } GstBoregridOverlayGrid;
 
 typedef struct

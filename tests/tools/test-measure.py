@@ -76,6 +76,22 @@ for (spec, key, want), m in zip(cases, ms):
     rel = m["ppm_sigma"] / m["ppm"] * (2 if key == "area_mm2" else 1)
     check(sigma >= want * rel * 0.99, "%s: sigma %g under the scale's %g"
           % (spec, sigma, want * rel))
+# The plane's tilt (the sample faces the scope): fitted from the
+# alignment, 0 within 3 sigma, and the measurements made on it.
+check(isinstance(out.get("tilt_valid"), bool), "tilt_valid %r"
+      % out.get("tilt_valid"))
+if out.get("tilt_valid"):
+    for ax in ("x", "y"):
+        t, ts = out["tilt_" + ax], out["tilt_%s_sigma" % ax]
+        print("tilt_%s %+.5f +- %.5f (%.3f deg)" % (ax, t, ts,
+                                                     out["tilt_%s_deg" % ax]))
+        check(ts > 0 and abs(t) <= 3 * ts, "tilt_%s %g +- %g" % (ax, t, ts))
+    check(out["tilt_pairs"] >= 1, "tilt_pairs %r" % out["tilt_pairs"])
+    check(all(m["tilted"] and m["tilt_sigma"] >= 0 for m in ms),
+          "measurements not on the tilted plane: %r" % ms)
+else:
+    check(out["tilt_x"] is None and not any(m["tilted"] for m in ms),
+          "no tilt, yet %r" % out["tilt_x"])
 check(ms[1]["segments_mm"] and len(ms[1]["segments_mm"]) == 2,
       "polyline segments %r" % ms[1].get("segments_mm"))
 check(abs(ms[3]["perimeter_mm"] - 2 * (L + S)) <= 3 * ms[3]
