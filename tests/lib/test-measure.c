@@ -1,5 +1,7 @@
 /* Tests of bg-measure.h: exact geometry, first-order sigmas against their
- * closed forms and a Monte Carlo, the lens, the similarity, every refusal.
+ * closed forms and a Monte Carlo, the lens, the similarity, every refusal;
+ * the tilted plane (exact projections, its sigma, its horizon) and the
+ * session's tilt on rendered frames.
  * SPDX-License-Identifier: LGPL-2.1-or-later */
 #include <math.h>
 #include <string.h>
@@ -7,6 +9,8 @@
 #include <glib.h>
 
 #include <boregrid/boregrid.h>
+
+#include "synth.h"
 
 #define W 640
 #define H 480
@@ -547,6 +551,362 @@ START_TEST (test_compute_refusals)
 
 END_TEST;
 
+/* -- the tilted plane -- */
+
+/* The test's own plane: through (0, 0, @d) with normal along
+ * (@tx, @ty, 1), in-plane axes n x (0, 1, 0)-based (another basis than
+ * the library's); plane point (a, b) mm to its image point (continuous
+ * pixels, principal point at the frame centre). FALSE behind the camera. */
+static gboolean
+project_on_plane (double f, double d, double tx, double ty, double a,
+    double b, double *x, double *y)
+{
+  double nl = sqrt (tx * tx + ty * ty + 1), n[3] = { tx / nl, ty / nl, 1 / nl };
+  double e1[3], e2[3], l, X[3];
+  int k;
+
+  /* e1 = (0, 1, 0) x n, e2 = n x e1 */
+  e1[0] = n[2];
+  e1[1] = 0;
+  e1[2] = -n[0];
+  l = sqrt (e1[0] * e1[0] + e1[2] * e1[2]);
+  for (k = 0; k < 3; k++)
+    e1[k] /= l;
+  e2[0] = n[1] * e1[2] - n[2] * e1[1];
+  e2[1] = n[2] * e1[0] - n[0] * e1[2];
+  e2[2] = n[0] * e1[1] - n[1] * e1[0];
+  for (k = 0; k < 3; k++)
+    X[k] = (k == 2 ? d : 0) + a * e1[k] + b * e2[k];
+  if (X[2] <= 0)
+    return FALSE;
+  *x = W / 2.0 + f * X[0] / X[2];
+  *y = H / 2.0 + f * X[1] / X[2];
+  return TRUE;
+}
+
+static const double tilts[][2] = {
+  {0.087488663525924, 0},       /* tan 5 deg about the vertical axis */
+  {0.577350269189626, -0.363970234266202},      /* tan 30, tan -20 deg */
+  {0, 1.0},                     /* 45 deg about the horizontal axis */
+};
+
+/* Object-plane figures of known size (mm), projected through f, d and the
+ * tilt: measured on that plane, each value is the true one to rounding
+ * (the points are exact, so no tolerance but the double's); the facing
+ * measurement of the same points is not. */
+START_TEST (test_plane_exact)
+{
+  const double f = 600, d = 200, ppm = f / d;
+  /* a square 40 mm a side (area 1600, perimeter 160), off the axis */
+  const double sq[4][2] = { {-10, -15}, {30, -15}, {30, 25}, {-10, 25} };
+  const double tx = tilts[_i][0], ty = tilts[_i][1];
+  BgMeasurement *m = g_new0 (BgMeasurement, 1);
+  BgMeasureResult *r = g_new0 (BgMeasureResult, 1), *rf =
+      g_new0 (BgMeasureResult, 1);
+  BgMeasurePlane pl;
+  int i;
+
+  bg_measure_plane_init (&pl);
+  pl.focal_px = f;
+  pl.tilt_x = tx;
+  pl.tilt_y = ty;
+  /* area and perimeter */
+  m->kind = BG_MEASURE_AREA;
+  m->n_points = 4;
+  for (i = 0; i < 4; i++)
+    ck_assert (project_on_plane (f, d, tx, ty, sq[i][0], sq[i][1],
+            &m->points[2 * i], &m->points[2 * i + 1]));
+  ck_assert_int_eq (bg_measure_compute_on_plane (m, W, H, ppm, 0, 0.5, NULL,
+          &pl, r), BG_OK);
+  ck_assert_int_eq (r->tilted, 1);
+  ck_assert_msg (fabs (r->value / 1600 - 1) < EXACT, "area %.12g", r->value);
+  ck_assert_msg (fabs (r->perimeter_mm / 160 - 1) < EXACT, "perimeter %.12g",
+      r->perimeter_mm);
+  for (i = 0; i < 4; i++)
+    ck_assert_msg (fabs (r->segment_mm[i] / 40 - 1) < EXACT, "side %.12g",
+        r->segment_mm[i]);
+  ck_assert_int_eq (bg_measure_compute (m, W, H, ppm, 0, 0.5, NULL, rf), BG_OK);
+  ck_assert_double_gt (fabs (rf->value / 1600 - 1), 1e-3);
+  /* the square's diagonal as a length; a point-to-line: the far corner's
+   * distance from one side is the side */
+  m->kind = BG_MEASURE_LENGTH;
+  m->n_points = 2;
+  memmove (m->points + 2, m->points + 4, 2 * sizeof (double));
+  ck_assert_int_eq (bg_measure_compute_on_plane (m, W, H, ppm, 0, 0.5, NULL,
+          &pl, r), BG_OK);
+  ck_assert_msg (fabs (r->value / (40 * G_SQRT2) - 1) < EXACT, "diag %.12g",
+      r->value);
+  m->kind = BG_MEASURE_POINT_TO_LINE;
+  m->n_points = 3;
+  for (i = 0; i < 3; i++)
+    ck_assert (project_on_plane (f, d, tx, ty, sq[i][0], sq[i][1],
+            &m->points[2 * i], &m->points[2 * i + 1]));
+  ck_assert_int_eq (bg_measure_compute_on_plane (m, W, H, ppm, 0, 0.5, NULL,
+          &pl, r), BG_OK);
+  ck_assert_msg (fabs (r->value / 40 - 1) < EXACT, "point-to-line %.12g",
+      r->value);
+  g_free (m);
+  g_free (r);
+  g_free (rf);
+}
+
+END_TEST;
+
+/* Tilt 0 is the facing plane exactly: every value and sigma to the bit;
+ * with the tilt's covariance only the sigma grows. */
+START_TEST (test_plane_facing)
+{
+  const char *specs[] = { "length:100,100,300,250",
+    "polyline:50,50,200,80,260,300,400,310",
+    "point-to-line:100,100,500,150,250,350",
+    "area:100,100,400,120,380,400,150,350",
+  };
+  BgMeasurement *m = parse (specs[_i]);
+  BgMeasureResult *a = g_new0 (BgMeasureResult, 1), *b =
+      g_new0 (BgMeasureResult, 1);
+  BgMeasurePlane pl;
+  BgCamera lens = radial_camera (-0.1, 0.02);
+  int i;
+
+  bg_measure_plane_init (&pl);
+  pl.focal_px = 700;
+  ck_assert_int_eq (bg_measure_compute (m, W, H, 4, 0.01, 0.5, &lens, a),
+      BG_OK);
+  ck_assert_int_eq (bg_measure_compute_on_plane (m, W, H, 4, 0.01, 0.5,
+          &lens, &pl, b), BG_OK);
+  ck_assert (memcmp (a, b, sizeof (*a)) == 0);
+  ck_assert_int_eq (bg_measure_compute_on_plane (m, W, H, 4, 0.01, 0.5,
+          &lens, NULL, b), BG_OK);
+  ck_assert (memcmp (a, b, sizeof (*a)) == 0);
+  pl.tilt_cov[0] = pl.tilt_cov[2] = 1e-4;
+  ck_assert_int_eq (bg_measure_compute_on_plane (m, W, H, 4, 0.01, 0.5,
+          &lens, &pl, b), BG_OK);
+  ck_assert_double_eq (b->value, a->value);
+  ck_assert_double_eq (b->perimeter_mm, a->perimeter_mm);
+  for (i = 0; i < a->n_segments; i++)
+    ck_assert_double_eq (b->segment_mm[i], a->segment_mm[i]);
+  ck_assert_double_gt (b->tilt_sigma, 0);
+  ck_assert_double_eq_tol (b->sigma, hypot (a->sigma, b->tilt_sigma),
+      1e-12 * a->sigma);
+  g_free (m);
+  g_free (a);
+  g_free (b);
+}
+
+END_TEST;
+
+/* The tilt's share of the sigma against a Monte Carlo of the tilt drawn
+ * from its covariance (correlated), the points exact. */
+START_TEST (test_plane_sigma_monte_carlo)
+{
+  const char *specs[] = { "length:100,100,300,250",
+    "polyline:50,50,200,80,260,300,400,310",
+    "point-to-line:100,100,500,150,250,350",
+    "area:100,100,400,120,380,400,150,350",
+  };
+  const int N = 4000;
+  const double sx = 0.02, sy = 0.01, rho = 0.5;
+  GRand *rand = g_rand_new_with_seed (13);
+  BgMeasurement *m = parse (specs[_i]);
+  BgMeasureResult *r = g_new0 (BgMeasureResult, 1), *rj =
+      g_new0 (BgMeasureResult, 1);
+  BgMeasurePlane pl, pj;
+  double sum = 0, sum2 = 0, mean, sd;
+  int k;
+
+  bg_measure_plane_init (&pl);
+  pl.focal_px = 600;
+  pl.tilt_x = 0.2;
+  pl.tilt_y = -0.1;
+  pl.tilt_cov[0] = sx * sx;
+  pl.tilt_cov[1] = rho * sx * sy;
+  pl.tilt_cov[2] = sy * sy;
+  ck_assert_int_eq (bg_measure_compute_on_plane (m, W, H, 4, 0, 0, NULL, &pl,
+          r), BG_OK);
+  ck_assert_double_eq_tol (r->sigma, r->tilt_sigma, 1e-12 * r->sigma);
+  bg_measure_plane_init (&pj);
+  pj.focal_px = pl.focal_px;
+  for (k = 0; k < N; k++) {
+    double g1 = gauss (rand), g2 = gauss (rand);
+
+    pj.tilt_x = pl.tilt_x + sx * g1;
+    pj.tilt_y = pl.tilt_y + sy * (rho * g1 + sqrt (1 - rho * rho) * g2);
+    ck_assert_int_eq (bg_measure_compute_on_plane (m, W, H, 4, 0, 0, NULL,
+            &pj, rj), BG_OK);
+    sum += rj->value;
+    sum2 += rj->value * rj->value;
+  }
+  mean = sum / N;
+  sd = sqrt (sum2 / N - mean * mean);
+  /* sampling error of a SD, and the value's curvature over 2 % of tilt */
+  ck_assert_msg (fabs (sd / r->tilt_sigma - 1) < 4 / sqrt (2.0 * N) + 0.03,
+      "%s: first order %g, Monte Carlo %g", specs[_i], r->tilt_sigma, sd);
+  g_rand_free (rand);
+  g_free (m);
+  g_free (r);
+  g_free (rj);
+}
+
+END_TEST;
+
+/* A point whose ray meets the plane behind the camera, or near its
+ * horizon, is no measurement: a clear status, no number (never NaN or
+ * infinity); a bad plane is refused. */
+START_TEST (test_plane_refusals)
+{
+  BgMeasurement *m = parse ("length:320,240,600,240");
+  BgMeasureResult *r = g_new0 (BgMeasureResult, 1);
+  BgMeasurePlane pl;
+
+  r->value = -42;
+  bg_measure_plane_init (&pl);
+  pl.focal_px = 300;
+  /* depth at x = 280 px right of the centre: d / (1 - 280 / 300 tx) */
+  pl.tilt_x = -300.0 / 280;     /* at the horizon */
+  ck_assert_int_eq (bg_measure_compute_on_plane (m, W, H, 4, 0, 0.5, NULL,
+          &pl, r), BG_E_HORIZON);
+  pl.tilt_x = -2;               /* behind the camera */
+  ck_assert_int_eq (bg_measure_compute_on_plane (m, W, H, 4, 0, 0.5, NULL,
+          &pl, r), BG_E_HORIZON);
+  pl.tilt_x = -0.99 * 300 / 280;        /* 100 times as deep: still beyond */
+  ck_assert_int_eq (bg_measure_compute_on_plane (m, W, H, 4, 0, 0.5, NULL,
+          &pl, r), BG_E_HORIZON);
+  ck_assert_str_eq (bg_status_nick (BG_E_HORIZON), "horizon");
+  /* the tilt's covariance alone reaching the horizon is not a value
+   * either: the differences step past it only for a tilt already there */
+  pl.tilt_x = -0.9 * 300 / 280; /* 10 times as deep: measured */
+  ck_assert_int_eq (bg_measure_compute_on_plane (m, W, H, 4, 0, 0.5, NULL,
+          &pl, r), BG_OK);
+  ck_assert (isfinite (r->value) && isfinite (r->sigma));
+  r->value = -42;
+  pl.tilt_x = NAN;
+  ck_assert_int_eq (bg_measure_compute_on_plane (m, W, H, 4, 0, 0.5, NULL,
+          &pl, r), BG_E_INVALID);
+  pl.tilt_x = 0.1;
+  pl.focal_px = 0;              /* a tilt needs a focal length */
+  ck_assert_int_eq (bg_measure_compute_on_plane (m, W, H, 4, 0, 0.5, NULL,
+          &pl, r), BG_E_INVALID);
+  pl.focal_px = 300;
+  pl.tilt_cov[0] = -1;
+  ck_assert_int_eq (bg_measure_compute_on_plane (m, W, H, 4, 0, 0.5, NULL,
+          &pl, r), BG_E_INVALID);
+  pl.tilt_cov[0] = 1e-4;
+  pl.tilt_cov[2] = 1e-4;
+  pl.tilt_cov[1] = 2e-4;        /* not a covariance */
+  ck_assert_int_eq (bg_measure_compute_on_plane (m, W, H, 4, 0, 0.5, NULL,
+          &pl, r), BG_E_INVALID);
+  pl.tilt_cov[1] = INFINITY;
+  ck_assert_int_eq (bg_measure_compute_on_plane (m, W, H, 4, 0, 0.5, NULL,
+          &pl, r), BG_E_INVALID);
+  ck_assert_double_eq (r->value, -42);
+  /* no scale comes before the plane's geometry */
+  pl.tilt_cov[1] = 0;
+  ck_assert_int_eq (bg_measure_compute_on_plane (m, W, H, 0, 0, 0.5, NULL,
+          &pl, r), BG_E_NO_SCALE);
+  /* an estimate without a tilt is a facing plane */
+  {
+    BgEstimate e;
+
+    memset (&e, 0, sizeof e);
+    e.focal_px = 800;
+    bg_measure_plane_from_estimate (&e, &pl);
+    ck_assert_double_eq (pl.focal_px, 800);
+    ck_assert_double_eq (pl.tilt_x, 0);
+    e.tilt_valid = 1;
+    e.tilt_x = 0.1;
+    e.tilt_x_sigma = 0.01;
+    bg_measure_plane_from_estimate (&e, &pl);
+    ck_assert_double_eq (pl.tilt_x, 0.1);
+    ck_assert_double_eq (pl.tilt_cov[0], 1e-4);
+    bg_measure_plane_from_estimate (NULL, &pl);
+    ck_assert_double_eq (pl.tilt_x, 0);
+    bg_measure_plane_from_estimate (&e, NULL);
+  }
+  g_free (m);
+  g_free (r);
+}
+
+END_TEST;
+
+/* The whole chain on rendered frames: a plane tilted 5 degrees about the
+ * vertical axis, two AUTO stations (0.30 and 0.25 m, f = 1400 px given):
+ * the tilt the session fits is the scene's within 3 of its sigmas, and a
+ * 30 mm segment 40 mm off the axis (plane coordinates, projected by the
+ * renderer) measures 30 mm within 3 reported sigma on that plane, where
+ * the facing measurement is off by more than 1 % (the tilt's
+ * 40 sin 5 / 300 ~ 1.2 % in depth). The contour path has no tilt. */
+START_TEST (test_session_tilt)
+{
+  const double pos[] = { 0.0, 0.05 }, truth = tan (5.0 * G_PI / 180);
+  BgSessionConfig c;
+  BgSession *s, *sc;
+  BgEstimate e, ec;
+  BgSynthScene scene;
+  BgMeasurement *m = g_new0 (BgMeasurement, 1);
+  BgMeasureResult *r = g_new0 (BgMeasureResult, 1);
+  BgMeasurePlane pl;
+  int i;
+
+  bg_session_config_init (&c);
+  c.method = BG_METHOD_AUTO;
+  c.focal_px = 1400;
+  c.self_calibrate = 0;
+  c.lens_check = 0;
+  ck_assert_int_eq (bg_session_new (&c, &s), BG_OK);
+  c.method = BG_METHOD_CONTOUR;
+  ck_assert_int_eq (bg_session_new (&c, &sc), BG_OK);
+  for (i = 0; i < 2; i++) {
+    uint8_t *data;
+    BgPlane p;
+
+    bg_synth_scene_init (&scene);
+    scene.distance_m = 0.30 - pos[i];
+    scene.noise_sigma = 2.0;
+    scene.noise_seed = 30 + i;
+    scene.tilt_deg = 5.0;
+    data = bg_synth_render (&scene);
+    p = bg_synth_plane (&scene, data);
+    bg_session_add_frame (s, &p, pos[i], NULL);
+    bg_session_add_frame (sc, &p, pos[i], NULL);
+    g_free (data);
+  }
+  ck_assert_int_eq (bg_session_estimate (s, &e), BG_OK);
+  ck_assert_int_eq (e.tilt_valid, 1);
+  ck_assert_int_eq (e.tilt_pairs, 1);
+  ck_assert_double_gt (e.tilt_x_sigma, 0);
+  ck_assert_msg (fabs (e.tilt_x - truth) <= 3 * e.tilt_x_sigma,
+      "tilt_x %.6f +- %.6f, true %.6f", e.tilt_x, e.tilt_x_sigma, truth);
+  ck_assert_msg (fabs (e.tilt_y) <= 3 * e.tilt_y_sigma,
+      "tilt_y %.6f +- %.6f, true 0", e.tilt_y, e.tilt_y_sigma);
+  /* a sigma that means something: under a tenth of a degree */
+  ck_assert_double_lt (e.tilt_x_sigma, 2e-3);
+
+  /* at the last station (scene as rendered last) */
+  m->kind = BG_MEASURE_LENGTH;
+  m->n_points = 2;
+  ck_assert (bg_synth_project (&scene, 40, -10, &m->points[0], &m->points[1]));
+  ck_assert (bg_synth_project (&scene, 40, 20, &m->points[2], &m->points[3]));
+  bg_measure_plane_from_estimate (&e, &pl);
+  ck_assert_int_eq (bg_measure_compute_on_plane (m, scene.width,
+          scene.height, e.ppm, e.ppm_sigma, 0, NULL, &pl, r), BG_OK);
+  ck_assert_int_eq (r->tilted, 1);
+  ck_assert_msg (fabs (r->value - 30) <= 3 * r->sigma, "%.5f mm +- %.5f",
+      r->value, r->sigma);
+  ck_assert_int_eq (bg_measure_compute (m, scene.width, scene.height, e.ppm,
+          e.ppm_sigma, 0, NULL, r), BG_OK);
+  ck_assert_double_gt (fabs (r->value / 30 - 1), 0.01);
+
+  ck_assert_int_eq (bg_session_estimate (sc, &ec), BG_OK);
+  ck_assert_int_eq (ec.tilt_valid, 0);
+  ck_assert_double_eq (ec.tilt_x, 0);
+  bg_session_free (s);
+  bg_session_free (sc);
+  g_free (m);
+  g_free (r);
+}
+
+END_TEST;
+
 static Suite *
 measure_suite (void)
 {
@@ -566,6 +926,11 @@ measure_suite (void)
   tcase_add_loop_test (tc, test_parse_bad, 0, G_N_ELEMENTS (bad_specs));
   tcase_add_test (tc, test_parse_limit);
   tcase_add_test (tc, test_compute_refusals);
+  tcase_add_loop_test (tc, test_plane_exact, 0, G_N_ELEMENTS (tilts));
+  tcase_add_loop_test (tc, test_plane_facing, 0, 4);
+  tcase_add_loop_test (tc, test_plane_sigma_monte_carlo, 0, 4);
+  tcase_add_test (tc, test_plane_refusals);
+  tcase_add_test (tc, test_session_tilt);
   suite_add_tcase (s, tc);
   return s;
 }
