@@ -125,6 +125,10 @@ struct BgSession
   const BgSelfcal *child_of;    /* in a child: the parent's fit */
   BgSession *parent;            /* in a child: cancelled with it */
   gboolean no_predict;          /* BG_NO_PREDICT set: every pair by keypoints */
+  /* the plane's tilt from this estimate's first pass, for the reference's
+   * size in the focal fit (plate_on_plane) */
+  gboolean tilt_known;
+  BgMeasurePlane tilt_plane;
 };
 
 void
@@ -959,10 +963,55 @@ chi2_3sigma (int dof)
  * two is the plate is a guess). Scatter within that bound but beyond the
  * noise (edge fits biased by rim, blur or tilt differently at each
  * distance) widens sigma by the Birge ratio sqrt (chi^2 / dof). */
+/* The reference's long side on the tilted plane over its length in the
+ * image (1 on a facing plane or without a tilt): the plate lies on the
+ * plane, foreshortened and magnified by its depth there (on the tilt case,
+ * 5 deg, -0.17 % in all), measured as a length through the tilt's plane
+ * between its short sides' midpoints; its relative 1-sigma, the tilt's,
+ * into *@rel_sigma. */
+static double
+plate_on_plane (const BgSession * s, const Station * st, double *rel_sigma)
+{
+  BgMeasurement *m;
+  BgMeasureResult *r;
+  BgCamera cam;
+  double a, h, k = 1;
+  int i;
+
+  *rel_sigma = 0;
+  if (!s->tilt_known || !st->has_ref || !(st->ref.long_px > 0))
+    return 1;
+  m = g_new0 (BgMeasurement, 1);
+  r = g_new0 (BgMeasureResult, 1);
+  a = st->ref.angle_deg * G_PI / 180;
+  h = 0.5 * st->ref.long_px;
+  m->kind = BG_MEASURE_LENGTH;
+  m->n_points = 2;
+  /* pixel centres to continuous coordinates */
+  for (i = 0; i < 2; i++) {
+    m->points[2 * i] = st->ref.center_x + 0.5 + (i ? h : -h) * cos (a);
+    m->points[2 * i + 1] = st->ref.center_y + 0.5 + (i ? h : -h) * sin (a);
+  }
+  /* references are in the remapped (pinhole) image: its principal point,
+   * no distortion */
+  cam = s->camera;
+  memset (cam.dist, 0, sizeof (cam.dist));
+  if (bg_measure_compute_on_plane (m, s->width, s->height, 1.0, 0, 0,
+          s->undist ? &cam : NULL, &s->tilt_plane, r) == BG_OK
+      && r->value > 0) {
+    k = r->value / st->ref.long_px;
+    *rel_sigma = r->tilt_sigma / r->value;
+  }
+  g_free (m);
+  g_free (r);
+  return k;
+}
+
 static gboolean
 calibrate_focal (const BgSession * s, const BgFit * fit, Focal * out)
 {
   double sum = 0, wsum = 0, wid = 0, x0, fi[MAX_STATIONS], wi[MAX_STATIONS];
+  double tilt_rel = 0;
   guint i;
   int n = 0, rivals = 0;
 
@@ -971,10 +1020,14 @@ calibrate_focal (const BgSession * s, const BgFit * fit, Focal * out)
   for (i = 0; i < s->stations->len; i++) {
     const Station *st = g_ptr_array_index (s->stations, i);
     double px, sigma, d = fit->distance_first_m - (st->position_m - x0), f, w;
+    double k, k_rel;
 
     if (2 * st->coarse_frames >= st->reference_frames)
       continue;
     station_reference (s, st, &px, &sigma);
+    k = plate_on_plane (s, st, &k_rel);
+    px *= k;
+    sigma *= k;
     if (px <= 0 || bg_focal_from_reference (px, d, s->config.reference_mm,
             &f) != BG_OK)
       continue;
@@ -982,6 +1035,7 @@ calibrate_focal (const BgSession * s, const BgFit * fit, Focal * out)
     sum += w * f;
     wsum += w;
     wid += w / d;
+    tilt_rel += w * k_rel;
     fi[n] = f;
     wi[n] = w;
     n++;
@@ -1002,6 +1056,8 @@ calibrate_focal (const BgSession * s, const BgFit * fit, Focal * out)
   out->size_rel_var = 1.0 / (wsum * out->f * out->f);
   if (n > 1 && out->chi2 > n - 1)
     out->size_rel_var *= out->chi2 / (n - 1);
+  /* the tilt's error is common to the stations: added, not averaged */
+  out->size_rel_var += pow (tilt_rel / wsum, 2);
   out->sigma = out->f * sqrt (out->size_rel_var +
       pow (out->mean_inv_d * fit->sigma_first_m, 2));
   g_debug ("focal from the reference: %.3f +- %.3f px over %d stations, "
@@ -1021,6 +1077,13 @@ fill_scale (BgSession * s, const BgFit * fit, BgEstimate * e)
 
   station_reference (s, last, &ref_px, &ref_sigma);
   e->reference_px = ref_px;
+  {
+    double k_rel, k = plate_on_plane (s, last, &k_rel);
+
+    /* eq. 5 on the plane: the reference's size there */
+    ref_px *= k;
+    ref_sigma = hypot (ref_sigma * k, ref_px * k_rel);
+  }
 
   calibrated = !focal_given && s->config.reference_mm > 0
       && calibrate_focal (s, fit, &cal);
@@ -1542,8 +1605,18 @@ done:
    * 1e-5), not on d/m alone. */
   e->short_travel = fit.sigma_first_m > session->config.target_accuracy *
       fit.distance_first_m;
+  session->tilt_known = FALSE;
   fill_scale (session, &fit, e);
   fit_tilt (session, e);
+  if (e->tilt_valid) {
+    /* the reference lies on the tilted plane: calibrate again on its size
+     * there (and eq. 5), and the tilt (in proportion to f) with that
+     * focal length */
+    bg_measure_plane_from_estimate (e, &session->tilt_plane);
+    session->tilt_known = TRUE;
+    fill_scale (session, &fit, e);
+    fit_tilt (session, e);
+  }
   if (session->selfcal && session->selfcal->valid) {
     e->lens_k1 = session->selfcal->models[1].dist[0];
     e->lens_k1_sigma = sqrt (session->selfcal->cov[1][0][0]);

@@ -834,13 +834,16 @@ END_TEST;
  * 30 mm segment 40 mm off the axis (plane coordinates, projected by the
  * renderer) measures 30 mm within 3 reported sigma on that plane, where
  * the facing measurement is off by more than 1 % (the tilt's
- * 40 sin 5 / 300 ~ 1.2 % in depth). The contour path has no tilt. */
+ * 40 sin 5 / 300 ~ 1.2 % in depth). The contour path has no tilt. The
+ * focal length calibrated from the 27 mm plate on that plane (no focal
+ * given) is 1400 px within 3 sigma and 0.1 %, where the plate's image is
+ * cos 5 deg = 0.38 % short of a facing plate's. */
 START_TEST (test_session_tilt)
 {
   const double pos[] = { 0.0, 0.05 }, truth = tan (5.0 * G_PI / 180);
   BgSessionConfig c;
-  BgSession *s, *sc;
-  BgEstimate e, ec;
+  BgSession *s, *sc, *sr;
+  BgEstimate e, ec, er;
   BgSynthScene scene;
   BgMeasurement *m = g_new0 (BgMeasurement, 1);
   BgMeasureResult *r = g_new0 (BgMeasureResult, 1);
@@ -855,6 +858,10 @@ START_TEST (test_session_tilt)
   ck_assert_int_eq (bg_session_new (&c, &s), BG_OK);
   c.method = BG_METHOD_CONTOUR;
   ck_assert_int_eq (bg_session_new (&c, &sc), BG_OK);
+  c.method = BG_METHOD_AUTO;
+  c.focal_px = 0;
+  c.reference_mm = 27;
+  ck_assert_int_eq (bg_session_new (&c, &sr), BG_OK);
   for (i = 0; i < 2; i++) {
     uint8_t *data;
     BgPlane p;
@@ -868,6 +875,7 @@ START_TEST (test_session_tilt)
     p = bg_synth_plane (&scene, data);
     bg_session_add_frame (s, &p, pos[i], NULL);
     bg_session_add_frame (sc, &p, pos[i], NULL);
+    bg_session_add_frame (sr, &p, pos[i], NULL);
     g_free (data);
   }
   ck_assert_int_eq (bg_session_estimate (s, &e), BG_OK);
@@ -899,6 +907,19 @@ START_TEST (test_session_tilt)
   ck_assert_int_eq (bg_session_estimate (sc, &ec), BG_OK);
   ck_assert_int_eq (ec.tilt_valid, 0);
   ck_assert_double_eq (ec.tilt_x, 0);
+
+  ck_assert_int_eq (bg_session_estimate (sr, &er), BG_OK);
+  ck_assert_int_eq (er.focal_calibrated, 1);
+  ck_assert_int_eq (er.tilt_valid, 1);
+  ck_assert_msg (fabs (er.focal_px - 1400) <= 3 * er.focal_sigma_px
+      && fabs (er.focal_px / 1400 - 1) < 1e-3, "f %.3f +- %.3f px",
+      er.focal_px, er.focal_sigma_px);
+  ck_assert_msg (fabs (er.tilt_x - truth) <= 3 * er.tilt_x_sigma,
+      "tilt_x %.6f +- %.6f, true %.6f", er.tilt_x, er.tilt_x_sigma, truth);
+  /* eq. 5 on the plane: the plate's own size */
+  ck_assert_msg (fabs (er.object_mm - 27) <= 3 * er.object_sigma_mm,
+      "object %.4f +- %.4f mm", er.object_mm, er.object_sigma_mm);
+  bg_session_free (sr);
   bg_session_free (s);
   bg_session_free (sc);
   g_free (m);
