@@ -17,6 +17,7 @@ detector. See bench/README.md and bench/measure-accuracy.md.
 
 import argparse
 import json
+import math
 import os
 import subprocess
 import sys
@@ -117,7 +118,7 @@ def element_run(seq, truth, spec, settle=5, timeout_s=180.0):
     pipe.set_state(Gst.State.PLAYING)
     bus = pipe.get_bus()
     frames = [open(os.path.join(seq, s["file"]), "rb").read() for s in stations]
-    state = {"dist": None, "final": False, "meas": {}, "error": None}
+    state = {"dist": None, "final": False, "meas": {}, "error": None, "eos": False}
 
     def drain(wait_ns=0):
         while True:
@@ -125,14 +126,19 @@ def element_run(seq, truth, spec, settle=5, timeout_s=180.0):
             wait_ns = 0
             if msg is None:
                 return
-            if msg.type == Gst.MessageType.ERROR:
+            if msg.type == Gst.MessageType.EOS:
+                state["eos"] = True
+            elif msg.type == Gst.MessageType.ERROR:
                 err, dbg = msg.parse_error()
                 state["error"] = f"{err.message} ({dbg})"
             elif msg.type == Gst.MessageType.ELEMENT:
                 s = msg.get_structure()
                 d = {s.nth_field_name(i): s.get_value(s.nth_field_name(i))
                      for i in range(s.n_fields())}
-                if s.get_name() == "boregrid-distance":
+                # the first estimate over every station; later ones (the
+                # tracked one at EOS) neither replace it nor drop the
+                # measurements posted at its scale
+                if s.get_name() == "boregrid-distance" and not state["final"]:
                     state["dist"] = d
                     if d.get("valid") and d.get("stations", 0) >= n:
                         state["final"] = True
@@ -163,7 +169,11 @@ def element_run(seq, truth, spec, settle=5, timeout_s=180.0):
             push(k, frames[-1])
             k += 1
     src.emit("end-of-stream")
-    drain(500 * Gst.MSECOND)
+    # every message of the frames before it is on the bus before the EOS
+    # (a loaded machine's streaming thread lags the pushes)
+    deadline = time.monotonic() + 30.0
+    while not state["eos"] and state["error"] is None and time.monotonic() < deadline:
+        drain(100 * Gst.MSECOND)
     pipe.set_state(Gst.State.NULL)
     if state["error"]:
         raise RuntimeError(f"element pipeline: {state['error']}")
@@ -227,7 +237,9 @@ def main(argv=None):
             with open(os.path.join(seq, "truth.json")) as f:
                 truth = json.load(f)
             last = truth["stations"][-1]
-            ppm_true = last["ppm_at_plate"]
+            # the scale on the optical axis, which ppm is (on a tilted plane
+            # the plate's depth, ppm_at_plate's, is not the axis')
+            ppm_true = truth["camera"]["focal_px"] / (1000.0 * last["distance_m"])
             specs = measurement_specs(truth, rng)
             flat = [s for pair in specs for s in pair]
             t0 = time.monotonic()
@@ -250,6 +262,16 @@ def main(argv=None):
                                if dist and dist.get("ppm") else None)
             c["el_d_err"] = (100 * (dist["distance-m"] - last["distance_m"]) / last["distance_m"]
                              if dist else None)
+            # the plane's tilt (tan, fitted from the stations' alignments),
+            # in degrees, about the image's vertical (x) and horizontal (y) axes
+            c["tilt_true"] = truth.get("plane", {}).get("tilt_deg", 0.0)
+            if tj.get("tilt_valid"):
+                for ax in ("x", "y"):
+                    t = tj[f"tilt_{ax}"]
+                    c[f"tilt_{ax}"] = math.degrees(math.atan(t))
+                    c[f"tilt_{ax}_sig"] = math.degrees(tj[f"tilt_{ax}_sigma"] / (1 + t * t))
+            c["el_tilt_x"] = (math.degrees(math.atan(dist["tilt-x"]))
+                              if dist and dist.get("tilt-valid") else None)
             cases.append(c)
             for k, dj in enumerate(truth["defects"]):
                 area = dj["kind"] == "area"
@@ -298,6 +320,13 @@ def main(argv=None):
         with open(a.json, "w") as f:
             json.dump({"rows": rows, "cases": cases}, f, indent=1)
     return 0
+
+
+def tilt_cell(c):
+    if c.get("tilt_x") is None:
+        return "— (not measured)"
+    return (f"{c['tilt_x']:+.3f} ({c['tilt_x_sig']:.3f}), "
+            f"{c['tilt_y']:+.3f} ({c['tilt_y_sig']:.3f})")
 
 
 def fmt_val(v, area):
@@ -358,13 +387,15 @@ def render(rows, cases, a):
             f"{pct(r['pel_err'])} ({yn(r['pel_in3'])}) |")
     out += ["", "Per case, at the last station (the tool; the element's in the last column):", "",
             "| case | true d (cm) | distance error % (1-sigma) | ppm error % (reported 1-sigma) "
-            "| 1 px in mm | element ppm error % |",
-            "|---|---:|---:|---:|---:|---:|"]
+            "| 1 px in mm | element ppm error % | true tilt (deg) | tilt x, y (deg, 1-sigma) "
+            "| element tilt x (deg) |",
+            "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for c in cases:
         case = c["case"] + (f" ({c['size']})" if c["size"] != "1600x1200" else "")
         out.append(f"| {case} | {100 * c['d_last']:g} | {pct(c['d_err'])} ({sig(c['d_sigma'])}) | "
                    f"{pct(c['ppm_err'])} ({sig(c['ppm_sigma'])}) | {1 / c['ppm_true']:.4f} | "
-                   f"{pct(c['el_ppm_err'])} |")
+                   f"{pct(c['el_ppm_err'])} | {c.get('tilt_true', 0):g} | {tilt_cell(c)} | "
+                   f"{pct(c.get('el_tilt_x'))} |")
     n = len(rows)
     ok = sum(1 for r in rows if r["tool_ok"])
     in3 = sum(1 for r in rows if r["tool_in3"])
