@@ -43,7 +43,9 @@ typedef struct
   double sigma;                 /* its 1-sigma, same unit */
   double perimeter_mm;          /* area only (0 otherwise) */
   double perimeter_sigma;
-  double value_px;              /* the same in undistorted pixels (px^2) */
+  double value_px;              /* the same in undistorted pixels (px^2);
+                                 * on a tilted plane, pixels at the
+                                 * principal point's depth (value * ppm) */
   int n_segments;               /* polyline: n - 1; area: n edges; else 0 */
   double segment_mm[BG_MEASURE_MAX_POINTS];
   double segment_sigma[BG_MEASURE_MAX_POINTS];

@@ -116,6 +116,8 @@ GST_START_TEST (test_length_and_area)
           POINT_SIGMA * G_SQRT2 / PPM) < 1e-9);
   fail_unless_equals_float (get_double (s, "ppm"), PPM);
   fail_unless_equals_float (get_double (s, "point-sigma-px"), POINT_SIGMA);
+  /* a manual scale, no station estimate: on a plane facing the scope */
+  fail_unless (gst_structure_get_boolean (s, "tilted", &valid) && !valid);
   get_double (s, "distance-m");
   fail_unless (gst_structure_get_uint64 (s, "timestamp", &ts));
   fail_unless_equals_uint64 (ts, 3 * GST_SECOND / 30);

@@ -218,6 +218,20 @@ check_valid_estimate (const GstStructure * s, double distance, double travel,
           || !strcmp (method, "features")), "method %s", method);
   fail_unless (gst_structure_get_boolean (s, "short-travel", &short_travel));
   fail_if (short_travel);       /* d / m = 3, far under 10 */
+  /* the plane's tilt: these planes face the scope */
+  fail_unless (gst_structure_get_boolean (s, "tilt-valid", &valid));
+  if (valid) {
+    fail_unless (get_double (s, "tilt-x-sigma") > 0);
+    fail_unless (get_double (s, "tilt-y-sigma") > 0);
+    fail_unless (fabs (get_double (s, "tilt-x")) <=
+        3 * get_double (s, "tilt-x-sigma"), "tilt-x %g +- %g",
+        get_double (s, "tilt-x"), get_double (s, "tilt-x-sigma"));
+    fail_unless (fabs (get_double (s, "tilt-y")) <=
+        3 * get_double (s, "tilt-y-sigma"), "tilt-y %g +- %g",
+        get_double (s, "tilt-y"), get_double (s, "tilt-y-sigma"));
+  } else {
+    fail_unless (get_double (s, "tilt-x") == 0);
+  }
   if (ppm_known) {
     double ppm_true = FOCAL / (distance * 1000.0);
     fail_unless (fabs (get_double (s, "ppm") / ppm_true - 1) < PPM_REL_TOL,

@@ -32,6 +32,7 @@ START_TEST (test_init_zeroes_reserved)
   BgGridSpec spec;
   BgCalibration cal;
   BgCamera camera;
+  BgMeasurePlane plane;
 
   /* garbage first, as on a caller's stack */
   memset (&config, 0x5a, sizeof config);
@@ -41,6 +42,7 @@ START_TEST (test_init_zeroes_reserved)
   memset (&spec, 0x5a, sizeof spec);
   memset (&cal, 0x5a, sizeof cal);
   memset (&camera, 0x5a, sizeof camera);
+  memset (&plane, 0x5a, sizeof plane);
 
   bg_session_config_init (&config);
   bg_detect_params_init (&detect);
@@ -49,6 +51,7 @@ START_TEST (test_init_zeroes_reserved)
   bg_grid_spec_init (&spec);
   bg_calibration_init (&cal);
   bg_camera_init (&camera);
+  bg_measure_plane_init (&plane);
 
   ASSERT_RESERVED_ZERO (config);
   ASSERT_RESERVED_ZERO (config.detect);
@@ -61,6 +64,10 @@ START_TEST (test_init_zeroes_reserved)
   ASSERT_RESERVED_ZERO (cal);
   ASSERT_RESERVED_ZERO (cal.camera);
   ASSERT_RESERVED_ZERO (camera);
+  ASSERT_RESERVED_ZERO (plane);
+  /* a facing plane */
+  ck_assert_double_eq (plane.tilt_x, 0.0);
+  ck_assert_double_eq (plane.focal_px, 0.0);
 
   /* the session's nested params are their own _init()'s */
   ck_assert (memcmp (&config.detect, &detect, sizeof detect) == 0);
