@@ -141,7 +141,9 @@ BG_API BgStatus bg_measure_segment (const BgCamera * camera,
  * at the object plane (undistorted through @camera, as
  * bg_measure_compute measures it), as an image point into @foot: the
  * point-to-line's perpendicular is drawn from @c to it, and its line
- * extended to it. BG_E_DEGENERATE when @a and @b coincide there,
+ * extended to it (perpendicular in the image: on a tilted plane the
+ * foot bg_measure_compute_on_plane measures to is a little off it, as
+ * drawn). BG_E_DEGENERATE when @a and @b coincide there,
  * BG_E_LENS_FOLD past the fold, BG_E_INVALID on bad input. */
 BG_API BgStatus bg_measure_foot (const BgCamera * camera, int width,
     int height, const double a[2], const double b[2], const double c[2],
