@@ -146,6 +146,10 @@ struct BgSession
   const BgSelfcal *child_of;    /* in a child: the parent's fit */
   BgSession *parent;            /* in a child: cancelled with it */
   gboolean no_predict;          /* BG_NO_PREDICT set: every pair by keypoints */
+  /* the plane's tilt from this estimate's first pass, for the reference's
+   * size in the focal fit (plate_on_plane) */
+  gboolean tilt_known;
+  BgMeasurePlane tilt_plane;
 };
 
 void
@@ -1032,10 +1036,55 @@ chi2_3sigma (int dof)
  * two is the plate is a guess). Scatter within that bound but beyond the
  * noise (edge fits biased by rim, blur or tilt differently at each
  * distance) widens sigma by the Birge ratio sqrt (chi^2 / dof). */
+/* The reference's long side on the tilted plane over its length in the
+ * image (1 on a facing plane or without a tilt): the plate lies on the
+ * plane, foreshortened and magnified by its depth there (on the tilt case,
+ * 5 deg, -0.17 % in all), measured as a length through the tilt's plane
+ * between its short sides' midpoints; its relative 1-sigma, the tilt's,
+ * into *@rel_sigma. */
+static double
+plate_on_plane (const BgSession * s, const Station * st, double *rel_sigma)
+{
+  BgMeasurement *m;
+  BgMeasureResult *r;
+  BgCamera cam;
+  double a, h, k = 1;
+  int i;
+
+  *rel_sigma = 0;
+  if (!s->tilt_known || !st->has_ref || !(st->ref.long_px > 0))
+    return 1;
+  m = g_new0 (BgMeasurement, 1);
+  r = g_new0 (BgMeasureResult, 1);
+  a = st->ref.angle_deg * G_PI / 180;
+  h = 0.5 * st->ref.long_px;
+  m->kind = BG_MEASURE_LENGTH;
+  m->n_points = 2;
+  /* pixel centres to continuous coordinates */
+  for (i = 0; i < 2; i++) {
+    m->points[2 * i] = st->ref.center_x + 0.5 + (i ? h : -h) * cos (a);
+    m->points[2 * i + 1] = st->ref.center_y + 0.5 + (i ? h : -h) * sin (a);
+  }
+  /* references are in the remapped (pinhole) image: its principal point,
+   * no distortion */
+  cam = s->camera;
+  memset (cam.dist, 0, sizeof (cam.dist));
+  if (bg_measure_compute_on_plane (m, s->width, s->height, 1.0, 0, 0,
+          s->undist ? &cam : NULL, &s->tilt_plane, r) == BG_OK
+      && r->value > 0) {
+    k = r->value / st->ref.long_px;
+    *rel_sigma = r->tilt_sigma / r->value;
+  }
+  g_free (m);
+  g_free (r);
+  return k;
+}
+
 static gboolean
 calibrate_focal (const BgSession * s, const BgFit * fit, Focal * out)
 {
   double sum = 0, wsum = 0, wid = 0, x0, fi[MAX_STATIONS], wi[MAX_STATIONS];
+  double tilt_rel = 0;
   guint i;
   int n = 0, rivals = 0;
 
@@ -1044,10 +1093,14 @@ calibrate_focal (const BgSession * s, const BgFit * fit, Focal * out)
   for (i = 0; i < s->stations->len; i++) {
     const Station *st = g_ptr_array_index (s->stations, i);
     double px, sigma, d = fit->distance_first_m - (st->position_m - x0), f, w;
+    double k, k_rel;
 
     if (2 * st->coarse_frames >= st->reference_frames)
       continue;
     station_reference (s, st, &px, &sigma);
+    k = plate_on_plane (s, st, &k_rel);
+    px *= k;
+    sigma *= k;
     if (px <= 0 || bg_focal_from_reference (px, d, s->config.reference_mm,
             &f) != BG_OK)
       continue;
@@ -1055,6 +1108,7 @@ calibrate_focal (const BgSession * s, const BgFit * fit, Focal * out)
     sum += w * f;
     wsum += w;
     wid += w / d;
+    tilt_rel += w * k_rel;
     fi[n] = f;
     wi[n] = w;
     n++;
@@ -1075,6 +1129,8 @@ calibrate_focal (const BgSession * s, const BgFit * fit, Focal * out)
   out->size_rel_var = 1.0 / (wsum * out->f * out->f);
   if (n > 1 && out->chi2 > n - 1)
     out->size_rel_var *= out->chi2 / (n - 1);
+  /* the tilt's error is common to the stations: added, not averaged */
+  out->size_rel_var += pow (tilt_rel / wsum, 2);
   out->sigma = out->f * sqrt (out->size_rel_var +
       pow (out->mean_inv_d * fit->sigma_first_m, 2));
   g_debug ("focal from the reference: %.3f +- %.3f px over %d stations, "
@@ -1094,6 +1150,13 @@ fill_scale (BgSession * s, const BgFit * fit, BgEstimate * e)
 
   station_reference (s, last, &ref_px, &ref_sigma);
   e->reference_px = ref_px;
+  {
+    double k_rel, k = plate_on_plane (s, last, &k_rel);
+
+    /* eq. 5 on the plane: the reference's size there */
+    ref_px *= k;
+    ref_sigma = hypot (ref_sigma * k, ref_px * k_rel);
+  }
 
   calibrated = !focal_given && s->config.reference_mm > 0
       && calibrate_focal (s, fit, &cal);
@@ -1136,6 +1199,102 @@ fill_scale (BgSession * s, const BgFit * fit, BgEstimate * e)
       e->object_sigma_mm = v * sqrt (pow (ref_sigma / ref_px, 2) +
           pow (rel_ppm, 2));
   }
+}
+
+/* The plane's tilt (bg-session.h) from the perspective rows of the
+ * aligned pairs (station 0 to k): on a plane of depth
+ * Z = d / (1 + t . x) (x normalised about the principal point), an axial
+ * travel m maps x to s x / (1 - (s - 1) t . x), s = d / (d - m), so pair
+ * k's row, in normalised units, is y_k = -(s_k - 1) t: t by generalised
+ * least squares over the pairs, its covariance from theirs, widened by
+ * their scatter beyond it (chi^2 / dof), with f's relative error (y = f p
+ * scales t). */
+static void
+fit_tilt (BgSession * s, BgEstimate * e)
+{
+  Station *s0 = g_ptr_array_index (s->stations, 0);
+  double k = s->reduce, f = e->focal_px, n[3] = { 0 }, b[2] = { 0 };
+  double kc[2], pp[2], det, t[2] = { 0 }, cov[3] = { 0 }, chi2 = 0, rf;
+  int pairs = 0, pass;
+  guint i;
+
+  if (!(f > 0) || e->aligned == 0)
+    return;
+  /* the kept planes' centre, and the principal point, in frame pixels */
+  kc[0] = k * 0.5 * (s->kept_width - 1) + 0.5 * (k - 1);
+  kc[1] = k * 0.5 * (s->kept_height - 1) + 0.5 * (k - 1);
+  pp[0] = s->undist ? s->camera.cx : 0.5 * (s->width - 1);
+  pp[1] = s->undist ? s->camera.cy : 0.5 * (s->height - 1);
+  for (pass = 0; pass < 2; pass++) {
+    for (i = 1; i < s->stations->len; i++) {
+      const ScaleCache *c = &((Station *) g_ptr_array_index (s->stations,
+              i))->auto_cache;
+      double px, py, w, y[2], cv[3], wi[3], a, r[2];
+
+      if (!cache_fresh (c, s0, g_ptr_array_index (s->stations, i))
+          || c->status != BG_OK || !c->aligned || !c->sim.perspective_valid)
+        continue;
+      px = c->sim.px / k;
+      py = c->sim.py / k;
+      w = 1 + px * (pp[0] - kc[0]) + py * (pp[1] - kc[1]);
+      y[0] = f * px / w;
+      y[1] = f * py / w;
+      cv[0] = f * f * c->sim.perspective_cov[0] / (k * k);
+      cv[1] = f * f * c->sim.perspective_cov[1] / (k * k);
+      cv[2] = f * f * c->sim.perspective_cov[2] / (k * k);
+      det = cv[0] * cv[2] - cv[1] * cv[1];
+      if (!(det > 0) || !isfinite (y[0]) || !isfinite (y[1]))
+        continue;
+      wi[0] = cv[2] / det;
+      wi[1] = -cv[1] / det;
+      wi[2] = cv[0] / det;
+      a = c->sim.scale - 1;
+      if (pass == 0) {
+        n[0] += a * a * wi[0];
+        n[1] += a * a * wi[1];
+        n[2] += a * a * wi[2];
+        b[0] -= a * (wi[0] * y[0] + wi[1] * y[1]);
+        b[1] -= a * (wi[1] * y[0] + wi[2] * y[1]);
+        pairs++;
+      } else {
+        r[0] = y[0] + a * t[0];
+        r[1] = y[1] + a * t[1];
+        chi2 += wi[0] * r[0] * r[0] + 2 * wi[1] * r[0] * r[1]
+            + wi[2] * r[1] * r[1];
+      }
+    }
+    if (pass == 0) {
+      det = n[0] * n[2] - n[1] * n[1];
+      if (pairs == 0 || !(det > 0))
+        return;
+      cov[0] = n[2] / det;
+      cov[1] = -n[1] / det;
+      cov[2] = n[0] / det;
+      t[0] = cov[0] * b[0] + cov[1] * b[1];
+      t[1] = cov[1] * b[0] + cov[2] * b[1];
+    }
+  }
+  if (pairs > 1 && chi2 > 2 * (pairs - 1)) {
+    double birge = chi2 / (2 * (pairs - 1));
+
+    cov[0] *= birge;
+    cov[1] *= birge;
+    cov[2] *= birge;
+  }
+  rf = e->focal_sigma_px / f;
+  cov[0] += t[0] * t[0] * rf * rf;
+  cov[1] += t[0] * t[1] * rf * rf;
+  cov[2] += t[1] * t[1] * rf * rf;
+  if (!isfinite (t[0]) || !isfinite (t[1]) || !isfinite (cov[0])
+      || !isfinite (cov[1]) || !isfinite (cov[2]))
+    return;
+  e->tilt_valid = 1;
+  e->tilt_pairs = pairs;
+  e->tilt_x = t[0];
+  e->tilt_y = t[1];
+  e->tilt_x_sigma = sqrt (cov[0]);
+  e->tilt_y_sigma = sqrt (cov[2]);
+  e->tilt_xy_cov = cov[1];
 }
 
 /* The 1-sigma in a scale @ratio that the lens leaves: a given camera's
@@ -1519,7 +1678,18 @@ done:
    * 1e-5), not on d/m alone. */
   e->short_travel = fit.sigma_first_m > session->config.target_accuracy *
       fit.distance_first_m;
+  session->tilt_known = FALSE;
   fill_scale (session, &fit, e);
+  fit_tilt (session, e);
+  if (e->tilt_valid) {
+    /* the reference lies on the tilted plane: calibrate again on its size
+     * there (and eq. 5), and the tilt (in proportion to f) with that
+     * focal length */
+    bg_measure_plane_from_estimate (e, &session->tilt_plane);
+    session->tilt_known = TRUE;
+    fill_scale (session, &fit, e);
+    fit_tilt (session, e);
+  }
   if (session->selfcal && session->selfcal->valid) {
     e->lens_k1 = session->selfcal->models[1].dist[0];
     e->lens_k1_sigma = sqrt (session->selfcal->cov[1][0][0]);
