@@ -106,6 +106,7 @@ typedef struct
   /* the kept frame, reduced (KEPT_SIDE); NULL once given up */
   guint8 *plane;
   BgFeatures *features;         /* of plane, lazily extracted */
+  BgSelfcalKeys *orb;           /* of plane, for the radial check, lazily */
   gboolean seed_features;       /* features are AUTO's seeds (SEED_SIDE) */
   BgReference ref;              /* the kept frame's reference, full-frame
                                  * coordinates, if has_ref */
@@ -182,6 +183,7 @@ station_release_frame (Station * st)
 {
   g_clear_pointer (&st->plane, g_free);
   g_clear_pointer (&st->features, bg_features_free);
+  g_clear_pointer (&st->orb, bg_selfcal_keys_free);
 }
 
 static void
@@ -329,6 +331,7 @@ station_keep_frame (BgSession * s, Station * st, const BgPlane * plane,
     st->plane = g_malloc ((gsize) s->kept_width * s->kept_height);
   take_plane (s, plane, st->plane);
   g_clear_pointer (&st->features, bg_features_free);
+  g_clear_pointer (&st->orb, bg_selfcal_keys_free);
   st->has_ref = ref != NULL;
   if (ref)
     st->ref = *ref;
@@ -1462,6 +1465,54 @@ fit_stations (BgSession * s, BgStation * fit_in, int n, BgFit * fit,
  * The kept planes are reduced (KEPT_SIDE): the fit, its camera and the
  * child session work at that size (selfcal would otherwise extract at up to
  * 1200 px), so a full frame per station need not be held for it. */
+/* With neither the lens fit nor its check asked for, the cheap radial
+ * check still flags distortion_suspected. */
+static gboolean
+radial_check_only (const BgSession * s)
+{
+  return !s->config.self_calibrate && !s->config.lens_check;
+}
+
+/* The station's ORB keys for the radial check, extracted once per kept
+ * frame; NULL when it has too few. */
+static BgSelfcalKeys *
+station_orb (BgSession * s, Station * st)
+{
+  if (st->orb == NULL && st->plane != NULL) {
+    BgPlane p = kept_plane (s, st);
+
+    st->orb = bg_selfcal_keys_new (&p);
+  }
+  return st->orb;
+}
+
+/* bg_selfcal_radial_check() on the kept frames, each station's keys and
+ * matches against station 0 kept between estimates: a new station costs
+ * its own extraction and one match, not every station's again. */
+static int
+radial_check (BgSession * s, BgSelfcal * out)
+{
+  BgSelfcalKeys **keys = g_new0 (BgSelfcalKeys *, s->stations->len);
+  guint i, n = 0;
+  int r = 0;
+
+  for (i = 0; i < s->stations->len; i++) {
+    Station *st = g_ptr_array_index (s->stations, i);
+
+    if (st->plane == NULL)
+      continue;
+    if (station_orb (s, st))
+      keys[n++] = st->orb;
+    else if (n == 0)
+      break;                    /* the first frame's keys are needed */
+  }
+  if (n >= 2)
+    r = bg_selfcal_radial_check_keys (keys, (int) n,
+        s->config.focal_px / s->reduce, out);
+  g_free (keys);
+  return r;
+}
+
 static void
 selfcal_update (BgSession * s)
 {
@@ -1494,12 +1545,8 @@ selfcal_update (BgSession * s)
     n++;
   }
   t0 = g_get_monotonic_time ();
-  /* with neither the lens fit nor its check asked for, the cheap radial
-   * check still flags distortion_suspected */
-  if (n < 2 || is_cancelled (s) || !(s->config.self_calibrate
-          || s->config.lens_check ? bg_selfcal_fit (frames, n,
-              s->config.focal_px / s->reduce, s->selfcal) :
-          bg_selfcal_radial_check (frames, n,
+  if (n < 2 || is_cancelled (s) || !(radial_check_only (s) ?
+          radial_check (s, s->selfcal) : bg_selfcal_fit (frames, n,
               s->config.focal_px / s->reduce, s->selfcal)))
     memset (s->selfcal, 0, sizeof (*s->selfcal));
   g_debug ("lens fit: %s, model %d, k1 %g +- %g (norm %g px), drops %g %g "
@@ -1742,6 +1789,10 @@ bg_session_prepare (BgSession * session)
       return BG_E_CANCELLED;
     if (st->plane != NULL)
       station_features (session, st, seed);
+    /* the radial check's keys too, where the estimate will run it */
+    if (st->plane != NULL && radial_check_only (session)
+        && session->config.camera.model == BG_LENS_NONE && !session->child_of)
+      station_orb (session, st);
   }
   return BG_OK;
 }

@@ -44,6 +44,19 @@ int bg_selfcal_fit (const BgPlane * const *frames, int n, double norm_px,
 int bg_selfcal_radial_check (const BgPlane * const *frames, int n,
     double norm_px, BgSelfcal * out);
 
+/* A frame's ORB keypoints for the radial check, and its matches against
+ * the first frame of the last check it was in: a session extracts them
+ * once per kept frame (ahead of the estimate where it can) and each
+ * estimate then matches only the new station. */
+typedef struct BgSelfcalKeys BgSelfcalKeys;
+/* NULL for a bad plane or one with too few keypoints. */
+BgSelfcalKeys *bg_selfcal_keys_new (const BgPlane * plane);
+void bg_selfcal_keys_free (BgSelfcalKeys * keys);
+/* bg_selfcal_radial_check() on the frames whose keys these are (one size),
+ * the same answer to the last bit; keys[1..] keep their matches. */
+int bg_selfcal_radial_check_keys (BgSelfcalKeys * const *keys, int n,
+    double norm_px, BgSelfcal * out);
+
 /* The 1-sigma of a scale @scale measured through the fitted lens that the
  * fit's marginal covariance leaves; *@disagree (may be NULL) the change
  * of that scale from the next smaller model. */

@@ -14,6 +14,7 @@
  * Only k1/F^2 (k2/F^4) is identified, not F: the fitted lens maps frames to
  * the true pinhole image whatever F is taken. */
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <exception>
 #include <numeric>
@@ -557,6 +558,87 @@ orb_keys (const BgPlane * plane, Keys & out)
   return out.kp.size () >= MIN_MATCHES;
 }
 
+/* A pair's RANSAC inliers against the first frame; ok 0 when the pair
+ * gives none (too few matches, no similarity). */
+struct PairMatches
+{
+  unsigned first;               /* id of the first frame's keys; 0 = none */
+  bool ok;
+  std::vector < cv::Point2f > a, b;
+  double scale;
+};
+
+struct BgSelfcalKeys
+{
+  Keys k;
+  int width, height;
+  unsigned id;
+  PairMatches against;
+};
+
+BgSelfcalKeys *
+bg_selfcal_keys_new (const BgPlane * plane)
+{
+  static std::atomic < unsigned >serial;
+  if (bg_plane_check (plane) != BG_OK)
+    return nullptr;
+  try {
+    BgSelfcalKeys *keys = new BgSelfcalKeys ();
+    if (!orb_keys (plane, keys->k)) {
+      delete keys;
+      return nullptr;
+    }
+    keys->width = plane->width;
+    keys->height = plane->height;
+    /* 0 is no frame; the sessions' workers may extract at once */
+    do
+      keys->id = ++serial;
+    while (keys->id == 0);
+    return keys;
+  } catch (const std::exception &) {
+    return nullptr;
+  }
+}
+
+void
+bg_selfcal_keys_free (BgSelfcalKeys * keys)
+{
+  delete keys;
+}
+
+static void
+match_pair (const BgSelfcalKeys & k0, BgSelfcalKeys & ki, double diag)
+{
+  PairMatches & p = ki.against;
+  if (p.first == k0.id)
+    return;
+  p = PairMatches { };
+  p.first = k0.id;
+  cv::BFMatcher matcher (cv::NORM_HAMMING);
+  std::vector < std::vector < cv::DMatch >> knn;
+  matcher.knnMatch (k0.k.desc, ki.k.desc, knn, 2);
+  std::vector < cv::Point2f > a, b;
+  for (const auto & m:knn)
+    if (m.size () == 2 && m[0].distance < 0.8 * m[1].distance) {
+      a.push_back (k0.k.kp[m[0].queryIdx].pt);
+      b.push_back (ki.k.kp[m[0].trainIdx].pt);
+    }
+  if ((int) a.size () < MIN_MATCHES)
+    return;
+  cv::Mat inl;
+  cv::Mat M = cv::estimateAffinePartial2D (a, b, inl, cv::RANSAC,
+      0.02 * diag, 2000, 0.999, 10);
+  if (M.empty ())
+    return;
+  for (size_t j = 0; j < a.size (); j++)
+    if (inl.at < uchar > ((int) j)) {
+      p.a.push_back (a[j]);
+      p.b.push_back (b[j]);
+    }
+  p.scale = std::hypot (M.at < double >(0, 0), M.at < double >(1, 0));
+  p.ok = true;
+}
+
 int
 bg_selfcal_radial_check (const BgPlane * const *frames, int n,
     double norm_px, BgSelfcal * out)
@@ -564,19 +646,43 @@ bg_selfcal_radial_check (const BgPlane * const *frames, int n,
   if (!frames || n < 2 || !out)
     return 0;
   *out = BgSelfcal { };
+  std::vector < BgSelfcalKeys * >keys (n, nullptr);
+  int r = 0;
+  for (int i = 0; i < n; i++)
+    if (bg_plane_check (frames[i]) != BG_OK
+        || frames[i]->width != frames[0]->width
+        || frames[i]->height != frames[0]->height)
+      return 0;
+  /* a frame without keypoints is left out as the pair would be */
+  keys[0] = bg_selfcal_keys_new (frames[0]);
+  if (keys[0]) {
+    std::vector < BgSelfcalKeys * >have (1, keys[0]);
+    for (int i = 1; i < n; i++)
+      if ((keys[i] = bg_selfcal_keys_new (frames[i])))
+        have.push_back (keys[i]);
+    r = (int) have.size () >= 2 ? bg_selfcal_radial_check_keys (have.data (),
+        (int) have.size (), norm_px, out) : 0;
+  }
+  for (BgSelfcalKeys * k:keys)
+    bg_selfcal_keys_free (k);
+  return r;
+}
+
+int
+bg_selfcal_radial_check_keys (BgSelfcalKeys * const *keys, int n,
+    double norm_px, BgSelfcal * out)
+{
+  if (!keys || n < 2 || !out)
+    return 0;
+  *out = BgSelfcal { };
   try {
     for (int i = 0; i < n; i++)
-      if (bg_plane_check (frames[i]) != BG_OK
-          || frames[i]->width != frames[0]->width
-          || frames[i]->height != frames[0]->height)
+      if (!keys[i] || keys[i]->width != keys[0]->width
+          || keys[i]->height != keys[0]->height)
         return 0;
-    int w = frames[0]->width, h = frames[0]->height;
+    int w = keys[0]->width, h = keys[0]->height;
     double F = norm_px > 0 ? norm_px : 0.5 * std::hypot (w, h);
     double cx = 0.5 * (w - 1), cy = 0.5 * (h - 1), diag = std::hypot (w, h);
-    Keys k0;
-    if (!orb_keys (frames[0], k0))
-      return 0;
-    cv::BFMatcher matcher (cv::NORM_HAMMING);
     /* rows: x and y of each match; columns: a b tx ty per pair, then k1 */
     struct Obs
     {
@@ -586,31 +692,16 @@ bg_selfcal_radial_check (const BgPlane * const *frames, int n,
     std::vector < Obs > obs;
     int np = 0;
     for (int i = 1; i < n; i++) {
-      Keys ki;
-      if (!orb_keys (frames[i], ki))
+      match_pair (*keys[0], *keys[i], diag);
+      const PairMatches & p = keys[i]->against;
+      if (!p.ok)
         continue;
-      std::vector < std::vector < cv::DMatch >> knn;
-      matcher.knnMatch (k0.desc, ki.desc, knn, 2);
-      std::vector < cv::Point2f > a, b;
-      for (const auto & m:knn)
-        if (m.size () == 2 && m[0].distance < 0.8 * m[1].distance) {
-          a.push_back (k0.kp[m[0].queryIdx].pt);
-          b.push_back (ki.kp[m[0].trainIdx].pt);
-        }
-      if ((int) a.size () < MIN_MATCHES)
-        continue;
-      cv::Mat inl;
-      cv::Mat M = cv::estimateAffinePartial2D (a, b, inl, cv::RANSAC,
-          0.02 * diag, 2000, 0.999, 10);
-      if (M.empty ())
-        continue;
-      double sc = std::hypot (M.at < double >(0, 0), M.at < double >(1, 0));
+      double sc = p.scale;
       /* the cubic term of the map between the stations: k1 s (s^2 - 1) */
       double c = sc * (sc * sc - 1);
-      for (size_t j = 0; j < a.size (); j++)
-        if (inl.at < uchar > ((int) j))
-          obs.push_back (Obs { np, (a[j].x - cx) / F, (a[j].y - cy) / F,
-                  (b[j].x - cx) / F, (b[j].y - cy) / F, c });
+      for (size_t j = 0; j < p.a.size (); j++)
+        obs.push_back (Obs { np, (p.a[j].x - cx) / F, (p.a[j].y - cy) / F,
+                (p.b[j].x - cx) / F, (p.b[j].y - cy) / F, c });
       np++;
     }
     if (np == 0 || (int) obs.size () < MIN_MATCHES)

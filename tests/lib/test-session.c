@@ -255,6 +255,46 @@ START_TEST (test_prepare_ahead)
 }
 
 END_TEST
+/* The radial check (no lens fit asked for) keeps each station's keys and
+ * its matches against station 0 between estimates: estimated after each
+ * station as the element does, the last estimate is that of a session
+ * that saw all stations at once, to the last bit, the check's share of
+ * the sigma included (a barrel lens, k1 -0.1, gives it one). */
+START_TEST (test_radial_check_incremental)
+{
+  const double pos[] = { 0.0, 0.02, 0.04 };
+  BgSession *s[2];
+  BgSessionConfig c;
+  BgEstimate e[2];
+  int i, k;
+
+  bg_session_config_init (&c);
+  c.focal_px = 1400;
+  c.self_calibrate = 0;
+  c.lens_check = 0;
+  for (k = 0; k < 2; k++)
+    ck_assert_int_eq (bg_session_new (&c, &s[k]), BG_OK);
+  for (i = 0; i < 3; i++) {
+    BgSynthScene sc;
+
+    scene_at (&sc, 0.30 - pos[i]);
+    sc.noise_seed = 40 + i;
+    sc.lens_k1 = -0.1;
+    for (k = 0; k < 2; k++)
+      add_render (s[k], &sc, pos[i], NULL);
+    if (i >= 1)
+      ck_assert_int_eq (bg_session_estimate (s[0], &e[0]), BG_OK);
+  }
+  ck_assert_int_eq (bg_session_estimate (s[1], &e[1]), BG_OK);
+  ck_assert_double_eq (e[0].distance_first_m, e[1].distance_first_m);
+  ck_assert_double_eq (e[0].uncertainty_first_m, e[1].uncertainty_first_m);
+  ck_assert_double_eq (e[0].lens_sigma_rel, e[1].lens_sigma_rel);
+  ck_assert_double_gt (e[0].lens_sigma_rel, 0);
+  for (k = 0; k < 2; k++)
+    bg_session_free (s[k]);
+}
+
+END_TEST
 /* Three AUTO stations, the third at @d_last (its travel says 0.04 m from
  * 0.30 m), estimated with the pair seeded by the station before (the
  * default) and with every pair by keypoints (BG_NO_PREDICT). */
@@ -944,6 +984,7 @@ session_suite (void)
   tcase_add_test (tc, test_insignificant_change);
   tcase_add_test (tc, test_cancel_from_thread);
   tcase_add_test (tc, test_memory_bounded);
+  tcase_add_test (tc, test_radial_check_incremental);
   suite_add_tcase (s, tc);
   return s;
 }
