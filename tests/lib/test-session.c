@@ -258,8 +258,10 @@ END_TEST
 /* The radial check (no lens fit asked for) keeps each station's keys and
  * its matches against station 0 between estimates: estimated after each
  * station as the element does, the last estimate is that of a session
- * that saw all stations at once, to the last bit, the check's share of
- * the sigma included (a barrel lens, k1 -0.1, gives it one). */
+ * that saw all stations at once, to the last bit; both flag the barrel
+ * lens (k1 -0.1, 36 px at the corners) and their sigma covers its bias.
+ * The texture has corners (2 mm cells): ORB finds 51 keypoints on the
+ * default's smooth noise at 800 px, and the check then cannot run. */
 START_TEST (test_radial_check_incremental)
 {
   const double pos[] = { 0.0, 0.02, 0.04 };
@@ -280,6 +282,9 @@ START_TEST (test_radial_check_incremental)
     scene_at (&sc, 0.30 - pos[i]);
     sc.noise_seed = 40 + i;
     sc.lens_k1 = -0.1;
+    sc.texture = 60;
+    sc.texture_scale_mm = 2;
+    sc.texture_octaves = 5;
     for (k = 0; k < 2; k++)
       add_render (s[k], &sc, pos[i], NULL);
     if (i >= 1)
@@ -289,9 +294,13 @@ START_TEST (test_radial_check_incremental)
   ck_assert_double_eq (e[0].distance_first_m, e[1].distance_first_m);
   ck_assert_double_eq (e[0].uncertainty_first_m, e[1].uncertainty_first_m);
   ck_assert_double_eq (e[0].lens_sigma_rel, e[1].lens_sigma_rel);
-  ck_assert_double_gt (e[0].lens_sigma_rel, 0);
-  for (k = 0; k < 2; k++)
+  for (k = 0; k < 2; k++) {
+    ck_assert_int_eq (e[k].distortion_suspected, 1);
+    ck_assert_msg (fabs (e[k].distance_first_m - 0.30) <=
+        3 * e[k].uncertainty_first_m, "distance %.5f m +- %.5f",
+        e[k].distance_first_m, e[k].uncertainty_first_m);
     bg_session_free (s[k]);
+  }
 }
 
 END_TEST
