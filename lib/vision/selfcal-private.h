@@ -23,7 +23,9 @@ typedef struct
   double rss[4];                /* residual sums, px^2 */
   double drop[4];               /* rss drop of each step over the noise
                                  * variance */
-  double sigma_px;              /* residual 1-sigma of a match */
+  double sigma_px;              /* effective residual 1-sigma of a match */
+  double noise_factor;          /* the residuals' variance widened by this
+                                 * for neighbours' shared errors */
   double norm_px;
   int n_points;
 } BgSelfcal;
@@ -54,7 +56,8 @@ double bg_selfcal_scale_sigma (const BgSelfcal * r, int width, int height,
  * rows of @shifts (4 x n) for the principal axes of the chosen model's
  * covariance (returns how many), and rows of @family (3 x n, *@n_family of
  * them) for each smaller nested model's scales against the chosen one's
- * (signed). Every row is common to all the scales (one lens). */
+ * (signed; from k1 alone up, from no lens where k1's step was marginal).
+ * Every row is common to all the scales (one lens). */
 int bg_selfcal_scale_shifts (const BgSelfcal * r, int width, int height,
     const double *scales, int n, double valid_fraction, double *shifts,
     double *family, int *n_family);

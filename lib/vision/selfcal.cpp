@@ -6,11 +6,13 @@
  * a focal F), p2 = c + F D(s D^-1((p1 - c) / F)). So the keypoint matches
  * of every station against the first, fitted with one similarity and two
  * perspective terms per pair (a tilted plane; shift and roll of a hand-held
- * scope) in undistorted space and one lens shared by all, give the lens: the cubic term of that map is
+ * scope) in undistorted space, about the principal point, and one lens
+ * shared by all, give the lens: the cubic term of that map is
  * k1 s (s^2 - 1), so k1 is pinned when the scale changes enough; k2 and the
  * principal point need more change or more stations. Nested models (none,
  * k1, k1 k2, k1 k2 cx cy) are fitted on the same matches; a term is kept
- * when the residual drops by far more than the noise alone would drop it.
+ * when the residual drops by far more than the noise alone would drop it,
+ * the noise being the matches' effective noise (neighbours share errors).
  * Only k1/F^2 (k2/F^4) is identified, not F: the fitted lens maps frames to
  * the true pinhole image whatever F is taken. */
 #include <algorithm>
@@ -40,9 +42,13 @@
 #define MAX_PER_PAIR 1200
 #define MAX_KEYPOINTS 5000
 /* A term is kept when it lowers the residual sum by this many times the
- * noise variance per added parameter (a 5-sigma step, for errors that
- * neighbouring keypoints partly share). */
+ * effective noise variance per added parameter (a 5-sigma step). */
 #define KEEP_CHI2 25.0
+/* A kept k1 whose drop is under this many times its threshold is
+ * marginal: the effective noise is an AR(1) approximation of a 2-D field,
+ * and noise a few times larger would not have kept it, so the no-lens
+ * model joins the model family that widens sigma. */
+#define MARGINAL_FACTOR 4.0
 
 namespace
 {
@@ -114,14 +120,18 @@ residuals (const Ctx & c, const std::vector < double >&th, int n_lens,
       }
     int n = (int) xy.size () / 2;
     bg_camera_undistort_points (&cam, xy.data (), n);
+    /* the map on coordinates about the principal point: a tilted
+     * plane's x' = s x / (1 + g x + h y) holds there, and on coordinates
+     * about any other point it is no such map (at 5 degrees, 2 px rms off
+     * the best one over a 1600 px frame) */
     const double *q = &th[PP * k];
     double a = q[0], b = q[1], tx = q[2], ty = q[3], g = q[4] / c.F,
         h = q[5] / c.F;
     for (int i = 0; i < n; i++) {
-      double x = xy[2 * i], y = xy[2 * i + 1];
-      double w = 1.0 + g * (x - c.cx0) + h * (y - c.cy0);
-      xy[2 * i] = (a * x - b * y + tx) / w;
-      xy[2 * i + 1] = (b * x + a * y + ty) / w;
+      double x = xy[2 * i] - cam.cx, y = xy[2 * i + 1] - cam.cy;
+      double w = 1.0 + g * x + h * y;
+      xy[2 * i] = cam.cx + (a * x - b * y + tx) / w;
+      xy[2 * i + 1] = cam.cy + (b * x + a * y + ty) / w;
     }
     bg_camera_distort_points (&cam, xy.data (), n);
     int j = 0;
@@ -241,6 +251,62 @@ select_inliers (Ctx & c, const std::vector < double >&th, int n_lens,
   return kept;
 }
 
+/* Each used match's nearest neighbour in the first frame, within its
+ * pair, as indices into the used matches (the order of residuals()). */
+static std::vector < std::pair < int, int >>
+neighbours (const Ctx & c)
+{
+  std::vector < std::pair < int, int >>nn;
+  int j0 = 0;
+  for (const auto & P:c.pairs) {
+    std::vector < cv::Point2d > pt;
+    for (size_t i = 0; i < P.p1.size (); i++)
+      if (P.use[i])
+        pt.push_back (P.p1[i]);
+    for (size_t i = 0; i < pt.size (); i++) {
+      double best = INFINITY;
+      int bj = -1;
+      for (size_t k = 0; k < pt.size (); k++) {
+        double dx = pt[k].x - pt[i].x, dy = pt[k].y - pt[i].y;
+        if (k != i && dx * dx + dy * dy < best) {
+          best = dx * dx + dy * dy;
+          bj = (int) k;
+        }
+      }
+      if (bj >= 0)
+        nn.emplace_back (j0 + (int) i, j0 + bj);
+    }
+    j0 += (int) pt.size ();
+  }
+  return nn;
+}
+
+/* The factor on the residuals' variance for what independent matches do
+ * not show. Neighbouring keypoints share their errors (the same texture
+ * detail at two scales, a JPEG block, a local blur), so a smooth term such
+ * as k1 sees fewer independent matches than there are: with rho the
+ * correlation of a match's residual with its nearest neighbour's, the
+ * variance of a smooth regressor's coefficient grows by (1 + rho) / (1 -
+ * rho) (AR(1), as lib/approach.c widens an approach's fit), at most by the
+ * number of matches. */
+static double
+noise_factor (const Ctx & c, const std::vector < double >&th, int n_lens,
+    const std::vector < std::pair < int, int >>&nn)
+{
+  std::vector < double >r;
+  residuals (c, th, n_lens, r);
+  double num = 0, den = 0;
+  for (const auto & q:nn) {
+    const double *a = &r[2 * q.first], *b = &r[2 * q.second];
+    num += a[0] * b[0] + a[1] * b[1];
+    den += a[0] * a[0] + a[1] * a[1];
+  }
+  double rho = den > 0 ? num / den : 0, n = (double) r.size () / 2;
+  if (!(rho > 0))
+    return 1.0;
+  return rho < 1.0 ? std::min ((1.0 + rho) / (1.0 - rho), n) : n;
+}
+
 struct Keys
 {
   std::vector < cv::KeyPoint > kp;
@@ -340,10 +406,12 @@ bg_selfcal_fit (const BgPlane * const *frames, int n, double norm_px,
         P.use.push_back (inl.at < uchar > ((int) j));
       }
       c.pairs.push_back (P);
-      th.push_back (M.at < double >(0, 0));
-      th.push_back (M.at < double >(1, 0));
-      th.push_back (M.at < double >(0, 2));
-      th.push_back (M.at < double >(1, 2));
+      /* its translation about the frame centre */
+      double a0 = M.at < double >(0, 0), b0 = M.at < double >(1, 0);
+      th.push_back (a0);
+      th.push_back (b0);
+      th.push_back (M.at < double >(0, 2) + (a0 - 1) * c.cx0 - b0 * c.cy0);
+      th.push_back (M.at < double >(1, 2) + b0 * c.cx0 + (a0 - 1) * c.cy0);
       th.push_back (0.0);
       th.push_back (0.0);
     }
@@ -375,7 +443,11 @@ bg_selfcal_fit (const BgPlane * const *frames, int n, double norm_px,
     fits[1] = fit_model (c, f1.theta, 1, &covs[1]);
     if (!fits[0].ok || !fits[1].ok)
       return 0;
-    double s2 = 0;
+    /* the residuals' variance of the larger model of each step, widened
+     * by the neighbours' shared errors: a step is judged, and the
+     * covariances scaled, against the effective noise */
+    std::vector < std::pair < int, int >>nn = neighbours (c);
+    double s2 = 0, infl = 1;
     for (int m = 1; m < 4; m++) {
       if (m > top) {
         fits[m] = fit_model (c, fits[m - 1].theta, lens_n[m], &covs[m]);
@@ -384,7 +456,8 @@ bg_selfcal_fit (const BgPlane * const *frames, int n, double norm_px,
         top = m;
       }
       int Pm = (int) (PP * c.pairs.size ()) + lens_n[m];
-      s2 = fits[m].rss / std::max (1, 2 * fits[m].n - Pm);
+      infl = noise_factor (c, fits[m].theta, lens_n[m], nn);
+      s2 = infl * fits[m].rss / std::max (1, 2 * fits[m].n - Pm);
       double drop = (fits[m - 1].rss - fits[m].rss) / s2;
       out->drop[m] = drop;
       if (drop > KEEP_CHI2 * (lens_n[m] - lens_n[m - 1]))
@@ -395,6 +468,7 @@ bg_selfcal_fit (const BgPlane * const *frames, int n, double norm_px,
     int N = fits[top].n;
     out->n_points = N;
     out->sigma_px = std::sqrt (s2);
+    out->noise_factor = infl;
     out->chosen = lens_n[chosen];
     out->norm_px = c.F;
     size_t np = c.pairs.size ();
@@ -412,6 +486,15 @@ bg_selfcal_fit (const BgPlane * const *frames, int n, double norm_px,
   } catch (const std::exception &) {
     return 0;
   }
+}
+
+/* The smallest nested model of the family: k1 alone, or no lens where
+ * k1 was kept by a marginal step. */
+static int
+family_start (const BgSelfcal * r)
+{
+  return r->chosen_index >= 1
+      && r->drop[1] < MARGINAL_FACTOR * KEEP_CHI2 ? 0 : 1;
 }
 
 /* d scale / d lens parameter on the estimators' grid, for model @m. */
@@ -456,12 +539,13 @@ bg_selfcal_scale_sigma (const BgSelfcal * r, int width, int height,
       var += g[i] * r->cov[m][i][j] * g[j];
   /* The truncation error of the chosen model is about the change its
    * last terms made; the largest change of the steps above k1 alone is
-   * taken (a lens of another family, fisheye, converges slowly). */
-  if (disagree && r->chosen_index > 1) {
+   * taken (a lens of another family, fisheye, converges slowly), above no
+   * lens where k1 itself is marginal. */
+  if (disagree && r->chosen_index > family_start (r)) {
     const BgCamera & a = r->models[r->chosen_index];
     double sa = bg_camera_grid_scale (&a, &a, width, height, scale,
         valid_fraction);
-    for (int k = 1; k < r->chosen_index; k++) {
+    for (int k = family_start (r); k < r->chosen_index; k++) {
       double sb = bg_camera_grid_scale (&a, &r->models[k], width, height,
           scale, valid_fraction);
       if (std::isfinite (sa) && std::isfinite (sb))
@@ -529,8 +613,9 @@ bg_selfcal_scale_shifts (const BgSelfcal * r, int width, int height,
     rows++;
   }
   /* the smaller nested models' scales against the chosen one's, signed,
-   * at every station: the model family's truncation, one lens for all */
-  for (int k = 1; k < r->chosen_index; k++) {
+   * at every station: the model family's truncation, one lens for all
+   * (no lens among them where k1 was marginal) */
+  for (int k = family_start (r); k < r->chosen_index; k++) {
     for (int i = 0; i < n; i++) {
       double sa = bg_camera_grid_scale (&a, &a, width, height, scales[i],
           valid_fraction);

@@ -19,6 +19,7 @@ lib_tests = [
   'test-track',
   'test-measure',
   'test-lens',
+  'test-selfcal',
   'test-abi',
 ]
 # Every test listed must exist: a missing one fails the configure step.
