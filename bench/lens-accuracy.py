@@ -53,6 +53,8 @@ def calibrate(board_dir, build):
     out = os.path.join(board_dir, "calibration.yml")
     args = [os.path.join(build, "tools", "boregrid-calibrate"), "--board",
             f"{bw}x{bh}", "--square-mm", repr(meta["square_mm"]), "--output", out]
+    if meta["lens"]["model"] == "fisheye":
+        args.append("--fisheye")
     args += [os.path.join(board_dir, v["file"]) for v in meta["views"]]
     p = subprocess.run(args, capture_output=True, text=True)
     if p.returncode != 0:

@@ -100,7 +100,7 @@ def cmd_lens(a):
         meta = L.write_sequence(scene, lens, d, a.format, name)
         print(f"{d}: {len(meta['stations'])} stations through {ln}")
     for ln in L.LENSES:
-        if (a.only and a.only not in ln) or ln in L.SHORT_LENSES:
+        if a.only and a.only not in ln:
             continue
         lens = L.LENSES[ln][0](1600, 1200)
         L.write_chessboards(lens, os.path.join(a.out, f"boards-{ln}"), seed=a.seed)
