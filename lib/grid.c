@@ -324,7 +324,7 @@ segment_meets_rect (const double *p0, const double *p1, double w, double h)
 
 /* With tangential terms the full map folds a little before its radial
  * part does: near the fold two object points share an image point, and
- * the inverse (which measurements use) takes the other one. Such points
+ * the inverse (which measurements use) gives NAN there. Such points
  * are not drawn: an image point is kept only where it undistorts back to
  * its own object point (to ROUND_TRIP_PX), checked where the map may
  * fold at all. */

@@ -154,9 +154,116 @@ radial_inverse (const BgCamera * c, double want, double t_fold, double t_max)
   return t;
 }
 
+/* The Jacobian of the pinhole map at normalised (x, y), tangential terms
+ * included (row-major: d xd/dx, d xd/dy, d yd/dx, d yd/dy); its
+ * determinant reaches 0 where the full map folds. */
+static double
+pinhole_jacobian (const BgCamera * c, double x, double y, double *j)
+{
+  const double *k = c->dist;
+  double r2 = x * x + y * y;
+  double R = 1 + r2 * (k[0] + r2 * (k[1] + r2 * k[4]));
+  /* 2 dR/d(r2): d R / dx = x times this */
+  double dR = 2 * (k[0] + r2 * (2 * k[1] + r2 * 3 * k[4]));
+  j[0] = R + x * x * dR + 2 * k[2] * y + 6 * k[3] * x;
+  j[1] = x * y * dR + 2 * k[2] * x + 2 * k[3] * y;
+  j[2] = x * y * dR + 2 * k[2] * x + 2 * k[3] * y;
+  j[3] = R + y * y * dR + 6 * k[2] * y + 2 * k[3] * x;
+  return j[0] * j[3] - j[1] * j[2];
+}
+
+static double
+pinhole_det (const BgCamera * c, double x, double y)
+{
+  double j[4];
+  return pinhole_jacobian (c, x, y, j);
+}
+
+/* Newton on the full pinhole map from (*x, *y) to the point that images
+ * at (xd, yd); false when it leaves the model's domain or does not
+ * converge. */
+static bool
+newton_pinhole (const BgCamera * c, double r_fold, double xd, double yd,
+    double *x, double *y, bool need_positive)
+{
+  for (int it = 0; it < 50; it++) {
+    double fx, fy;
+    if (!distort_norm (c, r_fold, *x, *y, &fx, &fy))
+      return false;
+    double ex = fx - xd, ey = fy - yd;
+    if (std::hypot (ex, ey) < 1e-14)
+      break;
+    double a[4], det = pinhole_jacobian (c, *x, *y, a);
+    if (need_positive ? !(det > 0) : !(det != 0))
+      return false;             /* at or past a fold of the full map */
+    double sx = (a[3] * ex - a[1] * ey) / det;
+    double sy = (-a[2] * ex + a[0] * ey) / det;
+    /* past the fold's side of the domain (not the branch's) a step that
+     * leaves it is halved: that root may lie at its very edge */
+    for (int h2 = 0; !need_positive && h2 < 30
+        && !(std::hypot (*x - sx, *y - sy) < r_fold); h2++) {
+      sx *= 0.5;
+      sy *= 0.5;
+    }
+    *x -= sx;
+    *y -= sy;
+  }
+  double fx, fy;
+  return distort_norm (c, r_fold, *x, *y, &fx, &fy)
+      && std::hypot (fx - xd, fy - yd) <= 1e-9;
+}
+
+/* Whether the image point (xd, yd), whose preimage on the branch is
+ * (x, y), is also the image of a point past the full map's fold (but
+ * inside @r_fold, where distort_norm() still maps): tangential terms fold
+ * the map a little before its radial part does, over a band whose image
+ * lies back over the branch's. Outward along the ray through (x, y) the
+ * fold is found; a second preimage lies about mirrored across it (a
+ * fold's two preimages), and Newton from there finds it if it is. */
+static bool
+second_root (const BgCamera * c, double r_fold, double xd, double yd,
+    double x, double y)
+{
+  double r = std::hypot (x, y), R = std::isfinite (r_fold) ? r_fold :
+      MAX_RADIUS;
+  if (!(r > 0) || !(r < R))
+    return false;
+  double ux = x / r, uy = y / r;
+  /* the first fold outward along the ray, sampled then bisected */
+  const int N = 64;
+  double lo = r, hi = -1;
+  for (int i = 1; i <= N; i++) {
+    double t = r + (R - r) * i / N * (1 - 1e-12);
+    if (!(pinhole_det (c, t * ux, t * uy) > 0)) {
+      hi = t;
+      break;
+    }
+    lo = t;
+  }
+  if (hi < 0)
+    return false;
+  for (int j = 0; j < 50; j++) {
+    double mid = 0.5 * (lo + hi);
+    (pinhole_det (c, mid * ux, mid * uy) > 0 ? lo : hi) = mid;
+  }
+  const double starts[] = { 2 * hi - r, hi + 0.25 * (hi - r), 0.5 * (hi + R),
+    R - 1e-9 * (R - hi)
+  };
+  for (double t0:starts) {
+    t0 = std::min (t0, hi + (1 - 1e-9) * (R - hi));
+    double sx = t0 * ux, sy = t0 * uy;
+    if (newton_pinhole (c, r_fold, xd, yd, &sx, &sy, false)
+        && std::hypot (sx - x, sy - y) > 1e-9 && !(pinhole_det (c, sx, sy) > 0))
+      return true;
+  }
+  return false;
+}
+
 /* Normalised distorted -> undistorted; false past the fold or outside the
  * image circle. The radial part is inverted exactly on its branch; the
- * tangential terms then by Newton on the full 2-D map from there. */
+ * tangential terms then by Newton on the full 2-D map from there. Where
+ * they fold the map, an image point that a point past that fold shares is
+ * false too (which of the two it shows is unknown). */
 static bool
 undistort_norm (const BgCamera * c, double r_fold, double xd, double yd,
     double *xu, double *yu)
@@ -183,35 +290,9 @@ undistort_norm (const BgCamera * c, double r_fold, double xd, double yd,
     return false;
   double x = xd * r / rd, y = yd * r / rd;
   if (c->dist[2] != 0 || c->dist[3] != 0) {
-    for (int it = 0; it < 50; it++) {
-      double fx, fy;
-      if (!distort_norm (c, r_fold, x, y, &fx, &fy))
-        return false;
-      double ex = fx - xd, ey = fy - yd;
-      if (std::hypot (ex, ey) < 1e-14)
-        break;
-      /* Jacobian by central differences: robust, and cheap enough */
-      const double h = 1e-7;
-      double a[4], px, py, mx, my;
-      if (!distort_norm (c, r_fold, x + h, y, &px, &py)
-          || !distort_norm (c, r_fold, x - h, y, &mx, &my))
-        return false;
-      a[0] = (px - mx) / (2 * h);
-      a[2] = (py - my) / (2 * h);
-      if (!distort_norm (c, r_fold, x, y + h, &px, &py)
-          || !distort_norm (c, r_fold, x, y - h, &mx, &my))
-        return false;
-      a[1] = (px - mx) / (2 * h);
-      a[3] = (py - my) / (2 * h);
-      double det = a[0] * a[3] - a[1] * a[2];
-      if (!(det > 0))
-        return false;           /* at or past a fold of the full map */
-      x -= (a[3] * ex - a[1] * ey) / det;
-      y -= (-a[2] * ex + a[0] * ey) / det;
-    }
-    double fx, fy;
-    if (!distort_norm (c, r_fold, x, y, &fx, &fy)
-        || std::hypot (fx - xd, fy - yd) > 1e-9)
+    if (!newton_pinhole (c, r_fold, xd, yd, &x, &y, true)
+        || !(pinhole_det (c, x, y) > 0)
+        || second_root (c, r_fold, xd, yd, x, y))
       return false;
   }
   *xu = x;

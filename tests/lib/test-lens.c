@@ -192,6 +192,49 @@ START_TEST (test_fold_one_term)
 
 END_TEST;
 
+/* Tangential terms fold the full map before its radial part folds: near
+ * there two object points share an image point. Undistorting the image of
+ * any object point inside the radial fold gives that point back or NAN,
+ * never the other one (it was 24-190 px off on such lenses); and well
+ * inside the fold, where nothing folds, every point comes back. */
+START_TEST (test_fold_tangential)
+{
+  const double p[][2] = { {0.02, 0.01}, {0.005, 0.002}, {0.03, -0.02} };
+  BgCamera c;
+  double rf;
+  int i, j, wrong = 0, back = 0, inner = 0, inner_back = 0;
+
+  k1_camera (&c, -0.3);
+  c.dist[2] = p[_i][0];
+  c.dist[3] = p[_i][1];
+  rf = bg_camera_fold_radius (&c);
+  ck_assert (isfinite (rf));
+  for (j = 0; j < 200; j++)
+    for (i = 0; i < 360; i++) {
+      /* up to the radial fold itself, where distort still maps */
+      double r = rf * (j + 1) / 200.0 * (1 - 1e-12), a = 2 * G_PI * i / 360;
+      double u = c.cx + c.fx * r * cos (a), v = c.cy + c.fy * r * sin (a);
+      double xy[2];
+
+      truth_distort (&c, u, v, &xy[0], &xy[1]);
+      ck_assert_int_eq (bg_camera_undistort_points (&c, xy, 1), BG_OK);
+      if (isfinite (xy[0])) {
+        back++;
+        if (hypot (xy[0] - u, xy[1] - v) > 1e-6)
+          wrong++;
+      }
+      if (r < 0.5 * rf) {
+        inner++;
+        inner_back += isfinite (xy[0]);
+      }
+    }
+  ck_assert_msg (wrong == 0, "%d of %d image points undistorted to another "
+      "object point", wrong, back);
+  ck_assert_int_eq (inner_back, inner);
+}
+
+END_TEST;
+
 START_TEST (test_no_lens)
 {
   BgCamera c;
@@ -648,6 +691,7 @@ lens_suite (void)
   tcase_add_test (tc, test_sample_lens);
   tcase_add_test (tc, test_fisheye);
   tcase_add_loop_test (tc, test_fold_one_term, 0, 2);
+  tcase_add_loop_test (tc, test_fold_tangential, 0, 3);
   tcase_add_test (tc, test_no_lens);
   tcase_add_test (tc, test_bad_input);
   tcase_add_test (tc, test_chessboard_covariance);
