@@ -736,6 +736,18 @@ cache_fresh (const ScaleCache * c, const Station * s0, const Station * st)
   return c->gen != 0 && c->gen == st->gen && c->gen0 == s0->gen;
 }
 
+/* A seeded alignment kept as the pair's AUTO scale. */
+static void
+take_aligned (ScaleCache * out, const BgScale * r, int inliers)
+{
+  out->seeded_by_features = 1;
+  out->aligned = 1;
+  out->sim = *r;
+  out->scale = r->scale;
+  out->sigma = r->scale_sigma;
+  out->inliers = inliers;
+}
+
 /* AUTO on station 0 @a and @b without keypoints: the alignment seeded by
  * the aligned similarity of @prev (the station before @b) against @a,
  * its scale carried to @b's position by 1/s linear in travel (what the
@@ -786,12 +798,7 @@ predicted_pair (BgSession * s, Station * a, Station * prev, Station * b,
   if (*status != BG_OK || fabs (r.scale / pred - 1.0) > PREDICT_MAX_JUMP
       || r.confidence < PREDICT_MIN_CORR)
     return FALSE;
-  out->seeded_by_features = 1;
-  out->aligned = 1;
-  out->sim = r;
-  out->scale = r.scale;
-  out->sigma = r.scale_sigma;
-  out->inliers = pc->inliers;
+  take_aligned (out, &r, pc->inliers);
   return TRUE;
 }
 
@@ -829,12 +836,7 @@ seeded_pair (BgSession * s, Station * a, Station * b, ScaleCache * out,
         b->seed.scale, r.confidence);
     return FALSE;
   }
-  out->seeded_by_features = 1;
-  out->aligned = 1;
-  out->sim = r;
-  out->scale = r.scale;
-  out->sigma = r.scale_sigma;
-  out->inliers = bg_features_count (fa);
+  take_aligned (out, &r, bg_features_count (fa));
   return TRUE;
 }
 
