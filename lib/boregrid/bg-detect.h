@@ -46,6 +46,8 @@ typedef struct
   int rivals;                   /* other refined outlines of the same kind
                                  * (rim or not) and at least half the area:
                                  * which one is the reference is uncertain */
+  double long_sigma_px;         /* 1-sigma of long_px from the edge fits'
+                                 * residuals (refined only; 0: unknown) */
 } BgReference;
 
 /* Finds the reference and measures its rotated box: of the largest few

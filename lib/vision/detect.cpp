@@ -115,7 +115,7 @@ intersect (const Line & a, const Line & b, cv::Point2d & out)
 /* Total least squares line through @pts, then once more without the
  * points beyond 3 robust sigmas (a texture blob or glare on the edge). */
 static bool
-fit_side (std::vector < cv::Point2d > &pts, Line & line)
+fit_side (std::vector < cv::Point2d > &pts, Line & line, double *sigma)
 {
   for (int pass = 0; pass < 2; pass++) {
     size_t n = pts.size ();
@@ -135,8 +135,18 @@ fit_side (std::vector < cv::Point2d > &pts, Line & line)
     double th = 0.5 * std::atan2 (2.0 * sxy, sxx - syy);
     line.p = c;
     line.d = cv::Point2d (std::cos (th), std::sin (th));
-    if (pass == 1)
+    if (pass == 1) {
+      /* the line's offset at its centroid: the residuals' RMS over
+       * sqrt (n), for profiles that share no pixel */
+      double ss = 0;
+      for (auto & q:pts) {
+        cv::Point2d e = q - c;
+        double r = e.x * line.d.y - e.y * line.d.x;
+        ss += r * r;
+      }
+      *sigma = std::sqrt (ss / std::max<size_t> (1, n - 2) / n);
       break;
+    }
     std::vector < double >res (n);
     for (size_t i = 0; i < n; i++) {
       cv::Point2d e = pts[i] - c;
@@ -326,6 +336,235 @@ fit_rim (const std::vector < double >&t, const std::vector < double >&p,
   return std::sqrt (cost / t.size ());
 }
 
+/* The same two steps as the camera saw them: each pixel integrates the
+ * blurred profile over its own footprint. The profile above is sampled by
+ * bilinear interpolation, which adds a blur that depends on where the
+ * edges fall inside a pixel; on a rim as thin as two pixels (55 cm) that
+ * moved the outer edge by up to 0.3 px with the edge's phase (measured
+ * against the generator's outline: -0.29 and +0.14 px on the same side
+ * 5 cm apart). Fitted to the pixels themselves, at their centres' offsets
+ * t along the normal, with a unit box (the variance of a pixel's footprint
+ * projected on any normal is 1/12, as a unit box's) convolved with a
+ * Gaussian of free width: Bx(u) = s [F((u + 1/2) / s) - F((u - 1/2) / s)],
+ * F(z) = z Phi(z) + phi(z), so dBx/du = Phi(z+) - Phi(z-) and
+ * dBx/ds = phi(z+) - phi(z-); and a blur on the pixel grid (a camera's
+ * own filters, or the generator's Gaussian after area sampling: taps
+ * a, 1 - 2a, a at whole pixels, which no continuous Gaussian mimics on a
+ * 2 px rim; along the normal, the separable taps' variance 2a is the same
+ * at any angle). */
+static inline double
+npdf (double z)
+{
+  return 0.3989422804014327 * std::exp (-0.5 * z * z);
+}
+
+static inline void
+box_step (double u, double s, double &f, double &du, double &ds)
+{
+  double zp = (u + 0.5) / s, zm = (u - 0.5) / s;
+  double Pp = phi (zp), Pm = phi (zm), gp = npdf (zp), gm = npdf (zm);
+  f = s * ((zp * Pp + gp) - (zm * Pm + gm));
+  du = Pp - Pm;
+  ds = gp - gm;
+}
+
+/* q: Y, D, B, e1, e2, s as rim_model's, and q[6] the side's slope: the
+ * edges lie at e + q[6] w for a pixel w px along the side from its middle
+ * (the main edge's line, which the profile's fit takes as exact, can be
+ * off by a few hundredths of a radian when the rim is thin). */
+static double
+box_model (const double q[8], double t, double w, double J[8])
+{
+  const double tw[3] = { q[7], 1.0 - 2.0 * q[7], q[7] };
+  const double dtw[3] = { 1.0, -2.0, 1.0 };
+  double tt = t - q[6] * w, f = 0;
+  if (J)
+    std::fill (J, J + 8, 0.0);
+  for (int k = -1; k <= 1; k++) {
+    double f1, d1, s1, f2, d2, s2;
+    box_step (tt - k - q[3], q[5], f1, d1, s1);
+    box_step (tt - k - q[4], q[5], f2, d2, s2);
+    double fk = q[0] + (q[1] - q[0]) * f1 + (q[2] - q[1]) * f2, c = tw[k + 1];
+    f += c * fk;
+    if (J) {
+      J[0] += c * (1.0 - f1);
+      J[1] += c * (f1 - f2);
+      J[2] += c * f2;
+      J[3] += -c * (q[1] - q[0]) * d1;
+      J[4] += -c * (q[2] - q[1]) * d2;
+      J[5] += c * ((q[1] - q[0]) * s1 + (q[2] - q[1]) * s2);
+      J[7] += dtw[k + 1] * fk;
+    }
+  }
+  if (J)
+    J[6] = w * (J[3] + J[4]);
+  return f;
+}
+
+/* Levenberg-Marquardt fit of box_model to the pixels (t, p); on success
+ * *@var_e1, *@var_e2 get the edges' variances from the normal equations
+ * (residual RMS squared times the inverse's diagonal). Returns the RMS
+ * residual, or NAN. */
+static double
+fit_rim_pixels (const std::vector < double >&t, const std::vector < double >&w,
+    const std::vector < double >&p, double q[8], double *var_e1,
+    double *var_e2, bool hold_level)
+{
+  const int P = 8;
+  const size_t N = t.size ();
+  double lambda = 1e-3, cost = 0, J[8];
+  cv::Matx < double, 8, 8 > A;
+  if (N < 24)
+    return NAN;
+  auto eval =[&](const double *x) {
+    double c = 0;
+    for (size_t i = 0; i < N; i++) {
+      double r = p[i] - box_model (x, t[i], w[i], NULL);
+      c += r * r;
+    }
+    return c;
+  };
+  auto normal =[&](const double *x, cv::Vec < double, 8 > &g) {
+    A = cv::Matx < double, 8, 8 >::zeros ();
+    g = cv::Vec < double, 8 >::all (0);
+    for (size_t i = 0; i < N; i++) {
+      double r = p[i] - box_model (x, t[i], w[i], J);
+      for (int a = 0; a < P; a++) {
+        g[a] += r * J[a];
+        for (int b = a; b < P; b++)
+          A (a, b) += J[a] * J[b];
+      }
+    }
+    for (int a = 0; a < P; a++)
+      for (int b = 0; b < a; b++)
+        A (a, b) = A (b, a);
+    if (hold_level) {
+      for (int a = 0; a < P; a++)
+        A (1, a) = A (a, 1) = 0.0;
+      A (1, 1) = 1.0;
+      g[1] = 0.0;
+    }
+  };
+  cost = eval (q);
+  for (int it = 0; it < 40; it++) {
+    cv::Vec < double, 8 > g;
+    normal (q, g);
+    bool improved = false, done = false;
+    for (int tries = 0; tries < 8 && !improved; tries++) {
+      cv::Matx < double, 8, 8 > Ad = A;
+      for (int k = 0; k < P; k++)
+        Ad (k, k) *= 1.0 + lambda;
+      cv::Vec < double, 8 > step;
+      if (!cv::solve (Ad, g, step, cv::DECOMP_CHOLESKY))
+        return NAN;
+      double n[8];
+      for (int k = 0; k < P; k++)
+        n[k] = q[k] + step[k];
+      n[1] = std::clamp (n[1], 0.0, 255.0);
+      n[7] = std::clamp (n[7], 0.0, 0.3);
+      if (n[5] < 0.05 || n[5] > 5.0) {
+        lambda *= 10;
+        continue;
+      }
+      double c = eval (n);
+      if (c < cost) {
+        double rel = (cost - c) / std::max (cost, 1e-12);
+        std::copy (n, n + 8, q);
+        cost = c;
+        lambda = std::max (1e-7, lambda * 0.3);
+        improved = true;
+        done = rel < 1e-10;
+      } else {
+        lambda *= 10;
+      }
+    }
+    if (!improved || done)
+      break;
+  }
+  double rms2 = cost / (double) (N - P);
+  cv::Vec < double, 8 > g;
+  normal (q, g);
+  cv::Matx < double, 8, 8 > C;
+  if (!cv::invert (A, C, cv::DECOMP_CHOLESKY))
+    return NAN;
+  if (var_e1)
+    *var_e1 = rms2 * C (3, 3);
+  if (var_e2)
+    *var_e2 = rms2 * C (4, 4);
+  return std::sqrt (cost / N);
+}
+
+/* The pixels whose centres lie over the middle 70 % of the side from @a
+ * along @tdir (length @len), at offsets t in [@t_lo, @t_hi] along @n,
+ * each with its position w along the side, px from its middle. */
+static void
+band_pixels (const View & v, cv::Point2d a, cv::Point2d tdir, double len,
+    cv::Point2d n, double t_lo, double t_hi, std::vector < double >&tt,
+    std::vector < double >&pp, std::vector < double >&uu)
+{
+  /* at most about 1500 pixels: a near plate's wide band costs its fit
+   * time, not precision it lacks */
+  const int every = std::max (1, (int) std::ceil (0.7 * len * (t_hi - t_lo)
+          / 1500.0));
+  int seen = 0;
+  tt.clear ();
+  pp.clear ();
+  uu.clear ();
+  cv::Point2d c[4] = {
+    a + 0.15 * len * tdir + t_lo * n, a + 0.85 * len * tdir + t_lo * n,
+    a + 0.15 * len * tdir + t_hi * n, a + 0.85 * len * tdir + t_hi * n
+  };
+  double x0 = 1e9, x1 = -1e9, y0 = 1e9, y1 = -1e9;
+  for (auto & q:c) {
+    x0 = std::min (x0, q.x);
+    x1 = std::max (x1, q.x);
+    y0 = std::min (y0, q.y);
+    y1 = std::max (y1, q.y);
+  }
+  int ix0 = std::max (0, (int) std::floor (x0)), ix1 =
+      std::min (v.w - 1, (int) std::ceil (x1));
+  int iy0 = std::max (0, (int) std::floor (y0)), iy1 =
+      std::min (v.h - 1, (int) std::ceil (y1));
+  for (int y = iy0; y <= iy1; y++) {
+    const uint8_t *row = v.data + (size_t) y * v.stride;
+    for (int x = ix0; x <= ix1; x++) {
+      cv::Point2d d = cv::Point2d (x, y) - a;
+      double u = d.dot (tdir) / len, t = d.dot (n);
+      if (u < 0.15 || u > 0.85 || t < t_lo || t > t_hi)
+        continue;
+      if (seen++ % every)
+        continue;
+      tt.push_back (t);
+      pp.push_back (row[x]);
+      uu.push_back ((u - 0.5) * len);
+    }
+  }
+}
+
+/* A side's two edges, at offsets e1 (main) and e2 (rim) along the normal
+ * n from @mid, both with the slope dt/dw along the side, and their
+ * 1-sigmas, px. */
+struct RimFit
+{
+  cv::Point2d mid, tdir, n;
+  double e1, e2, slope, sig1, sig2;
+  double level;                 /* the rim's, where the pixels set it; NAN
+                                 * where the fit ended at its bound (a rim
+                                 * too thin to tell depth from width) */
+};
+
+/* The line at offset @e of @f's side: through mid + e n, along
+ * tdir + slope n. */
+static Line
+rim_line (const RimFit & f, double e)
+{
+  Line l;
+  l.p = f.mid + e * f.n;
+  l.d = f.tdir + f.slope * f.n;
+  l.d *= 1.0 / cv::norm (l.d);
+  return l;
+}
+
 /* The side from @a to @b sits on the strongest edge near the coarse
  * outline, which on an object with a rim (a plate with a dark border) is
  * the rim's inner edge. A rim shows, in the profile across the side
@@ -334,11 +573,13 @@ fit_rim (const std::vector < double >&t, const std::vector < double >&p,
  * in each third of the side at the same offset. Its outer edge is then
  * placed by a fit of two blurred steps (a rim as thin as the blur moves
  * both edges' single-step estimates). Returns the offset of the outer
- * boundary along @n (0 when there is no rim), or NAN. @sign: +1 when the
- * inside of the main edge is brighter. */
+ * boundary along @n (0 when there is no rim), or NAN; *@fit gets both
+ * edges as lines with their sigmas. @sign: +1 when the inside of the main
+ * edge is brighter. @hold: the rim's level, when known from other sides
+ * (NAN: fitted). */
 static double
 rim_offset (const View & v, cv::Point2d a, cv::Point2d b, cv::Point2d n,
-    int sign, double reach, double *main_edge)
+    int sign, double reach, RimFit * fit, double hold = NAN)
 {
   const double h = 0.25, t0 = -4.0;
   const int K = (int) std::floor ((reach - t0) / h) + 1;
@@ -439,9 +680,159 @@ rim_offset (const View & v, cv::Point2d a, cv::Point2d b, cv::Point2d n,
           && q[4] > q[3] + 0.3 && q[4] < t2 + 2.0 && q[4] > 0.3
           && rms < 0.25 * step_out))
     return 0.0;
-  if (main_edge)
-    *main_edge = q[3];
-  return q[4];
+  /* A thin rim (edges closer than 6 px: each edge's blur, a pixel's
+   * footprint, three taps and the Gaussian, reaches about 2.5 px, into the
+   * other's levels) is refitted on the pixels (see box_model), from the
+   * profile's fit; the sigmas of its edges come from the residuals, and
+   * from the scatter of the edges fitted on six stretches of the side
+   * (texture beside the rim and JPEG blocks make neighbouring residuals
+   * alike, which the normal equations take for independent). A wider rim
+   * keeps the profile's fit: its edges do not interact, and the texture
+   * beside it is better averaged along the side than fitted as a level. */
+  RimFit r;
+  r.e1 = q[3];
+  r.e2 = q[4];
+  r.slope = 0.0;
+  r.sig1 = r.sig2 = 0.5;
+  r.level = NAN;
+  r.mid = a + 0.5 * len * tdir;
+  r.tdir = tdir;
+  r.n = n;
+  if (q[4] - q[3] < 6.0) {
+    std::vector < double >bt, bp, bw;
+    band_pixels (v, a, tdir, len, n, t0, t2 + 4.0, bt, bp, bw);
+    double pq[8] = { q[0], q[1], q[2], q[3], q[4], q[5], 0.0, 0.1 };
+    double ve1 = 0, ve2 = 0, prms = NAN;
+    /* A rim as thin as the blur trades depth for width: from a level the
+     * dip never reaches, the fit slides along that valley to the level's
+     * bound. So the fit starts from the best of a scan of the rim's level,
+     * held, from 0 to the mean of the rim's darkest pixels, then frees
+     * it. */
+    double lv = 0;
+    int nl = 0;
+    for (size_t i = 0; i < bt.size (); i++)
+      if (std::fabs (bt[i] - 0.5 * (q[3] + q[4])) <= 0.5) {
+        lv += bp[i];
+        nl++;
+      }
+    if (nl > 0) {
+      lv /= nl;
+      double best = INFINITY;
+      /* and two kinds of blur: mostly on the pixel grid (three taps, as
+       * a camera's own filters or the generator's blur after area
+       * sampling) or mostly optical (the Gaussian), each a minimum the
+       * other does not leave */
+      for (int k = 0; k <= 13; k++) {
+        double x[8];
+        std::copy (q, q + 6, x);
+        double bound = sign > 0 ? 0.0 : 255.0;
+        x[1] = std::isfinite (hold) ? hold : bound + (lv - bound) * (k % 7) / 6.0;
+        x[5] = k < 7 ? 0.1 : 0.5;
+        x[6] = 0.0;
+        x[7] = k < 7 ? 0.15 : 0.0;
+        double c = fit_rim_pixels (bt, bw, bp, x, NULL, NULL, true);
+        if (std::isfinite (c) && c < best) {
+          best = c;
+          std::copy (x, x + 8, pq);
+        }
+      }
+      if (std::isfinite (best))
+        prms = fit_rim_pixels (bt, bw, bp, pq, &ve1, &ve2,
+            std::isfinite (hold));
+    }
+    if (std::isfinite (prms) && std::fabs (pq[3] - q[3]) < 1.0
+        && std::fabs (pq[4] - q[4]) < 1.0 && pq[4] > pq[3] + 0.3
+        && std::fabs (pq[6]) < 0.1) {
+      const int NB = 6;
+      double d1[NB], d2[NB];
+      int nb = 0;
+      for (int k = 0; k < NB; k++) {
+        double lo = (-0.35 + 0.7 * k / NB) * len;
+        double hi = (-0.35 + 0.7 * (k + 1) / NB) * len;
+        /* the two edges' shifts alone, the rest held (Gauss-Newton) */
+        double x[8], J[8];
+        std::copy (pq, pq + 8, x);
+        bool ok = true;
+        for (int it = 0; it < 4 && ok; it++) {
+          double a11 = 0, a12 = 0, a22 = 0, g1 = 0, g2 = 0;
+          int m = 0;
+          for (size_t i = 0; i < bt.size (); i++) {
+            if (bw[i] < lo || bw[i] >= hi)
+              continue;
+            double res = bp[i] - box_model (x, bt[i], bw[i], J);
+            a11 += J[3] * J[3];
+            a12 += J[3] * J[4];
+            a22 += J[4] * J[4];
+            g1 += res * J[3];
+            g2 += res * J[4];
+            m++;
+          }
+          double det = a11 * a22 - a12 * a12;
+          if (m < 12 || !(det > 1e-9 * a11 * a22)) {
+            ok = false;
+            break;
+          }
+          x[3] += (a22 * g1 - a12 * g2) / det;
+          x[4] += (a11 * g2 - a12 * g1) / det;
+        }
+        if (ok && std::fabs (x[3] - pq[3]) < 1.5
+            && std::fabs (x[4] - pq[4]) < 1.5) {
+          d1[nb] = x[3] - pq[3];
+          d2[nb] = x[4] - pq[4];
+          nb++;
+        }
+      }
+      double b1 = 0.25, b2 = 0.25;
+      if (nb >= 4) {
+        double m1 = 0, m2 = 0;
+        for (int k = 0; k < nb; k++) {
+          m1 += d1[k] / nb;
+          m2 += d2[k] / nb;
+        }
+        b1 = b2 = 0;
+        for (int k = 0; k < nb; k++) {
+          b1 += (d1[k] - m1) * (d1[k] - m1) / ((nb - 1) * nb);
+          b2 += (d2[k] - m2) * (d2[k] - m2) / ((nb - 1) * nb);
+        }
+      }
+      r.e1 = pq[3];
+      r.e2 = pq[4];
+      r.slope = pq[6];
+      if (pq[1] > 0.5 && pq[1] < 254.5)
+        r.level = pq[1];
+      r.sig1 = std::sqrt (std::max (ve1, b1));
+      r.sig2 = std::sqrt (std::max (ve2, b2));
+      std::copy (pq, pq + 6, q);
+    }
+  }
+  if (fit)
+    *fit = r;
+  return r.e2;
+}
+
+/* The rim's level where some sides' pixels set it (their median), else
+ * NAN: one rim all round has one level, and a side whose fit could not
+ * tell its depth from its width is refitted with it held. */
+static double
+median_few (double *l, int n)
+{
+  if (n <= 0)
+    return NAN;
+  for (int i = 1; i < n; i++)   /* insertion sort: n <= 8 */
+    for (int j = i; j > 0 && l[j] < l[j - 1]; j--)
+      std::swap (l[j], l[j - 1]);
+  return n % 2 ? l[n / 2] : 0.5 * (l[n / 2 - 1] + l[n / 2]);
+}
+
+static double
+rim_level (const RimFit f[4])
+{
+  double l[4];
+  int n = 0;
+  for (int i = 0; i < 4; i++)
+    if (std::isfinite (f[i].level))
+      l[n++] = f[i].level;
+  return median_few (l, n);
 }
 
 /* Refines the four sides of @in (full-resolution coordinates) and writes
@@ -450,7 +841,7 @@ rim_offset (const View & v, cv::Point2d a, cv::Point2d b, cv::Point2d n,
  * caller with the coarse box. */
 static bool
 refine_box (const View & v, const cv::Point2d in[4], double search,
-    cv::Point2d sides[4], cv::Point2d out[4], bool *rim)
+    cv::Point2d sides[4], cv::Point2d out[4], bool *rim, double sig[4])
 {
   cv::Point2d c = 0.25 * (in[0] + in[1] + in[2] + in[3]);
   Line lines[4];
@@ -489,7 +880,8 @@ refine_box (const View & v, const cv::Point2d in[4], double search,
       if (sign != 0)
         break;
     }
-    if ((int) pts.size () < std::max (4, np / 3) || !fit_side (pts, lines[i]))
+    if ((int) pts.size () < std::max (4, np / 3)
+        || !fit_side (pts, lines[i], &sig[i]))
       return false;
     /* the fitted direction, outward */
     cv::Point2d nn (lines[i].d.y, -lines[i].d.x);
@@ -507,6 +899,7 @@ refine_box (const View & v, const cv::Point2d in[4], double search,
    * side has it beyond its main edge, or its main edge is the rim's own
    * outer edge already (the other polarity, nothing beyond). */
   double off[4];
+  RimFit fits[4];
   int rims = 0, rim_sign = 0;
   for (int i = 0; i < 4; i++) {
     double other = cv::norm (out[(i + 2) % 4] - out[(i + 1) % 4]);
@@ -516,7 +909,7 @@ refine_box (const View & v, const cv::Point2d in[4], double search,
      * beyond it must still be in reach */
     double reach = std::clamp (0.25 * other, 8.0, 32.0);
     off[i] = rim_offset (v, out[i], out[(i + 1) % 4], normals[i], signs[i],
-        reach, NULL);
+        reach, &fits[i]);
     if (!std::isfinite (off[i]))
       off[i] = 0.0;
     if (off[i] > 0.0) {
@@ -536,22 +929,34 @@ refine_box (const View & v, const cv::Point2d in[4], double search,
    * outer edge with the inner one's blur accounted for. All round, or
    * not at all, as above. */
   if (rims == 0) {
-    double main_off[4];
+    RimFit in_fit[4];
     int inner = 0;
     for (int i = 0; i < 4; i++) {
       double other = cv::norm (out[(i + 2) % 4] - out[(i + 1) % 4]);
       double reach = std::min (0.25 * other, 32.0);
-      main_off[i] = 0.0;
       double r = rim_offset (v, out[i], out[(i + 1) % 4], -normals[i],
-          -signs[i], reach, &main_off[i]);
-      if (std::isfinite (r) && r > 0.0 && std::isfinite (main_off[i])
-          && std::fabs (main_off[i]) < 2.0)
+          -signs[i], reach, &in_fit[i]);
+      if (std::isfinite (r) && r > 0.0 && std::isfinite (in_fit[i].e1)
+          && std::fabs (in_fit[i].e1) < 2.0)
         inner++;
     }
     if (inner == 4) {
       *rim = true;
-      for (int i = 0; i < 4; i++)
-        lines[i].p -= main_off[i] * normals[i];
+      double lvl = rim_level (in_fit);
+      for (int i = 0; i < 4 && std::isfinite (lvl); i++) {
+        if (std::isfinite (in_fit[i].level))
+          continue;
+        double other = cv::norm (out[(i + 2) % 4] - out[(i + 1) % 4]);
+        RimFit h;
+        double r = rim_offset (v, out[i], out[(i + 1) % 4], -normals[i],
+            -signs[i], std::min (0.25 * other, 32.0), &h, lvl);
+        if (std::isfinite (r) && r > 0.0 && std::fabs (h.e1) < 2.0)
+          in_fit[i] = h;
+      }
+      for (int i = 0; i < 4; i++) {
+        lines[i] = rim_line (in_fit[i], in_fit[i].e1);
+        sig[i] = in_fit[i].sig1;
+      }
       for (int i = 0; i < 4; i++)
         if (!intersect (lines[(i + 3) % 4], lines[i], out[i]))
           return false;
@@ -564,20 +969,63 @@ refine_box (const View & v, const cv::Point2d in[4], double search,
      * blur in its levels, as above: the inward two-step fit places it
      * (the metal plane decoded by GStreamer's jpegdec: three such sides
      * and one inner, the plate 1.8 px short at 30 cm without it) */
-    double main_off[4] = { 0.0, 0.0, 0.0, 0.0 };
+    RimFit in_fit[4];
+    bool beyond[4], inward[4];
+    double in_r[4];
     for (int i = 0; i < 4; i++) {
-      if (off[i] > 0.0)
+      beyond[i] = off[i] > 0.0;
+      inward[i] = false;
+      if (beyond[i])
         continue;
       double other = cv::norm (out[(i + 2) % 4] - out[(i + 1) % 4]);
-      double reach = std::min (0.25 * other, 32.0), m = 0.0;
-      double r = rim_offset (v, out[i], out[(i + 1) % 4], -normals[i],
-          -signs[i], reach, &m);
-      if (std::isfinite (r) && r > 0.0 && std::isfinite (m)
-          && std::fabs (m) < 2.0)
-        main_off[i] = m;
+      in_r[i] = rim_offset (v, out[i], out[(i + 1) % 4], -normals[i],
+          -signs[i], std::min (0.25 * other, 32.0), &in_fit[i]);
+      inward[i] = std::isfinite (in_r[i]) && in_r[i] > 0.0;
     }
-    for (int i = 0; i < 4; i++)
-      lines[i].p += (off[i] - main_off[i]) * normals[i];
+    /* one level for the rim's fits both ways: beyond (fits[].level) and
+     * inward (in_fit[].level) */
+    double ls[8];
+    int nl = 0;
+    for (int i = 0; i < 4; i++) {
+      if (beyond[i] && std::isfinite (fits[i].level))
+        ls[nl++] = fits[i].level;
+      if (inward[i] && std::isfinite (in_fit[i].level))
+        ls[nl++] = in_fit[i].level;
+    }
+    double lvl = median_few (ls, nl);
+    for (int i = 0; i < 4 && std::isfinite (lvl); i++) {
+      double other = cv::norm (out[(i + 2) % 4] - out[(i + 1) % 4]);
+      RimFit h;
+      if (beyond[i] && !std::isfinite (fits[i].level)) {
+        double r = rim_offset (v, out[i], out[(i + 1) % 4], normals[i],
+            signs[i], std::clamp (0.25 * other, 8.0, 32.0), &h, lvl);
+        if (std::isfinite (r) && r > 0.0)
+          fits[i] = h;
+      } else if (inward[i] && !std::isfinite (in_fit[i].level)) {
+        double r = rim_offset (v, out[i], out[(i + 1) % 4], -normals[i],
+            -signs[i], std::min (0.25 * other, 32.0), &h, lvl);
+        if (std::isfinite (r) && r > 0.0) {
+          in_fit[i] = h;
+          in_r[i] = r;
+        }
+      }
+    }
+    for (int i = 0; i < 4; i++) {
+      if (beyond[i]) {
+        lines[i] = rim_line (fits[i], fits[i].e2);
+        sig[i] = fits[i].sig2;
+        continue;
+      }
+      if (!inward[i])
+        continue;
+      RimFit & m = in_fit[i];
+      double r = in_r[i];
+      if (std::isfinite (r) && r > 0.0 && std::isfinite (m.e1)
+          && std::fabs (m.e1) < 2.0) {
+        lines[i] = rim_line (m, m.e1);
+        sig[i] = m.sig1;
+      }
+    }
     for (int i = 0; i < 4; i++)
       if (!intersect (lines[(i + 3) % 4], lines[i], out[i]))
         return false;
@@ -774,6 +1222,7 @@ bg_detect_reference (const BgPlane * plane, const BgDetectParams * params,
     {
       double area;
       cv::Point2d q[4];
+      double sig[4];
       bool rim;
     } cands[max_tries];
     int n_cands = 0, tries = 0;
@@ -818,7 +1267,8 @@ bg_detect_reference (const BgPlane * plane, const BgDetectParams * params,
        * edge; a refinement of the sides that moved a corner further than
        * that could explain has locked onto something else */
       bool rim = false;
-      if (refine_box (v, corners, search, sides, refined, &rim)) {
+      double sig[4];
+      if (refine_box (v, corners, search, sides, refined, &rim, sig)) {
         bool sane = true;
         for (int i = 0; i < 4; i++)
           sane = sane && cv::norm (sides[i] - corners[i]) < 2.5 * search;
@@ -827,6 +1277,7 @@ bg_detect_reference (const BgPlane * plane, const BgDetectParams * params,
           k.area = area;
           k.rim = rim;
           std::copy (refined, refined + 4, k.q);
+          std::copy (sig, sig + 4, k.sig);
         }
       }
       if (++tries >= max_tries)
@@ -876,6 +1327,12 @@ bg_detect_reference (const BgPlane * plane, const BgDetectParams * params,
     BgReference r;
     r.long_px = std::max (s02, s13);
     r.short_px = std::min (s02, s13);
+    r.long_sigma_px = 0.0;
+    if (have_refined) {
+      const double *sg = cands[pick].sig;
+      r.long_sigma_px = s02 >= s13 ? std::hypot (sg[0], sg[2])
+          : std::hypot (sg[1], sg[3]);
+    }
     r.center_x = 0.25 * (q[0].x + q[1].x + q[2].x + q[3].x);
     r.center_y = 0.25 * (q[0].y + q[1].y + q[2].y + q[3].y);
     r.angle_deg = angle;

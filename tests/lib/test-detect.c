@@ -180,6 +180,64 @@ START_TEST (test_rim)
 
 END_TEST;
 
+/* The rim as thin as at 55 cm, 1600x1200, f = 1200 px (2.2 px of 1 mm;
+ * 2.0 px at 60 cm): its two edges' blur overlaps, the dip never reaches
+ * the rim's level, and depth trades for width (the profile's fit, on
+ * interpolated samples, put this plate 0.14 px long at 0 degrees and the
+ * generator's 0.5 % short, bench/accuracy.md). The pixel fit places the
+ * outer edge. Tolerance as test_rim's, for the outer step: the model is
+ * exact for this renderer's area-sampled edges (no blur: the fit's blur
+ * goes to its bound), so what is left is the noise. Not yet: at 3 degrees
+ * (55 and 60 cm) and at 0 degrees at 60 cm no rim is found all round on
+ * this blur-free renderer (before this fit too): another outline is
+ * taken, and calibrate_focal sees it as refined; the generator's frames
+ * at 55 cm are found (bench/accuracy.md). */
+static const struct
+{
+  double distance_m, angle_deg;
+} thin[] = { {0.55, 0.0}, {0.55, 17.0}, {0.60, 17.0}, {0.55, 45.0} };
+
+START_TEST (test_thin_rim)
+{
+  BgSynthScene s;
+  BgReference r;
+  uint8_t *data;
+  BgPlane p;
+  double want, tol;
+
+  scene (&s, thin[_i].distance_m, thin[_i].angle_deg);
+  s.focal_px = 1200.0;
+  s.background = 140.0;
+  s.texture = 0.0;
+  s.plate_level = 30.0;
+  s.n_shapes = 1;
+  s.shapes[0].kind = BG_SYNTH_RECT;
+  s.shapes[0].x_mm = s.plate_x_mm;
+  s.shapes[0].y_mm = s.plate_y_mm;
+  s.shapes[0].long_mm = s.plate_long_mm - 2.0;
+  s.shapes[0].short_mm = s.plate_short_mm - 2.0;
+  s.shapes[0].angle_deg = s.plate_angle_deg;
+  s.shapes[0].level = 200.0;
+  data = bg_synth_render (&s);
+  p = bg_synth_plane (&s, data);
+  ck_assert_int_eq (bg_detect_reference (&p, NULL, &r), BG_OK);
+  ck_assert (r.refined && r.rim);
+  want = bg_synth_plate_long_px (&s);
+  /* size_tolerance's contrast, for the outer step */
+  s.plate_level = 2.0 * s.background - 30.0;
+  tol = size_tolerance (&s, bg_synth_plate_short_px (&s));
+  ck_assert_msg (fabs (r.long_px - want) <= tol,
+      "d=%g angle=%g: long %.4f px, want %.4f +- %.3f", s.distance_m,
+      thin[_i].angle_deg, r.long_px, want, tol);
+  /* and the edge fits' sigma is finite, positive, and within that
+   * tolerance */
+  ck_assert (isfinite (r.long_sigma_px) && r.long_sigma_px > 0);
+  ck_assert_msg (r.long_sigma_px <= tol, "sigma %.4f px", r.long_sigma_px);
+  g_free (data);
+}
+
+END_TEST;
+
 /* A plate with a dark rim among larger shapes without one (the
  * generator's clutter: each 2.4-2.8 times its area, one as dark as the
  * rim): the largest outline is not the reference, the one with a rim all
@@ -648,6 +706,7 @@ detect_suite (void)
 
   tcase_add_loop_test (tc, test_sizes, 0, G_N_ELEMENTS (distances));
   tcase_add_loop_test (tc, test_rim, 0, G_N_ELEMENTS (rim_distances));
+  tcase_add_loop_test (tc, test_thin_rim, 0, G_N_ELEMENTS (thin));
   tcase_add_test (tc, test_rim_beats_clutter);
   tcase_add_test (tc, test_rivals);
   tcase_add_test (tc, test_coarse);
