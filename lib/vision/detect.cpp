@@ -548,6 +548,7 @@ struct RimFit
 {
   cv::Point2d mid, tdir, n;
   double e1, e2, slope, sig1, sig2;
+  double pe1, pe2;              /* the profile's fit of the two edges */
   double level;                 /* the rim's, where the pixels set it; NAN
                                  * where the fit ended at its bound (a rim
                                  * too thin to tell depth from width) */
@@ -690,7 +691,8 @@ rim_offset (const View & v, cv::Point2d a, cv::Point2d b, cv::Point2d n,
    * keeps the profile's fit: its edges do not interact, and the texture
    * beside it is better averaged along the side than fitted as a level. */
   RimFit r;
-  r.e1 = q[3];
+  r.e1 = r.pe1 = q[3];
+  r.pe2 = q[4];
   r.e2 = q[4];
   r.slope = 0.0;
   r.sig1 = r.sig2 = 0.5;
@@ -808,6 +810,18 @@ rim_offset (const View & v, cv::Point2d a, cv::Point2d b, cv::Point2d n,
   if (fit)
     *fit = r;
   return r.e2;
+}
+
+/* Where no side's pixels set the rim's level (a rim of 1.6 px, 640x480 at
+ * 30 cm: every side's fit ends at the level's bound, narrower and deeper
+ * than the rim, the plate up to 1 % short), the profile's fit stands, with
+ * the pixel fit's (wide) sigma. */
+static void
+use_profile (RimFit & f)
+{
+  f.e1 = f.pe1;
+  f.e2 = f.pe2;
+  f.slope = 0.0;
 }
 
 /* The rim's level where some sides' pixels set it (their median), else
@@ -943,6 +957,9 @@ refine_box (const View & v, const cv::Point2d in[4], double search,
     if (inner == 4) {
       *rim = true;
       double lvl = rim_level (in_fit);
+      if (!std::isfinite (lvl))
+        for (int i = 0; i < 4; i++)
+          use_profile (in_fit[i]);
       for (int i = 0; i < 4 && std::isfinite (lvl); i++) {
         if (std::isfinite (in_fit[i].level))
           continue;
@@ -993,6 +1010,11 @@ refine_box (const View & v, const cv::Point2d in[4], double search,
         ls[nl++] = in_fit[i].level;
     }
     double lvl = median_few (ls, nl);
+    if (!std::isfinite (lvl))
+      for (int i = 0; i < 4; i++) {
+        use_profile (fits[i]);
+        use_profile (in_fit[i]);
+      }
     for (int i = 0; i < 4 && std::isfinite (lvl); i++) {
       double other = cv::norm (out[(i + 2) % 4] - out[(i + 1) % 4]);
       RimFit h;
