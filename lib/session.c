@@ -81,6 +81,8 @@ typedef struct
   double position_m;
   int frames;
   GArray *sizes;                /* long_px of the last frames with a reference */
+  GArray *size_sigmas;          /* their 1-sigmas from the edge fits (0:
+                                 * none), at the same ring positions */
   guint next_size;              /* ring position once sizes is full */
   int reference_frames;
   int coarse_frames;            /* of those, sizes from the coarse box */
@@ -166,6 +168,7 @@ station_free (gpointer p)
 
   station_release_frame (st);
   g_array_unref (st->sizes);
+  g_array_unref (st->size_sigmas);
   g_free (st);
 }
 
@@ -251,6 +254,7 @@ station_new (double position_m)
 
   st->position_m = position_m;
   st->sizes = g_array_new (FALSE, FALSE, sizeof (double));
+  st->size_sigmas = g_array_new (FALSE, FALSE, sizeof (double));
   return st;
 }
 
@@ -314,15 +318,19 @@ static void
 station_add_size (Station * st, const BgReference * ref)
 {
   double long_px = ref->long_px;
+  double sigma = ref->refined && isfinite (ref->long_sigma_px)
+      && ref->long_sigma_px > 0 ? ref->long_sigma_px : 0;
 
   if (!ref->refined)
     st->coarse_frames++;
   if (ref->rivals > 0)
     st->rival_frames++;
-  if (st->sizes->len < MAX_SIZES)
+  if (st->sizes->len < MAX_SIZES) {
     g_array_append_val (st->sizes, long_px);
-  else {
+    g_array_append_val (st->size_sigmas, sigma);
+  } else {
     g_array_index (st->sizes, double, st->next_size) = long_px;
+    g_array_index (st->size_sigmas, double, st->next_size) = sigma;
     st->next_size = (st->next_size + 1) % MAX_SIZES;
   }
   st->reference_frames++;
@@ -495,7 +503,7 @@ bg_session_stats (const BgSession * session, BgSessionStats * stats)
   for (i = 0; i < session->stations->len; i++) {
     const Station *st = g_ptr_array_index (session->stations, i);
 
-    stats->bytes += sizeof (*st) + st->sizes->len * sizeof (double) +
+    stats->bytes += sizeof (*st) + 2 * st->sizes->len * sizeof (double) +
         bg_features_bytes (st->features);
     if (st->plane) {
       stats->frames_held++;
@@ -560,6 +568,40 @@ station_reference (const BgSession * s, const Station * st, double *px,
   /* One measurement errs by size_sigma_px; n of them average that down,
    * unless their scatter says the error is larger. */
   *sigma = MAX (s->config.size_sigma_px / sqrt (n), spread);
+}
+
+/* The bias of a refined size that its edge fits' residuals cannot show:
+ * the texture's curvature across the fit's window (tests/lib/test-detect.c
+ * derives up to 0.07 px for the test renderer's finest octave, and bounds
+ * it by 0.1 px; the generator's photographs beside a 2 px rim: 0.02-0.09
+ * px a side, measured against its outline). */
+#define EDGE_BIAS_PX 0.1
+
+/* The station's reference size as the focal fit weighs it: each
+ * measurement errs by what its edge fits' residuals say (long_sigma_px),
+ * or by size_sigma_px where they say nothing; n of them average that
+ * down, unless their scatter says the error is larger; and the texture's
+ * bias, which no frame of the same station averages away, is added once. */
+static void
+station_reference_fitted (const BgSession * s, const Station * st,
+    double *px, double *sigma)
+{
+  double spread = 0, var = 0;
+  int n = st->sizes->len, i;
+
+  if (n == 0) {
+    *px = *sigma = 0;
+    return;
+  }
+  *px = median_of ((const double *) st->sizes->data, n, &spread);
+  for (i = 0; i < n; i++) {
+    double si = g_array_index (st->size_sigmas, double, i);
+
+    if (!(si > 0))
+      si = s->config.size_sigma_px;
+    var += si * si / n;
+  }
+  *sigma = MAX (sqrt (var / n + EDGE_BIAS_PX * EDGE_BIAS_PX), spread);
 }
 
 BgStatus
@@ -974,7 +1016,7 @@ calibrate_focal (const BgSession * s, const BgFit * fit, Focal * out)
 
     if (2 * st->coarse_frames >= st->reference_frames)
       continue;
-    station_reference (s, st, &px, &sigma);
+    station_reference_fitted (s, st, &px, &sigma);
     if (px <= 0 || bg_focal_from_reference (px, d, s->config.reference_mm,
             &f) != BG_OK)
       continue;

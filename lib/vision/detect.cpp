@@ -549,6 +549,7 @@ struct RimFit
   cv::Point2d mid, tdir, n;
   double e1, e2, slope, sig1, sig2;
   double pe1, pe2;              /* the profile's fit of the two edges */
+  bool pixels;                  /* e1, e2 and the sigmas from the pixels */
   double level;                 /* the rim's, where the pixels set it; NAN
                                  * where the fit ended at its bound (a rim
                                  * too thin to tell depth from width) */
@@ -697,6 +698,7 @@ rim_offset (const View & v, cv::Point2d a, cv::Point2d b, cv::Point2d n,
   r.slope = 0.0;
   r.sig1 = r.sig2 = 0.5;
   r.level = NAN;
+  r.pixels = false;
   r.mid = a + 0.5 * len * tdir;
   r.tdir = tdir;
   r.n = n;
@@ -800,6 +802,7 @@ rim_offset (const View & v, cv::Point2d a, cv::Point2d b, cv::Point2d n,
       r.e1 = pq[3];
       r.e2 = pq[4];
       r.slope = pq[6];
+      r.pixels = true;
       if (pq[1] > 0.5 && pq[1] < 254.5)
         r.level = pq[1];
       r.sig1 = std::sqrt (std::max (ve1, b1));
@@ -972,7 +975,8 @@ refine_box (const View & v, const cv::Point2d in[4], double search,
       }
       for (int i = 0; i < 4; i++) {
         lines[i] = rim_line (in_fit[i], in_fit[i].e1);
-        sig[i] = in_fit[i].sig1;
+        if (in_fit[i].pixels)
+          sig[i] = in_fit[i].sig1;
       }
       for (int i = 0; i < 4; i++)
         if (!intersect (lines[(i + 3) % 4], lines[i], out[i]))
@@ -1035,7 +1039,8 @@ refine_box (const View & v, const cv::Point2d in[4], double search,
     for (int i = 0; i < 4; i++) {
       if (beyond[i]) {
         lines[i] = rim_line (fits[i], fits[i].e2);
-        sig[i] = fits[i].sig2;
+        if (fits[i].pixels)
+          sig[i] = fits[i].sig2;
         continue;
       }
       if (!inward[i])
@@ -1045,7 +1050,8 @@ refine_box (const View & v, const cv::Point2d in[4], double search,
       if (std::isfinite (r) && r > 0.0 && std::isfinite (m.e1)
           && std::fabs (m.e1) < 2.0) {
         lines[i] = rim_line (m, m.e1);
-        sig[i] = m.sig1;
+        if (m.pixels)
+          sig[i] = m.sig1;
       }
     }
     for (int i = 0; i < 4; i++)

@@ -113,18 +113,20 @@ START_TEST (test_reference_decoy_plate_picked)
 }
 
 END_TEST
-/* The stations' f disagree: the sizes' noise alone gives f's ratio a
- * 1-sigma of sqrt ((0.5/126)^2 + (0.5/151)^2) = 0.52 %. A plate 1.2 %
- * larger at the second station (chi^2 about 5, within its 3-sigma bound of
- * 10.5 for one degree of freedom) widens sigma by the Birge ratio, about
- * 2.3 (the edge fits' systematic shows as such scatter); 4 % (chi^2 about
- * 60) is inconsistent. */
+/* The stations' f disagree: each size errs by its edge fits' sigma (about
+ * 0.013 px here) and the texture's bias the session adds (0.1 px), so f's
+ * ratio has a 1-sigma of sqrt ((0.1/126)^2 + (0.1/151)^2) = 0.10 %. A plate
+ * 0.3 % larger at the second station (chi^2 about 6, within its 3-sigma
+ * bound of 10.5 for one degree of freedom, with the 0.05 % the plain
+ * stations differ by) widens sigma by the Birge ratio, about 2.4 (the edge
+ * fits' systematic shows as such scatter); 4 % (chi^2 over 1000) is
+ * inconsistent. */
 START_TEST (test_reference_scatter_widens_sigma)
 {
   BgEstimate plain, grown, far;
 
   reference_approach (&plain, 0, FALSE, 1.0);
-  reference_approach (&grown, 0, FALSE, 1.012);
+  reference_approach (&grown, 0, FALSE, 1.003);
   reference_approach (&far, 0, FALSE, 1.04);
   ck_assert (plain.focal_calibrated && !plain.reference_inconsistent);
   ck_assert (grown.focal_calibrated && !grown.reference_inconsistent);
