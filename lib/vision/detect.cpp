@@ -682,9 +682,10 @@ rim_offset (const View & v, cv::Point2d a, cv::Point2d b, cv::Point2d n,
           && q[4] > q[3] + 0.3 && q[4] < t2 + 2.0 && q[4] > 0.3
           && rms < 0.25 * step_out))
     return 0.0;
-  /* A thin rim (edges closer than 6 px: each edge's blur, a pixel's
-   * footprint, three taps and the Gaussian, reaches about 2.5 px, into the
-   * other's levels) is refitted on the pixels (see box_model), from the
+  /* A thin rim (edges closer than 3 px: each edge's blur, a pixel's
+   * footprint, three taps and the Gaussian, reaches about 1.5 px into the
+   * other's; the 4 px rim at 30 cm was within 0.03 % by the profile) is
+   * refitted on the pixels (see box_model), from the
    * profile's fit; the sigmas of its edges come from the residuals, and
    * from the scatter of the edges fitted on six stretches of the side
    * (texture beside the rim and JPEG blocks make neighbouring residuals
@@ -702,7 +703,7 @@ rim_offset (const View & v, cv::Point2d a, cv::Point2d b, cv::Point2d n,
   r.mid = a + 0.5 * len * tdir;
   r.tdir = tdir;
   r.n = n;
-  if (q[4] - q[3] < 6.0) {
+  if (q[4] - q[3] < 3.0) {
     std::vector < double >bt, bp, bw;
     band_pixels (v, a, tdir, len, n, t0, t2 + 4.0, bt, bp, bw);
     double pq[8] = { q[0], q[1], q[2], q[3], q[4], q[5], 0.0, 0.1 };
