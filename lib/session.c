@@ -1517,16 +1517,22 @@ radial_check_only (const BgSession * s)
   return !s->config.self_calibrate && !s->config.lens_check;
 }
 
-/* The station's ORB keys for the radial check, extracted once per kept
- * frame; NULL when it has too few. */
+/* The station's keys for the radial check, extracted once per kept frame
+ * (of the kind @akaze, or for the first station: ORB, else AKAZE where
+ * ORB finds too few); NULL when it has too few. */
 static BgSelfcalKeys *
-station_orb (BgSession * s, Station * st)
+station_orb (BgSession * s, Station * st, int akaze, gboolean first)
 {
-  if (st->orb == NULL && st->plane != NULL) {
-    BgPlane p = kept_plane (s, st);
+  BgPlane p;
 
-    st->orb = bg_selfcal_keys_new (&p);
-  }
+  if (st->plane == NULL)
+    return NULL;
+  if (st->orb && !first && bg_selfcal_keys_akaze (st->orb) != akaze)
+    g_clear_pointer (&st->orb, bg_selfcal_keys_free);
+  if (st->orb)
+    return st->orb;
+  p = kept_plane (s, st);
+  st->orb = bg_selfcal_keys_new (&p, first ? -1 : akaze);
   return st->orb;
 }
 
@@ -1538,17 +1544,20 @@ radial_check (BgSession * s, BgSelfcal * out)
 {
   BgSelfcalKeys **keys = g_new0 (BgSelfcalKeys *, s->stations->len);
   guint i, n = 0;
-  int r = 0;
+  int r = 0, akaze = 0;
 
   for (i = 0; i < s->stations->len; i++) {
     Station *st = g_ptr_array_index (s->stations, i);
 
     if (st->plane == NULL)
       continue;
-    if (station_orb (s, st))
+    if (station_orb (s, st, akaze, n == 0)) {
+      if (n == 0)
+        akaze = bg_selfcal_keys_akaze (st->orb);
       keys[n++] = st->orb;
-    else if (n == 0)
+    } else if (n == 0) {
       break;                    /* the first frame's keys are needed */
+    }
   }
   if (n >= 2)
     r = bg_selfcal_radial_check_keys (keys, (int) n,
@@ -1833,10 +1842,11 @@ bg_session_prepare (BgSession * session)
       return BG_E_CANCELLED;
     if (st->plane != NULL)
       station_features (session, st, seed);
-    /* the radial check's keys too, where the estimate will run it */
-    if (st->plane != NULL && radial_check_only (session)
+    /* the first station's radial check keys too, where the estimate
+     * will run the check (the others' kind follows from them) */
+    if (i == 0 && radial_check_only (session)
         && session->config.camera.model == BG_LENS_NONE && !session->child_of)
-      station_orb (session, st);
+      station_orb (session, st, 0, TRUE);
   }
   return BG_OK;
 }

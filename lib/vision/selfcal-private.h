@@ -51,10 +51,15 @@ int bg_selfcal_radial_check (const BgPlane * const *frames, int n,
  * once per kept frame (ahead of the estimate where it can) and each
  * estimate then matches only the new station. */
 typedef struct BgSelfcalKeys BgSelfcalKeys;
-/* NULL for a bad plane or one with too few keypoints. */
-BgSelfcalKeys *bg_selfcal_keys_new (const BgPlane * plane);
+/* ORB keys (@akaze 0) or AKAZE's binary ones (1), or -1 for a first
+ * frame: ORB where it finds plenty, else AKAZE (smooth texture has few
+ * corners); NULL for a bad plane or one with too few keypoints. */
+BgSelfcalKeys *bg_selfcal_keys_new (const BgPlane * plane, int akaze);
+/* 1 if @keys are AKAZE's. */
+int bg_selfcal_keys_akaze (const BgSelfcalKeys * keys);
 void bg_selfcal_keys_free (BgSelfcalKeys * keys);
-/* bg_selfcal_radial_check() on the frames whose keys these are (one size),
+/* bg_selfcal_radial_check() on the frames whose keys these are (one size
+ * and kind),
  * the same answer to the last bit; keys[1..] keep their matches. */
 int bg_selfcal_radial_check_keys (BgSelfcalKeys * const *keys, int n,
     double norm_px, BgSelfcal * out);

@@ -653,23 +653,64 @@ struct PairMatches
   double scale;
 };
 
+/* Smooth texture has blobs but few corners (ORB finds 51 keypoints on
+ * the test renderer's noise at 800 px, AKAZE thousands): the check then
+ * falls back to AKAZE's binary descriptors for all its frames, at about
+ * five times ORB's cost, rather than not run and let a lens go unseen. */
+static bool
+akaze_keys (const BgPlane * plane, Keys & out)
+{
+  const cv::Mat img (plane->height, plane->width, CV_8UC1,
+      const_cast < uint8_t * >(plane->data), (size_t) plane->stride);
+  cv::Mat mask;
+  cv::inRange (img, cv::Scalar (12), cv::Scalar (249), mask);
+  cv::Ptr < cv::AKAZE > ak = cv::AKAZE::create (cv::AKAZE::DESCRIPTOR_MLDB, 0,
+      3, 0.0002f, 4, 4, cv::KAZE::DIFF_PM_G2);
+  std::vector < cv::KeyPoint > kp;
+  ak->detect (img, kp, mask);
+  /* as many as ORB gives: matching costs the product of the counts */
+  if (kp.size () > 3000) {
+    std::nth_element (kp.begin (), kp.begin () + 3000, kp.end (),
+        [](const cv::KeyPoint & x, const cv::KeyPoint & y) {
+          return x.response > y.response;
+        });
+    kp.resize (3000);
+  }
+  ak->compute (img, kp, out.desc);
+  out.kp = kp;
+  return out.kp.size () >= MIN_MATCHES;
+}
+
+/* ORB keypoints a first frame needs for its kind to be ORB: with fewer
+ * the pairs rarely keep MIN_MATCHES inliers (51 on smooth noise: none). */
+#define ORB_PLENTY 400
+
 struct BgSelfcalKeys
 {
   Keys k;
+  int akaze;                    /* descriptors: 0 ORB, 1 AKAZE */
   int width, height;
   unsigned id;
   PairMatches against;
 };
 
 BgSelfcalKeys *
-bg_selfcal_keys_new (const BgPlane * plane)
+bg_selfcal_keys_new (const BgPlane * plane, int akaze)
 {
   static std::atomic < unsigned >serial;
   if (bg_plane_check (plane) != BG_OK)
     return nullptr;
   try {
     BgSelfcalKeys *keys = new BgSelfcalKeys ();
-    if (!orb_keys (plane, keys->k)) {
+    bool ok = akaze <= 0 && orb_keys (plane, keys->k)
+        && (akaze == 0 || keys->k.kp.size () >= ORB_PLENTY);
+    keys->akaze = 0;
+    if (!ok && akaze != 0) {
+      keys->k = Keys { };
+      keys->akaze = 1;
+      ok = akaze_keys (plane, keys->k);
+    }
+    if (!ok) {
       delete keys;
       return nullptr;
     }
@@ -683,6 +724,12 @@ bg_selfcal_keys_new (const BgPlane * plane)
   } catch (const std::exception &) {
     return nullptr;
   }
+}
+
+int
+bg_selfcal_keys_akaze (const BgSelfcalKeys * keys)
+{
+  return keys ? keys->akaze : 0;
 }
 
 void
@@ -738,12 +785,14 @@ bg_selfcal_radial_check (const BgPlane * const *frames, int n,
         || frames[i]->width != frames[0]->width
         || frames[i]->height != frames[0]->height)
       return 0;
-  /* a frame without keypoints is left out as the pair would be */
-  keys[0] = bg_selfcal_keys_new (frames[0]);
+  /* a frame without keypoints is left out as the pair would be; the
+   * first frame's decide the kind */
+  keys[0] = bg_selfcal_keys_new (frames[0], -1);
+  int akaze = bg_selfcal_keys_akaze (keys[0]);
   if (keys[0]) {
     std::vector < BgSelfcalKeys * >have (1, keys[0]);
     for (int i = 1; i < n; i++)
-      if ((keys[i] = bg_selfcal_keys_new (frames[i])))
+      if ((keys[i] = bg_selfcal_keys_new (frames[i], akaze)))
         have.push_back (keys[i]);
     r = (int) have.size () >= 2 ? bg_selfcal_radial_check_keys (have.data (),
         (int) have.size (), norm_px, out) : 0;
@@ -763,7 +812,8 @@ bg_selfcal_radial_check_keys (BgSelfcalKeys * const *keys, int n,
   try {
     for (int i = 0; i < n; i++)
       if (!keys[i] || keys[i]->width != keys[0]->width
-          || keys[i]->height != keys[0]->height)
+          || keys[i]->height != keys[0]->height
+          || keys[i]->akaze != keys[0]->akaze)
         return 0;
     int w = keys[0]->width, h = keys[0]->height;
     double F = norm_px > 0 ? norm_px : 0.5 * std::hypot (w, h);

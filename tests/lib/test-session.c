@@ -259,9 +259,10 @@ END_TEST
  * its matches against station 0 between estimates: estimated after each
  * station as the element does, the last estimate is that of a session
  * that saw all stations at once, to the last bit; both flag the barrel
- * lens (k1 -0.1, 36 px at the corners) and their sigma covers its bias.
- * The texture has corners (2 mm cells): ORB finds 51 keypoints on the
- * default's smooth noise at 800 px, and the check then cannot run. */
+ * lens (k1 -0.1, 36 px at the corners) and their sigma covers its bias
+ * (without: +4.2 % +- 0.23 %). On a texture with corners (2 mm cells) by
+ * ORB; on the default's smooth noise (51 ORB keypoints at 800 px: no pair
+ * kept 40 matches, the check did not run) by AKAZE. */
 START_TEST (test_radial_check_incremental)
 {
   const double pos[] = { 0.0, 0.02, 0.04 };
@@ -282,9 +283,11 @@ START_TEST (test_radial_check_incremental)
     scene_at (&sc, 0.30 - pos[i]);
     sc.noise_seed = 40 + i;
     sc.lens_k1 = -0.1;
-    sc.texture = 60;
-    sc.texture_scale_mm = 2;
-    sc.texture_octaves = 5;
+    if (_i == 0) {
+      sc.texture = 60;
+      sc.texture_scale_mm = 2;
+      sc.texture_octaves = 5;
+    }
     for (k = 0; k < 2; k++)
       add_render (s[k], &sc, pos[i], NULL);
     if (i >= 1)
@@ -993,7 +996,7 @@ session_suite (void)
   tcase_add_test (tc, test_insignificant_change);
   tcase_add_test (tc, test_cancel_from_thread);
   tcase_add_test (tc, test_memory_bounded);
-  tcase_add_test (tc, test_radial_check_incremental);
+  tcase_add_loop_test (tc, test_radial_check_incremental, 0, 2);
   suite_add_tcase (s, tc);
   return s;
 }
