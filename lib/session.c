@@ -109,6 +109,8 @@ typedef struct
   guint8 *plane;
   BgFeatures *features;         /* of plane, lazily extracted */
   BgSelfcalKeys *orb;           /* of plane, for the radial check, lazily */
+  guint orb_failed_gen;         /* gen whose plane gave no keys (0: none) */
+  int orb_failed_kind;          /* of the kind asked then */
   gboolean seed_features;       /* features are AUTO's seeds (SEED_SIDE) */
   BgReference ref;              /* the kept frame's reference, full-frame
                                  * coordinates, if has_ref */
@@ -1531,8 +1533,17 @@ station_orb (BgSession * s, Station * st, int akaze, gboolean first)
     g_clear_pointer (&st->orb, bg_selfcal_keys_free);
   if (st->orb)
     return st->orb;
+  /* a plane that gave none (no texture) is not tried again at every
+   * estimate: AKAZE costs a few times ORB */
+  if (st->orb_failed_gen == st->gen
+      && st->orb_failed_kind == (first ? -1 : akaze))
+    return NULL;
   p = kept_plane (s, st);
   st->orb = bg_selfcal_keys_new (&p, first ? -1 : akaze);
+  if (st->orb == NULL) {
+    st->orb_failed_gen = st->gen;
+    st->orb_failed_kind = first ? -1 : akaze;
+  }
   return st->orb;
 }
 

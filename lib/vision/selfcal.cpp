@@ -19,6 +19,7 @@
 #include <atomic>
 #include <cmath>
 #include <exception>
+#include <memory>
 #include <numeric>
 #include <vector>
 
@@ -701,7 +702,7 @@ bg_selfcal_keys_new (const BgPlane * plane, int akaze)
   if (bg_plane_check (plane) != BG_OK)
     return nullptr;
   try {
-    BgSelfcalKeys *keys = new BgSelfcalKeys ();
+    std::unique_ptr < BgSelfcalKeys > keys (new BgSelfcalKeys ());
     bool ok = akaze <= 0 && orb_keys (plane, keys->k)
         && (akaze == 0 || keys->k.kp.size () >= ORB_PLENTY);
     keys->akaze = 0;
@@ -710,17 +711,15 @@ bg_selfcal_keys_new (const BgPlane * plane, int akaze)
       keys->akaze = 1;
       ok = akaze_keys (plane, keys->k);
     }
-    if (!ok) {
-      delete keys;
+    if (!ok)
       return nullptr;
-    }
     keys->width = plane->width;
     keys->height = plane->height;
     /* 0 is no frame; the sessions' workers may extract at once */
     do
       keys->id = ++serial;
     while (keys->id == 0);
-    return keys;
+    return keys.release ();
   } catch (const std::exception &) {
     return nullptr;
   }
