@@ -159,7 +159,10 @@ typedef struct
    * i.e. its normal is along (tilt_x, tilt_y, 1): tilt_x is the tan of its
    * tilt about the image's vertical axis (> 0: nearer on the right),
    * tilt_y about the horizontal one (> 0: nearer below). Assumes the
-   * camera does not turn between stations (a turn shows as a tilt).
+   * camera does not turn between stations (a turn shows as a tilt). In
+   * station 0's image axes: a roll of the scope about its axis since
+   * then turns the tilt in the image, which is not corrected yet (the
+   * measurements take it as given).
    * tilt_valid 0 (and the rest 0) when it cannot be measured: no aligned
    * station (contour or keypoints only), no focal length. */
   int tilt_valid;
