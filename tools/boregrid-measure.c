@@ -231,29 +231,20 @@ parse_shot (const char *arg, Shot * shot)
 }
 
 static void
-add_signed_or_null (JsonBuilder * b, const char *name, gboolean valid, double v)
-{
-  json_builder_set_member_name (b, name);
-  if (valid && isfinite (v))
-    json_builder_add_double_value (b, v);
-  else
-    json_builder_add_null_value (b);
-}
-
-static void
 add_tilt (JsonBuilder * b, const BgEstimate * e)
 {
   gboolean v = e->tilt_valid;
 
-  add_signed_or_null (b, "tilt_x", v, e->tilt_x);
-  add_signed_or_null (b, "tilt_y", v, e->tilt_y);
-  add_signed_or_null (b, "tilt_x_sigma", v, e->tilt_x_sigma);
-  add_signed_or_null (b, "tilt_y_sigma", v, e->tilt_y_sigma);
-  add_signed_or_null (b, "tilt_xy_cov", v, e->tilt_xy_cov);
-  add_signed_or_null (b, "tilt_x_deg", v, atan (e->tilt_x) * 180 / G_PI);
-  add_signed_or_null (b, "tilt_y_deg", v, atan (e->tilt_y) * 180 / G_PI);
-  json_builder_set_member_name (b, "tilt_pairs");
-  json_builder_add_int_value (b, e->tilt_pairs);
+  bg_json_add_double_or_null (b, "tilt_x", v, e->tilt_x);
+  bg_json_add_double_or_null (b, "tilt_y", v, e->tilt_y);
+  bg_json_add_double_or_null (b, "tilt_x_sigma", v, e->tilt_x_sigma);
+  bg_json_add_double_or_null (b, "tilt_y_sigma", v, e->tilt_y_sigma);
+  bg_json_add_double_or_null (b, "tilt_xy_cov", v, e->tilt_xy_cov);
+  bg_json_add_double_or_null (b, "tilt_x_deg", v,
+      atan (e->tilt_x) * 180 / G_PI);
+  bg_json_add_double_or_null (b, "tilt_y_deg", v,
+      atan (e->tilt_y) * 180 / G_PI);
+  bg_json_add_int (b, "tilt_pairs", e->tilt_pairs);
 }
 
 static void

@@ -49,11 +49,18 @@ bg_json_add_string (JsonBuilder * b, const char *name, const char *v)
 }
 
 void
-bg_json_add_number_or_null (JsonBuilder * b, const char *name, double v)
+bg_json_add_double_or_null (JsonBuilder * b, const char *name,
+    gboolean valid, double v)
 {
   json_builder_set_member_name (b, name);
-  if (v > 0 && isfinite (v))
+  if (valid && isfinite (v))
     json_builder_add_double_value (b, v);
   else
     json_builder_add_null_value (b);
+}
+
+void
+bg_json_add_number_or_null (JsonBuilder * b, const char *name, double v)
+{
+  bg_json_add_double_or_null (b, name, v > 0, v);
 }

@@ -16,6 +16,9 @@ void bg_json_add_bool (JsonBuilder * b, const char *name, gboolean v);
 void bg_json_add_int (JsonBuilder * b, const char *name, gint64 v);
 void bg_json_add_double (JsonBuilder * b, const char *name, double v);
 void bg_json_add_string (JsonBuilder * b, const char *name, const char *v);
+/* @v, or null unless @valid and @v is finite. */
+void bg_json_add_double_or_null (JsonBuilder * b, const char *name,
+    gboolean valid, double v);
 /* @v, or null unless it is positive and finite (0: unknown). */
 void bg_json_add_number_or_null (JsonBuilder * b, const char *name, double v);
 
