@@ -1511,6 +1511,14 @@ fit_stations (BgSession * s, BgStation * fit_in, int n, BgFit * fit,
  * The kept planes are reduced (KEPT_SIDE): the fit, its camera and the
  * child session work at that size (selfcal would otherwise extract at up to
  * 1200 px), so a full frame per station need not be held for it. */
+/* The estimate fits or checks a lens itself: none given, and not the
+ * child session that measures through the one fitted. */
+static gboolean
+lens_fit_due (const BgSession * s)
+{
+  return s->config.camera.model == BG_LENS_NONE && s->child_of == NULL;
+}
+
 /* With neither the lens fit nor its check asked for, the cheap radial
  * check still flags distortion_suspected. */
 static gboolean
@@ -1519,30 +1527,29 @@ radial_check_only (const BgSession * s)
   return !s->config.self_calibrate && !s->config.lens_check;
 }
 
-/* The station's keys for the radial check, extracted once per kept frame
- * (of the kind @akaze, or for the first station: ORB, else AKAZE where
- * ORB finds too few); NULL when it has too few. */
+/* The station's keys for the radial check, extracted once per kept frame,
+ * of @kind as bg_selfcal_keys_new() takes it (-1 for the first station:
+ * ORB, else AKAZE where ORB finds too few); NULL when it has too few. */
 static BgSelfcalKeys *
-station_orb (BgSession * s, Station * st, int akaze, gboolean first)
+station_orb (BgSession * s, Station * st, int kind)
 {
   BgPlane p;
 
   if (st->plane == NULL)
     return NULL;
-  if (st->orb && !first && bg_selfcal_keys_akaze (st->orb) != akaze)
+  if (st->orb && kind >= 0 && bg_selfcal_keys_akaze (st->orb) != kind)
     g_clear_pointer (&st->orb, bg_selfcal_keys_free);
   if (st->orb)
     return st->orb;
   /* a plane that gave none (no texture) is not tried again at every
    * estimate: AKAZE costs a few times ORB */
-  if (st->orb_failed_gen == st->gen
-      && st->orb_failed_kind == (first ? -1 : akaze))
+  if (st->orb_failed_gen == st->gen && st->orb_failed_kind == kind)
     return NULL;
   p = kept_plane (s, st);
-  st->orb = bg_selfcal_keys_new (&p, first ? -1 : akaze);
+  st->orb = bg_selfcal_keys_new (&p, kind);
   if (st->orb == NULL) {
     st->orb_failed_gen = st->gen;
-    st->orb_failed_kind = first ? -1 : akaze;
+    st->orb_failed_kind = kind;
   }
   return st->orb;
 }
@@ -1562,7 +1569,7 @@ radial_check (BgSession * s, BgSelfcal * out)
 
     if (st->plane == NULL)
       continue;
-    if (station_orb (s, st, akaze, n == 0)) {
+    if (station_orb (s, st, n == 0 ? -1 : akaze)) {
       if (n == 0)
         akaze = bg_selfcal_keys_akaze (st->orb);
       keys[n++] = st->orb;
@@ -1732,7 +1739,7 @@ bg_session_estimate (BgSession * session, BgEstimate * e)
 
   /* the lens fit costs seconds: only when asked to measure through it or
    * to check for it */
-  if (session->config.camera.model == BG_LENS_NONE && !session->child_of) {
+  if (lens_fit_due (session)) {
     selfcal_update (session);
     if (selfcal_estimate (session, e))
       return e->reason;
@@ -1856,8 +1863,8 @@ bg_session_prepare (BgSession * session)
     /* the first station's radial check keys too, where the estimate
      * will run the check (the others' kind follows from them) */
     if (i == 0 && radial_check_only (session)
-        && session->config.camera.model == BG_LENS_NONE && !session->child_of)
-      station_orb (session, st, 0, TRUE);
+        && lens_fit_due (session))
+      station_orb (session, st, -1);
   }
   return BG_OK;
 }
